@@ -1,0 +1,84 @@
+"""Hypothesis strategies for random epsilon-free grammars (shared by tests and benchmarks)."""
+from __future__ import annotations
+
+import random
+
+from hypothesis import strategies as st
+
+from ernest.grammar import Grammar
+
+TERMINALS = ("a", "b", "c")
+
+
+def random_grammar(rng: random.Random, n_nonterminals: int = 3, max_alts: int = 3,
+                   max_len: int = 3, terminals=TERMINALS) -> Grammar:
+    names = [f"N{i}" for i in range(n_nonterminals)]
+    symbols = names + list(terminals)
+    productions = {}
+    for n in names:
+        alts = []
+        for _ in range(rng.randint(1, max_alts)):
+            alts.append(tuple(rng.choice(symbols) for _ in range(rng.randint(1, max_len))))
+        # at least one alternative of terminals only keeps most nonterminals productive
+        if rng.random() < 0.7:
+            alts.append(tuple(rng.choice(terminals) for _ in range(rng.randint(1, 2))))
+        productions[n] = tuple(dict.fromkeys(alts))
+    return Grammar(names[0], productions)
+
+
+@st.composite
+def grammars(draw):
+    seed = draw(st.integers(0, 10 ** 9))
+    n = draw(st.integers(1, 4))
+    return random_grammar(random.Random(seed), n_nonterminals=n)
+
+
+def token_strings(max_len: int = 8):
+    return st.lists(st.sampled_from(TERMINALS), min_size=1, max_size=max_len)
+
+
+def lark_accepts(grammar: Grammar, tokens) -> bool:
+    """Oracle: lark's Earley parser on the grammar, tokens separated by spaces."""
+    import lark
+    lines = []
+    for lhs, alts in grammar.productions.items():
+        rule = lhs.lower()
+        rhs = " | ".join(" ".join(s.lower() if s in grammar.productions else f'"{s}"' for s in alt)
+                         for alt in alts)
+        lines.append(f"{rule}: {rhs}")
+    lines.append("%ignore \" \"")
+    parser = lark.Lark("\n".join(lines), start=grammar.start.lower(), parser="earley",
+                       lexer="dynamic")
+    try:
+        parser.parse(" ".join(tokens))
+        return True
+    except lark.exceptions.LarkError:
+        return False
+
+
+def sample_word(grammar: Grammar, rng: random.Random, max_len: int = 8, tries: int = 20):
+    """A word of the grammar from a random derivation (None if none found quickly)."""
+    for _ in range(tries):
+        word, todo, steps = [], [grammar.start], 0
+        while todo and len(word) + len(todo) <= max_len and steps < 200:
+            sym = todo.pop(0)
+            steps += 1
+            if sym in grammar.productions:
+                todo = list(rng.choice(grammar.productions[sym])) + todo
+            else:
+                word.append(sym)
+        if not todo and word:
+            return word
+    return None
+
+
+@st.composite
+def grammar_and_word(draw):
+    """A grammar and either a word of it (when one is found) or a random string."""
+    seed = draw(st.integers(0, 10 ** 9))
+    rng = random.Random(seed)
+    g = random_grammar(rng, n_nonterminals=rng.randint(1, 4))
+    word = sample_word(g, rng) if draw(st.booleans()) else None
+    if word is None:
+        word = draw(token_strings())
+    return g, word
