@@ -1,0 +1,656 @@
+"""Matching labeled graphs: exact and subgraph isomorphism, error-correcting subgraph isomorphism.
+
+Graphs are networkx graphs (``Graph`` or ``DiGraph``); a vertex label is the dict of its
+attributes, an edge label the dict of the edge's attributes. Labels are compared component
+by component with the 0/1 distance of Bauckhage (2002), Sec. 4.3.1: the cost of substituting
+one label by another is ``sum(w[a] * (l1[a] != l2[a]))`` over the attribute names ``a``; a
+weight of 0 removes a component from the comparison (image coordinates in stereo matching).
+
+The error-correcting subgraph isomorphism (Sec. 4.3, after Messmer and Bunke) edits the
+*model* until it is isomorphic to an induced subgraph of the *input*. The edit operations are
+vertex deletion, edge deletion, edge insertion and vertex/edge label substitution; extraneous
+input vertices are ignored. The subgraph distance is the minimum total cost; the search is a
+depth-first branch and bound over assignments ``model vertex -> input vertex or deleted`` with
+an admissible lower bound (exact costs towards assigned vertices, a half-star bound on the
+edges among unassigned ones, and a linear-sum-assignment bound over all remaining vertices).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Hashable, Iterator, Mapping
+
+import networkx as nx
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+__all__ = [
+    "EditCosts", "MatchResult", "label_cost", "label_matcher", "is_isomorphic",
+    "isomorphisms", "subgraph_isomorphisms", "is_subgraph_isomorphic",
+    "error_correcting_subgraph_match", "brute_force_subgraph_match", "edit_cost",
+]
+
+_EPS = 1e-9
+_BIG = 1e12
+
+
+@dataclass(frozen=True)
+class EditCosts:
+    """Costs of the edit operations of an error-correcting subgraph isomorphism.
+
+    The defaults are the thesis' choice (Bauckhage 2002, Sec. 4.3.1): vertex deletion 1,
+    edge deletion 1, edge insertion 10.
+
+    Parameters
+    ----------
+    vertex_deletion, edge_deletion, edge_insertion : float
+        Cost of deleting a model vertex, deleting a model edge, inserting an edge into the
+        model (needed when two mapped input vertices are related but their model vertices
+        are not: the model must become an *induced* subgraph of the input).
+    charge_incident_edges : bool
+        If False (default, the thesis' definition of vertex deletion), deleting a vertex
+        deletes its incident edges at no further cost; if True each such edge also costs
+        ``edge_deletion`` (the convention of graph edit distance, e.g. networkx).
+    """
+
+    vertex_deletion: float = 1.0
+    edge_deletion: float = 1.0
+    edge_insertion: float = 10.0
+    charge_incident_edges: bool = False
+
+    def __post_init__(self):
+        for name in ("vertex_deletion", "edge_deletion", "edge_insertion"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"edit cost {name} must be a finite number >= 0, got {value!r}")
+
+
+@dataclass
+class MatchResult:
+    """An error-correcting subgraph isomorphism and its cost.
+
+    Attributes
+    ----------
+    distance : float
+        Total cost of the edit operations (the subgraph distance when the search completed).
+    mapping : dict
+        Model vertex -> input vertex for the vertices that are not deleted.
+    operations : list of dict
+        The edit operations with non-zero cost, each ``{"op": ..., "cost": ..., ...}``; their
+        costs sum to ``distance``.
+    exact : bool
+        True if no edit was needed (``distance == 0``): the model is isomorphic to an induced
+        subgraph of the input.
+    partial : bool
+        True if the search stopped at its time budget: ``distance`` is the best found, an upper
+        bound of the subgraph distance, not proven minimal.
+    alternatives : list of dict
+        Further mappings of the same distance (only when asked for with ``max_alternatives``).
+    nodes : int
+        Search nodes expanded (for benchmarks).
+    """
+
+    distance: float
+    mapping: dict
+    operations: list = field(default_factory=list)
+    exact: bool = False
+    partial: bool = False
+    alternatives: list = field(default_factory=list)
+    nodes: int = 0
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict ``{"distance", "mapping", "operations", "exact", "partial"}``."""
+        return {"distance": self.distance,
+                "mapping": {_json_key(k): v for k, v in self.mapping.items()},
+                "operations": self.operations, "exact": self.exact, "partial": self.partial}
+
+
+def _json_key(key):
+    return key if isinstance(key, str) else str(key)
+
+
+# --------------------------------------------------------------------------- labels
+
+def _hashable(value):
+    if isinstance(value, (list, tuple)):
+        return tuple(_hashable(v) for v in value)
+    if isinstance(value, dict):
+        return tuple(sorted((k, _hashable(v)) for k, v in value.items()))
+    if isinstance(value, set):
+        return tuple(sorted(_hashable(v) for v in value))
+    return value
+
+
+def _weight(weights: Mapping[str, float] | None, name: str, default_weight: float) -> float:
+    if weights is not None and name in weights:
+        return float(weights[name])
+    return float(default_weight)
+
+
+def label_cost(l1: Mapping, l2: Mapping, weights: Mapping[str, float] | None = None,
+               default_weight: float = 1.0) -> float:
+    """Cost of substituting label ``l1`` by ``l2``: ``sum(w_i * d(l1_i, l2_i))`` (Sec. 4.3.1).
+
+    ``d`` is the 0/1 distance; a component missing on one side counts as the value None.
+
+    Examples
+    --------
+    >>> label_cost({"kind": "a", "color": "red"}, {"kind": "a", "color": "blue"})
+    1.0
+    >>> label_cost({"kind": "a", "pos": (1, 2)}, {"kind": "b", "pos": (5, 5)}, {"pos": 0, "kind": 2})
+    2.0
+    """
+    cost = 0.0
+    for name in set(l1) | set(l2):
+        w = _weight(weights, name, default_weight)
+        if w and _hashable(l1.get(name)) != _hashable(l2.get(name)):
+            cost += w
+    return cost
+
+
+def label_matcher(weights: Mapping[str, float] | None = None,
+                  default_weight: float = 1.0) -> Callable[[Mapping, Mapping], bool]:
+    """A ``node_match``/``edge_match`` callable for networkx: labels equal in every weighted component.
+
+    Examples
+    --------
+    >>> match = label_matcher({"pos": 0})
+    >>> match({"kind": "a", "pos": (0, 0)}, {"kind": "a", "pos": (9, 9)})
+    True
+    """
+    def match(l1, l2):
+        return label_cost(l1, l2, weights, default_weight) == 0.0
+    return match
+
+
+# --------------------------------------------------------------------------- exact matching
+
+def _matcher(big, small, weights, edge_weights, default_weight):
+    cls = nx.algorithms.isomorphism.DiGraphMatcher if big.is_directed() \
+        else nx.algorithms.isomorphism.GraphMatcher
+    return cls(big, small, node_match=label_matcher(weights, default_weight),
+               edge_match=label_matcher(edge_weights, default_weight))
+
+
+def _check_kinds(g1, g2):
+    if g1.is_directed() != g2.is_directed():
+        raise ValueError("cannot match a directed with an undirected graph")
+    if g1.is_multigraph() or g2.is_multigraph():
+        raise ValueError("multigraphs are not supported")
+
+
+def is_isomorphic(g1: nx.Graph, g2: nx.Graph, weights: Mapping[str, float] | None = None,
+                  edge_weights: Mapping[str, float] | None = None,
+                  default_weight: float = 1.0) -> bool:
+    """True if a label-preserving bijection maps ``g1`` onto ``g2`` (Sec. 4.3, graph isomorphism).
+
+    Labels are compared in the components of non-zero weight (``weights`` for vertex
+    attributes, ``edge_weights`` for edge attributes, ``default_weight`` for the others).
+
+    Examples
+    --------
+    >>> a = nx.DiGraph([(1, 2, {"r": "x"})]); b = nx.DiGraph([("p", "q", {"r": "x"})])
+    >>> is_isomorphic(a, b), is_isomorphic(a, b.reverse())
+    (True, True)
+    >>> nx.set_node_attributes(a, {1: "h"}, "t"); is_isomorphic(a, b)
+    False
+    """
+    _check_kinds(g1, g2)
+    if len(g1) != len(g2) or g1.number_of_edges() != g2.number_of_edges():
+        return False
+    return _matcher(g1, g2, weights, edge_weights, default_weight).is_isomorphic()
+
+
+def isomorphisms(g1: nx.Graph, g2: nx.Graph, weights: Mapping[str, float] | None = None,
+                 edge_weights: Mapping[str, float] | None = None,
+                 default_weight: float = 1.0) -> Iterator[dict]:
+    """All label-preserving isomorphisms ``g1 -> g2`` as dicts (with ``g2 = g1``: the automorphisms).
+
+    Examples
+    --------
+    >>> ring = nx.cycle_graph(4, create_using=nx.DiGraph)
+    >>> len(list(isomorphisms(ring, ring)))
+    4
+    """
+    _check_kinds(g1, g2)
+    if len(g1) != len(g2) or g1.number_of_edges() != g2.number_of_edges():
+        return iter(())
+    gm = _matcher(g2, g1, weights, edge_weights, default_weight)
+    return ({small: big for big, small in m.items()} for m in gm.isomorphisms_iter())
+
+
+def subgraph_isomorphisms(model: nx.Graph, input: nx.Graph,
+                          weights: Mapping[str, float] | None = None,
+                          edge_weights: Mapping[str, float] | None = None,
+                          default_weight: float = 1.0, induced: bool = True) -> Iterator[dict]:
+    """Label-preserving injections of ``model`` onto an (induced) subgraph of ``input``.
+
+    Sec. 4.3: ``f`` is a subgraph isomorphism if it is an isomorphism from the model to a
+    subgraph of the input, a subgraph being *induced* (it keeps every edge among its
+    vertices). With ``induced=False`` extra input edges are allowed (monomorphisms).
+    Yields dicts model vertex -> input vertex.
+
+    Examples
+    --------
+    >>> path = nx.path_graph(3, create_using=nx.DiGraph)
+    >>> tri = nx.DiGraph([(0, 1), (1, 2), (0, 2)])
+    >>> list(subgraph_isomorphisms(path, tri)), len(list(subgraph_isomorphisms(path, tri, induced=False)))
+    ([], 1)
+    """
+    _check_kinds(model, input)
+    gm = _matcher(input, model, weights, edge_weights, default_weight)
+    it = gm.subgraph_isomorphisms_iter() if induced else gm.subgraph_monomorphisms_iter()
+    return ({small: big for big, small in m.items()} for m in it)
+
+
+def is_subgraph_isomorphic(model: nx.Graph, input: nx.Graph, **kwargs) -> bool:
+    """True if ``model`` is isomorphic to an induced subgraph of ``input`` (see :func:`subgraph_isomorphisms`)."""
+    return next(subgraph_isomorphisms(model, input, **kwargs), None) is not None
+
+
+# --------------------------------------------------------------------------- error-correcting
+
+class _Problem:
+    """Integer-coded cost tables of one (model, input) pair."""
+
+    def __init__(self, model, input, costs, weights, edge_weights, default_weight):
+        _check_kinds(model, input)
+        self.directed = model.is_directed()
+        self.costs = costs
+        self.mnodes = list(model.nodes)
+        self.inodes = list(input.nodes)
+        n, m = len(self.mnodes), len(self.inodes)
+        self.n, self.m = n, m
+        midx = {v: i for i, v in enumerate(self.mnodes)}
+        iidx = {v: i for i, v in enumerate(self.inodes)}
+        # vertex substitution costs
+        vs = np.zeros((n, m))
+        names = set()
+        for _, d in model.nodes(data=True):
+            names.update(d)
+        for _, d in input.nodes(data=True):
+            names.update(d)
+        for name in sorted(names, key=str):
+            w = _weight(weights, name, default_weight)
+            if not w:
+                continue
+            codes: dict = {}
+            mv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
+                           for _, d in model.nodes(data=True)], dtype=np.int64)
+            iv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
+                           for _, d in input.nodes(data=True)], dtype=np.int64)
+            if n and m:
+                vs += w * (mv[:, None] != iv[None, :])
+        # edge labels: ids 1..L over the weighted components; 0 = no edge
+        enames = set()
+        for *_, d in model.edges(data=True):
+            enames.update(d)
+        for *_, d in input.edges(data=True):
+            enames.update(d)
+        self.enames = sorted((a for a in enames if _weight(edge_weights, a, default_weight)), key=str)
+        ew = [_weight(edge_weights, a, default_weight) for a in self.enames]
+        labels: dict = {}
+
+        def code(d):
+            key = tuple(_hashable(d.get(a)) for a in self.enames)
+            return labels.setdefault(key, len(labels) + 1)
+
+        am = np.zeros((n, n), dtype=np.int64)
+        ai = np.zeros((m, m), dtype=np.int64)
+        for u, v, d in model.edges(data=True):
+            am[midx[u], midx[v]] = code(d)
+            if not self.directed:
+                am[midx[v], midx[u]] = am[midx[u], midx[v]]
+        for x, y, d in input.edges(data=True):
+            ai[iidx[x], iidx[y]] = code(d)
+            if not self.directed:
+                ai[iidx[y], iidx[x]] = ai[iidx[x], iidx[y]]
+        L = len(labels)
+        self.L = L
+        keys = [None] * (L + 1)
+        for k, i in labels.items():
+            keys[i] = k
+        ec = np.zeros((L + 1, L + 1))
+        ec[0, 1:] = costs.edge_insertion
+        ec[1:, 0] = costs.edge_deletion
+        for a in range(1, L + 1):
+            for b in range(1, L + 1):
+                s = sum(w for w, p, q in zip(ew, keys[a], keys[b]) if p != q)
+                ec[a, b] = min(s, costs.edge_deletion + costs.edge_insertion)
+        self.ec = ec
+        self.am, self.ai = am, ai
+        # self-loops belong to the vertex costs
+        if n and m:
+            vs += ec[np.diag(am)[:, None], np.diag(ai)[None, :]]
+        self.vs = vs
+        np.fill_diagonal(am, 0)
+        np.fill_diagonal(ai, 0)
+        offdiag = [ec[a, b] for a in range(1, L + 1) for b in range(1, L + 1) if a != b]
+        self.c_eff = min([costs.edge_deletion] + offdiag)
+        # per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
+        # eout[y][a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
+        # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
+        self.eout = [ec[:, ai[:, y]] for y in range(m)]
+        self.ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
+        # deletion of a model vertex: cost of each incident edge
+        self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
+
+
+def _counts(adj, L):
+    """counts[u, l] = number of edges u->* with label l (column 0 unused)."""
+    n = adj.shape[0]
+    out = np.zeros((n, L + 1), dtype=np.int64)
+    for lab in range(1, L + 1):
+        out[:, lab] = (adj == lab).sum(axis=1)
+    return out
+
+
+class _Search:
+    def __init__(self, p: _Problem, upper_bound, time_budget, max_alternatives, use_lsa):
+        self.p = p
+        self.best = math.inf
+        self.best_assign = None
+        self.alternatives: list = []
+        self.max_alternatives = max_alternatives
+        self.deadline = None if time_budget is None else time.perf_counter() + time_budget
+        self.timed_out = False
+        self.nodes = 0
+        self.use_lsa = use_lsa
+        self.bound = upper_bound if upper_bound is not None else math.inf
+
+    def _prunes(self, lb):
+        """True if a partial assignment with lower bound ``lb`` cannot improve the result."""
+        if self.max_alternatives and self.best_assign is not None:
+            return lb > self.best + _EPS  # equal costs are kept as alternatives
+        return lb >= min(self.best, self.bound) - _EPS
+
+    def run(self):
+        p = self.p
+        n, m = p.n, p.m
+        C = np.empty((n, m + 1))
+        C[:, :m] = p.vs
+        C[:, m] = p.costs.vertex_deletion
+        mo_out = _counts(p.am, p.L)
+        io_out = _counts(p.ai, p.L)
+        if p.directed:
+            mo_in = _counts(p.am.T, p.L)
+            io_in = _counts(p.ai.T, p.L)
+        else:
+            mo_in = io_in = None
+        state = (C, mo_out, mo_in, io_out, io_in,
+                 np.ones(n, dtype=bool), np.ones(m, dtype=bool))
+        self._dfs(state, 0.0, {})
+        return self
+
+    def _tables(self, state):
+        """Per free row: costs over free columns and the deletion column, with the star bound."""
+        p = self.p
+        C, mo_out, mo_in, io_out, io_in, rfree, cfree = state
+        rows = np.flatnonzero(rfree)
+        cols = np.flatnonzero(cfree)
+        T = np.empty((len(rows), len(cols) + 1))
+        T[:, :-1] = C[np.ix_(rows, cols)]
+        T[:, -1] = C[rows, p.m]
+        if p.L and p.c_eff > 0:
+            half = 0.5 * p.c_eff
+            mo = mo_out[rows, 1:]
+            io = io_out[cols, 1:]
+            deg = mo.sum(axis=1)
+            star = deg[:, None] - np.minimum(mo[:, None, :], io[None, :, :]).sum(axis=2)
+            if p.directed:
+                mi = mo_in[rows, 1:]
+                ii = io_in[cols, 1:]
+                degi = mi.sum(axis=1)
+                star += degi[:, None] - np.minimum(mi[:, None, :], ii[None, :, :]).sum(axis=2)
+                deg = deg + degi
+            T[:, :-1] += half * star
+            if p.costs.charge_incident_edges:
+                T[:, -1] += 0.5 * p.costs.edge_deletion * deg
+            else:
+                T[:, -1] -= half * deg
+        return rows, cols, T
+
+    def _lsa_bound(self, T):
+        r, k = T.shape[0], T.shape[1] - 1
+        M = np.full((r, k + r), _BIG)
+        M[:, :k] = T[:, :-1]
+        M[np.arange(r), k + np.arange(r)] = T[:, -1]
+        ri, ci = linear_sum_assignment(M)
+        return float(M[ri, ci].sum())
+
+    def _dfs(self, state, g, assign):
+        self.nodes += 1
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            self.timed_out = True
+            return
+        p = self.p
+        rows, cols, T = self._tables(state)
+        if len(rows) == 0:
+            self._solution(g, assign)
+            return
+        rmin = T.min(axis=1)
+        h = float(rmin.sum())
+        if self._prunes(g + h):
+            return
+        if self.use_lsa and len(rows) > 1:
+            h2 = self._lsa_bound(T)
+            if self._prunes(g + h2):
+                return
+        # most constrained row: largest minimum, then fewest candidates at the minimum
+        ncand = (T <= rmin[:, None] + _EPS).sum(axis=1)
+        key = np.lexsort((rows, ncand, -rmin))
+        i = key[0]
+        u = int(rows[i])
+        rest = h - rmin[i]
+        trow = T[i]
+        order = np.argsort(trow, kind="stable")
+        C, mo_out, mo_in, io_out, io_in, rfree, cfree = state
+        for j in order:
+            lb = g + trow[j] + rest
+            if self._prunes(lb):
+                break  # sorted: the remaining candidates cannot be better
+            x = int(cols[j]) if j < len(cols) else -1
+            inc = float(C[u, x if x >= 0 else p.m])
+            child = self._assign(state, u, x)
+            assign[u] = x
+            self._dfs(child, g + inc, assign)
+            del assign[u]
+            if self.timed_out:
+                return
+
+    def _assign(self, state, v, y):
+        p = self.p
+        C, mo_out, mo_in, io_out, io_in, rfree, cfree = state
+        C = C.copy()
+        rfree = rfree.copy()
+        rfree[v] = False
+        col_v = p.am[:, v]
+        row_v = p.am[v, :]
+        if y >= 0:
+            cfree = cfree.copy()
+            cfree[y] = False
+            C[:, :p.m] += p.eout[y][col_v]
+            if p.directed:
+                C[:, :p.m] += p.ein[y][row_v]
+            if p.c_inc:
+                C[:, p.m] += p.c_inc * ((col_v > 0).astype(float) + (row_v > 0 if p.directed else 0))
+        elif p.c_inc:
+            inc = p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0))
+            C += inc[:, None]
+        if p.L:
+            n = p.n
+            mo_out = mo_out.copy()
+            mo_out[np.arange(n), col_v] -= 1
+            if p.directed:
+                mo_in = mo_in.copy()
+                mo_in[np.arange(n), row_v] -= 1
+            if y >= 0:
+                m = p.m
+                io_out = io_out.copy()
+                io_out[np.arange(m), p.ai[:, y]] -= 1
+                if p.directed:
+                    io_in = io_in.copy()
+                    io_in[np.arange(m), p.ai[y, :]] -= 1
+        return (C, mo_out, mo_in, io_out, io_in, rfree, cfree)
+
+    def _solution(self, g, assign):
+        if g < min(self.best, self.bound) - _EPS:
+            self.best = g
+            self.best_assign = dict(assign)
+            self.alternatives = []
+        elif self.best_assign is not None and abs(g - self.best) <= _EPS \
+                and len(self.alternatives) < self.max_alternatives:
+            self.alternatives.append(dict(assign))
+
+
+def edit_cost(model: nx.Graph, input: nx.Graph, mapping: Mapping, costs: EditCosts | None = None,
+              weights: Mapping[str, float] | None = None,
+              edge_weights: Mapping[str, float] | None = None,
+              default_weight: float = 1.0) -> tuple[float, list]:
+    """Cost and edit operations of the error-correcting subgraph isomorphism given by ``mapping``.
+
+    ``mapping`` sends model vertices to distinct input vertices; model vertices it leaves out
+    are deleted. Returns ``(distance, operations)``.
+
+    Examples
+    --------
+    >>> m = nx.DiGraph([("a", "b", {"r": "v"})]); i = nx.DiGraph([(1, 2, {"r": "v"}), (2, 3)])
+    >>> edit_cost(m, i, {"a": 1, "b": 2})[0], edit_cost(m, i, {"a": 1})[0]
+    (0.0, 1.0)
+    """
+    costs = costs or EditCosts()
+    _check_kinds(model, input)
+    if len(set(mapping.values())) != len(mapping):
+        raise ValueError("mapping is not injective")
+    directed = model.is_directed()
+    ops: list = []
+    total = 0.0
+
+    def add(op):
+        nonlocal total
+        if op["cost"] > 0:
+            ops.append(op)
+            total += op["cost"]
+
+    for u, d in model.nodes(data=True):
+        if u in mapping:
+            x = mapping[u]
+            c = label_cost(d, input.nodes[x], weights, default_weight)
+            if c:
+                changes = {a: [d.get(a), input.nodes[x].get(a)] for a in sorted(set(d) | set(input.nodes[x]), key=str)
+                           if _weight(weights, a, default_weight)
+                           and _hashable(d.get(a)) != _hashable(input.nodes[x].get(a))}
+                add({"op": "substitute_vertex", "model": u, "input": x, "cost": c, "changes": changes})
+        else:
+            add({"op": "delete_vertex", "model": u, "cost": float(costs.vertex_deletion)})
+    for u, v, d in model.edges(data=True):
+        if u not in mapping or v not in mapping:
+            if costs.charge_incident_edges:
+                add({"op": "delete_edge", "model": [u, v], "cost": float(costs.edge_deletion)})
+            continue
+        x, y = mapping[u], mapping[v]
+        if input.has_edge(x, y):
+            c = label_cost(d, input.edges[x, y], edge_weights, default_weight)
+            c = min(c, costs.edge_deletion + costs.edge_insertion)
+            if c:
+                add({"op": "substitute_edge", "model": [u, v], "input": [x, y], "cost": c})
+        else:
+            add({"op": "delete_edge", "model": [u, v], "cost": float(costs.edge_deletion)})
+    inverse = {x: u for u, x in mapping.items()}
+    for x, y in input.subgraph(list(inverse)).edges():
+        u, v = inverse[x], inverse[y]
+        if not model.has_edge(u, v):
+            add({"op": "insert_edge", "model": [u, v], "input": [x, y],
+                 "cost": float(costs.edge_insertion)})
+    return total, ops
+
+
+def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
+                                    costs: EditCosts | None = None,
+                                    weights: Mapping[str, float] | None = None,
+                                    edge_weights: Mapping[str, float] | None = None,
+                                    default_weight: float = 1.0,
+                                    time_budget: float | None = None,
+                                    upper_bound: float | None = None,
+                                    max_alternatives: int = 0,
+                                    use_lsa: bool = True) -> MatchResult | None:
+    """Optimal error-correcting subgraph isomorphism from ``model`` to ``input`` (Sec. 4.3).
+
+    The model is edited (vertex deletion, edge deletion, edge insertion, label substitution)
+    until it is isomorphic to an induced subgraph of the input; the result is the cheapest
+    such edit with its mapping. Depth-first branch and bound: the model vertex whose cheapest
+    candidate is most expensive is assigned next, candidates cheapest first; the lower bound
+    of a partial assignment is its exact cost plus, per remaining model vertex, its costs
+    towards the assigned vertices and half a lower bound of its edges among the remaining
+    ones, minimised by a linear sum assignment (admissible).
+
+    Parameters
+    ----------
+    model, input : nx.Graph or nx.DiGraph
+        Both directed or both undirected; vertex and edge attributes are the labels.
+    costs : EditCosts, optional
+        Costs of the edit operations (thesis defaults 1, 1, 10).
+    weights, edge_weights : mapping, optional
+        Weight of each vertex / edge attribute in a label substitution (missing: ``default_weight``).
+    time_budget : float, optional
+        Seconds; when exceeded, the best mapping found so far is returned with ``partial=True``.
+    upper_bound : float, optional
+        Only look for matches cheaper than this; returns None if there is none.
+    max_alternatives : int
+        Also collect up to this many further mappings of the optimal distance (``alternatives``).
+    use_lsa : bool
+        Use the assignment bound (default); False leaves only the per-vertex minimum bound.
+
+    Returns
+    -------
+    MatchResult or None
+
+    Examples
+    --------
+    The model lacks a vertex of the input and has an edge the input does not have:
+
+    >>> model = nx.DiGraph([("h", "b", {"r": "v"})])
+    >>> input = nx.DiGraph([(1, 2, {"r": "v"}), (2, 3, {"r": "v"})])
+    >>> nx.set_node_attributes(model, {"h": "head", "b": "hole"}, "t")
+    >>> nx.set_node_attributes(input, {1: "head", 2: "hole", 3: "hole"}, "t")
+    >>> r = error_correcting_subgraph_match(model, input)
+    >>> r.distance, r.mapping, r.exact
+    (0.0, {'h': 1, 'b': 2}, True)
+    >>> r = error_correcting_subgraph_match(model, nx.DiGraph(input.subgraph([1, 3])))
+    >>> r.distance, [op["op"] for op in r.operations]
+    (1.0, ['delete_edge'])
+    """
+    costs = costs or EditCosts()
+    p = _Problem(model, input, costs, weights, edge_weights, default_weight)
+    s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa).run()
+    if s.best_assign is None:
+        if upper_bound is not None:
+            return None
+        s.best_assign = {}  # out of time before the first leaf: delete the whole model
+    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(s.best_assign.items()) if x >= 0}
+    distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
+    alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
+                    for a in s.alternatives]
+    return MatchResult(distance=distance, mapping=mapping, operations=ops,
+                       exact=distance == 0 and not s.timed_out, partial=s.timed_out,
+                       alternatives=alternatives, nodes=s.nodes)
+
+
+def brute_force_subgraph_match(model: nx.Graph, input: nx.Graph,
+                               costs: EditCosts | None = None, **label_options) -> float:
+    """Subgraph distance by enumerating every partial injection (tiny graphs only; a test oracle)."""
+    import itertools
+    costs = costs or EditCosts()
+    mnodes, inodes = list(model), list(input)
+    best = math.inf
+    slots = inodes + [None] * len(mnodes)
+    seen = set()
+    for perm in itertools.permutations(range(len(slots)), len(mnodes)):
+        images = tuple(slots[k] if k < len(inodes) else None for k in perm)
+        if images in seen:
+            continue
+        seen.add(images)
+        mapping = {u: x for u, x in zip(mnodes, images) if x is not None}
+        best = min(best, edit_cost(model, input, mapping, costs, **label_options)[0])
+    return best
