@@ -1,0 +1,136 @@
+"""``ernest render`` (synthetic baufix scenes with ground truth) and ``ernest segment``
+(labeled regions from an image)."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+
+from ernest.errors import InputError, UsageError
+
+
+def _size(text: str):
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m:
+        raise UsageError(f"--size: expected WIDTHxHEIGHT, e.g. 640x480, not {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _write_json(path, data):
+    text = json.dumps(data, indent=1)
+    if path in (None, "-"):
+        sys.stdout.write(text + "\n")
+        return
+    try:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
+
+
+def _render(args) -> int:
+    from baufix_kb.vision.imageio import write_image
+    from baufix_kb.vision.plan_adapter import spec_from_file
+    from baufix_kb.vision.render import render_scene
+    if not args.plans and not args.loose:
+        raise UsageError("render: give at least one PLAN.txt or --loose parts")
+    specs = []
+    for path in args.plans:
+        spec = spec_from_file(path)
+        spec.file = path
+        specs.append(spec)
+    jpeg = -1 if args.jpeg is None else (None if args.jpeg == 0 else args.jpeg)
+    if args.jpeg is not None and not 0 <= args.jpeg <= 100:
+        raise UsageError("--jpeg: quality 1..100 (0: none)")
+    loose = args.loose
+    image, truth = render_scene(specs, seed=args.seed, size=_size(args.size),
+                                difficulty=args.difficulty, loose=loose, jpeg=jpeg)
+    for a, path in zip(truth["assemblies"], args.plans):
+        a["file"] = path
+    write_image(args.output, image)
+    if args.truth:
+        _write_json(args.truth, truth)
+    summary = {"image": args.output, "truth": args.truth, "parts": len(truth["parts"]),
+               "assemblies": len(truth["assemblies"]), "seed": args.seed,
+               "difficulty": args.difficulty}
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(f"{args.output}: {summary['parts']} parts, {summary['assemblies']} assemblies "
+              f"(seed {args.seed}, {args.difficulty})")
+    return 0
+
+
+def _segment(args) -> int:
+    from baufix_kb.vision.imageio import read_image, write_image
+    from baufix_kb.vision.overlay import draw_regions
+    from baufix_kb.vision.segment import segment_image
+    from baufix_kb.vision.truth import truth_to_regions
+    image = None
+    if args.from_truth:
+        try:
+            with open(args.from_truth, encoding="utf-8") as fh:
+                truth = json.load(fh)
+        except OSError as exc:
+            raise InputError(f"cannot read: {exc.strerror or exc}", file=args.from_truth) from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            line = getattr(exc, "lineno", None)
+            col = getattr(exc, "colno", None)
+            raise InputError(f"not JSON: {getattr(exc, 'msg', exc)}", file=args.from_truth,
+                             line=line, column=col) from None
+        if not isinstance(truth, dict):
+            raise InputError("not a truth file (expected a JSON object)", file=args.from_truth)
+        try:
+            regions = truth_to_regions(truth)
+        except InputError as exc:
+            raise InputError(exc.message, file=args.from_truth) from None
+        if args.image:
+            image = read_image(args.image)
+    else:
+        if not args.image:
+            raise UsageError("segment: give an IMAGE (or --from-truth TRUTH.json)")
+        image = read_image(args.image)
+        regions = segment_image(image)
+        regions["source"] = os.path.basename(args.image)
+    if args.debug and image is not None:
+        os.makedirs(args.debug, exist_ok=True)
+        stem = os.path.splitext(os.path.basename(args.image))[0]
+        write_image(os.path.join(args.debug, f"{stem}-regions.png"), draw_regions(image, regions))
+    if args.output:
+        _write_json(args.output, regions)
+    if args.json or not args.output:
+        _write_json(None, regions)
+    else:
+        labels = {}
+        for r in regions["regions"]:
+            labels[r["label"]] = labels.get(r["label"], 0) + 1
+        counts = ", ".join(f"{n} {k}" for k, n in sorted(labels.items()))
+        print(f"{args.output}: {len(regions['regions'])} regions ({counts}), "
+              f"{len(regions['clusters'])} clusters")
+    return 0
+
+
+def add_commands(cli) -> None:
+    p = cli.command("render", "Draw a synthetic baufix scene of the given plans, with ground truth.")
+    p.add_argument("plans", nargs="*", metavar="PLAN.txt", help="plan files, one assembly each")
+    p.add_argument("--loose", metavar="SPEC",
+                   help="loose parts: a number, or e.g. '2xBOLT:red,BAR:5,CUBE:yellow,RNUT'")
+    p.add_argument("-o", "--output", required=True, metavar="SCENE.png", help="image to write")
+    p.add_argument("--truth", metavar="TRUTH.json", help="ground truth to write")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480)")
+    p.add_argument("--difficulty", default="easy", choices=["easy", "medium", "hard", "very-hard"])
+    p.add_argument("--jpeg", type=int, metavar="Q",
+                   help="JPEG quality to compress with (0: none; default: the difficulty's)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=_render)
+
+    p = cli.command("segment", "Segment an image into labeled baufix regions (regions.json).")
+    p.add_argument("image", nargs="?", metavar="IMAGE")
+    p.add_argument("-o", "--output", metavar="REGIONS.json", help="regions to write (default: stdout)")
+    p.add_argument("--debug", metavar="DIR", help="write an overlay PNG of labels and clusters")
+    p.add_argument("--from-truth", metavar="TRUTH.json",
+                   help="make the regions from ground truth instead (the corrected input)")
+    p.add_argument("--json", action="store_true", help="print the regions JSON")
+    p.set_defaults(func=_segment)

@@ -1,0 +1,99 @@
+"""Matching recognised regions to ground-truth parts, and the scores of a recognition.
+
+A region is matched to the truth part it overlaps most (outlines rasterised, holes
+filled) if they share at least half of the smaller of the two; every truth part keeps the
+region that overlaps it best. Label accuracy counts, over truth parts, those whose
+matched region carries their label (a part without a region counts as wrong).
+
+Examples
+--------
+>>> from baufix_kb.vision.truth import truth_to_regions
+>>> from baufix_kb.vision.render import render_scene
+>>> from baufix_kb.vision.layout import AssemblySpec, PartSpec, ChainLink
+>>> spec = AssemblySpec({"BOLT1": PartSpec("BOLT1", "BOLT", "red"),
+...                      "CUBE1": PartSpec("CUBE1", "CUBE", "yellow")},
+...                     {"BOLT1": [ChainLink("CUBE1", 0)]})
+>>> _, truth = render_scene([spec], seed=2, size=(320, 240), loose=0)
+>>> score(truth_to_regions(truth), truth)["label_accuracy"]
+1.0
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def _raster(polys_ids, h, w):
+    lab = np.zeros((h, w), np.int32)
+    for pid, poly in polys_ids:
+        if len(poly) >= 3:
+            cv2.fillPoly(lab, [np.asarray(poly, np.int32)], int(pid))
+    return lab
+
+
+def match(regions: dict, truth: dict) -> dict:
+    """For every truth part id the id of its region (or None)."""
+    w, h = truth["image"]["width"], truth["image"]["height"]
+    parts = sorted(truth["parts"], key=lambda p: p.get("z", 0))
+    tlab = _raster([(p["id"], p["polygon"]) for p in parts], h, w)
+    areas = {p["id"]: max(1, int(np.count_nonzero(tlab == p["id"]))) for p in parts}
+    best = {}
+    for r in regions["regions"]:
+        if r["label"] == "SHADOW" or len(r["polygon"]) < 3:
+            continue
+        m = np.zeros((h, w), np.uint8)
+        cv2.fillPoly(m, [np.asarray(r["polygon"], np.int32)], 1)
+        ids, counts = np.unique(tlab[m > 0], return_counts=True)
+        ra = max(1, int(m.sum()))
+        for pid, c in zip(ids, counts):
+            if pid == 0:
+                continue
+            if c >= 0.5 * min(ra, areas[int(pid)]):
+                cur = best.get(int(pid))
+                if cur is None or c > cur[1]:
+                    best[int(pid)] = (r["id"], int(c))
+    return {p["id"]: (best[p["id"]][0] if p["id"] in best else None) for p in truth["parts"]}
+
+
+def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
+    """Label, colour and cluster scores of ``regions`` against ``truth``.
+
+    Returns a dict with ``parts`` (truth parts at least ``min_visible`` visible),
+    ``label_correct``, ``color_correct``, ``label_accuracy``, ``color_accuracy``,
+    ``assemblies``, ``clusters_correct`` (assemblies whose regions form one cluster with
+    nothing of another assembly in it) and ``confusion`` {(truth, found): count}.
+    """
+    m = match(regions, truth)
+    by_id = {r["id"]: r for r in regions["regions"]}
+    n = lc = cc = 0
+    confusion = {}
+    for p in truth["parts"]:
+        if p["visible_fraction"] < min_visible:
+            continue
+        n += 1
+        r = by_id.get(m[p["id"]]) if m[p["id"]] is not None else None
+        found = r["label"] if r else "MISSING"
+        confusion[(p["label"], found)] = confusion.get((p["label"], found), 0) + 1
+        lc += found == p["label"]
+        cc += bool(r) and r["color"] == p["color"]
+    cluster_of = {i: k for k, g in enumerate(regions["clusters"]) for i in g}
+    owner = {}
+    for p in truth["parts"]:
+        if m[p["id"]] is not None:
+            owner[m[p["id"]]] = p["assembly"]
+    ok = 0
+    assemblies = truth["assemblies"]
+    for a in assemblies:
+        rids = [m[i] for i in a["parts"] if m.get(i) is not None]
+        cl = {cluster_of.get(r) for r in rids}
+        if len(cl) == 1 and None not in cl:
+            members = regions["clusters"][cl.pop()]
+            if all(owner.get(r, a["index"]) == a["index"] for r in members
+                   if r in owner and owner[r] is not None):
+                ok += 1
+    return {
+        "parts": n, "label_correct": lc, "color_correct": cc,
+        "label_accuracy": lc / n if n else 1.0, "color_accuracy": cc / n if n else 1.0,
+        "assemblies": len(assemblies), "clusters_correct": ok,
+        "confusion": confusion,
+    }

@@ -1,0 +1,444 @@
+"""Colour segmentation of baufix images into labeled regions.
+
+A pipeline of small functions (thesis 3.2, Fig. 3.9: elementary objects appear as
+clusters of labeled regions that touch or nest):
+
+1. :func:`normalize_illumination` fits a smooth (quadratic) illumination field to the
+   dominant unsaturated background and divides it out;
+2. :func:`classify_pixels` maps every pixel through a colour look-up table built from the
+   kit's colours (nearest prototype in Lab) and marks dark rims, holes and valleys
+   (morphological black top-hat) as separators;
+3. :func:`components` finds the connected regions of each colour;
+4. :func:`region_features` measures area, elongation, convexity, extent, Hu moments, holes
+   and the principal axis;
+5. :mod:`.classify` labels them; :func:`adjacency` links regions that touch or nearly
+   touch (a small dilation) and :func:`clusters` groups them.
+
+:func:`segment_image` runs all of it and returns the ``regions.json`` dict
+(``docs/formats.md``).
+
+Examples
+--------
+>>> import numpy as np, cv2
+>>> img = np.full((120, 160, 3), (122, 110, 98), np.uint8)
+>>> _ = cv2.rectangle(img, (40, 40), (70, 70), (35, 215, 240), -1)
+>>> r = segment_image(img)
+>>> [(x["color"], x["label"]) for x in r["regions"]]
+[('yellow', 'CUBE')]
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from . import parts as P
+from .classify import classify_region
+
+DARK, BACKGROUND, SHADOW, OTHER = 0, 1, 2, 3
+COLOUR_CLASSES = list(P.PALETTE)            # class 4 + i
+CLASS_NAMES = ["dark", "background", "shadow", "other"] + COLOUR_CLASSES
+BACKGROUND_LEVEL = 122.0
+_BG = np.array((122, 110, 98), np.float32)
+
+
+def normalize_illumination(image: np.ndarray) -> np.ndarray:
+    """Divide out a smooth illumination field estimated on the background.
+
+    The background is taken to be the dominant unsaturated colour; a quadratic surface
+    is fitted to the logarithm of its brightness (trimmed least squares, thesis-free
+    engineering) and the image is scaled so that the background has brightness
+    :data:`BACKGROUND_LEVEL` everywhere.
+
+    Returns a float32 BGR image.
+    """
+    h, w = image.shape[:2]
+    sw, sh = max(8, w // 8), max(8, h // 8)
+    small = cv2.resize(image, (sw, sh), interpolation=cv2.INTER_AREA).astype(np.float32)
+    mx = small.max(axis=2)
+    mn = small.min(axis=2)
+    sat = (mx - mn) / np.maximum(mx, 1.0)
+    yy, xx = np.mgrid[0:sh, 0:sw].astype(np.float32)
+    xn, yn = xx / sw - 0.5, yy / sh - 0.5
+    basis = np.stack([np.ones_like(xn), xn, yn, xn * xn, xn * yn, yn * yn], axis=-1).reshape(-1, 6)
+    logv = np.log(np.maximum(mx, 1.0)).reshape(-1)
+    keep = (sat.reshape(-1) < 0.3) & (mx.reshape(-1) > 20)
+    if keep.sum() < 12:
+        return image.astype(np.float32)
+    med = np.median(logv[keep])
+    keep &= np.abs(logv - med) < 0.5
+    coef = None
+    for _ in range(4):
+        if keep.sum() < 12:
+            break
+        a = basis[keep]
+        coef = np.linalg.solve(a.T @ a + 1e-6 * np.eye(6), a.T @ logv[keep])
+        r = logv - basis @ coef
+        s = 1.4826 * np.median(np.abs(r[keep])) + 1e-3
+        keep = keep & (np.abs(r) < max(2.5 * s, 0.04))
+    if coef is None:
+        return image.astype(np.float32)
+    field = np.exp(basis @ coef).reshape(sh, sw).astype(np.float32)
+    gain = cv2.resize(BACKGROUND_LEVEL / field, (w, h), interpolation=cv2.INTER_LINEAR)
+    return image.astype(np.float32) * gain[:, :, None]
+
+
+def _build_lut() -> np.ndarray:
+    """Class of every colour quantised to 32 levels per channel (index b<<10 | g<<5 | r)."""
+    levels = np.arange(32, dtype=np.float32) * 8 + 4
+    b, g, r = np.meshgrid(levels, levels, levels, indexing="ij")
+    bgr = np.stack([b, g, r], axis=-1).reshape(-1, 1, 3)
+    lab = cv2.cvtColor((bgr / 255.0).astype(np.float32), cv2.COLOR_BGR2Lab).reshape(-1, 3)
+    protos, classes = [], []
+    for i, name in enumerate(COLOUR_CLASSES):
+        for f in np.linspace(0.7, 1.15, 10):
+            protos.append(np.clip(np.array(P.PALETTE[name], np.float32) * f, 0, 255))
+            classes.append(4 + i)
+    for f in np.linspace(0.85, 1.2, 6):
+        protos.append(_BG * f)
+        classes.append(BACKGROUND)
+    for f in np.linspace(0.45, 0.78, 6):
+        protos.append(_BG * f)
+        classes.append(SHADOW)
+    pl = cv2.cvtColor((np.array(protos, np.float32).reshape(-1, 1, 3) / 255.0),
+                      cv2.COLOR_BGR2Lab).reshape(-1, 3)
+    wts = np.array([0.55, 1.0, 1.0], np.float32)
+    d = (((lab[:, None, :] - pl[None, :, :]) * wts) ** 2).sum(axis=-1)
+    best = d.argmin(axis=1)
+    lut = np.array(classes, np.uint8)[best]
+    far = np.sqrt(d[np.arange(len(best)), best]) > 38.0
+    lut[far] = OTHER
+    v = bgr.reshape(-1, 3).max(axis=1)
+    lut[v < 58] = DARK
+    return lut
+
+
+_LUT = None
+
+
+def _lut():
+    global _LUT
+    if _LUT is None:
+        _LUT = _build_lut()
+    return _LUT
+
+
+def classify_pixels(norm: np.ndarray) -> np.ndarray:
+    """Per-pixel class index (:data:`CLASS_NAMES`) of an illumination-normalised image."""
+    img = cv2.medianBlur(np.clip(norm, 0, 255).astype(np.uint8), 3)
+    b, g, r = cv2.split(img)
+    idx = ((b.astype(np.int32) >> 3) << 10) | ((g.astype(np.int32) >> 3) << 5) | (r >> 3)
+    cls = _lut()[idx]
+    v = cv2.max(cv2.max(b, g), r)
+    k = max(5, int(round(min(img.shape[:2]) / 480 * 7)) | 1)
+    bh = cv2.morphologyEx(v, cv2.MORPH_BLACKHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    valley = (bh.astype(np.int32) * 100 > 30 * (v.astype(np.int32) + bh)) & (bh > 22)
+    cls = cls.copy()
+    cls[valley & (cls != SHADOW) & (cls != BACKGROUND)] = DARK
+    return cls
+
+
+def _crop_components(mask, offset, min_area, c, out):
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=4)
+    for i in range(1, n):
+        x, y, w, h, area = stats[i]
+        if area >= min_area:
+            out.append((c, (int(x + offset[0]), int(y + offset[1]), int(w), int(h)),
+                        lab[y:y + h, x:x + w] == i))
+
+
+def components(cls: np.ndarray, min_area: int):
+    """Connected regions of every colour class and of shadow: list of
+    (class index, bbox (x, y, w, h), crop mask).
+
+    One labelling of all coloured pixels finds the candidate areas; only where an area
+    holds several colours is it split by colour (4-connectivity throughout).
+    """
+    out = []
+    kernel = np.ones((3, 3), np.uint8)
+    fg = cv2.morphologyEx((cls >= OTHER).astype(np.uint8), cv2.MORPH_OPEN, kernel)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
+    for i in range(1, n):
+        x, y, w, h, area = stats[i]
+        if area < min_area:
+            continue
+        inside = lab[y:y + h, x:x + w] == i
+        sub = np.where(inside, cls[y:y + h, x:x + w], 255)
+        present, counts = np.unique(sub[inside], return_counts=True)
+        for c, cnt in zip(present, counts):
+            need = min_area * (3 if c == OTHER else 1)
+            if cnt < need:
+                continue
+            m = sub == c
+            if len(present) == 1:
+                out.append((int(c), (int(x), int(y), int(w), int(h)), m))
+            else:
+                m = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, kernel)
+                _crop_components(m, (x, y), need, int(c), out)
+    sh = (cls == SHADOW).astype(np.uint8)
+    if sh.any():
+        sh = cv2.morphologyEx(sh, cv2.MORPH_OPEN, kernel)
+        _crop_components(sh, (0, 0), 3 * min_area, SHADOW, out)
+    return out
+
+
+def region_features(mask: np.ndarray, offset) -> dict:
+    """Shape features of one region given as a crop mask at ``offset`` (x, y)."""
+    m = np.pad(mask.astype(np.uint8), 1)
+    cs, hier = cv2.findContours(m, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    outer_i = max((i for i in range(len(cs)) if hier[0][i][3] < 0), key=lambda i: cv2.contourArea(cs[i]))
+    outer = cs[outer_i]
+    ox, oy = offset[0] - 1, offset[1] - 1
+    holes = [c for i, c in enumerate(cs) if hier[0][i][3] == outer_i and cv2.contourArea(c) >= 4]
+    area = int(mask.sum())
+    filled = max(float(cv2.contourArea(outer)), 1.0)
+    hull = cv2.convexHull(outer)
+    hull_area = max(float(cv2.contourArea(hull)), 1.0)
+    mom = cv2.moments(outer)
+    if mom["m00"] <= 0:
+        mom = cv2.moments(m, binaryImage=True)
+    cx, cy = mom["m10"] / max(mom["m00"], 1e-9), mom["m01"] / max(mom["m00"], 1e-9)
+    mu20, mu02, mu11 = (mom["mu20"], mom["mu02"], mom["mu11"])
+    theta = 0.5 * np.arctan2(2 * mu11, mu20 - mu02)
+    d = np.array([np.cos(theta), np.sin(theta)])
+    pts = outer.reshape(-1, 2).astype(np.float64)
+    rel = pts - (cx, cy)
+    t = rel @ d
+    s = rel @ np.array([-d[1], d[0]])
+    length = float(t.max() - t.min()) + 1.0
+    width = float(s.max() - s.min()) + 1.0
+    lam = np.linalg.eigvalsh(np.array([[mu20, mu11], [mu11, mu02]]))
+    elong = float(np.sqrt(max(lam[1], 1e-9) / max(lam[0], 1e-9)))
+    perim = float(cv2.arcLength(outer, True))
+    (_, _), (rw, rh), _ = cv2.minAreaRect(outer)
+    rect_area = (rw + 1.0) * (rh + 1.0)
+    hu = cv2.HuMoments(mom).reshape(-1)
+    hu = [float(-np.sign(x) * np.log10(abs(x))) if x != 0 else 0.0 for x in hu]
+    p0 = np.array([cx, cy]) + d * t.min()
+    p1 = np.array([cx, cy]) + d * t.max()
+    # which end is wider (a bolt's head): compare the widths near both ends
+    sel0 = s[t < t.min() + 0.25 * (length - 1)]
+    sel1 = s[t > t.max() - 0.25 * (length - 1)]
+    w0 = float(sel0.max() - sel0.min()) + 1.0 if sel0.size else 1.0
+    w1 = float(sel1.max() - sel1.min()) + 1.0 if sel1.size else 1.0
+    ys, xs = np.nonzero(mask)
+    sm = (xs + 1 - cx) * -d[1] + (ys + 1 - cy) * d[0]
+    sd = float(sm.std()) + 1e-9
+    skew = float(np.mean((sm / sd) ** 3))
+    poly = cv2.approxPolyDP(outer, 1.0, True).reshape(-1, 2) + (ox, oy)
+    hole_pts = []
+    for c in holes:
+        hm = cv2.moments(c)
+        if hm["m00"] > 0:
+            hole_pts.append([hm["m10"] / hm["m00"] + ox, hm["m01"] / hm["m00"] + oy])
+    return {
+        "area": area,
+        "filled_area": filled,
+        "perimeter": perim,
+        "center": [cx + ox, cy + oy],
+        "axis": [[float(p0[0] + ox), float(p0[1] + oy)], [float(p1[0] + ox), float(p1[1] + oy)]],
+        "length": length,
+        "width": width,
+        "elongation": elong,
+        "aspect": length / width,
+        "solidity": filled / hull_area,
+        "extent": filled / max(rect_area, 1.0),
+        "compactness": 4 * np.pi * filled / max(perim * perim, 1e-9),
+        "hu": hu,
+        "holes": len(holes),
+        "hole_points": hole_pts,
+        "end_widths": [w0, w1],
+        "taper": max(w0, w1) / max(min(w0, w1), 1.0),
+        "skew_minor": skew,
+        "minor": [float(-d[1]), float(d[0])],
+        "extent_minor": [float(s.min()), float(s.max())],
+        "polygon": [[int(x), int(y)] for x, y in poly],
+    }
+
+
+def _label_image(regions, shape):
+    lab = np.zeros(shape, np.int32)
+    for r in regions:
+        x, y, w, h = r["_bbox"]
+        lab[y:y + h, x:x + w][r["_mask"]] = r["id"]
+    return lab
+
+
+def adjacency(label_image: np.ndarray, regions, radius: int) -> list:
+    """Pairs of region ids whose regions come within ``2 * radius`` pixels of each other
+    (each dilated by ``radius``): touching, nearly touching or nested regions."""
+    h, w = label_image.shape
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (4 * radius + 1,) * 2)
+    pairs = set()
+    for r in regions:
+        x, y, bw, bh = r["_bbox"]
+        pad = 2 * radius + 1
+        x0, y0, x1, y1 = max(0, x - pad), max(0, y - pad), min(w, x + bw + pad), min(h, y + bh + pad)
+        m = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        m[y - y0:y - y0 + bh, x - x0:x - x0 + bw][r["_mask"]] = 1
+        grown = cv2.dilate(m, k).astype(bool)
+        sub = label_image[y0:y1, x0:x1]
+        for other in np.unique(sub[grown]):
+            if other > 0 and other != r["id"]:
+                pairs.add((min(r["id"], int(other)), max(r["id"], int(other))))
+    return sorted(pairs)
+
+
+def clusters(region_ids, pairs) -> list:
+    """Connected components of the adjacency graph, each a sorted list of ids, ordered by
+    their smallest id."""
+    parent = {i: i for i in region_ids}
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    for a, b in pairs:
+        if a in parent and b in parent:
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    groups = {}
+    for i in region_ids:
+        groups.setdefault(find(i), []).append(i)
+    return sorted((sorted(g) for g in groups.values()), key=lambda g: g[0])
+
+
+def bar_holes(axis, n: int) -> list:
+    """Hole positions of a bar: its principal axis divided into ``n`` equal ranges, the
+    centres of the ranges (thesis 3.2.1, Fig. 3.11(a)).
+
+    >>> bar_holes([[0, 0], [100, 0]], 5)
+    [[10.0, 0.0], [30.0, 0.0], [50.0, 0.0], [70.0, 0.0], [90.0, 0.0]]
+    """
+    p0, p1 = np.asarray(axis[0], float), np.asarray(axis[1], float)
+    return [[round(float(v), 2) for v in p0 + (p1 - p0) * (i + 0.5) / n] for i in range(n)]
+
+
+def _round(v, nd=2):
+    if isinstance(v, (list, tuple)):
+        return [_round(x, nd) for x in v]
+    if isinstance(v, float):
+        return round(v, nd)
+    return v
+
+
+def adjacency_radius(shape) -> int:
+    """Dilation radius (px) used for adjacency: about 1 % of the image's smaller side."""
+    return max(2, int(round(min(shape[:2]) / 480 * 4)))
+
+
+def assemble_regions(raw, shape) -> dict:
+    """Adjacency, clusters and the output dict from regions carrying ``_bbox``/``_mask``."""
+    h, w = shape[:2]
+    lab = _label_image(raw, (h, w))
+    pairs = adjacency(lab, raw, adjacency_radius((h, w)))
+    objs = [r["id"] for r in raw if r["label"] != "SHADOW"]
+    cl = clusters(objs, [p for p in pairs if p[0] in set(objs) and p[1] in set(objs)])
+    neighbours = {r["id"]: [] for r in raw}
+    for a, b in pairs:
+        neighbours[a].append(b)
+        neighbours[b].append(a)
+    regions = []
+    for r in raw:
+        out = {k: v for k, v in r.items() if not k.startswith("_")}
+        out["adjacent"] = sorted(neighbours[r["id"]])
+        regions.append(out)
+    cluster_of = {i: k for k, g in enumerate(cl) for i in g}
+    for out in regions:
+        out["cluster"] = cluster_of.get(out["id"])
+    return {
+        "format": "ernest-baufix-regions",
+        "version": 1,
+        "image": {"width": int(w), "height": int(h)},
+        "regions": regions,
+        "clusters": cl,
+        "adjacency": [list(p) for p in pairs],
+    }
+
+
+def segment_image(image: np.ndarray) -> dict:
+    """Segment a BGR image (uint8, H x W x 3) into labeled regions.
+
+    Returns the ``regions.json`` dict: image size, regions (``id``, ``label``, ``color``,
+    ``confidence``, ``alternatives``, ``polygon``, ``center``, ``area``, ``axis``,
+    ``features``, ``adjacent``, ``cluster``), ``clusters`` and ``adjacency``.
+    """
+    image = np.ascontiguousarray(image)
+    h, w = image.shape[:2]
+    norm = normalize_illumination(image)
+    cls = classify_pixels(norm)
+    min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
+    raw = []
+    for c, bbox, mask in components(cls, min_area):
+        f = region_features(mask, bbox[:2])
+        if f["width"] < 3.5:          # a sliver along an edge, not an object
+            continue
+        colour = CLASS_NAMES[c] if c >= 4 else None
+        label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
+        feats = {k: _round(f[k], 3) for k in ("area", "filled_area", "perimeter", "length", "width",
+                                              "elongation", "aspect", "solidity", "extent",
+                                              "compactness", "hu", "holes", "end_widths", "taper", "skew_minor")}
+        feats["hole_points"] = _round(f["hole_points"])
+        if label == "BAR":
+            n = alts_holes(f)
+            feats["bar_holes"] = n
+            feats["hole_positions"] = bar_holes(f["axis"], n)
+        if label == "BOLT":
+            feats.update(bolt_geometry(f))
+            f["axis"] = [feats["head"], feats["tip"]]
+        raw.append({
+            "id": 0,
+            "label": label,
+            "color": colour,
+            "confidence": round(float(conf), 3),
+            "alternatives": [[a, round(float(p), 3)] for a, p in alts],
+            "polygon": f["polygon"],
+            "center": _round(f["center"]),
+            "area": int(f["area"]),
+            "axis": _round(f["axis"]),
+            "features": feats,
+            "_bbox": bbox,
+            "_mask": mask,
+        })
+    raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
+    for i, r in enumerate(raw):
+        r["id"] = i + 1
+    return assemble_regions(raw, (h, w))
+
+
+def bolt_geometry(f) -> dict:
+    """Head point, tip point and direction (head to tip) of a bolt region.
+
+    A bolt lying free shows head and shaft (a nail: its principal axis is the bolt axis,
+    the head at the wider end); a bolt in an assembly shows its head and a short neck (a
+    "T" wider than long: the bolt axis is the minor axis, pointing to the side the neck
+    sticks out, i.e. the side the distribution of the region is skewed to).
+    """
+    c = np.asarray(f["center"], float)
+    a0, a1 = np.asarray(f["axis"][0], float), np.asarray(f["axis"][1], float)
+    if f["taper"] >= 1.6 and f["elongation"] >= 2.0:
+        w0, w1 = f["end_widths"]
+        head_end, tip = (a0, a1) if w0 >= w1 else (a1, a0)
+        d = (tip - head_end) / max(np.linalg.norm(tip - head_end), 1e-9)
+        head = head_end + d * min(f["width"] * 0.25, np.linalg.norm(tip - head_end) / 2)
+    else:
+        m = np.asarray(f["minor"], float)
+        lo, hi = f["extent_minor"]
+        if f["skew_minor"] < 0:
+            m, lo, hi = -m, -hi, -lo
+        d = m
+        head = c + d * lo * 0.5
+        tip = c + d * hi
+    return {"head": _round([float(head[0]), float(head[1])]),
+            "tip": _round([float(tip[0]), float(tip[1])]),
+            "direction": _round([float(d[0]), float(d[1])], 3)}
+
+
+def alts_holes(f) -> int:
+    """Number of holes of a bar region: from its length/width ratio (holes at
+    :data:`parts.BAR_PITCH`, width :data:`parts.BAR_WIDTH`), at least the visible ones,
+    snapped to the kit's 3, 5, 7."""
+    est = f["length"] / max(f["width"], 1.0) * P.BAR_WIDTH / P.BAR_PITCH
+    n = max(int(round(est)), f["holes"])
+    return min(P.BAR_HOLES, key=lambda k: (abs(k - n), k))

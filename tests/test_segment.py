@@ -1,0 +1,204 @@
+"""The recogniser: colour segmentation, shape classification, axes, holes, clusters."""
+import json
+import os
+import struct
+import zlib
+
+import cv2
+import numpy as np
+import pytest
+
+from baufix_kb.vision.evaluate import match, score
+from baufix_kb.vision.plan_adapter import spec_from_file
+from baufix_kb.vision.render import render_scene
+from baufix_kb.vision.segment import bar_holes, segment_image
+from baufix_kb.vision.truth import truth_to_regions
+from ernest.cli import main
+
+PLANS = os.path.join(os.path.dirname(__file__), "..", "examples", "baufix", "plans")
+FIGS = ["fig3-1b-structure-1.txt", "fig3-14-structure-1.txt", "fig3-18b.txt", "fig4-4b.txt",
+        "figB-6.txt"]
+REGION_KEYS = {"id", "label", "color", "confidence", "alternatives", "polygon", "center",
+               "area", "axis", "features", "adjacent", "cluster"}
+
+
+def _scene(fig, seed, difficulty="easy", **kw):
+    return render_scene([spec_from_file(os.path.join(PLANS, fig))], seed=seed,
+                        difficulty=difficulty, **kw)
+
+
+@pytest.mark.parametrize("fig", FIGS)
+def test_every_visible_part_found_with_its_label_and_colour(fig):
+    for seed, difficulty in ((11, "easy"), (12, "medium")):
+        img, truth = _scene(fig, seed, difficulty)
+        regions = segment_image(img)
+        s = score(regions, truth)
+        assert s["parts"] >= 3
+        assert s["label_correct"] == s["parts"], s["confusion"]
+        assert s["color_correct"] == s["parts"]
+        # the assembly is one cluster, holding nothing of another assembly
+        assert s["clusters_correct"] == s["assemblies"] == 1
+
+
+def test_regions_json_shape():
+    img, truth = _scene("fig4-4b.txt", 3)
+    r = segment_image(img)
+    assert r["image"] == {"width": 640, "height": 480}
+    json.dumps(r)
+    ids = [x["id"] for x in r["regions"]]
+    assert ids == list(range(1, len(ids) + 1))
+    for x in r["regions"]:
+        assert REGION_KEYS <= set(x)
+        assert 0 < x["confidence"] <= 1
+        assert all(p < x["confidence"] + 1e-9 for _, p in x["alternatives"])
+        assert len(x["axis"]) == 2
+    # adjacency is symmetric with the per-region lists, clusters partition the object regions
+    for a, b in r["adjacency"]:
+        assert b in r["regions"][a - 1]["adjacent"] and a in r["regions"][b - 1]["adjacent"]
+    objs = sorted(x["id"] for x in r["regions"] if x["label"] != "SHADOW")
+    assert sorted(i for c in r["clusters"] for i in c) == objs
+
+
+def test_bar_holes_and_bolt_heads_match_truth():
+    img, truth = _scene("fig3-1b-structure-1.txt", 5)
+    r = segment_image(img)
+    m = match(r, truth)
+    by = {x["id"]: x for x in r["regions"]}
+    seen = set()
+    for p in truth["parts"]:
+        reg = by.get(m[p["id"]])
+        if reg is None or p["visible_fraction"] < 0.95:
+            continue
+        if p["label"] == "BAR":
+            seen.add("BAR")
+            assert reg["features"]["bar_holes"] == p["holes"]
+            est = np.asarray(reg["features"]["hole_positions"])
+            true = np.asarray(p["features"]["holes"])
+            if np.linalg.norm(est[0] - true[0]) > np.linalg.norm(est[0] - true[-1]):
+                est = est[::-1]
+            pitch = np.linalg.norm(true[1] - true[0])
+            assert np.abs(est - true).max() < 0.3 * pitch
+        if p["label"] == "BOLT":
+            seen.add("BOLT")
+            assert np.dot(reg["features"]["direction"], p["features"]["direction"]) > 0.9
+            assert np.linalg.norm(np.subtract(reg["features"]["head"], p["features"]["head"])) < 10
+    assert seen == {"BAR", "BOLT"}
+
+
+def test_bar_holes_divide_the_axis_equally():
+    h = bar_holes([[0, 0], [0, 70]], 7)
+    assert h[0] == [0.0, 5.0] and h[-1] == [0.0, 65.0]
+    assert np.allclose(np.diff(np.asarray(h)[:, 1]), 10.0)
+
+
+def test_robust_to_strong_illumination_gradient_and_noise():
+    img, truth = _scene("fig4-4b.txt", 21, "easy", loose=0)
+    h, w = img.shape[:2]
+    ramp = np.linspace(0.55, 1.25, w, dtype=np.float32)[None, :, None]
+    rng = np.random.default_rng(0)
+    dark = np.clip(img * ramp + rng.normal(0, 6, img.shape), 0, 255).astype(np.uint8)
+    s = score(segment_image(dark), truth)
+    assert s["label_correct"] == s["parts"]
+
+
+def test_cube_and_felly_alternatives():
+    _, truth = render_scene([], seed=3, size=(640, 480), loose="CUBE:red,FELLY,CUBE:red,FELLY")
+    img, _ = render_scene([], seed=3, size=(640, 480), loose="CUBE:red,FELLY,CUBE:red,FELLY")
+    r = segment_image(img)
+    found = sorted(x["label"] for x in r["regions"] if x["label"] != "SHADOW")
+    assert found == ["CUBE", "CUBE", "FELLY", "FELLY"]
+    # a red cube whose threaded hole is hidden, or a felly that is not clearly curved, keeps
+    # the other reading (thesis 3.3.3, Fig. 3.25); a cube with its hole is sure
+    from baufix_kb.vision.classify import classify_region
+    feats = {x["label"]: x["features"] for x in r["regions"] if x["label"] in ("CUBE", "FELLY")}
+    cube = dict(feats["CUBE"])
+    assert classify_region("red", cube)[2] == []
+    label, conf, alts = classify_region("red", {**cube, "holes": 0})
+    assert label == "CUBE" and dict(alts).get("FELLY", 0) >= 0.15 and conf <= 0.85
+    felly = dict(feats["FELLY"])
+    assert classify_region("red", felly)[0] == "FELLY"
+    label, conf, alts = classify_region("red", {**felly, "solidity": 0.9})
+    assert label == "FELLY" and dict(alts).get("CUBE", 0) >= 0.15
+
+
+def test_truth_to_regions_is_the_corrected_input():
+    img, truth = _scene("fig3-14-structure-1.txt", 2, "medium")
+    r = truth_to_regions(truth)
+    visible = [p for p in truth["parts"] if p["polygon"]]
+    assert [x["label"] for x in r["regions"]] == [p["label"] for p in sorted(visible, key=lambda p: p["id"])]
+    assert all(REGION_KEYS <= set(x) for x in r["regions"])
+    s = score(r, truth)
+    assert s["label_accuracy"] == 1.0 and s["clusters_correct"] == 1
+    # the same adjacency radius as the segmenter: the segmenter's clusters agree on the assembly
+    seg = segment_image(img)
+    assert score(seg, truth)["clusters_correct"] == 1
+
+
+def test_segment_cli_and_debug(tmp_path, capsys):
+    img, truth = _scene("fig3-18b.txt", 1)
+    png = tmp_path / "scene.png"
+    cv2.imwrite(str(png), img)
+    out = tmp_path / "regions.json"
+    assert main(["segment", str(png), "-o", str(out), "--debug", str(tmp_path / "dbg")]) == 0
+    r = json.loads(out.read_text())
+    assert {x["label"] for x in r["regions"]} >= {"BOLT", "BAR", "CUBE"}
+    assert (tmp_path / "dbg" / "scene-regions.png").stat().st_size > 1000
+    tj = tmp_path / "truth.json"
+    tj.write_text(json.dumps(truth))
+    assert main(["segment", "--from-truth", str(tj), "-o", str(tmp_path / "t.json")]) == 0
+    assert json.loads((tmp_path / "t.json").read_text())["source"] == "truth"
+
+
+def test_grayscale_and_rgba_are_converted(tmp_path, capsys):
+    img, _ = _scene("fig3-18b.txt", 1)
+    g = tmp_path / "g.png"
+    cv2.imwrite(str(g), cv2.cvtColor(img, cv2.COLOR_BGR2GRAY))
+    assert main(["segment", str(g), "-o", str(tmp_path / "g.json")]) == 0
+    a = tmp_path / "a.png"
+    cv2.imwrite(str(a), cv2.cvtColor(img, cv2.COLOR_BGR2BGRA))
+    assert main(["segment", str(a), "-o", str(tmp_path / "a.json")]) == 0
+    ra = json.loads((tmp_path / "a.json").read_text())
+    assert ra["regions"] == segment_image(img)["regions"]
+
+
+def _png_header(w, h):
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    chunk = b"IHDR" + ihdr
+    return (b"\x89PNG\r\n\x1a\n" + struct.pack(">I", len(ihdr)) + chunk
+            + struct.pack(">I", zlib.crc32(chunk)))
+
+
+@pytest.mark.parametrize("name,content", [
+    ("empty.png", b""),
+    ("text.png", b"this is not an image\n"),
+    ("huge.png", _png_header(100000, 100000) + b"\0" * 64 + b"IEND\xaeB`\x82"),
+    ("truncated.png", None),
+    ("truncated.jpg", None),
+    ("missing.png", "missing"),
+    ("tiny.png", "tiny"),
+])
+def test_segment_bad_input_one_line_exit_2(name, content, tmp_path, capsys):
+    path = tmp_path / name
+    if content is None:
+        ok, buf = cv2.imencode(os.path.splitext(name)[1], np.full((60, 80, 3), 128, np.uint8))
+        path.write_bytes(buf.tobytes()[: len(buf) // 2])
+    elif content == "tiny":
+        cv2.imwrite(str(path), np.zeros((3, 3, 3), np.uint8))
+    elif content != "missing":
+        path.write_bytes(content)
+    assert main(["segment", str(path), "-o", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(path) in err[0]
+
+
+def test_segment_bad_truth_file(tmp_path, capsys):
+    bad = tmp_path / "t.json"
+    bad.write_text("{ nope")
+    assert main(["segment", "--from-truth", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(bad) in err[0] and ":1:" in err[0]
+    bad.write_text("[]")
+    assert main(["segment", "--from-truth", str(bad)]) == 2
+    capsys.readouterr()
+    bad.write_text("{}")
+    assert main(["segment", "--from-truth", str(bad)]) == 2
