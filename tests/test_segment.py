@@ -202,3 +202,13 @@ def test_segment_bad_truth_file(tmp_path, capsys):
     capsys.readouterr()
     bad.write_text("{}")
     assert main(["segment", "--from-truth", str(bad)]) == 2
+
+
+def test_doctests_of_the_vision_modules():
+    import doctest
+    import importlib
+    for name in ("parts", "layout", "render", "segment", "classify", "truth", "evaluate",
+                 "plan_adapter"):
+        mod = importlib.import_module(f"baufix_kb.vision.{name}")
+        res = doctest.testmod(mod)
+        assert res.failed == 0 and res.attempted > 0, name
