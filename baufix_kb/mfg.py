@@ -84,11 +84,11 @@ class _Semantics:
         self.seen: set[str] = set()
 
     # partS[[ASSEMBLY(f) B M1 ... Mn N]] Γ = partS[[N]] ... partS[[M1]] partS[[B]] Γ
-    def part(self, node: Assembly | Part) -> None:
-        if isinstance(node, Assembly):
-            for p in node.parts:
-                self.part(p)
-            return
+    def run(self, root: Assembly) -> None:
+        for node in root.objects():          # left to right, not recursive
+            self.part(node)
+
+    def part(self, node: Part) -> None:
         if node.name in self.seen:
             raise InputError(f"{node.name} appears twice in the plan; S is undefined",
                              line=node.line, column=node.column)
@@ -209,7 +209,7 @@ def plan_to_graph(plan: Plan | Assembly, all_cube_holes: bool = False) -> nx.DiG
     root = plan.root if isinstance(plan, Plan) else plan
     sem = _Semantics(all_cube_holes)
     try:
-        sem.part(root)
+        sem.run(root)
     except InputError as exc:
         file = plan.file if isinstance(plan, Plan) else None
         raise InputError(exc.message, file=file, line=exc.line, column=exc.column) from None

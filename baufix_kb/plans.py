@@ -33,13 +33,13 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Iterator, Union
 
-from lark import Lark, Token, Transformer, v_args
+from lark import Lark, Token, Transformer_NonRecursive, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from ernest.errors import InputError
 
 __all__ = [
-    "KINDS", "SLOT_COUNTS", "NUT_KINDS", "MISC_KINDS", "FUNCTIONS", "DEFAULT_COLORS",
+    "KINDS", "SLOT_COUNTS", "MAX_DEPTH", "NUT_KINDS", "MISC_KINDS", "FUNCTIONS", "DEFAULT_COLORS",
     "Slot", "Part", "Assembly", "Plan",
     "parse_plan", "read_plan", "format_plan", "check_feasibility",
 ]
@@ -59,6 +59,9 @@ FUNCTIONS = ("HighestLevel", "ComplexBolt", "ComplexMisc", "ComplexNut")
 #: orange, every ring purple, every felly red, every socket ivory, every bar wooden.
 DEFAULT_COLORS = {"RNUT": "orange", "RING": "purple", "FELLY": "red", "SOCKET": "ivory",
                   "BAR": "wood"}
+
+#: Deepest nesting of ASSEMBLY a plan may have (real assemblies have far fewer levels than bolts).
+MAX_DEPTH = 200
 
 XY = tuple[float, float]
 
@@ -151,20 +154,31 @@ class Assembly:
             b = b.bolt
         return b
 
+    def walk(self) -> Iterator[Union["Assembly", Part]]:
+        """This assembly and everything below it, in plan (pre-)order; not recursive."""
+        stack: list[Union[Assembly, Part]] = [self]
+        while stack:
+            node = stack.pop()
+            yield node
+            if isinstance(node, Assembly):
+                stack.extend(reversed(node.parts))
+
     def objects(self) -> Iterator[Part]:
         """The elementary objects below this assembly, left to right."""
-        for p in self.parts:
-            if isinstance(p, Assembly):
-                yield from p.objects()
-            else:
-                yield p
+        return (n for n in self.walk() if isinstance(n, Part))
 
     def assemblies(self) -> Iterator["Assembly"]:
         """This assembly and all nested ones, in pre-order."""
-        yield self
-        for p in self.parts:
-            if isinstance(p, Assembly):
-                yield from p.assemblies()
+        return (n for n in self.walk() if isinstance(n, Assembly))
+
+    def depth(self) -> int:
+        """Nesting depth: 1 for an assembly of elementary objects only."""
+        best, stack = 0, [(self, 1)]
+        while stack:
+            node, d = stack.pop()
+            best = max(best, d)
+            stack.extend((p, d + 1) for p in node.parts if isinstance(p, Assembly))
+        return best
 
 
 @dataclass(frozen=True)
@@ -249,7 +263,7 @@ def _bolt_name(tok: Token) -> str:
     return f"{kind}{number}"
 
 
-class _ToTree(Transformer):
+class _ToTree(Transformer_NonRecursive):
     def start(self, items):
         return items[0]
 
@@ -384,6 +398,13 @@ def parse_plan(text: str, file: str | None = None) -> Plan:
             raise InputError(inner.message, file=file, line=inner.line,
                              column=inner.column) from None
         raise
+    stack = [(root, 1)]
+    while stack:
+        node, d = stack.pop()
+        if d > MAX_DEPTH:
+            raise InputError(f"plan nested too deeply (more than {MAX_DEPTH} levels of "
+                             f"ASSEMBLY)", file=file, line=node.line, column=node.column)
+        stack.extend((p, d + 1) for p in node.parts if isinstance(p, Assembly))
     return Plan(root, file=file)
 
 
@@ -472,24 +493,46 @@ def format_part(part: Part) -> str:
     return " ".join([head, *(format_slot(s) for s in part.slots)])
 
 
-def format_plan(plan: Plan | Assembly) -> str:
+def format_plan(plan: Plan | Assembly, indent: int | None = None) -> str:
     """The canonical text of a plan: one line, single spaces, canonical function names.
 
     ``parse_plan(format_plan(p)) == p`` for every plan ``p``, and a plan already in canonical
     form prints back character for character.
+
+    Parameters
+    ----------
+    plan : Plan or Assembly
+    indent : int, optional
+        If given, lay the plan out on several lines instead: one line per ASSEMBLY and per
+        elementary object, each part indented ``indent`` spaces deeper than its assembly.
+        The layout parses to the same plan.
+
+    Examples
+    --------
+    >>> p = parse_plan("ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexNut) BOLT1 "
+    ...                "BAR1 (BOLT1,a) () () CUBE1 (BOLT1) () (BOLT2) ()")
+    >>> print(format_plan(p, indent=2))
+    ASSEMBLY(HighestLevel)
+      BOLT2
+      ASSEMBLY(ComplexNut)
+        BOLT1
+        BAR1 (BOLT1,a) () ()
+        CUBE1 (BOLT1) () (BOLT2) ()
     """
     root = plan.root if isinstance(plan, Plan) else plan
-    words: list[str] = []
-
-    def walk(node):
+    if indent is None:
+        return " ".join(f"ASSEMBLY({n.function})" if isinstance(n, Assembly) else format_part(n)
+                        for n in root.walk())
+    lines: list[str] = []
+    stack: list[tuple[Assembly | Part, int]] = [(root, 0)]
+    while stack:
+        node, d = stack.pop()
         if isinstance(node, Assembly):
-            words.append(f"ASSEMBLY({node.function})")
-            for p in node.parts:
-                walk(p)
+            lines.append(" " * (indent * d) + f"ASSEMBLY({node.function})")
+            stack.extend((p, d + 1) for p in reversed(node.parts))
         else:
-            words.append(format_part(node))
-    walk(root)
-    return " ".join(words)
+            lines.append(" " * (indent * d) + format_part(node))
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- feasibility

@@ -284,3 +284,35 @@ def test_generated_plans_round_trip(root):
     spaced = text.replace(" ASSEMBLY(", "\n  # nested\n  ASSEMBLY(").replace(") (", ")\n(")
     assert parse_plan(spaced) == plan
     check_feasibility(again)   # total: never raises on any parsable plan
+
+
+def test_indented_layout_parses_to_the_same_plan():
+    for path in sorted(PLANS.glob("*.txt")):
+        p = read_plan(path)
+        text = format_plan(p, indent=4)
+        assert parse_plan(text) == p
+        assert len(text.splitlines()) == sum(1 for _ in p.root.walk())
+
+
+def test_nesting_depth_limit():
+    def deep(n):
+        return ("ASSEMBLY(HighestLevel) BOLT1 " +
+                "".join(f"ASSEMBLY(ComplexNut) BOLT{i} " for i in range(2, n + 1)) +
+                "CUBE1 (BOLT1) () () ()")
+    p = parse_plan(deep(plans.MAX_DEPTH))
+    assert p.root.depth() == plans.MAX_DEPTH
+    assert len(format_plan(p)) == len(deep(plans.MAX_DEPTH))
+    text = deep(plans.MAX_DEPTH + 50)
+    with pytest.raises(InputError, match="nested too deeply") as info:
+        parse_plan(text, file="d.txt")
+    assert info.value.line == 1
+    assert text[info.value.column - 1:].startswith(f"ASSEMBLY(ComplexNut) BOLT{plans.MAX_DEPTH + 1} ")
+
+
+def test_cli_format_indent(capsys):
+    from ernest.cli import main
+    path = PLANS / "fig4-4b.txt"
+    assert main(["plan", "format", str(path), "--indent", "2"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[1] == "  BOLT3" and parse_plan(out) == read_plan(path)
+    assert main(["plan", "format", str(path), "--indent", "-1"]) == 2

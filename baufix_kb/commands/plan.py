@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ernest.errors import InputError
+from ernest.errors import InputError, UsageError
 
 GROUP_HELP = "Assembly sequence plans: parse, check, graph, count structures."
 
@@ -34,6 +34,8 @@ def add_commands(cli) -> None:
 
     p = cli.command("format", "Print a plan in canonical text.", group="plan")
     p.add_argument("plan", metavar="PLAN.txt")
+    p.add_argument("--indent", type=int, metavar="N",
+                   help="lay the plan out on several lines, parts indented N spaces")
     p.add_argument("--json", action="store_true", help="print {file, plan}")
     p.set_defaults(func=cmd_format)
 
@@ -85,7 +87,9 @@ def cmd_check(args) -> int:
 def cmd_format(args) -> int:
     from baufix_kb.plans import format_plan, read_plan
 
-    text = format_plan(read_plan(args.plan))
+    if args.indent is not None and args.indent < 0:
+        raise UsageError("--indent must not be negative")
+    text = format_plan(read_plan(args.plan), indent=args.indent)
     if args.json:
         print(json.dumps({"file": args.plan, "plan": text}, indent=1))
     else:
