@@ -66,8 +66,7 @@ def test_spaced_function_names_of_the_figures():
     p19 = read_plan(PLANS / "fig3-19b.txt")
     assert [a.function for a in p19.root.assemblies()] == [
         "HighestLevel", "ComplexBolt", "ComplexMisc", "ComplexNut"]
-    assert p19 == read_plan(PLANS / "fig3-1b-structure-1.txt").__class__(
-        _strip_colors(read_plan(PLANS / "fig3-1b-structure-1.txt").root))
+    assert p19 == Plan(_strip_colors(read_plan(PLANS / "fig3-1b-structure-1.txt").root))
 
 
 def _strip_colors(node):
