@@ -1,0 +1,295 @@
+"""AND/OR graphs of bolted assemblies and their syntactic structures (thesis 2.3, 4.1).
+
+The nodes of the AND/OR graph of an assembly are its subassemblies (shared when equal);
+each hyperlink is the decomposition obtained by loosening one chain (Fig. 4.2). Its trees
+are the syntactic structures of the assembly -- the assembly trees of sequence planning and
+the words of the assembly's context-free language (3.1.2). They are counted by memoisation
+over the graph (:func:`count_structures`) and enumerated lazily (:func:`iter_structures`),
+each written as a high-level assembly sequence plan (:func:`structure_plan`, Fig. 3.18).
+"""
+from __future__ import annotations
+
+from typing import Iterator
+
+import networkx as nx
+
+from ernest import andor as core
+
+from .chains import (BOLT_TYPES, NUT_TYPES, Assembly, Decomposition, Subassembly, decompositions,
+                     format_subassembly)
+
+__all__ = ["andor_graph", "count_structures", "iter_structures", "structure_plan",
+           "structure_word", "structure_decompositions", "andor_dot", "ROLE_NAMES"]
+
+#: The ``fnct`` of a complex part in a plan (4.2.3), by the functions it contributes.
+ROLE_NAMES = {frozenset({"BP"}): "ComplexBolt", frozenset({"MP"}): "ComplexMisc",
+              frozenset({"NP"}): "ComplexNut", frozenset({"MP", "NP"}): "ComplexNut",
+              frozenset({"BP", "MP"}): "ComplexBolt"}
+
+
+def andor_graph(assembly: Assembly) -> nx.DiGraph:
+    """The AND/OR graph of ``assembly`` (the algorithm of Fig. 4.2).
+
+    OR vertices are :class:`~baufix_kb.chains.Subassembly` values with a ``label``;
+    hyperlink vertices (:class:`ernest.andor.Hyperlink`) carry ``bolt`` (the chain
+    loosened) and ``functions`` (per successor, the set of BP/MP/NP it contributes).
+    ``G.graph["assembly"]`` is the assembly.
+
+    Examples
+    --------
+    The assembly of Fig. 3.4 and its AND/OR graph (Fig. 3.4(b)): three composite nodes.
+
+    >>> from baufix_kb.chains import assembly_from_chains
+    >>> a = assembly_from_chains([["BOLT1", "BAR1", "CUBE1"], ["BOLT2", "CUBE1"]])
+    >>> g = andor_graph(a)
+    >>> sorted(d["label"] for n, d in g.nodes(data=True) if d["kind"] == "or" and g.out_degree(n))
+    ['BOLT1 < BAR1 < CUBE1', 'BOLT1 < BAR1 < CUBE1, BOLT2 < CUBE1', 'BOLT2 < CUBE1']
+    """
+    cache: dict[Subassembly, list[Decomposition]] = {}
+
+    def decompose(sub):
+        if sub.elementary:
+            return None
+        ds = cache.setdefault(sub, decompositions(sub, assembly))
+        return [d.parts for d in ds]
+
+    g = core.build_andor_graph(assembly.whole(), decompose, label=format_subassembly)
+    for sub, ds in cache.items():
+        for i, d in enumerate(ds):
+            h = core.Hyperlink(sub, i)
+            g.nodes[h]["bolt"] = d.bolt
+            g.nodes[h]["functions"] = d.functions
+    g.graph["assembly"] = assembly
+    return g
+
+
+def count_structures(assembly: Assembly | nx.DiGraph) -> int:
+    """The number of syntactic structures (AND/OR trees) of an assembly, exactly.
+
+    Given an assembly, this counts by memoised recursion over its subassemblies encoded as
+    bit masks and integer chains -- the same decompositions as
+    :func:`~baufix_kb.chains.disassemble`, without building the graph (twelve bolts in well
+    under a second). Given an AND/OR graph, it counts that graph's trees.
+
+    Examples
+    --------
+    Fig. 3.4: two structures (the words ``BOLT2 BOLT1 BAR1 CUBE1`` and
+    ``BOLT1 BAR1 BOLT2 CUBE1``).
+
+    >>> from baufix_kb.chains import assembly_from_chains
+    >>> count_structures(assembly_from_chains([["BOLT1", "BAR1", "CUBE1"], ["BOLT2", "CUBE1"]]))
+    2
+    """
+    if isinstance(assembly, nx.DiGraph):
+        return core.count_trees(assembly)
+    return _FastCounter(assembly).count()
+
+
+class _FastCounter:
+    """Counting on integer-coded subassemblies: objects are bit positions, a subassembly is
+    the sorted tuple of its chains (tuples of ints) plus its sorted order constraints."""
+
+    def __init__(self, assembly: Assembly):
+        names = assembly.objects
+        index = {o: i for i, o in enumerate(names)}
+        self.is_nut = [assembly.types[o] in NUT_TYPES for o in names]
+        self.root = (tuple(sorted(tuple(index[o] for o in c)
+                                  for c in assembly.chains.values() if len(c) > 1)), ())
+        self.memo: dict = {}
+        self.masks: dict = {}
+
+    def mask(self, chain):
+        m = self.masks.get(chain)
+        if m is None:
+            m = 0
+            for o in chain:
+                m |= 1 << o
+            self.masks[chain] = m
+        return m
+
+    def count(self) -> int:
+        if not self.root[0]:
+            return 1
+        return self._count(self.root)
+
+    def _count(self, key) -> int:
+        memo = self.memo
+        if key in memo:
+            return memo[key]
+        total = 0
+        for parts in self._decompositions(*key):
+            prod = 1
+            for p in parts:
+                if p is not None:
+                    prod *= memo[p] if p in memo else self._count(p)
+                    if not prod:
+                        break
+            total += prod
+        memo[key] = total
+        return total
+
+    def _decompositions(self, chains, orders):
+        is_nut, mask = self.is_nut, self.mask
+        for c in chains:
+            nut = c[-1]
+            if not is_nut[nut]:
+                continue
+            j = 0
+            for i in range(len(c) - 2, 0, -1):
+                if is_nut[c[i]]:
+                    j = i
+                    break
+            kept = c[:j + 1]
+            remaining = [d for d in chains if d is not c]
+            if len(kept) > 1:
+                remaining.append(kept)
+            comps: list = []  # [mask, [chains]] pairwise disjoint
+            for d in remaining:
+                m, ch = mask(d), [d]
+                rest = []
+                for cm, cch in comps:
+                    if cm & m:
+                        m |= cm
+                        ch += cch
+                    else:
+                        rest.append((cm, cch))
+                rest.append((m, ch))
+                comps = rest
+
+            def comp_of(o):
+                bit = 1 << o
+                for k, (cm, _cch) in enumerate(comps):
+                    if cm & bit:
+                        return k
+                comps.append((bit, []))
+                return len(comps) - 1
+            b, n = comp_of(c[0]), comp_of(nut)
+            if b == n:
+                continue
+            order = [b]
+            comp_index = {c[0]: b, nut: n}
+            for o in c[j + 1:-1]:
+                k = comp_of(o)
+                comp_index[o] = k
+                if k not in order and k != n:
+                    order.append(k)
+            order.append(n)
+            rank = {k: r for r, k in enumerate(order)}
+            ok = True
+            for seq in (c, *orders):
+                last = -1
+                for o in seq:
+                    k = comp_index.get(o)
+                    if k is None:
+                        k = comp_index[o] = comp_of(o)
+                    r = rank.get(k)
+                    if r is None or r < last:
+                        ok = False
+                        break
+                    last = r
+                if not ok:
+                    break
+            if not ok or len(comps) != len(order):
+                continue
+            parts = []
+            for k in order:
+                cm, cch = comps[k]
+                if not cch:
+                    parts.append(None)  # an elementary object
+                    continue
+                cch = tuple(sorted(cch))
+                sub_orders = []
+                for seq in (c, *orders):
+                    restricted = tuple(o for o in seq if cm >> o & 1)
+                    if len(restricted) > 1 and not any(
+                            _subsequence(restricted, d) for d in cch):
+                        sub_orders.append(restricted)
+                parts.append((cch, tuple(sorted(set(sub_orders)))))
+            yield parts
+
+
+def _subsequence(short, long) -> bool:
+    it = iter(long)
+    return all(x in it for x in short)
+
+
+def iter_structures(assembly: Assembly | nx.DiGraph) -> Iterator[core.Tree]:
+    """The syntactic structures one at a time (trees of :func:`andor_graph`)."""
+    g = assembly if isinstance(assembly, nx.DiGraph) else andor_graph(assembly)
+    return core.iter_trees(g)
+
+
+def structure_decompositions(g: nx.DiGraph, tree: core.Tree):
+    """Walk a structure: yield ``(subassembly, bolt, [(part, functions), ...])`` top-down."""
+    stack = [tree]
+    while stack:
+        t = stack.pop()
+        if t.link is None:
+            continue
+        h = g.nodes[t.link]
+        yield t.node, h["bolt"], [(c.node, f) for c, f in zip(t.children, h["functions"])]
+        stack.extend(reversed(t.children))
+
+
+def structure_word(tree: core.Tree, assembly: Assembly, types: bool = True) -> list[str]:
+    """The word of a structure: its leaves left to right, as object types or names."""
+    leaves = [next(iter(s.objects)) for s in core.tree_leaves(tree)]
+    return [assembly.types[o] for o in leaves] if types else leaves
+
+
+def _object_text(obj: str, assembly: Assembly) -> str:
+    t = assembly.types[obj]
+    if t in BOLT_TYPES:
+        return obj
+    holes = []
+    for use in assembly.hole_usage(obj):
+        if use is None:
+            holes.append("()")
+        elif t == "BAR":
+            holes.append(f"({use[0]},{use[1] or 'a'})")
+        else:
+            holes.append(f"({use[0]})")
+    return " ".join([obj, *holes])
+
+
+def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = None,
+                   indent: str | None = None) -> str:
+    """A structure written as a high-level assembly sequence plan (3.3.1, Fig. 3.18).
+
+    Complex parts are ``ASSEMBLY(f)`` followed by their bolt part, misc parts and nut part
+    with ``f`` one of ``HighestLevel``, ``ComplexBolt``, ``ComplexMisc``, ``ComplexNut``;
+    objects with holes list their holes as ``()`` or ``(BOLTm)``, bar holes as
+    ``(BOLTm,a)``/``(BOLTm,b)``. With ``indent=None`` the plan is one line, otherwise one
+    object a line, nested parts indented by ``indent``.
+
+    Examples
+    --------
+    >>> from baufix_kb.chains import assembly_from_chains
+    >>> a = assembly_from_chains([["BOLT1", "BAR1", "CUBE1"], ["BOLT2", "CUBE1"]])
+    >>> g = andor_graph(a)
+    >>> for t in iter_structures(g):
+    ...     print(structure_plan(t, g))
+    ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () ASSEMBLY(ComplexNut) BOLT2 CUBE1 (BOLT1) (BOLT2) () ()
+    ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexNut) BOLT1 BAR1 (BOLT1,a) () () CUBE1 (BOLT1) (BOLT2) () ()
+    """
+    assembly = assembly if assembly is not None else g.graph["assembly"]
+    lines: list[tuple[int, str]] = []
+
+    def walk(t: core.Tree, role: str, depth: int):
+        if t.link is None:
+            lines.append((depth, _object_text(next(iter(t.node.objects)), assembly)))
+            return
+        lines.append((depth, f"ASSEMBLY({role})"))
+        for child, f in zip(t.children, g.nodes[t.link]["functions"]):
+            walk(child, ROLE_NAMES.get(f, "ComplexMisc"), depth + 1)
+    walk(tree, "HighestLevel", 0)
+    if indent is None:
+        return " ".join(text for _d, text in lines)
+    return "\n".join(indent * d + text for d, text in lines)
+
+
+def andor_dot(assembly: Assembly | nx.DiGraph) -> str:
+    """The AND/OR graph as Graphviz DOT (Fig. 2.2): subassemblies as boxes labelled by their
+    chains, elementary objects as ellipses, hyperlinks as points."""
+    g = assembly if isinstance(assembly, nx.DiGraph) else andor_graph(assembly)
+    return core.to_dot(g)

@@ -1,0 +1,234 @@
+"""AND/OR graphs: building them from a decomposition function, counting and enumerating trees.
+
+An AND/OR graph (Homem de Mello and Sanderson; thesis 2.3 and 4.1) has *OR nodes* -- the
+problems (here: composite objects) -- and *hyperlinks* joining an OR node to an ordered tuple
+of successor OR nodes, one hyperlink per alternative way to split the problem. A *tree*
+(a solution) contains the root, one hyperlink for each of its non-leaf nodes, and all
+successors of each chosen hyperlink.
+
+The graph is an ``nx.DiGraph`` with two kinds of vertices:
+
+- OR vertices: the items themselves (any hashable value), with attribute ``kind="or"``;
+- hyperlink vertices: ``Hyperlink(item, i)`` with ``kind="and"``; edges run
+  ``item -> Hyperlink(item, i) -> successor``; the hyperlink vertex stores the ordered
+  tuple of its successors as ``successors`` and each hyperlink-to-successor edge carries
+  ``positions``, the places (0, 1, ...) of that successor in the tuple.
+
+Items equal as values are one vertex, so shared subproblems are stored once (Fig. 4.2).
+Counting is memoised over the DAG, so it takes time linear in the size of the graph even
+when the number of trees is astronomically large; enumeration is lazy.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Hashable, Iterable, Iterator, Sequence
+
+import networkx as nx
+
+__all__ = ["Hyperlink", "Tree", "build_andor_graph", "hyperlinks", "count_trees",
+           "iter_trees", "tree_leaves", "to_dot"]
+
+
+@dataclass(frozen=True)
+class Hyperlink:
+    """The ``index``-th hyperlink leaving OR node ``parent``."""
+
+    parent: Hashable
+    index: int
+
+
+@dataclass(frozen=True)
+class Tree:
+    """One tree of an AND/OR graph: an OR node, the hyperlink chosen there (``None`` at a
+    leaf) and the subtrees of that hyperlink's successors, in order."""
+
+    node: Hashable
+    link: Hyperlink | None = None
+    children: tuple["Tree", ...] = ()
+
+
+def build_andor_graph(root: Hashable,
+                      decompose: Callable[[Hashable], Iterable[Sequence[Hashable]]],
+                      label: Callable[[Hashable], str] | None = None) -> nx.DiGraph:
+    """The AND/OR graph of ``root`` under ``decompose`` (the procedure of Fig. 4.2).
+
+    Parameters
+    ----------
+    root : hashable
+        The item to decompose.
+    decompose : callable
+        ``decompose(item)`` returns ``None`` if ``item`` is a leaf (an elementary object),
+        else its alternative decompositions, each a sequence of successor items. A
+        non-leaf item without decompositions is a dead end: no tree passes through it.
+    label : callable, optional
+        ``label(item)`` is stored as the OR vertex's ``label`` attribute (for DOT export).
+
+    Returns
+    -------
+    networkx.DiGraph
+        With ``G.graph["root"] = root``; see the module docstring for the vertex kinds.
+
+    Examples
+    --------
+    Ways to split a string into pieces of length one or two, as halves at each step:
+
+    >>> def split(s):
+    ...     return [(s[:i], s[i:]) for i in range(1, len(s))] if len(s) > 1 else None
+    >>> g = build_andor_graph("abc", split)
+    >>> count_trees(g)   # (a|bc -> b|c) and (ab|c -> a|b)
+    2
+    """
+    g = nx.DiGraph(root=root)
+    stack = [root]
+    g.add_node(root, kind="or", label=label(root) if label else str(root))
+    while stack:  # iterative depth-first expansion: deep graphs do not hit recursion limits
+        item = stack.pop()
+        attrs = g.nodes[item]
+        if "leaf" in attrs:
+            continue
+        alternatives = decompose(item)
+        attrs["leaf"] = alternatives is None
+        for i, succ in enumerate(alternatives or ()):
+            h = Hyperlink(item, i)
+            succ = tuple(succ)
+            g.add_node(h, kind="and", successors=succ)
+            g.add_edge(item, h)
+            for pos, s in enumerate(succ):
+                if s not in g:
+                    g.add_node(s, kind="or", label=label(s) if label else str(s))
+                    stack.append(s)
+                if g.has_edge(h, s):
+                    g.edges[h, s]["positions"].append(pos)
+                else:
+                    g.add_edge(h, s, positions=[pos])
+    return g
+
+
+def hyperlinks(g: nx.DiGraph, node: Hashable) -> list[tuple[Hyperlink, tuple[Hashable, ...]]]:
+    """The hyperlinks leaving ``node``, each with its ordered successors."""
+    out = []
+    for h in sorted(g.successors(node), key=lambda h: h.index):
+        out.append((h, g.nodes[h]["successors"]))
+    return out
+
+
+def _successor_table(g: nx.DiGraph) -> dict:
+    """OR node -> list of (hyperlink, successors), or None for a leaf."""
+    table = {}
+    for n, data in g.nodes(data=True):
+        if data["kind"] == "or":
+            table[n] = None if data.get("leaf") else hyperlinks(g, n)
+    return table
+
+
+def count_trees(g: nx.DiGraph, root: Hashable | None = None) -> int:
+    """Number of trees of the AND/OR graph below ``root`` (default ``g.graph["root"]``).
+
+    A leaf counts one; any other node counts the sum over its hyperlinks of the product of
+    its successors' counts (zero for a dead end) (exact Python integers;
+    thesis 4.1, "counting the trees in AND/OR graphs").
+
+    Examples
+    --------
+    >>> g = build_andor_graph(3, lambda n: [(n - 1, n - 1), (n - 1,)] if n else None)
+    >>> count_trees(g)  # c(0)=1, c(n)=c(n-1)**2 + c(n-1)
+    42
+    """
+    root = g.graph["root"] if root is None else root
+    table = _successor_table(g)
+    memo: dict = {}
+    stack = [(root, False)]
+    while stack:  # iterative post-order: successors are counted before their parents
+        n, ready = stack.pop()
+        if n in memo:
+            continue
+        links = table[n]
+        if links is None:
+            memo[n] = 1
+            continue
+        if not ready:
+            stack.append((n, True))
+            stack.extend((s, False) for _h, succ in links for s in succ if s not in memo)
+            continue
+        total = 0
+        for _h, succ in links:
+            prod = 1
+            for s in succ:
+                prod *= memo[s]
+                if not prod:
+                    break
+            total += prod
+        memo[n] = total
+    return memo[root]
+
+
+def iter_trees(g: nx.DiGraph, root: Hashable | None = None) -> Iterator[Tree]:
+    """Yield the trees below ``root`` one at a time, never holding more than one.
+
+    The order is deterministic: hyperlinks in index order, and for each the successors'
+    trees as in nested loops with the last successor varying fastest.
+
+    Examples
+    --------
+    >>> g = build_andor_graph("abc", lambda s: [(s[:i], s[i:]) for i in range(1, len(s))] or None)
+    >>> [[leaf for leaf in tree_leaves(t)] for t in iter_trees(g)]
+    [['a', 'b', 'c'], ['a', 'b', 'c']]
+    """
+    root = g.graph["root"] if root is None else root
+    table = _successor_table(g)
+
+    def trees(node):
+        links = table[node]
+        if links is None:
+            yield Tree(node)
+            return
+        for h, succ in links:
+            for children in product(succ, 0):
+                yield Tree(node, h, children)
+
+    def product(succ, i):  # lazy cartesian product of the successors' tree generators
+        if i == len(succ):
+            yield ()
+            return
+        for first in trees(succ[i]):
+            for rest in product(succ, i + 1):
+                yield (first,) + rest
+
+    yield from trees(root)
+
+
+def tree_leaves(tree: Tree) -> Iterator[Hashable]:
+    """The leaves of a tree from left to right (the word of its derivation)."""
+    stack = [tree]
+    while stack:
+        t = stack.pop()
+        if not t.children:
+            yield t.node
+        else:
+            stack.extend(reversed(t.children))
+
+
+def _quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def to_dot(g: nx.DiGraph, name: str = "andor") -> str:
+    """The graph in Graphviz DOT: OR nodes as boxes with their labels, hyperlinks as small
+    points joined to their successors by edges labelled with the successor's position."""
+    ids = {}
+    lines = [f"digraph {name} {{", "  rankdir=TB;", '  node [fontname="Helvetica"];']
+    for n, data in g.nodes(data=True):
+        ids[n] = f"n{len(ids)}"
+        if data["kind"] == "or":
+            shape = "ellipse" if data.get("leaf") else "box"
+            lines.append(f"  {ids[n]} [shape={shape}, label={_quote(data.get('label', str(n)))}];")
+        else:
+            lines.append(f'  {ids[n]} [shape=point, width=0.08, label=""];')
+    for u, v, data in g.edges(data=True):
+        if "positions" in data:
+            where = ",".join(str(p + 1) for p in data["positions"])
+            lines.append(f'  {ids[u]} -> {ids[v]} [label="{where}"];')
+        else:
+            lines.append(f"  {ids[u]} -> {ids[v]} [arrowhead=none];")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
