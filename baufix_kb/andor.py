@@ -19,7 +19,7 @@ from .chains import (BOLT_TYPES, NUT_TYPES, Assembly, Decomposition, Subassembly
                      format_subassembly)
 
 __all__ = ["andor_graph", "count_structures", "iter_structures", "structure_plan",
-           "structure_word", "structure_decompositions", "andor_dot", "ROLE_NAMES"]
+           "structure_word", "structure_decompositions", "structure_to_plan", "andor_dot", "ROLE_NAMES"]
 
 #: The ``fnct`` of a complex part in a plan (4.2.3), by the functions it contributes.
 ROLE_NAMES = {frozenset({"BP"}): "ComplexBolt", frozenset({"MP"}): "ComplexMisc",
@@ -239,8 +239,9 @@ def structure_word(tree: core.Tree, assembly: Assembly, types: bool = True) -> l
 
 def _object_text(obj: str, assembly: Assembly) -> str:
     t = assembly.types[obj]
+    head = obj + (f"[{assembly.colors[obj]}]" if obj in assembly.colors else "")
     if t in BOLT_TYPES:
-        return obj
+        return head
     holes = []
     for use in assembly.hole_usage(obj):
         if use is None:
@@ -249,7 +250,7 @@ def _object_text(obj: str, assembly: Assembly) -> str:
             holes.append(f"({use[0]},{use[1] or 'a'})")
         else:
             holes.append(f"({use[0]})")
-    return " ".join([obj, *holes])
+    return " ".join([head, *holes])
 
 
 def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = None,
@@ -286,6 +287,13 @@ def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = N
     if indent is None:
         return " ".join(text for _d, text in lines)
     return "\n".join(indent * d + text for d, text in lines)
+
+
+def structure_to_plan(tree: core.Tree, g: nx.DiGraph):
+    """A structure as a parsed :class:`baufix_kb.plans.Plan` (the text of
+    :func:`structure_plan`, parsed back)."""
+    from .plans import parse_plan
+    return parse_plan(structure_plan(tree, g))
 
 
 def andor_dot(assembly: Assembly | nx.DiGraph) -> str:

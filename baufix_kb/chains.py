@@ -23,7 +23,7 @@ from ernest.errors import InputError
 
 __all__ = ["BOLT_TYPES", "NUT_TYPES", "MISC_TYPES", "DEFAULT_HOLES", "FUNCTION_ORDER",
            "Attachment", "Assembly", "Subassembly", "Decomposition", "object_type",
-           "name_key", "assembly_from_chains", "disassemble", "decompositions",
+           "name_key", "assembly_from_chains", "assembly_from_plan", "disassemble", "decompositions",
            "format_subassembly"]
 
 BOLT_TYPES = frozenset({"BOLT"})
@@ -101,6 +101,7 @@ class Assembly:
     holes: dict[str, int]
     chains: dict[str, tuple[str, ...]]
     slots: dict[tuple[str, str], Attachment] = field(default_factory=dict)
+    colors: dict[str, str] = field(default_factory=dict)
 
     @property
     def objects(self) -> list[str]:
@@ -195,6 +196,49 @@ def assembly_from_chains(chains: Iterable[Sequence[str]], holes: Mapping[str, in
                 used.setdefault(o, set()).add(hole)
             slots[(bolt, o)] = Attachment(hole, "a" if types[o] == "BAR" else None)
     return Assembly(types, holes, chain_map, slots).validate()
+
+
+def assembly_from_plan(plan) -> Assembly:
+    """The chains of a parsed plan (:class:`baufix_kb.plans.Plan`): one maximal chain per
+    bolt -- the bolt, then the objects holding it in plan order (3.3.1, 4.2.2).
+
+    Raises :class:`InputError` (naming the plan's file) if an object is named twice or a
+    chain is not physically sensible (e.g. does not end in a nut).
+
+    Examples
+    --------
+    >>> from baufix_kb.plans import parse_plan
+    >>> p = parse_plan("ASSEMBLY(Highest Level) BOLT2 ASSEMBLY(Complex Nut) BOLT1 "
+    ...                "BAR1 (BOLT1,a) () () CUBE1 (BOLT1) () (BOLT2) ()")   # Fig. 3.18(b)
+    >>> a = assembly_from_plan(p)
+    >>> a.chains
+    {'BOLT2': ('BOLT2', 'CUBE1'), 'BOLT1': ('BOLT1', 'BAR1', 'CUBE1')}
+    >>> a.slots[("BOLT2", "CUBE1")]
+    Attachment(hole=3, side=None)
+    """
+    file = getattr(plan, "file", None)
+    types: dict[str, str] = {}
+    holes: dict[str, int] = {}
+    colors: dict[str, str] = {}
+    for o in plan.objects():
+        if o.name in types:
+            raise InputError(f"{o.name} appears twice in the plan", file, o.line, o.column)
+        types[o.name] = o.kind
+        holes[o.name] = len(o.slots)
+        if o.color:
+            colors[o.name] = o.color
+    chains: dict[str, tuple[str, ...]] = {}
+    slots: dict[tuple[str, str], Attachment] = {}
+    for bolt, chain in plan.chains().items():
+        for o, hole in chain:
+            if (bolt, o.name) in slots:
+                raise InputError(f"{bolt} is used twice on {o.name}", file, o.line, o.column)
+            slots[(bolt, o.name)] = Attachment(hole, o.slots[hole - 1].side)
+        chains[bolt] = (bolt, *(o.name for o, _hole in chain))
+    for (bolt, o) in slots:
+        if bolt not in types:
+            raise InputError(f"{o} holds {bolt}, which is not in the plan", file)
+    return Assembly(types, holes, chains, slots, colors).validate(file)
 
 
 @dataclass(frozen=True)

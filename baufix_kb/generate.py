@@ -131,7 +131,8 @@ def _attempt(n, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut):
         counters[t] = counters.get(t, 0) + 1
         name = f"{t}{counters[t]}"
         types[name] = t
-        holes[name] = {"BOLT": 0, "CUBE": 4, "RNUT": 1, "RING": 1}.get(t) or rng.choice(BAR_HOLES)
+        fixed = {"BOLT": 0, "CUBE": 4, "RNUT": 1, "RING": 1}
+        holes[name] = fixed[t] if t in fixed else rng.choice(BAR_HOLES)
         free[name] = list(range(1, holes[name] + 1))
         return name
 

@@ -1,0 +1,101 @@
+"""``ernest plan count|structures|andor`` and ``ernest learn-grammar`` (issue 4)."""
+from __future__ import annotations
+
+import itertools
+import json
+import sys
+from pathlib import Path
+
+from ernest.errors import InputError, UsageError
+
+PLAN_GROUP_HELP = "Assembly sequence plans: parse, check, graph, count structures."
+
+
+def _assembly(path: str):
+    from ..chains import assembly_from_plan
+    from ..plans import read_plan
+    return assembly_from_plan(read_plan(path))
+
+
+def _count(args) -> int:
+    from ..andor import count_structures
+    n = count_structures(_assembly(args.plan))
+    print(json.dumps({"plan": args.plan, "structures": n}) if args.json else n)
+    return 0
+
+
+def _structures(args) -> int:
+    from ..andor import andor_graph, iter_structures, structure_plan, structure_word
+    if args.limit is not None and args.limit < 0:
+        raise UsageError("--limit must be at least 0")
+    a = _assembly(args.plan)
+    g = andor_graph(a)
+    trees = iter_structures(g)
+    if args.limit is not None:
+        trees = itertools.islice(trees, args.limit)
+    out = sys.stdout
+    for t in trees:
+        if args.json:
+            out.write(json.dumps({"plan": structure_plan(t, g),
+                                  "word": structure_word(t, a)}) + "\n")
+        else:
+            out.write(structure_plan(t, g) + "\n")
+    return 0
+
+
+def _andor(args) -> int:
+    from ..andor import andor_dot, andor_graph, count_structures
+    a = _assembly(args.plan)
+    g = andor_graph(a)
+    if args.dot:
+        try:
+            Path(args.dot).write_text(andor_dot(g), encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"cannot write: {exc.strerror or exc}", file=args.dot) from None
+    nodes = sum(1 for _n, k in g.nodes(data="kind") if k == "or")
+    links = g.number_of_nodes() - nodes
+    summary = {"plan": args.plan, "nodes": nodes, "hyperlinks": links,
+               "structures": count_structures(g)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{nodes} nodes, {links} hyperlinks, {summary['structures']} structures")
+    return 0
+
+
+def _learn(args) -> int:
+    from ..learning import learn_grammar_from_files, write_grammar_kb
+    grammar, text = learn_grammar_from_files(args.plans)
+    if args.output:
+        write_grammar_kb(grammar, args.output)
+    if args.json:
+        print(json.dumps({"start": grammar.start,
+                          "productions": {k: [list(r) for r in v]
+                                          for k, v in grammar.productions.items()}}))
+    else:
+        print(text)
+    return 0
+
+
+def add_commands(cli) -> None:
+    cli.group("plan", PLAN_GROUP_HELP)
+    p = cli.command("count", "Print the number of syntactic structures of a plan's assembly "
+                    "(trees of its AND/OR graph, 4.1).", group="plan")
+    p.add_argument("plan", metavar="PLAN.txt")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_count)
+
+    p = cli.command("structures", "Print every syntactic structure of a plan's assembly, "
+                    "one plan a line.", group="plan")
+    p.add_argument("plan", metavar="PLAN.txt")
+    p.add_argument("--limit", type=int, metavar="N", help="print at most N structures")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object a line: the plan and its word of object types")
+    p.set_defaults(func=_structures)
+
+    p = cli.command("andor", "Build the AND/OR graph of a plan's assembly (Fig. 4.2); "
+                    "write it as Graphviz DOT.", group="plan")
+    p.add_argument("plan", metavar="PLAN.txt")
+    p.add_argument("--dot", metavar="OUT.dot", help="write the graph in DOT")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_andor)

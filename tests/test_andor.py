@@ -1,0 +1,262 @@
+"""AND/OR graphs, counting and enumerating syntactic structures (thesis 2.3, 4.1, Fig. 4.2)."""
+import doctest
+import itertools
+from pathlib import Path
+
+import networkx as nx
+import pytest
+
+import baufix_kb.andor as andor_mod
+import ernest.andor as core_mod
+from baufix_kb.andor import (andor_dot, andor_graph, count_structures, iter_structures,
+                             structure_plan, structure_to_plan, structure_word)
+from baufix_kb.chains import assembly_from_chains, assembly_from_plan
+from baufix_kb.generate import random_assemblies, random_assembly
+from baufix_kb.plans import check_feasibility, format_plan, read_plan
+from ernest.andor import build_andor_graph, count_trees, iter_trees, tree_leaves, to_dot
+
+PLANS = Path(__file__).resolve().parents[1] / "examples" / "baufix" / "plans"
+
+
+def plan_assembly(name):
+    return assembly_from_plan(read_plan(PLANS / name))
+
+
+def test_doctests():
+    for mod in (andor_mod, core_mod):
+        assert doctest.testmod(mod).failed == 0
+
+
+# ----------------------------------------------------------------- the generic core
+
+def _brackets(word):
+    """Binary bracketings of a word: the AND/OR graph of Catalan numbers."""
+    if len(word) == 1:
+        return None
+    return [(word[:i], word[i:]) for i in range(1, len(word))]
+
+
+def _catalan(n):
+    from math import comb
+    return comb(2 * n, n) // (n + 1)
+
+
+@pytest.mark.parametrize("n", range(1, 9))
+def test_core_counts_catalan_numbers(n):
+    g = build_andor_graph("x" * n, _brackets)
+    trees = list(iter_trees(g))
+    assert count_trees(g) == len(trees) == _catalan(n - 1)
+    assert len(set(trees)) == len(trees)  # all different
+    assert all("".join(tree_leaves(t)) == "x" * n for t in trees)
+
+
+def test_core_shares_equal_nodes_and_counts_huge_graphs_exactly():
+    g = build_andor_graph("x" * 60, _brackets)
+    assert g.number_of_nodes() - sum(1 for _n, k in g.nodes(data="kind") if k == "and") == 60
+    assert count_trees(g) == _catalan(59)  # about 10**32: exact Python int
+
+
+def test_core_dead_end_and_repeated_successors():
+    def dec(n):
+        if n == "leaf":
+            return None
+        if n == "dead":
+            return []
+        return [("leaf", "dead"), ("leaf", "leaf")]
+    g = build_andor_graph("root", dec)
+    assert count_trees(g) == 1
+    [t] = iter_trees(g)
+    assert [c.node for c in t.children] == ["leaf", "leaf"]
+    assert "shape=point" in to_dot(g) and 'label="1,2"' in to_dot(g)
+
+
+def test_core_enumeration_is_lazy():
+    g = build_andor_graph("x" * 30, _brackets)
+    first = list(itertools.islice(iter_trees(g), 3))
+    assert len(first) == 3
+
+
+# ----------------------------------------------------------------- thesis checks
+
+@pytest.mark.parametrize("plan,count", [
+    ("fig4-4b.txt", 5),            # Fig. 2.1 / 4.4: five trees in Fig. 2.2
+    ("fig3-19b.txt", 5),           # Fig. 3.1(b) / 3.19: "five different hierarchical structures"
+    ("fig3-18b.txt", 2),           # Fig. 3.4 / 3.18: L(G_A) has two words
+    ("fig3-14-structure-1.txt", 2),
+    ("fig6-1a.txt", 1),
+])
+def test_thesis_counts(plan, count):
+    a = plan_assembly(plan)
+    g = andor_graph(a)
+    assert count_structures(a) == count_structures(g) == count
+    assert len(list(iter_structures(g))) == count
+
+
+def test_fig_3_4_and_or_graph_is_the_grammar_of_3_1_2():
+    a = plan_assembly("fig3-18b.txt")
+    g = andor_graph(a)
+    words = sorted(" ".join(structure_word(t, a, types=False)) for t in iter_structures(g))
+    assert words == ["BOLT1 BAR1 BOLT2 CUBE1", "BOLT2 BOLT1 BAR1 CUBE1"]
+    composite = [n for n, d in g.nodes(data=True) if d["kind"] == "or" and not d["leaf"]]
+    assert len(composite) == 3  # A1, A2, A3
+    root_links = [h for h in g.successors(a.whole())]
+    assert sorted(g.nodes[h]["bolt"] for h in root_links) == ["BOLT1", "BOLT2"]
+
+
+@pytest.mark.parametrize("prefix", ["fig2-1-structure-", "fig3-1b-structure-", "fig3-4-structure-"])
+def test_enumeration_gives_exactly_the_thesis_structures(prefix):
+    files = sorted(PLANS.glob(prefix + "*.txt"))
+    expected = {format_plan(read_plan(f)) for f in files}
+    for f in files:
+        a = assembly_from_plan(read_plan(f))
+        g = andor_graph(a)
+        assert {structure_plan(t, g) for t in iter_structures(g)} == expected
+
+
+def test_one_plan_per_structure_all_feasible_and_chain_preserving():
+    for f in sorted(PLANS.glob("*.txt")):
+        a = assembly_from_plan(read_plan(f))
+        g = andor_graph(a)
+        plans = [structure_to_plan(t, g) for t in iter_structures(g)]
+        assert len({format_plan(p) for p in plans}) == len(plans)
+        for p in plans:
+            assert check_feasibility(p) == [], (f, format_plan(p))
+            b = assembly_from_plan(p)
+            assert b.chains == a.chains and b.slots == a.slots and b.holes == a.holes
+
+
+def test_indented_plan_parses_to_the_same():
+    a = plan_assembly("fig3-19b.txt")
+    g = andor_graph(a)
+    t = next(iter_structures(g))
+    text = structure_plan(t, g, indent="  ")
+    assert len(text.splitlines()) > 5
+    from baufix_kb.plans import parse_plan
+    assert format_plan(parse_plan(text)) == structure_plan(t, g)
+
+
+def test_dot_export():
+    dot = andor_dot(plan_assembly("fig4-4b.txt"))
+    assert dot.startswith("digraph")
+    assert "BOLT1 < BAR1 < CUBE2, BOLT2 < BAR1 < CUBE1, BOLT3 < CUBE1" in dot
+    g = andor_graph(plan_assembly("fig4-4b.txt"))
+    hyper = sum(1 for _n, k in g.nodes(data="kind") if k == "and")
+    assert dot.count("shape=point") == hyper
+
+
+# ----------------------------------------------------------------- random assemblies
+
+def _text_order_respects_chains(tree, a):
+    names = structure_word(tree, a, types=False)
+    return all([o for o in names if o in set(c)] == list(c) for c in a.chains.values())
+
+
+@pytest.mark.parametrize("n", range(1, 7))
+def test_counting_agrees_with_enumeration(n):
+    for a in random_assemblies(n, 10, seed=7):
+        g = andor_graph(a)
+        trees = list(iter_structures(g))
+        fast = count_structures(a)
+        assert fast == count_trees(g) == len(trees)
+        assert len(set(trees)) == len(trees)
+        assert all(_text_order_respects_chains(t, a) for t in trees)
+        assert all(sorted(structure_word(t, a, types=False)) == a.objects for t in trees)
+
+
+def _brute_force_count(a):
+    """Count structures straight from the definition, without sharing or memoising."""
+    from baufix_kb.chains import decompositions
+
+    def count(sub):
+        if sub.elementary:
+            return 1
+        total = 0
+        for d in decompositions(sub, a):
+            prod = 1
+            for p in d.parts:
+                prod *= count(p)
+            total += prod
+        return total
+    return count(a.whole())
+
+
+def test_fast_counter_agrees_with_plain_recursion():
+    for n in (3, 5, 7):
+        for a in random_assemblies(n, 5, seed=3):
+            assert count_structures(a) == _brute_force_count(a)
+
+
+def test_twelve_bolts_count_exactly():
+    a = random_assembly(12, seed=12)
+    n = count_structures(a)
+    assert n > 10 ** 5 and isinstance(n, int)
+
+
+def test_every_enumerated_plan_gives_an_isomorphic_mating_feature_graph():
+    mfg = pytest.importorskip("baufix_kb.mfg")
+    em = nx.algorithms.isomorphism
+    cases = [assembly_from_plan(read_plan(f)) for f in sorted(PLANS.glob("*.txt"))]
+    cases += list(random_assemblies(4, 4, seed=5))
+    for a in cases:
+        g = andor_graph(a)
+        graphs = [mfg.plan_to_graph(structure_to_plan(t, g)) for t in iter_structures(g)]
+        first = graphs[0]
+        for other in graphs[1:]:
+            assert nx.is_isomorphic(first, other, node_match=em.categorical_node_match(
+                list(first.nodes[next(iter(first))].keys())[:1], None))
+
+
+# ----------------------------------------------------------------- command line
+
+from ernest.cli import main  # noqa: E402
+
+
+def test_cli_count(capsys):
+    assert main(["plan", "count", str(PLANS / "fig4-4b.txt")]) == 0
+    assert capsys.readouterr().out == "5\n"
+    assert main(["plan", "count", "--json", str(PLANS / "fig3-18b.txt")]) == 0
+    assert '"structures": 2' in capsys.readouterr().out
+
+
+def test_cli_structures(capsys):
+    assert main(["plan", "structures", str(PLANS / "fig3-19b.txt")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 5 and all(l.startswith("ASSEMBLY(HighestLevel)") for l in lines)
+    assert main(["plan", "structures", "--limit", "2", str(PLANS / "fig3-19b.txt")]) == 0
+    assert capsys.readouterr().out.splitlines() == lines[:2]
+    assert main(["plan", "structures", "--json", "--limit", "1", str(PLANS / "fig3-18b.txt")]) == 0
+    assert '"word": ["BOLT", "BAR", "BOLT", "CUBE"]' in capsys.readouterr().out
+
+
+def test_cli_structures_output_feeds_count(tmp_path, capsys):
+    assert main(["plan", "structures", str(PLANS / "fig4-4b.txt")]) == 0
+    for i, line in enumerate(capsys.readouterr().out.splitlines()):
+        f = tmp_path / f"s{i}.txt"
+        f.write_text(line + "\n")
+        assert main(["plan", "count", str(f)]) == 0
+        assert capsys.readouterr().out == "5\n"
+
+
+def test_cli_andor_dot(tmp_path, capsys):
+    out = tmp_path / "g.dot"
+    assert main(["plan", "andor", str(PLANS / "fig4-4b.txt"), "--dot", str(out)]) == 0
+    assert "5 structures" in capsys.readouterr().out
+    assert out.read_text().startswith("digraph")
+
+
+@pytest.mark.parametrize("content,where", [
+    (None, "no such file"), ("", "empty"), ("ASSEMBLY(HighestLevel) BOLT1 BAR1 () () ()", ":1:"),
+    ("ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () RNUT1 ()", "not in a nut"),
+])
+def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, content, where):
+    f = tmp_path / "bad.txt"
+    if content is not None:
+        f.write_text(content)
+    for cmd in (["plan", "count"], ["plan", "structures"], ["plan", "andor"]):
+        assert main([*cmd, str(f)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "bad.txt" in err[0] and where in err[0]
+
+
+def test_cli_bad_limit(capsys):
+    assert main(["plan", "structures", "--limit", "-1", str(PLANS / "fig4-4b.txt")]) == 2
