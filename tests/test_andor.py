@@ -194,16 +194,17 @@ def test_twelve_bolts_count_exactly():
 
 def test_every_enumerated_plan_gives_an_isomorphic_mating_feature_graph():
     mfg = pytest.importorskip("baufix_kb.mfg")
-    em = nx.algorithms.isomorphism
     cases = [assembly_from_plan(read_plan(f)) for f in sorted(PLANS.glob("*.txt"))]
-    cases += list(random_assemblies(4, 4, seed=5))
+    cases += list(random_assemblies(4, 3, seed=5)) + list(random_assemblies(5, 2, seed=5))
     for a in cases:
         g = andor_graph(a)
         graphs = [mfg.plan_to_graph(structure_to_plan(t, g)) for t in iter_structures(g)]
         first = graphs[0]
         for other in graphs[1:]:
-            assert nx.is_isomorphic(first, other, node_match=em.categorical_node_match(
-                list(first.nodes[next(iter(first))].keys())[:1], None))
+            assert mfg.is_isomorphic(first, other)
+            # vertices are named after the objects, so the graphs are even equal
+            assert dict(other.nodes(data="feature")) == dict(first.nodes(data="feature"))
+            assert set(other.edges(data="relation")) == set(first.edges(data="relation"))
 
 
 # ----------------------------------------------------------------- command line
