@@ -99,3 +99,11 @@ def add_commands(cli) -> None:
     p.add_argument("--dot", metavar="OUT.dot", help="write the graph in DOT")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_andor)
+
+    p = cli.command("learn-grammar", "Learn an assembly grammar from example plans (3.1.2) "
+                    "and print it in the text format of `ernest kb from-grammar`.")
+    p.add_argument("plans", nargs="+", metavar="PLAN.txt")
+    p.add_argument("-o", "--output", metavar="KB.yaml",
+                   help="also write the grammar as a knowledge base (App. C.1)")
+    p.add_argument("--json", action="store_true", help="print the grammar as JSON")
+    p.set_defaults(func=_learn)
