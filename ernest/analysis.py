@@ -20,7 +20,9 @@ focus), and which primitives are used and examined. Successors come from these r
                   (X△Y of thesis 3.2.2, :func:`ernest.instances.conjoin`);
 ``start``         bottom-up: analysis (re)starts at a primitive the *start* hook proposes;
 ``fallback``      the proposed start points are given up (marked examined), so analysis can
-                  end when nothing more is found.
+                  end when nothing more is found;
+``keep``/``drop`` a new root of the goal concept may stay a tree of its own; any other root
+                  that takes no role is given up (its primitives stay examined, unexplained).
 
 Judgment and order (A*-style). The cost of a state is
 
@@ -328,7 +330,8 @@ class _Analyzer:
         have = frame.count(idx)
         if link.max is None or have < link.max:
             out.extend(self.link(state, frame, idx, link))
-            if any(not self.kb.concepts[s].is_primitive for s in self.kb.specializations(link.concept)):
+            if link.expand and any(not self.kb.concepts[s].is_primitive
+                                   for s in self.kb.specializations(link.concept)):
                 out.extend(self.expand(state, link.concept, waiting=idx, parent_stack=state.stack))
         if have >= link.min:
             done = replace(frame, agenda=frame.agenda[1:])
@@ -348,7 +351,7 @@ class _Analyzer:
         for item in items or ():
             cand = item if isinstance(item, Candidate) else Candidate(item)
             if isinstance(cand.item, Instance):
-                if cand.item.primitives & tree_prims:
+                if cand.item.primitives & tree_prims or not self.kb.is_a(cand.item.concept, link.concept):
                     continue
             else:
                 p = self.primitives.get(cand.item)
@@ -474,8 +477,15 @@ class _Analyzer:
         if self.strategy == "bottom-up":
             for role in self.roles(state, new):
                 out.append(self.hypothesise(state, new, role))
-        out.append(self.new_state(state, rule="keep", concept=new.concept,
-                                  detail=f"{new.concept} stays a tree of its own"))
+        if self.kb.is_a(new.concept, self.kb.goal):
+            out.append(self.new_state(state, rule="keep", concept=new.concept,
+                                      detail=f"{new.concept} stays a tree of its own"))
+        else:
+            # a part that fits nowhere is given up: its primitives stay examined, unexplained
+            kept = frozenset().union(*(r.primitives for r in others)) if others else frozenset()
+            out.append(self.new_state(state, roots=others, used=kept, rule="drop",
+                                      concept=new.concept,
+                                      detail=f"{new.concept} fits no larger concept"))
         return out
 
     def roles(self, state: State, inst: Instance) -> list[Role]:
@@ -549,7 +559,8 @@ class _Analyzer:
         return all(r in roles and self.kb.is_a(i.concept, roles[r].concept) for r, i in new_parts)
 
     def start(self, state: State) -> list[State]:
-        comp = self.hook("start")
+        anchor = self.control.get("anchor")
+        comp = self.hook("start", anchor) if anchor else self.hook("start")
         if comp is not None:
             items = list(self.call(comp, self.ctx(state)) or ())
         else:
@@ -565,11 +576,12 @@ class _Analyzer:
             out.append(self.new_state(state, roots=state.roots + (inst,), used=state.used | {p.id},
                                       examined=state.examined | {p.id}, fresh_root=True,
                                       cost=state.cost + (1.0 - inst.judgment),
-                                      rule="start", concept=inst.concept, detail=f"start at {p.id}"))
+                                      rule="start", concept=anchor or inst.concept,
+                                      detail=f"start at {inst.concept} {p.id}"))
         if items and self.fallback:
             marked = frozenset(c.item for c in items)
             out.append(self.new_state(state, examined=state.examined | marked, rule="fallback",
-                                      concept=self.kb.goal,
+                                      concept=anchor or self.kb.goal,
                                       detail="give up start points " + ", ".join(sorted(marked))))
         return out
 

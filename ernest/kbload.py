@@ -113,7 +113,8 @@ def _part(spec, path) -> PartLink:
     hi = spec.get("max", max(1, lo))
     return PartLink(role=spec.get("role", spec["concept"]), concept=spec["concept"],
                     kind=spec.get("kind", "part"), min=lo, max=hi,
-                    context_dependent=bool(spec.get("context_dependent", False)))
+                    context_dependent=bool(spec.get("context_dependent", False)),
+                    expand=bool(spec.get("expand", True)))
 
 
 def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector) -> KnowledgeBase | None:
@@ -175,6 +176,9 @@ def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector
                 concept.hooks[hname] = comp
         concepts[cname] = concept
     _check_cycles(concepts, col)
+    anchor = (data.get("control") or {}).get("anchor")
+    if anchor is not None and anchor not in names:
+        col.add(f"anchor concept {anchor!r} is not defined", ("control", "anchor"))
     goal = data["goal"]
     if goal not in names:
         col.add(f"goal concept {goal!r} is not defined", ("goal",))

@@ -55,6 +55,7 @@ class PartLink:
     min: int = 1
     max: int | None = 1
     context_dependent: bool = False
+    expand: bool = True
 
     @property
     def obligatory(self) -> bool:
