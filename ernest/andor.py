@@ -230,5 +230,8 @@ def to_dot(g: nx.DiGraph, name: str = "andor") -> str:
             lines.append(f'  {ids[u]} -> {ids[v]} [label="{where}"];')
         else:
             lines.append(f"  {ids[u]} -> {ids[v]} [arrowhead=none];")
+    leaves = [ids[n] for n, d in g.nodes(data=True) if d["kind"] == "or" and d.get("leaf")]
+    if leaves:
+        lines.append("  { rank=sink; " + " ".join(leaves) + " }")
     lines.append("}")
     return "\n".join(lines) + "\n"
