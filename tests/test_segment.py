@@ -212,3 +212,30 @@ def test_doctests_of_the_vision_modules():
         mod = importlib.import_module(f"baufix_kb.vision.{name}")
         res = doctest.testmod(mod)
         assert res.failed == 0 and res.attempted > 0, name
+
+
+EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples", "baufix")
+
+
+@pytest.mark.parametrize("stem", ["scene-01", "scenes/fig3-14", "scenes/fig3-18", "scenes/fig4-4",
+                                  "scenes/figB-6", "scenes/hard-two-assemblies"])
+def test_committed_examples_are_recognised(stem):
+    from baufix_kb.vision.imageio import read_image
+    img = read_image(os.path.join(EXAMPLES, stem + ".png"))
+    with open(os.path.join(EXAMPLES, stem + ".truth.json")) as fh:
+        truth = json.load(fh)
+    s = score(segment_image(img), truth)
+    assert s["label_correct"] == s["parts"] and s["color_correct"] == s["parts"], s["confusion"]
+    assert s["clusters_complete"] == s["assemblies"]
+
+
+def test_scene_01_is_reproducible():
+    with open(os.path.join(EXAMPLES, "scene-01.truth.json")) as fh:
+        truth = json.load(fh)
+    from baufix_kb.vision.imageio import read_image
+    image, again = render_scene([spec_from_file(os.path.join(PLANS, "fig3-1b-structure-1.txt"))],
+                                seed=truth["seed"], difficulty=truth["difficulty"])
+    assert np.array_equal(image, read_image(os.path.join(EXAMPLES, "scene-01.png")))
+    for a in truth["assemblies"]:
+        a.pop("file", None)
+    assert again == truth

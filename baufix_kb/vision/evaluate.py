@@ -60,8 +60,9 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
 
     Returns a dict with ``parts`` (truth parts at least ``min_visible`` visible),
     ``label_correct``, ``color_correct``, ``label_accuracy``, ``color_accuracy``,
-    ``assemblies``, ``clusters_correct`` (assemblies whose regions form one cluster with
-    nothing of another assembly in it) and ``confusion`` {(truth, found): count}.
+    ``assemblies``, ``clusters_complete`` (assemblies whose regions all lie in one
+    cluster), ``clusters_correct`` (complete, and nothing of another assembly in that
+    cluster; loose parts may touch it) and ``confusion`` {(truth, found): count}.
     """
     m = match(regions, truth)
     by_id = {r["id"]: r for r in regions["regions"]}
@@ -81,12 +82,13 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
     for p in truth["parts"]:
         if m[p["id"]] is not None:
             owner[m[p["id"]]] = p["assembly"]
-    ok = 0
+    ok = complete = 0
     assemblies = truth["assemblies"]
     for a in assemblies:
         rids = [m[i] for i in a["parts"] if m.get(i) is not None]
         cl = {cluster_of.get(r) for r in rids}
         if len(cl) == 1 and None not in cl:
+            complete += 1
             members = regions["clusters"][cl.pop()]
             if all(owner.get(r, a["index"]) == a["index"] for r in members
                    if r in owner and owner[r] is not None):
@@ -94,6 +96,6 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
     return {
         "parts": n, "label_correct": lc, "color_correct": cc,
         "label_accuracy": lc / n if n else 1.0, "color_accuracy": cc / n if n else 1.0,
-        "assemblies": len(assemblies), "clusters_correct": ok,
+        "assemblies": len(assemblies), "clusters_correct": ok, "clusters_complete": complete,
         "confusion": confusion,
     }

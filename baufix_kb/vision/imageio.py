@@ -112,7 +112,8 @@ def write_image(path, image: np.ndarray):
     ext = os.path.splitext(path)[1].lower()
     if ext not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"):
         raise UsageError(f"{path}: cannot write images of type {ext or '(none)'!r}; use .png or .jpg")
-    ok, buf = cv2.imencode(ext, image)
+    params = [cv2.IMWRITE_PNG_COMPRESSION, 9] if ext == ".png" else []
+    ok, buf = cv2.imencode(ext, image, params)
     if not ok:
         raise InputError("cannot encode image", file=path)
     try:

@@ -38,7 +38,7 @@ DIFFICULTIES = {
     #            loose parts  clutter  gap px  overlap  noise  blur  gradient  jpeg
     "easy":      dict(loose=(0, 1), clutter=0, gap=28, overlap=0.0, noise=2.0, blur=0.6,
                       gradient=0.12, jpeg=None),
-    "medium":    dict(loose=(2, 4), clutter=1, gap=10, overlap=0.0, noise=4.0, blur=0.8,
+    "medium":    dict(loose=(2, 4), clutter=1, gap=16, overlap=0.0, noise=4.0, blur=0.8,
                       gradient=0.2, jpeg=None),
     "hard":      dict(loose=(4, 7), clutter=2, gap=1, overlap=0.12, noise=6.0, blur=1.0,
                       gradient=0.28, jpeg=85),
