@@ -13,7 +13,10 @@ The model is combinatorial, not geometric, but it keeps what makes an assembly f
   of all chains together are acyclic (no two bolts meet the same two objects in opposite
   orders), so that the assembly has plans whose text order respects every chain (4.2.3);
 - cubes are geometric: bolts through a common bar are parallel, and the four holes of a
-  cube face four directions, so no cube takes two bolts that are (transitively) parallel.
+  cube face four directions, so no cube takes two bolts that are (transitively) parallel;
+- the assembly can be built sequentially, bolt part, misc parts and nut part at a time: it
+  has at least one syntactic structure (a candidate without one -- e.g. two spacers side by
+  side between two bars, held only by two bolts each through one of them -- is drawn again).
 
 Examples
 --------
@@ -66,10 +69,11 @@ def random_assembly(n_bolts: int, seed: int | random.Random | None = None, *,
     if n_bolts < 1:
         raise UsageError("the number of bolts must be at least 1")
     rng = seed if isinstance(seed, random.Random) else random.Random(seed)
+    from .andor import count_structures
     for _ in range(1000):
         a = _attempt(n_bolts, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut)
-        if a is not None:
-            return a.validate()
+        if a is not None and count_structures(a.validate()) > 0:
+            return a
     raise RuntimeError("could not generate an assembly")  # pragma: no cover
 
 

@@ -261,3 +261,130 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, content, where):
 
 def test_cli_bad_limit(capsys):
     assert main(["plan", "structures", "--limit", "-1", str(PLANS / "fig4-4b.txt")]) == 2
+
+
+# ----------------------------------------------------------------- brute-force oracle
+
+def _ordered_partitions(items):
+    """All ordered partitions of a tuple into two or more nonempty blocks."""
+    items = tuple(items)
+    n = len(items)
+
+    def rec(rest):
+        if not rest:
+            yield ()
+            return
+        rest = tuple(rest)
+        for mask in range(1, 1 << len(rest)):
+            block = frozenset(x for i, x in enumerate(rest) if mask >> i & 1)
+            others = [x for x in rest if x not in block]
+            for tail in rec(others):
+                yield (block,) + tail
+    for p in rec(items):
+        if len(p) >= 2 and sum(len(b) for b in p) == n:
+            yield p
+
+
+def _components(objs, chains):
+    comp = {o: {o} for o in objs}
+    for c in chains:
+        merged = set().union(*(comp[o] for o in c))
+        for o in merged:
+            comp[o] = merged
+    return {frozenset(s) for s in comp.values()}
+
+
+def _valid_split(objs, blocks, a):
+    """Is (bolt part, misc parts..., nut part) a loosening of one chain of `objs` (4.1)?"""
+    nut_types = ("CUBE", "RNUT")
+    chains = {b: tuple(o for o in a.chains[b] if o in objs) for b in a.bolts if b in objs}
+    for b in blocks[0]:
+        if a.types[b] != "BOLT":
+            continue
+        c = chains[b]
+        if len(c) < 2 or a.types[c[-1]] not in nut_types or c[-1] not in blocks[-1]:
+            continue
+        j = max([i for i in range(1, len(c) - 1) if a.types[c[i]] in nut_types], default=0)
+        rest = [d for k, d in chains.items() if k != b and len(d) > 1]
+        if j:
+            rest.append(c[:j + 1])
+        if _components(objs, rest) == set(blocks):
+            return True
+    return False
+
+
+def _brute_force_structures(a):
+    """Every plan tree over the objects whose every node is a loosening, and whose text
+    order is the order of every chain -- enumerated from scratch."""
+    from functools import lru_cache
+
+    @lru_cache(maxsize=None)
+    def trees(objs):
+        if len(objs) == 1:
+            return [next(iter(objs))]
+        out = []
+        for blocks in _ordered_partitions(sorted(objs)):
+            if not _valid_split(objs, blocks, a):
+                continue
+            for kids in itertools.product(*(trees(b) for b in blocks)):
+                out.append(kids)
+        return out
+
+    def leaves(t):
+        return [t] if isinstance(t, str) else [x for k in t for x in leaves(k)]
+    good = []
+    for t in trees(frozenset(a.types)):
+        order = leaves(t)
+        if all([o for o in order if o in set(c)] == list(c) for c in a.chains.values()):
+            good.append(t)
+    return good
+
+
+def test_counting_agrees_with_brute_force_over_all_plan_trees():
+    cases = [plan_assembly(f.name) for f in sorted(PLANS.glob("*.txt"))
+             if len(plan_assembly(f.name).types) <= 6]
+    assert len(cases) >= 5
+    for seed in range(40):
+        a = random_assembly(2 + seed % 2, seed)
+        if len(a.types) <= 6:
+            cases.append(a)
+    assert len(cases) >= 20
+    for a in cases:
+        assert count_structures(a) == len(_brute_force_structures(a)), a.chains
+
+
+@pytest.mark.parametrize("chains,expected", [
+    # two bolts through the same two bars, each into its own cube
+    ([["BOLT1", "BAR1", "BAR2", "CUBE1"], ["BOLT2", "BAR1", "BAR2", "CUBE2"]], None),
+    # bars released together keep their order on BOLT1: only one way to build the rest
+    ([["BOLT1", "BAR1", "BAR2", "RNUT1"], ["BOLT2", "BAR1", "CUBE1"], ["BOLT3", "BAR2", "CUBE1"]],
+     None),
+    # two bolts meeting two bars in opposite orders: no plan respects both chains
+    ([["BOLT1", "BAR1", "BAR2", "RNUT1"], ["BOLT2", "BAR2", "BAR1", "RNUT2"]], 0),
+])
+def test_cyclic_assemblies_against_brute_force(chains, expected):
+    a = assembly_from_chains(chains)
+    brute = len(_brute_force_structures(a))
+    assert count_structures(a) == count_trees(andor_graph(a)) == brute
+    if expected is not None:
+        assert brute == expected
+    g = andor_graph(a)
+    assert all(_text_order_respects_chains(t, a) for t in iter_structures(g))
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 10 ** 6))
+def test_property_structures_are_plans_of_the_same_assembly(n, seed):
+    a = random_assembly(n, seed)
+    g = andor_graph(a)
+    count = 0
+    for t in iter_structures(g):
+        count += 1
+        if count <= 20:
+            p = structure_to_plan(t, g)
+            assert check_feasibility(p) == []
+            assert assembly_from_plan(p).chains == a.chains
+    assert count == count_structures(a) >= 1
