@@ -7,10 +7,11 @@ Regions are matched to ground-truth parts by overlap (``baufix_kb.vision.evaluat
 reported per difficulty, over parts at least 80 % visible: label accuracy, colour
 accuracy; over assemblies: cluster completeness (all regions of the assembly in one
 cluster) and correctness (complete, and no region of another assembly in it: at hard and
-very-hard assemblies are placed touching on purpose, the 6.2 factor "adjacency"); also label accuracy over all parts at least
-30 % visible, and the median time of ``segment_image`` on 640x480 beside the median time
-of a peer operation in the same process (one ``cv2.GaussianBlur`` 5x5 of the image) as a
-machine-independent ratio.
+very-hard assemblies are placed touching on purpose, the 6.2 factor "adjacency"); also
+label accuracy over all parts at least 30 % visible, and the median time of
+``segment_image`` on 640x480 (wall clock and process CPU time: on a shared machine the CPU
+time is the steadier one) beside the median time of a peer operation in the same process
+(one ``cv2.GaussianBlur`` 5x5 of the image) as a machine-independent ratio.
 
 Usage::
 
@@ -41,7 +42,7 @@ PLANS_PER_SCENE = {"easy": (1, 1), "medium": (1, 2), "hard": (2, 2), "very-hard"
 def run(n: int, difficulties, seed0: int = 100000):
     specs = [spec_from_file(p) for p in PLANS]
     rows = {}
-    times, peer = [], []
+    times, peer, cpu = [], [], []
     for di, d in enumerate(difficulties):
         acc = dict(parts=0, label=0, color=0, parts30=0, label30=0, asm=0, clusters=0,
                    regions=0, truth_parts=0, complete=0)
@@ -53,9 +54,10 @@ def run(n: int, difficulties, seed0: int = 100000):
             chosen = [specs[i] for i in rng.choice(len(specs), int(rng.integers(lo, hi + 1)),
                                                     replace=False)]
             image, truth = render_scene(chosen, seed=seed, difficulty=d)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             regions = segment_image(image)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             t0 = time.perf_counter()
             cv2.GaussianBlur(image, (5, 5), 0)
             peer.append(time.perf_counter() - t0)
@@ -88,6 +90,7 @@ def run(n: int, difficulties, seed0: int = 100000):
             "errors": {f"{a}->{b}": c for (a, b), c in sorted(confusion.items()) if a != b},
         }
     timing = {"segment_median_ms": 1000 * float(np.median(times)),
+              "segment_cpu_median_ms": 1000 * float(np.median(cpu)),
               "peer_blur_median_ms": 1000 * float(np.median(peer)),
               "ratio": float(np.median(times) / max(np.median(peer), 1e-9))}
     return rows, timing
@@ -104,7 +107,8 @@ def table(rows, timing) -> str:
                    f"{100 * r['cluster_correctness']:.1f} % | "
                    f"{r['regions_per_scene']:.1f} | {r['parts_per_scene']:.1f} |")
     out.append("")
-    out.append(f"segment_image on 640x480: median {timing['segment_median_ms']:.1f} ms "
+    out.append(f"segment_image on 640x480: median {timing['segment_median_ms']:.1f} ms wall, "
+               f"{timing['segment_cpu_median_ms']:.1f} ms CPU "
                f"(peer GaussianBlur 5x5: {timing['peer_blur_median_ms']:.2f} ms, ratio {timing['ratio']:.0f})")
     for d, r in rows.items():
         if r["errors"]:

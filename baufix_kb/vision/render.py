@@ -195,16 +195,20 @@ def _background(rng, w, h):
     return img
 
 
+#: clutter colours: none of the kit's (dark things, and paper of foreign colours)
+CLUTTER_COLOURS = ((45, 45, 48), (230, 230, 120), (200, 150, 255), (200, 200, 80), (60, 90, 60))
+
+
 def _clutter(rng, w, h, scale):
-    """Non-kit distractors: dark, neutral blobs (a pen, a cable piece)."""
+    """A non-kit distractor: an irregular blob of a colour no baufix part has."""
     n = int(rng.integers(5, 9))
     c = np.array([rng.uniform(0.1, 0.9) * w, rng.uniform(0.1, 0.9) * h])
     r = rng.uniform(8, 18) * scale
     ang = np.sort(rng.uniform(0, 2 * np.pi, n))
     rad = r * rng.uniform(0.4, 1.0, n)
     poly = c + np.stack([rad * np.cos(ang), rad * np.sin(ang) * rng.uniform(0.3, 1.0)], axis=1)
-    grey = float(rng.uniform(35, 60))
-    return poly, (grey, grey, grey * 1.05)
+    col = CLUTTER_COLOURS[int(rng.integers(len(CLUTTER_COLOURS)))]
+    return poly, tuple(float(v) * rng.uniform(0.9, 1.05) for v in col)
 
 
 def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "easy",
@@ -353,7 +357,7 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
     shadow = cv2.GaussianBlur(shadow, (0, 0), max(1.0, 0.8 * s0))
     image *= (1.0 - SHADOW_DEPTH * shadow)[:, :, None]
 
-    rim = max(1, int(round(0.75 * s0)))
+    rim = max(2, int(round(0.75 * s0 + 0.8 * cfg["blur"] - 0.5)))
     kernel = np.ones((2 * rim + 1, 2 * rim + 1), np.uint8)
     for k, (it, p) in enumerate(parts):
         bb, m = full_masks[k]

@@ -38,6 +38,8 @@ DARK, BACKGROUND, SHADOW, OTHER = 0, 1, 2, 3
 COLOUR_CLASSES = list(P.PALETTE)            # class 4 + i
 CLASS_NAMES = ["dark", "background", "shadow", "other"] + COLOUR_CLASSES
 BACKGROUND_LEVEL = 122.0
+#: colours farther than this (weighted Lab) from every prototype are of no kit colour
+FAR = 24.0
 _BG = np.array((122, 110, 98), np.float32)
 
 
@@ -105,7 +107,7 @@ def _build_lut() -> np.ndarray:
     d = (((lab[:, None, :] - pl[None, :, :]) * wts) ** 2).sum(axis=-1)
     best = d.argmin(axis=1)
     lut = np.array(classes, np.uint8)[best]
-    far = np.sqrt(d[np.arange(len(best)), best]) > 38.0
+    far = np.sqrt(d[np.arange(len(best)), best]) > FAR
     lut[far] = OTHER
     v = bgr.reshape(-1, 3).max(axis=1)
     lut[v < 58] = DARK
@@ -131,7 +133,7 @@ def classify_pixels(norm: np.ndarray) -> np.ndarray:
     v = cv2.max(cv2.max(b, g), r)
     k = max(5, int(round(min(img.shape[:2]) / 480 * 7)) | 1)
     bh = cv2.morphologyEx(v, cv2.MORPH_BLACKHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-    valley = (bh.astype(np.int32) * 100 > 30 * (v.astype(np.int32) + bh)) & (bh > 22)
+    valley = (bh.astype(np.int32) * 100 > 25 * (v.astype(np.int32) + bh)) & (bh > 20)
     cls = cls.copy()
     cls[valley & (cls != SHADOW) & (cls != BACKGROUND)] = DARK
     return cls
@@ -177,7 +179,7 @@ def components(cls: np.ndarray, min_area: int):
     sh = (cls == SHADOW).astype(np.uint8)
     if sh.any():
         sh = cv2.morphologyEx(sh, cv2.MORPH_OPEN, kernel)
-        _crop_components(sh, (0, 0), 3 * min_area, SHADOW, out)
+        _crop_components(sh, (0, 0), 4 * min_area, SHADOW, out)
     return out
 
 
@@ -255,6 +257,26 @@ def region_features(mask: np.ndarray, offset) -> dict:
     }
 
 
+def shadow_features(mask: np.ndarray, offset) -> dict:
+    """The few features kept for a shadow region: outline, area, centre, axis."""
+    m = np.pad(mask.astype(np.uint8), 1)
+    cs, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    outer = max(cs, key=cv2.contourArea)
+    ox, oy = offset[0] - 1, offset[1] - 1
+    mom = cv2.moments(m, binaryImage=True)
+    cx, cy = mom["m10"] / mom["m00"], mom["m01"] / mom["m00"]
+    theta = 0.5 * np.arctan2(2 * mom["mu11"], mom["mu20"] - mom["mu02"])
+    d = np.array([np.cos(theta), np.sin(theta)])
+    t = (outer.reshape(-1, 2) - (cx, cy)) @ d
+    lam = np.linalg.eigvalsh(np.array([[mom["mu20"], mom["mu11"]], [mom["mu11"], mom["mu02"]]]))
+    p0, p1 = np.array([cx, cy]) + d * t.min(), np.array([cx, cy]) + d * t.max()
+    poly = cv2.approxPolyDP(outer, 1.5, True).reshape(-1, 2) + (ox, oy)
+    return {"area": int(mask.sum()), "center": [cx + ox, cy + oy],
+            "axis": [[float(p0[0] + ox), float(p0[1] + oy)], [float(p1[0] + ox), float(p1[1] + oy)]],
+            "elongation": float(np.sqrt(max(lam[1], 1e-9) / max(lam[0], 1e-9))),
+            "polygon": [[int(x), int(y)] for x, y in poly]}
+
+
 def _label_image(regions, shape):
     lab = np.zeros(shape, np.int32)
     for r in regions:
@@ -263,23 +285,32 @@ def _label_image(regions, shape):
     return lab
 
 
-def adjacency(label_image: np.ndarray, regions, radius: int) -> list:
-    """Pairs of region ids whose regions come within ``2 * radius`` pixels of each other
-    (each dilated by ``radius``): touching, nearly touching or nested regions."""
-    h, w = label_image.shape
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (4 * radius + 1,) * 2)
+def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
+    """Pairs of region ids whose regions come within about ``2 * radius`` pixels of each
+    other: touching, nearly touching or nested regions.
+
+    Every pixel within ``radius`` of some region is given to its nearest region (one
+    distance transform); two regions are adjacent where their zones meet. This is the
+    dilation of every region by ``radius`` without dilating region by region.
+    """
+    lab = np.ascontiguousarray(label_image, np.int32)
+    if not (lab > 0).any():
+        return []
+    src = (lab == 0).astype(np.uint8)
+    dist, near = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5,
+                                                 labelType=cv2.DIST_LABEL_PIXEL)
+    ids = np.concatenate([[0], lab[lab > 0]]).astype(np.int32)
+    owner = ids[near]
+    owner[dist > radius] = 0
     pairs = set()
-    for r in regions:
-        x, y, bw, bh = r["_bbox"]
-        pad = 2 * radius + 1
-        x0, y0, x1, y1 = max(0, x - pad), max(0, y - pad), min(w, x + bw + pad), min(h, y + bh + pad)
-        m = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        m[y - y0:y - y0 + bh, x - x0:x - x0 + bw][r["_mask"]] = 1
-        grown = cv2.dilate(m, k).astype(bool)
-        sub = label_image[y0:y1, x0:x1]
-        for other in np.unique(sub[grown]):
-            if other > 0 and other != r["id"]:
-                pairs.add((min(r["id"], int(other)), max(r["id"], int(other))))
+    for a, b in ((owner[:, :-1], owner[:, 1:]), (owner[:-1, :], owner[1:, :]),
+                 (owner[:-1, :-1], owner[1:, 1:]), (owner[:-1, 1:], owner[1:, :-1])):
+        sel = (a != b) & (a > 0) & (b > 0)
+        if sel.any():
+            lo = np.minimum(a[sel], b[sel]).astype(np.int64)
+            hi = np.maximum(a[sel], b[sel]).astype(np.int64)
+            for code in np.unique(lo * 1_000_000 + hi):
+                pairs.add((int(code // 1_000_000), int(code % 1_000_000)))
     return sorted(pairs)
 
 
@@ -371,6 +402,14 @@ def segment_image(image: np.ndarray) -> dict:
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
     for c, bbox, mask in components(cls, min_area):
+        if c == SHADOW:
+            f = shadow_features(mask, bbox[:2])
+            raw.append({"id": 0, "label": "SHADOW", "color": None, "confidence": 0.8,
+                        "alternatives": [], "polygon": f["polygon"], "center": _round(f["center"]),
+                        "area": f["area"], "axis": _round(f["axis"]),
+                        "features": {"area": f["area"], "elongation": round(f["elongation"], 3)},
+                        "_bbox": bbox, "_mask": mask})
+            continue
         f = region_features(mask, bbox[:2])
         if f["width"] < 3.5:          # a sliver along an edge, not an object
             continue
