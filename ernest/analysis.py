@@ -50,6 +50,7 @@ from .instances import Instance, Primitive, conjoin
 from .model import Computation, KnowledgeBase, PartLink, Role
 
 DEFAULT_MAX_NODES = 20000
+MAX_DEAD_ENDS = 20   # deepest states where a modified concept could not go on
 
 
 # ---------------------------------------------------------------------------------------
@@ -195,6 +196,7 @@ class AnalysisResult:
     best_state: State | None
     kb: KnowledgeBase
     dataset: Dataset
+    dead_ends: list[State] = field(default_factory=list)
 
     @property
     def accepted(self) -> bool:
@@ -628,6 +630,7 @@ class _Analyzer:
         expanded = generated = merged = 0
         reason = "exhausted"
         best_partial: State | None = None
+        dead_ends: list[State] = []
 
         def push(s: State):
             nonlocal generated, merged
@@ -675,15 +678,22 @@ class _Analyzer:
                     (len(best_partial.used), -best_partial.cost, -best_partial.id):
                 if not state.stack:
                     best_partial = state
-            for s in self.successors(state):
+            succ = self.successors(state)
+            if not succ and state.stack:
+                dead_ends.append(state)
+                if len(dead_ends) > 4 * MAX_DEAD_ENDS:
+                    dead_ends.sort(key=lambda s: (-len(s.used), s.id))
+                    del dead_ends[MAX_DEAD_ENDS:]
+            for s in succ:
                 push(s)
         if solutions and reason == "exhausted":
             reason = "goal"
         partial = reason in ("node budget", "time budget")
         stats = {"expanded": expanded, "generated": generated, "merged": merged,
                  "seconds": round(time.perf_counter() - t0, 6), "primitives": self.total}
+        dead_ends.sort(key=lambda s: (-len(s.used), s.id))
         return AnalysisResult(solutions, self.tree, partial, reason, stats, best_partial,
-                              self.kb, self.dataset)
+                              self.kb, self.dataset, dead_ends[:MAX_DEAD_ENDS])
 
 
 class _Env(Mapping):

@@ -1,0 +1,518 @@
+"""Baufix assembly detection through the engine: ``ernest analyze IMAGE|regions.json --kb baufix``.
+
+Per cluster of labeled regions (thesis 3.2): one :class:`ernest.Dataset`, analysed by the
+generic engine with the baufix KB -- by the discourse strategy of 3.2.2 (conjoin) and the
+linear strategy of 3.2.1, keeping the one that assembles more. Competing labelings of
+uncertain regions are each analysed and ranked by the degree of assemblage
+α(C) = (a(C)/|C|) / A(C) (3.3.3). The found ASSEMBLY trees become high-level sequence plans
+(3.3.1) and mating feature graphs (App. D).
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ernest.analysis import AnalysisResult, Dataset, analyze
+from ernest.errors import InputError
+from ernest.export import instance_tree_dot, search_tree_dot, write_dot
+from ernest.instances import Instance, Primitive, to_dict, to_text
+from ernest.model import KnowledgeBase
+
+from . import geometry as G
+from .functions import MISC_KINDS, NUT_KINDS, child, features, objects_of
+
+#: region labels of regions.json → concepts of baufix.yaml
+LABEL_TO_CONCEPT = {"RNUT": "RHOMBNUT"}
+CONCEPT_TO_KIND = {"RHOMBNUT": "RNUT"}
+NEGLECTED = ("SHADOW",)
+MAX_LABELINGS = 8
+
+
+# ---------------------------------------------------------------------------------------
+# input
+# ---------------------------------------------------------------------------------------
+def read_regions(path: str) -> dict:
+    """Read ``regions.json`` (docs/formats.md) with checks; errors name the file."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except FileNotFoundError:
+        raise InputError("no such file", path) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg}", path, exc.lineno, exc.colno) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read: {exc}", path) from None
+    return check_regions(data, path)
+
+
+def check_regions(data, path=None) -> dict:
+    if not isinstance(data, dict) or not isinstance(data.get("regions"), list):
+        raise InputError("expected a regions.json object with a list 'regions'", path)
+    ids = set()
+    for k, r in enumerate(data["regions"]):
+        for key in ("id", "label", "center", "axis"):
+            if not isinstance(r, dict) or key not in r:
+                raise InputError(f"region {k + 1} has no {key!r}", path)
+        if r["id"] in ids:
+            raise InputError(f"region id {r['id']} appears twice", path)
+        ids.add(r["id"])
+    for c in data.get("clusters") or []:
+        for rid in c:
+            if rid not in ids:
+                raise InputError(f"cluster names unknown region {rid}", path)
+    return data
+
+
+def read_input(path: str) -> tuple[dict, np.ndarray | None]:
+    """Regions (and the image, if the input is one): ``.json`` is read as regions, anything
+    else is segmented as an image."""
+    if not os.path.exists(path):
+        raise InputError("no such file", path)
+    if path.lower().endswith(".json"):
+        return read_regions(path), None
+    from .vision.imageio import read_image
+    from .vision.segment import segment_image
+    image = read_image(path)
+    return segment_image(image), image
+
+
+def adjacency_of(data: dict) -> dict[str, set[str]]:
+    adj: dict[str, set[str]] = {}
+    for r in data["regions"]:
+        adj.setdefault(str(r["id"]), set())
+        for q in r.get("adjacent") or ():
+            adj[str(r["id"])].add(str(q))
+            adj.setdefault(str(q), set()).add(str(r["id"]))
+    for a, b in data.get("adjacency") or ():
+        adj.setdefault(str(a), set()).add(str(b))
+        adj.setdefault(str(b), set()).add(str(a))
+    return adj
+
+
+def clusters_of(data: dict) -> list[list]:
+    cl = data.get("clusters")
+    if cl:
+        return [list(c) for c in cl]
+    # connected components of the adjacency, if the file has no clusters
+    adj = adjacency_of(data)
+    seen, out = set(), []
+    for r in data["regions"]:
+        rid = str(r["id"])
+        if rid in seen:
+            continue
+        comp, todo = [], [rid]
+        while todo:
+            x = todo.pop()
+            if x in seen:
+                continue
+            seen.add(x)
+            comp.append(x)
+            todo.extend(adj.get(x, ()))
+        out.append(sorted(comp, key=lambda s: (len(s), s)))
+    by_id = {str(r["id"]): r["id"] for r in data["regions"]}
+    return [[by_id[x] for x in c] for c in out]
+
+
+def labelings(regions: list[dict], max_count: int = MAX_LABELINGS) -> list[dict[str, str]]:
+    """Competing labelings of a cluster (Fig. 3.25): the top label of every region, and
+    alternatives for regions whose second label scores at least half the first, most
+    likely first."""
+    options = []
+    for r in regions:
+        alts = [(str(a), float(p)) for a, p in (r.get("alternatives") or [])]
+        top = (r["label"], float(r.get("confidence", 1.0) or 1.0))
+        choices = [top] + [(a, p) for a, p in alts if a != top[0] and p >= 0.5 * top[1]
+                           and a not in NEGLECTED]
+        options.append([(str(r["id"]), lab, p) for lab, p in choices[:2]])
+    combos = []
+    for combo in itertools.product(*options):
+        score = math.prod(max(p, 1e-6) for _, _, p in combo)
+        combos.append((-score, [lab for _, lab, _ in combo], {rid: lab for rid, lab, _ in combo}))
+    combos.sort(key=lambda c: (c[0], c[1]))
+    return [c[2] for c in combos[:max_count]]
+
+
+def cluster_dataset(data: dict, cluster: list, labeling: dict[str, str] | None = None) -> Dataset:
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    adj = adjacency_of(data)
+    prims = []
+    neglected = []
+    for rid in cluster:
+        r = dict(by_id[str(rid)])
+        lab = (labeling or {}).get(str(rid), r["label"])
+        if lab in NEGLECTED:
+            neglected.append(str(rid))
+            continue
+        r["label"] = LABEL_TO_CONCEPT.get(lab, lab)
+        prims.append(Primitive(str(rid), r["label"], r))
+    ids = {p.id for p in prims}
+    meta = {"adjacent": {k: {x for x in v if x in ids} for k, v in adj.items() if k in ids},
+            "neglected": neglected}
+    return Dataset(prims, meta)
+
+
+# ---------------------------------------------------------------------------------------
+# strategies
+# ---------------------------------------------------------------------------------------
+def strategy_kb(kb: KnowledgeBase, strategy: str) -> KnowledgeBase:
+    """The KB with the control of one parsing strategy: ``discourse`` (3.2.2, conjoin) or
+    ``linear`` (3.2.1: no conjoin; a found assembly may become a NUT-PART)."""
+    control = dict(kb.control)
+    hooks = dict(kb.hooks)
+    if strategy == "linear":
+        control["conjoin"] = False
+        roles = hooks["roles"]
+        hooks["roles"] = replace(roles, args={**roles.args, "nut_role": True})
+    elif strategy == "discourse":
+        control["conjoin"] = True
+    else:
+        raise InputError(f"unknown strategy {strategy!r} (discourse, linear, best)")
+    return replace(kb, control=control, hooks=hooks)
+
+
+@dataclass
+class ClusterResult:
+    cluster: list
+    labeling: dict[str, str]
+    strategy: str
+    result: AnalysisResult
+    assemblies: list[Instance] = field(default_factory=list)
+    alpha: float = 0.0
+    assembled: int = 0
+    size: int = 0
+
+
+def degree_of_assemblage(assemblies: list[Instance], size: int) -> float:
+    """α(C) = (a(C)/|C|) / A(C) (3.3.3); 0 when no assembly was found."""
+    if not assemblies or size == 0:
+        return 0.0
+    a = len(set().union(*(x.primitives for x in assemblies)))
+    return (a / size) / len(assemblies)
+
+
+def analyze_cluster(kb: KnowledgeBase, data: dict, cluster: list, strategy: str = "best",
+                    labeling=None, **options) -> ClusterResult:
+    ds = cluster_dataset(data, cluster, labeling)
+    runs = []
+    for s in (("discourse", "linear") if strategy == "best" else (strategy,)):
+        res = analyze(strategy_kb(kb, s), ds, **options)
+        best = res.best
+        roots = [r for r in (best.roots if best else ()) if r.concept == kb.goal]
+        size = len(ds.primitives)
+        alpha = degree_of_assemblage(roots, size)
+        assembled = len(set().union(*(r.primitives for r in roots))) if roots else 0
+        runs.append(ClusterResult(cluster, labeling or {}, s, res, roots, alpha, assembled, size))
+        if strategy == "best" and assembled == size and len(roots) <= 1:
+            break  # nothing more to find
+    # the strategy that finds more: more objects assembled, then fewer separate assemblies
+    return max(runs, key=lambda r: (r.assembled, -len(r.assemblies), r.strategy == "discourse"))
+
+
+# ---------------------------------------------------------------------------------------
+# instance trees → sequence plans
+# ---------------------------------------------------------------------------------------
+def instance_to_plan(inst: Instance, regions_by_id: dict):
+    """The high-level assembly sequence plan of an ASSEMBLY instance tree (3.3.1).
+
+    Objects are numbered per kind in plan order; bar slots carry the side flag registered
+    during analysis; cube slots start with the hole considered first, then the one to its
+    left, its vis-a-vis and the one to its right."""
+    from .plans import Assembly, Part, Plan, Slot
+    f = features(inst)
+    names: dict[str, str] = {}
+    counters: dict[str, int] = {}
+    for pid in objects_of(inst):
+        kind = CONCEPT_TO_KIND.get(regions_by_id[pid]["label"], regions_by_id[pid]["label"])
+        if pid not in names:
+            counters[kind] = counters.get(kind, 0) + 1
+            names[pid] = f"{kind}{counters[kind]}"
+
+    def part_of(pid):
+        r = regions_by_id[pid]
+        kind = CONCEPT_TO_KIND.get(r["label"], r["label"])
+        number = int(names[pid][len(kind):])
+        colour = r.get("color") if kind in ("BOLT", "CUBE") else None
+        slots = ()
+        n = G.holes_of(r)
+        if n:
+            holes = f["holes"].get(pid, {})
+            order = list(range(n))
+            if r["label"] == "CUBE":
+                k0 = int(f["first_hole"].get(pid, 0))
+                order = [(k0 + j) % 4 for j in range(4)]
+            slots = tuple(Slot(names.get(holes[str(h)][0]), holes[str(h)][1]) if str(h) in holes else Slot()
+                          for h in order)
+        return Part(kind, number, slots, colour)
+
+    def build(node: Instance, function: str):
+        bp = node.role("BOLT-PART")[0]
+        misc = node.role("MISC-PART")
+        nut = node.role("NUT-PART")[0]
+
+        def sub(part_inst, fn):
+            c = child(part_inst)
+            return part_of(c.primitive.id) if c.primitive is not None else build(c, fn)
+        return Assembly(function, sub(bp, "ComplexBolt"), tuple(sub(m, "ComplexMisc") for m in misc),
+                        sub(nut, "ComplexNut"))
+    return Plan(build(inst, "HighestLevel"))
+
+
+def plan_text(inst: Instance, regions_by_id: dict) -> str:
+    from .plans import format_plan
+    return format_plan(instance_to_plan(inst, regions_by_id))
+
+
+# ---------------------------------------------------------------------------------------
+# hypotheses and expectations (3.3.3)
+# ---------------------------------------------------------------------------------------
+COLOUR_HINTS = {"wood": ["BAR"], "purple": ["RING"], "red": ["CUBE", "FELLY", "BOLT"],
+                "orange": ["RNUT", "BOLT"], "ivory": ["SOCKET"], "yellow": ["CUBE", "BOLT"],
+                "green": ["CUBE", "BOLT"], "blue": ["CUBE", "BOLT"]}
+
+
+def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> list[dict]:
+    """Labels for UNKNOWN regions from the syntactic context plus colour and size (Fig. 3.23):
+    an unknown region next to an assembly's bolt or misc part is expected to be a misc part
+    or a nut, one next to a nut a misc part or a bolt; colour narrows the choice."""
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    adj = adjacency_of(data)
+    out = []
+    in_assembly: dict[str, str] = {}
+    for a in best.assemblies:
+        for pid in a.primitives:
+            in_assembly[pid] = by_id[pid]["label"]
+    for rid in map(str, cluster):
+        r = by_id[rid]
+        if r["label"] != "UNKNOWN":
+            continue
+        neighbours = [in_assembly[q] for q in adj.get(rid, ()) if q in in_assembly]
+        expected = []
+        for lab in neighbours:
+            if lab in ("BOLT",) + MISC_KINDS:
+                expected += list(MISC_KINDS) + ["CUBE", "RNUT"]
+            elif lab in NUT_KINDS:
+                expected += list(MISC_KINDS) + ["BOLT"]
+        if not neighbours:
+            continue
+        expected = list(dict.fromkeys(expected))
+        by_colour = COLOUR_HINTS.get(r.get("color"), expected)
+        labels = [x for x in expected if x in by_colour] or expected
+        if r.get("color") == "wood" or "BAR" in labels and (r.get("features") or {}).get("elongation", 0) > 0.6:
+            labels = ["BAR"] + [x for x in labels if x != "BAR"]
+        out.append({"region": r["id"], "hypotheses": labels,
+                    "reason": f"adjacent to {', '.join(sorted(set(neighbours)))} of a found assembly"})
+    return out
+
+
+def expectations(data: dict, best: ClusterResult) -> list[dict]:
+    """Parts the structure needs but the image does not show: from the deepest dead ends
+    of the search that had an ASSEMBLY waiting for its bolt, the admissible angular range
+    where a bolt is expected (Fig. 3.24)."""
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    out = []
+    seen = set()
+    for state in getattr(best.result, "dead_ends", []):
+        for frame in state.stack:
+            if frame.concept != "ASSEMBLY":
+                continue
+            mod_roles = [r for r, _ in [(i, x) for i, x in frame.bound]]
+            bound_roles = {["BOLT-PART", "MISC-PART", "NUT-PART"][i] for i in mod_roles if i < 3}
+            if "BOLT-PART" in bound_roles or "NUT-PART" not in bound_roles:
+                continue
+            objs = [pid for _, inst in frame.bound for pid in objects_of(inst)]
+            key = tuple(sorted(objs))
+            if key in seen or len(objs) < 2:
+                continue
+            seen.add(key)
+            pts = np.array([G.center(by_id[p]) for p in objs])
+            nut = [p for p in objs if by_id[p]["label"] in NUT_KINDS + ("RNUT",)]
+            start = G.center(by_id[nut[0]]) if nut else pts[0]
+            far = max(pts, key=lambda p: float(np.linalg.norm(p - start)))
+            d = G.unit(far - start)
+            spread = max(15.0, math.degrees(math.atan2(
+                max(G.size(by_id[objs[-1]]), 1.0), max(float(np.linalg.norm(far - start)), 1.0))))
+            angle = math.degrees(math.atan2(d[1], d[0]))
+            out.append({"expects": "BOLT", "objects": sorted(int(o) if o.isdigit() else o for o in objs),
+                        "from": [round(float(v), 1) for v in far],
+                        "direction_deg": round(angle, 1),
+                        "angular_range_deg": [round(angle - spread, 1), round(angle + spread, 1)]})
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# the job: all clusters, outputs
+# ---------------------------------------------------------------------------------------
+def detect(kb: KnowledgeBase, data: dict, strategy: str = "best", **options) -> list[dict]:
+    """Analyse every cluster (each labeling); returns per cluster the ranked labelings."""
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    out = []
+    for k, cluster in enumerate(clusters_of(data)):
+        regions = [by_id[str(rid)] for rid in cluster]
+        ranked = []
+        for labeling in labelings(regions):
+            changed = {rid: lab for rid, lab in labeling.items() if lab != by_id[rid]["label"]}
+            cr = analyze_cluster(kb, data, cluster, strategy, changed or None, **options)
+            cr.labeling = changed
+            ranked.append(cr)
+        ranked.sort(key=lambda c: (-c.alpha, len(c.labeling)))
+        out.append({"index": k, "cluster": cluster, "ranked": ranked})
+    return out
+
+
+def _assembly_record(inst: Instance, regions_by_id: dict, name: str) -> dict:
+    from .mfg import graph_to_json, plan_to_graph
+    from .plans import format_plan
+    plan = instance_to_plan(inst, regions_by_id)
+    text = format_plan(plan)
+    graph = plan_to_graph(plan)
+    return {"name": name, "plan": text, "regions": sorted(int(p) if p.isdigit() else p for p in inst.primitives),
+            "bolts": len(features(inst)["chains"]), "tree": to_dict(inst, with_attributes=False),
+            "text_tree": to_text(inst), "mating_feature_graph": graph_to_json(graph),
+            "_plan": plan, "_graph": graph}
+
+
+def summarize(data: dict, detections: list[dict]) -> dict:
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    clusters = []
+    for det in detections:
+        best: ClusterResult = det["ranked"][0]
+        records = [_assembly_record(a, by_id, f"c{det['index']}_a{j}") for j, a in enumerate(best.assemblies)]
+        clusters.append({
+            "index": det["index"],
+            "regions": det["cluster"],
+            "strategy": best.strategy,
+            "alpha": round(best.alpha, 6),
+            "assembled": best.assembled,
+            "size": best.size,
+            "partial": best.result.partial,
+            "search": best.result.stats,
+            "assemblies": records,
+            "labelings": [{"changed": {k: v for k, v in c.labeling.items()}, "alpha": round(c.alpha, 6),
+                           "assemblies": len(c.assemblies), "assembled": c.assembled}
+                          for c in det["ranked"]],
+            "hypotheses": hypotheses_for_unknown(data, det["cluster"], best),
+            "expectations": expectations(data, best),
+            "_best": best,
+        })
+    return {"image": data.get("image"), "clusters": clusters,
+            "assemblies": sum(len(c["assemblies"]) for c in clusters)}
+
+
+def public(summary: dict) -> dict:
+    """The JSON form (drops private keys)."""
+    def clean(x):
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items() if not str(k).startswith("_")}
+        if isinstance(x, list):
+            return [clean(v) for v in x]
+        return x
+    return clean(summary)
+
+
+def write_outputs(summary: dict, data: dict, image, out_dir: str) -> list[str]:
+    from .mfg import graph_to_dot
+    os.makedirs(out_dir, exist_ok=True)
+    files = []
+    plans = []
+    biggest = None
+    for c in summary["clusters"]:
+        best = c["_best"]
+        path = os.path.join(out_dir, f"search_tree_c{c['index']}.dot")
+        files += write_dot(search_tree_dot(best.result), path, svg=False)
+        if biggest is None or c["size"] > biggest["size"]:
+            biggest = c
+        for a in c["assemblies"]:
+            plans.append(f"# {a['name']} (cluster {c['index']}, alpha {c['alpha']:.4g})\n{a['plan']}")
+            p = os.path.join(out_dir, f"mfg_{a['name']}.dot")
+            with open(p, "w", encoding="utf-8") as fh:
+                fh.write(graph_to_dot(a["_graph"], name=f"mfg_{a['name']}"))
+            files.append(p)
+    if biggest is not None:
+        files += write_dot(search_tree_dot(biggest["_best"].result), os.path.join(out_dir, "search_tree.dot"))
+        best = biggest["_best"].result.best
+        files += write_dot(instance_tree_dot(best.roots if best else ()), os.path.join(out_dir, "instances.dot"),
+                           svg=False)
+    p = os.path.join(out_dir, "plans.txt")
+    with open(p, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(plans) + ("\n" if plans else ""))
+    files.append(p)
+    p = os.path.join(out_dir, "annotated.png")
+    draw_annotated(image, data, summary, p)
+    files.append(p)
+    return files
+
+
+def draw_annotated(image, data: dict, summary: dict, path: str) -> None:
+    """The image with a polygon around every detected assembly (nested for subassemblies)
+    and the region labels."""
+    import cv2
+    if image is None:
+        w = int((data.get("image") or {}).get("width", 640))
+        h = int((data.get("image") or {}).get("height", 480))
+        image = np.full((h, w, 3), 235, np.uint8)
+        for r in data["regions"]:
+            poly = np.asarray(r.get("polygon") or [], np.int32).reshape(-1, 1, 2)
+            if len(poly) >= 3:
+                cv2.polylines(image, [poly], True, (120, 120, 120), 1)
+    out = image.copy()
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    for r in data["regions"]:
+        c = tuple(int(v) for v in r["center"])
+        cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
+                    (0, 0, 0), 2, cv2.LINE_AA)
+        cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
+                    (255, 255, 255), 1, cv2.LINE_AA)
+    for c in summary["clusters"]:
+        for a in c["_best"].assemblies:
+            _outline(out, a, by_id, depth=0)
+    cv2.imwrite(path, out)
+
+
+def _outline(img, inst: Instance, by_id, depth: int):
+    import cv2
+    pts = []
+    for pid in inst.primitives:
+        pts += list(by_id[pid].get("polygon") or [by_id[pid]["center"]])
+    hull = np.asarray(G.polygon_hull(pts), np.float32)
+    if len(hull) >= 3:
+        centre = hull.mean(axis=0)
+        grow = max(2.0, 8.0 - 3 * depth)
+        hull = centre + (hull - centre) * (1 + grow / max(float(np.linalg.norm(hull - centre, axis=1).mean()), 1.0))
+        colour = (255, 255, 255) if depth % 2 else (0, 0, 0)
+        cv2.polylines(img, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 2 if depth == 0 else 1)
+    for node in inst.parts:
+        for _, sub in [node]:
+            c = child(sub) if sub.parts else None
+            if c is not None and c.primitive is None:
+                _outline(img, c, by_id, depth + 1)
+
+
+def analyze_job(kb, input_path, out_dir, as_json, options) -> int:
+    """The ``job`` hook of baufix.yaml: what ``ernest analyze ... --kb baufix`` does."""
+    data, image = read_input(input_path)
+    strategy = options.pop("strategy", None) or "best"
+    options.pop("k_best", None)
+    detections = detect(kb, data, strategy, **options)
+    summary = summarize(data, detections)
+    result = public(summary)
+    result["input"] = input_path
+    if out_dir:
+        files = write_outputs(summary, data, image, out_dir)
+        files.append(os.path.join(out_dir, "result.json"))
+        result["files"] = files
+        with open(os.path.join(out_dir, "result.json"), "w", encoding="utf-8") as fh:
+            json.dump(result, fh, indent=2)
+    if as_json:
+        print(json.dumps(result, indent=2))
+    else:
+        for c in result["clusters"]:
+            print(f"cluster {c['index']}: {len(c['assemblies'])} assemblies, alpha {c['alpha']:.4g} "
+                  f"({c['assembled']}/{c['size']} objects, {c['strategy']})")
+            for a in c["assemblies"]:
+                print(f"  {a['plan']}")
+    return 0 if result["assemblies"] else 1

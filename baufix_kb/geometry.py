@@ -1,0 +1,154 @@
+"""Image geometry of labeled regions for sequential cluster analysis (thesis 3.2.1, 3.3.1).
+
+Objects put onto a bolt lie on a line in the image: the bolt's axis from its head towards
+its tip. Rhomb-nuts, rings, fellies and sockets are represented by their centres; a bar by
+its holes, equally spaced on its principal axis; a cube by the points where the line meets
+its border (Fig. 3.11, 3.18(a)). Small pure functions over the region dicts of
+``regions.json``.
+
+Examples
+--------
+>>> bolt = {"label": "BOLT", "center": [10, 0], "axis": [[0, 0], [20, 0]], "features": {"head": [0, 0]}}
+>>> line = bolt_line(bolt)
+>>> [round(v, 3) for v in line.direction], line.along([30, 2]), line.off([30, 2])
+([1.0, 0.0], 30.0, 2.0)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Kinds whose holes a bolt can pass or end in, and how many holes they have.
+HOLES = {"CUBE": 4, "RHOMBNUT": 1, "RING": 1, "FELLY": 1, "SOCKET": 1}
+
+
+def center(region) -> np.ndarray:
+    return np.asarray(region["center"], float)
+
+
+def size(region) -> float:
+    """A characteristic size: the square root of the region's area."""
+    return math.sqrt(max(float(region.get("area") or 100.0), 1.0))
+
+
+def width(region) -> float:
+    f = region.get("features") or {}
+    return float(f.get("width") or size(region) / 2)
+
+
+@dataclass(frozen=True)
+class Line:
+    """A search line: a point and a unit direction."""
+
+    origin: tuple[float, float]
+    direction: tuple[float, float]
+
+    def along(self, p) -> float:
+        o, d = np.asarray(self.origin), np.asarray(self.direction)
+        return float(np.dot(np.asarray(p, float) - o, d))
+
+    def off(self, p) -> float:
+        o, d = np.asarray(self.origin), np.asarray(self.direction)
+        v = np.asarray(p, float) - o
+        return float(abs(v[0] * d[1] - v[1] * d[0]))
+
+    def angle(self) -> float:
+        return math.degrees(math.atan2(self.direction[1], self.direction[0]))
+
+
+def unit(v) -> np.ndarray:
+    v = np.asarray(v, float)
+    n = float(np.hypot(v[0], v[1]))
+    return v / n if n > 1e-9 else np.array([1.0, 0.0])
+
+
+def bolt_head(region) -> np.ndarray:
+    f = region.get("features") or {}
+    if f.get("head") is not None:
+        return np.asarray(f["head"], float)
+    return np.asarray(region["axis"][0], float)
+
+
+def bolt_line(region) -> Line:
+    """The bolt's axis, from the head towards the tip (the thread direction)."""
+    head = bolt_head(region)
+    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+    # the axis end farther from the head is the tip
+    tip = a1 if np.linalg.norm(a1 - head) >= np.linalg.norm(a0 - head) else a0
+    d = unit(tip - head)
+    if np.linalg.norm(tip - head) < 1e-6:
+        d = unit(center(region) - head)
+    return Line(tuple(head), tuple(d))
+
+
+def bar_holes(region) -> list[np.ndarray]:
+    """Hole positions of a bar: given, else its principal axis divided equally."""
+    f = region.get("features") or {}
+    pts = f.get("hole_positions")
+    n = int(f.get("bar_holes") or (len(pts) if pts else 3))
+    if pts and len(pts) == n:
+        return [np.asarray(p, float) for p in pts]
+    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+    return [a0 + (a1 - a0) * (k + 0.5) / n for k in range(n)]
+
+
+def bar_hole_count(region) -> int:
+    return len(bar_holes(region))
+
+
+def holes_of(region) -> int:
+    if region["label"] == "BAR":
+        return bar_hole_count(region)
+    return HOLES.get(region["label"], 0)
+
+
+def reference_point(region, line: Line) -> tuple[np.ndarray, int]:
+    """Where ``line`` meets the object: (point, hole index).
+
+    Bars: the hole nearest the line; cubes: the centre, with the hole on the side the line
+    enters from (0..3 counted from the region's principal axis); others: the centre."""
+    label = region["label"]
+    if label == "BAR":
+        holes = bar_holes(region)
+        k = min(range(len(holes)), key=lambda i: (line.off(holes[i]), i))
+        return holes[k], k
+    if label == "CUBE":
+        return center(region), cube_side(region, line)
+    return center(region), 0
+
+
+def cube_side(region, line: Line) -> int:
+    """Which of the cube's four threaded holes faces the incoming bolt (0..3)."""
+    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+    base = math.atan2(a1[1] - a0[1], a1[0] - a0[0])
+    d = np.asarray(line.direction)
+    come_from = math.atan2(-d[1], -d[0])  # direction from the cube towards the bolt head
+    k = round((come_from - base) / (math.pi / 2)) % 4
+    return int(k)
+
+
+def side_of(region, point) -> int:
+    """+1 / -1: on which side of a bar's principal axis ``point`` lies."""
+    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+    d = a1 - a0
+    v = np.asarray(point, float) - a0
+    return 1 if d[0] * v[1] - d[1] * v[0] >= 0 else -1
+
+
+def tolerance(region_on_line, bolt_region=None) -> float:
+    """How far from the line an object's reference point may lie."""
+    base = width(bolt_region) if bolt_region is not None else 8.0
+    if region_on_line["label"] == "CUBE":
+        return 0.55 * size(region_on_line)
+    return max(6.0, 1.2 * base, 0.35 * width(region_on_line))
+
+
+def polygon_hull(points) -> list[list[float]]:
+    """Convex hull of a set of points (for outlining an assembly)."""
+    import cv2
+    pts = np.asarray(points, np.float32).reshape(-1, 2)
+    if len(pts) < 3:
+        return pts.tolist()
+    return cv2.convexHull(pts).reshape(-1, 2).tolist()

@@ -1,0 +1,83 @@
+# The baufix assembly model of Bauckhage (2002) as an Ernest knowledge base.
+#
+# Concepts, parts and modalities are the grammar of 3.1.1 (productions 3.1-3.8) with the
+# MISC-NUT-PART case of A.2; the recursion of 3.5-3.8 (a sequence of miscellaneous parts)
+# is a repeatable MISC-PART (min 0, no max). What a context-free grammar cannot say -- the
+# states of mating features, how much a bolt carries, the thread direction, the search
+# direction along the lines of bolted objects -- are attributes, restrictions and control
+# hooks, functions of baufix_kb/functions.py.
+name: baufix
+description: Detection of bolted baufix assemblies in clusters of labeled image regions.
+goal: ASSEMBLY
+modules: [baufix]
+control:
+  strategy: bottom-up
+  conjoin: true                  # the discourse strategy of 3.2.2 (the job also runs the linear one)
+  anchor: ASSEMBLY-ANCHOR
+  candidates: baufix.next_object
+  roles: baufix.roles
+  goal_condition: ernest.all_primitives_examined
+  fallback: true
+  unexplained_cost: 1.0
+  max_nodes: 4000
+hooks:
+  job: baufix.analyze_job
+data:
+  # extent of each object along the bolt axis (docs/baufix-parts.md)
+  axial_extent_mm: {BAR: 12, CUBE: 26, RHOMBNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}
+  # how much a bolt's thread carries, by bolt colour; a green bolt takes two cubes (Fig. 6.1(a))
+  bolt_capacity_mm: {green: 52, default: 1000}
+concepts:
+  ASSEMBLY-ANCHOR:
+    description: Proposes start points for (sub)cluster analysis, and a fallback (3.2.2).
+    primitive: true
+    hooks:
+      start: baufix.anchor_start
+  ASSEMBLY:
+    description: A bolted assembly (productions 3.1, 3.2 and A.2).
+    modalities:
+      - name: bolt misc* nut
+        ordered: true
+        parts:
+          - {role: BOLT-PART, concept: BOLT-PART}
+          - {role: MISC-PART, concept: MISC-PART, min: 0, max: null}
+          - {role: NUT-PART, concept: NUT-PART}
+    attributes:
+      features: {function: baufix.mating_features}
+      bolts: "len(features.chains)"
+    restrictions:
+      - {name: mating features free, function: baufix.features_free}
+      - {name: bolt length, function: baufix.bolt_carries}
+      - {name: thread direction, function: baufix.thread_direction}
+    judgment: {function: baufix.assembly_judgment}
+  BOLT-PART:
+    description: Production 3.3.
+    modalities:
+      - parts: [BOLT]
+      - parts: [{concept: ASSEMBLY, expand: false}]
+  NUT-PART:
+    description: Production 3.4.
+    modalities:
+      - parts: [CUBE]
+      - parts: [RHOMBNUT]
+      - parts: [{concept: ASSEMBLY, expand: false}]
+  MISC-PART:
+    description: Productions 3.5-3.8 (the sequence is the repeatable MISC-PART of ASSEMBLY).
+    modalities:
+      - parts: [BAR]
+      - parts: [RING]
+      - parts: [FELLY]
+      - parts: [SOCKET]
+      - parts: [{concept: ASSEMBLY, expand: false}]
+  MISC-NUT-PART:
+    description: An assembly contributing a misc and a nut feature to one connection (A.2).
+    modalities:
+      - parts: [{concept: ASSEMBLY, expand: false}]
+  BOLT: {primitive: true}
+  BAR: {primitive: true}
+  RING: {primitive: true}
+  FELLY: {primitive: true}
+  SOCKET: {primitive: true}
+  CUBE: {primitive: true}
+  RHOMBNUT: {primitive: true}
+  UNKNOWN: {primitive: true, description: A region elementary recognition could not label.}
