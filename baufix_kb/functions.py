@@ -102,7 +102,7 @@ def objects_of(inst) -> list[str]:
 # mating features (attribute of ASSEMBLY) and its restrictions
 # ---------------------------------------------------------------------------------------
 def _merge_features(subs: list[dict]) -> tuple[dict, list[str]]:
-    merged = {"chains": {}, "holes": {}, "first_hole": {}, "bar_ref": {}, "load": {}}
+    merged = {"chains": {}, "holes": {}, "first_hole": {}, "bar_ref": {}, "load": {}, "through": {}}
     conflicts: list[str] = []
     for f in subs:
         for b, ch in f["chains"].items():
@@ -117,6 +117,13 @@ def _merge_features(subs: list[dict]) -> tuple[dict, list[str]]:
                 if h in mine and mine[h][0] != bolt:
                     conflicts.append(f"hole {h} of {obj} holds {mine[h][0]} and {bolt}")
                 mine[h] = [bolt, side]
+        for cube, v in f.get("through", {}).items():
+            old = merged["through"].setdefault(cube, v)
+            if old != v:
+                conflicts.append(f"two bolts pass through {cube}")
+            hold = merged["holes"].get(cube, {}).get(v[1])
+            if hold and hold[0] != v[0]:
+                conflicts.append(f"hole {v[1]} of {cube} holds {hold[0]} where {v[0]} passes")
         for k in ("first_hole", "bar_ref"):
             for obj, v in f[k].items():
                 merged[k].setdefault(obj, v)
@@ -125,26 +132,34 @@ def _merge_features(subs: list[dict]) -> tuple[dict, list[str]]:
     return merged, conflicts
 
 
-def attach_object(ctx, part_instance, line: G.Line, kinds) -> str | None:
-    """The object of a (possibly complex) part that the bolt on ``line`` goes through."""
+def attach_objects(ctx, part_instance, line: G.Line, kinds) -> list[str]:
+    """The objects of a (possibly complex) part that the bolt on ``line`` goes through:
+    the elementary object itself; of a found assembly, every object of a fitting kind with a
+    free hole on the line (several for parallel bars, Fig. B.6), nearest the head first --
+    for a nut part only the first."""
     c = child(part_instance)
     if c is None:
-        return None
+        return []
     if c.primitive is not None:
-        return c.primitive.id
+        return [c.primitive.id]
     f = features(c) or {}
-    best, best_key = None, None
+    found = []
     for pid in objects_of(c):
         if label(ctx, pid) not in kinds:
             continue
         r = region(ctx, pid)
         point, hole = G.reference_point(r, line)
-        if str(hole) in f.get("holes", {}).get(pid, {}) and r["label"] != "BAR":
+        if str(hole) in f.get("holes", {}).get(pid, {}):
             continue  # that hole is taken
-        key = (line.off(point) / max(G.tolerance(r), 1.0), pid)
-        if best_key is None or key < best_key:
-            best, best_key = pid, key
-    return best
+        off = line.off(point) / max(G.tolerance(r, region(ctx, f["bolt"])), 1.0)
+        found.append((off <= 1.0, -off, line.along(point), pid))
+    if not found:
+        return []
+    on_line = sorted((a, pid) for ok, _, a, pid in found if ok)
+    if not on_line:  # none within tolerance: the nearest one
+        return [max(found)[3]]
+    ids = [pid for _, pid in on_line]
+    return ids[:1] if set(kinds) <= set(NUT_KINDS) else ids
 
 
 def mating_features(ctx) -> dict:
@@ -163,34 +178,52 @@ def mating_features(ctx) -> dict:
     chain = list(merged["chains"].get(bolt, []))
     behind = []
     for part, kinds in [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]:
-        obj = attach_object(ctx, part, line, kinds)
-        if obj is None:
+        objs = attach_objects(ctx, part, line, kinds)
+        if not objs:
             conflicts.append(f"no object of {part.concept} takes {bolt}")
-            continue
-        r = region(ctx, obj)
-        point, hole = G.reference_point(r, line)
-        if line.along(point) <= 0:
-            behind.append(obj)
-        if obj in chain:
-            continue
-        chain.append(obj)
-        holes = merged["holes"].setdefault(obj, {})
-        side = None
-        if r["label"] == "BAR":
-            s = G.side_of(r, line.origin)
-            ref = merged["bar_ref"].setdefault(obj, s)
-            side = "a" if s == ref else "b"
-        key = str(hole)
-        if key in holes and holes[key][0] != bolt:
-            conflicts.append(f"hole {hole} of {obj} holds {holes[key][0]} and {bolt}")
-        holes[key] = [bolt, side]
-        merged["first_hole"].setdefault(obj, hole)
+        for obj in objs:
+            _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj)
     merged["chains"][bolt] = chain
     merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
     merged["bolt"] = bolt
     merged["conflicts"] = conflicts
     merged["behind"] = behind
     return merged
+
+
+def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):
+    """Put ``obj`` on ``bolt``: its chain, the hole it uses, the bar side flag."""
+    r = region(ctx, obj)
+    point, hole = G.reference_point(r, line)
+    if line.along(point) <= 0:
+        behind.append(obj)
+    if obj in chain:
+        return
+    if chain and label(ctx, chain[-1]) == "CUBE":
+        # the bolt passes through the cube before: it leaves by the opposite hole
+        prev = chain[-1]
+        enter = [int(h) for h, (b, _) in merged["holes"].get(prev, {}).items() if b == bolt]
+        if enter:
+            exit_hole = str((enter[0] + 2) % 4)
+            taken = merged["holes"].get(prev, {}).get(exit_hole)
+            if taken and taken[0] != bolt:
+                conflicts.append(f"{bolt} cannot pass through {prev}: hole {exit_hole} holds {taken[0]}")
+            merged.setdefault("through", {})[prev] = [bolt, exit_hole]
+    for cube, (other, hole_through) in merged.get("through", {}).items():
+        if cube == obj and hole_through == str(hole) and other != bolt:
+            conflicts.append(f"hole {hole} of {obj} is the way {other} passes through")
+    chain.append(obj)
+    holes = merged["holes"].setdefault(obj, {})
+    side = None
+    if r["label"] == "BAR":
+        s = G.side_of(r, line)
+        ref = merged["bar_ref"].setdefault(obj, s)
+        side = "a" if s == ref else "b"
+    key = str(hole)
+    if key in holes and holes[key][0] != bolt:
+        conflicts.append(f"hole {hole} of {obj} holds {holes[key][0]} and {bolt}")
+    holes[key] = [bolt, side]
+    merged["first_hole"].setdefault(obj, hole)
 
 
 def features_free(ctx):
@@ -247,9 +280,7 @@ def _chain_so_far(ctx, frame):
         chain = list(features(c)["chains"].get(bolt, [])) if c.primitive is None else []
         for role, inst in roles:
             if role == "MISC-PART":
-                obj = attach_object(ctx, inst, line, MISC_KINDS)
-                if obj is not None:
-                    chain.append(obj)
+                chain.extend(attach_objects(ctx, inst, line, MISC_KINDS))
         return bolt, line, chain, "forward"
     nut = [inst for role, inst in roles if role == "NUT-PART"]
     if not nut:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Kinds whose holes a bolt can pass or end in, and how many holes they have.
-HOLES = {"CUBE": 4, "RHOMBNUT": 1, "RING": 1, "FELLY": 1, "SOCKET": 1}
+HOLES = {"CUBE": 4, "RHOMBNUT": 1, "RNUT": 1, "RING": 1, "FELLY": 1, "SOCKET": 1}
 
 
 def center(region) -> np.ndarray:
@@ -129,11 +129,11 @@ def cube_side(region, line: Line) -> int:
     return int(k)
 
 
-def side_of(region, point) -> int:
-    """+1 / -1: on which side of a bar's principal axis ``point`` lies."""
+def side_of(region, line: "Line") -> int:
+    """+1 / -1: from which side of a bar's principal axis the bolt on ``line`` comes."""
     a0, a1 = (np.asarray(p, float) for p in region["axis"])
     d = a1 - a0
-    v = np.asarray(point, float) - a0
+    v = np.asarray(line.direction, float)
     return 1 if d[0] * v[1] - d[1] * v[0] >= 0 else -1
 
 

@@ -26,11 +26,14 @@ focus), and which primitives are used and examined. Successors come from these r
 
 Judgment and order (A*-style). The cost of a state is
 
-    g = Σ over instances made (1 − J(instance)) + u · (primitives examined but unexplained)
+    g = Σ over instances made (1 − J(instance)) + u · (primitives left unexplained) + r · (trees)
 
-with J the concept's judgment in [0, 1] (default 1) and ``u`` = ``control.unexplained_cost``
-(default 1). The estimate h for what is pending is 0, which is admissible because no future
-judgment can lower the cost; states that need more primitives than remain (each pending
+with J the concept's judgment in [0, 1] (default 1), ``u`` = ``control.unexplained_cost``
+(default 1) and ``r`` = ``control.root_cost`` (default 0); the last two terms are added when
+a state is a solution. The estimate h of a state that is not a solution is min(r, u): every
+solution keeps at least one tree or leaves a primitive unexplained, and no future judgment
+can lower the cost, so h is admissible (and lets a finished solution win ties against the
+partial states that could only reach its cost); states that need more primitives than remain (each pending
 part needs at least :meth:`KnowledgeBase.min_primitives`) are pruned. Nodes are expanded by
 lowest ``f = g + h``; ties go to the state that explains more primitives, then the deeper
 one, then the one generated first -- fully deterministic.
@@ -241,6 +244,9 @@ class _Analyzer:
         self.fallback = bool(self.control.get("fallback", self.strategy == "bottom-up"))
         self.merge = bool(self.control.get("merge_equivalent", True))
         self.unexplained_cost = float(self.control.get("unexplained_cost", 1.0))
+        self.root_cost = float(self.control.get("root_cost", 0.0))
+        # every solution either keeps a tree or leaves a primitive unexplained
+        self.estimate = min(self.root_cost, self.unexplained_cost) if dataset.primitives else 0.0
         self.record = record_tree
         self.tree = nx.DiGraph()
         self._ids = itertools.count()
@@ -283,7 +289,9 @@ class _Analyzer:
         return need
 
     def feasible(self, state: State) -> bool:
-        return len(state.used) + self.pending_need(state.stack) <= self.total
+        # with conjoin, primitives of other finished trees may be shared by the current one
+        taken = len(state.tree_primitives()) if self.conjoin else len(state.used)
+        return taken + self.pending_need(state.stack) <= self.total
 
     # -- rules --------------------------------------------------------------------------
     def initial(self) -> list[State]:
@@ -540,25 +548,37 @@ class _Analyzer:
         return out
 
     def rebuild(self, state, parent: Instance, new_parts) -> Instance | None:
+        """Re-instantiate ``parent`` with changed parts: the first modality that admits them
+        (its own first), attributes recomputed, restrictions checked; None if none does."""
         concept = self.kb.concepts[parent.concept]
-        concepts = [i.concept for _, i in new_parts]
-        for m, mod in enumerate(concept.modalities):
-            if m != parent.modality and len(mod.parts) != len(new_parts):
+        order = [parent.modality] + [m for m in range(len(concept.modalities)) if m != parent.modality]
+        for m in order:
+            parts = self._fit(concept.modalities[m], new_parts)
+            if parts is None:
                 continue
-            if self._admits(mod, new_parts):
-                parts = tuple((mod.parts[k].role if len(mod.parts) == len(new_parts) else r, i)
-                              for k, (r, i) in enumerate(new_parts))
-                inst, _ = self.make_instance(state, parent.concept, m, parts)
-                if inst is not None:
-                    return inst
-        del concepts
+            inst, _ = self.make_instance(state, parent.concept, m, parts)
+            if inst is not None:
+                return inst
         return None
 
-    def _admits(self, mod, new_parts) -> bool:
-        roles = {p.role: p for p in mod.parts}
-        if len(mod.parts) == len(new_parts):
-            return all(self.kb.is_a(i.concept, p.concept) for p, (_, i) in zip(mod.parts, new_parts))
-        return all(r in roles and self.kb.is_a(i.concept, roles[r].concept) for r, i in new_parts)
+    def _fit(self, mod, new_parts):
+        """``new_parts`` assigned to the part links of ``mod``: by position when the lengths
+        agree, else by role; counts must lie within each link's min..max."""
+        if len(mod.parts) == len(new_parts) and all(
+                self.kb.is_a(i.concept, p.concept) for p, (_, i) in zip(mod.parts, new_parts)):
+            return tuple((p.role, i) for p, (_, i) in zip(mod.parts, new_parts))
+        links = {p.role: p for p in mod.parts}
+        counts: dict[str, int] = {}
+        for role, inst in new_parts:
+            link = links.get(role)
+            if link is None or not self.kb.is_a(inst.concept, link.concept):
+                return None
+            counts[role] = counts.get(role, 0) + 1
+        for p in mod.parts:
+            n = counts.get(p.role, 0)
+            if n < p.min or (p.max is not None and n > p.max):
+                return None
+        return tuple(new_parts)
 
     def start(self, state: State) -> list[State]:
         anchor = self.control.get("anchor")
@@ -601,7 +621,7 @@ class _Analyzer:
 
     def goal_cost(self, state: State) -> float:
         unexplained = self.total - len(state.used)
-        return state.cost + self.unexplained_cost * unexplained
+        return state.cost + self.unexplained_cost * unexplained + self.root_cost * len(state.roots)
 
     # -- bookkeeping --------------------------------------------------------------------
     def add_node(self, state: State, status="open", reason=""):
@@ -648,7 +668,7 @@ class _Analyzer:
                     return
                 seen.add(sig)
             goal = self.is_goal(s)
-            f = self.goal_cost(s) if goal else s.cost
+            f = self.goal_cost(s) if goal else s.cost + self.estimate
             self.add_node(s, "open")
             heapq.heappush(heap, (round(f, 9), -len(s.used), -s.depth, next(self._seq), goal, s))
 

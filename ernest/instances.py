@@ -202,9 +202,38 @@ def conjoin(incoming: Instance, current: Instance, rebuild) -> Instance | None:
         return None
     for target in sorted(shared):
         result = _substitute(incoming, target, current, rebuild)
+        if result is not None and len(shared) > 1:
+            # several shared objects: all their nodes are unified with the one inserted
+            # current tree (thesis 3.2.2 case 3, App. A.2/B.1)
+            result = _absorb(result, current, rebuild)
         if result is not None:
             return result
     return None
+
+
+def _contains(node: Instance, target: Instance) -> bool:
+    return any(n is target for n in walk(node))
+
+
+def _absorb(node: Instance, current: Instance, rebuild):
+    """Drop parts of ``node`` that only repeat objects of the inserted ``current`` tree."""
+    if node is current or node.primitive is not None:
+        return node
+    new_parts, changed = [], False
+    for role, child in node.parts:
+        if child is not current and not _contains(child, current) and child.primitives <= current.primitives:
+            changed = True
+            continue
+        sub = _absorb(child, current, rebuild)
+        if sub is None:
+            return None
+        changed |= sub is not child
+        new_parts.append((role, sub))
+    if not changed:
+        return node
+    if not new_parts:
+        return None
+    return rebuild(node, tuple(new_parts))
 
 
 def _substitute(node: Instance, target: str, replacement: Instance, rebuild):

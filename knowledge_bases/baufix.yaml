@@ -19,6 +19,7 @@ control:
   goal_condition: ernest.all_primitives_examined
   fallback: true
   unexplained_cost: 1.0
+  root_cost: 0.5                 # one assembly explains a cluster better than several
   max_nodes: 4000
 hooks:
   job: baufix.analyze_job
