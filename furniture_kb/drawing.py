@@ -1,0 +1,198 @@
+"""Pictures of analysed furniture scenes: a top view and a simple perspective view.
+
+Items of a detected scene are drawn solid (one colour per scene), all others as wireframes
+-- as in Fig. 3.28(b) of the thesis. Virtual mating features are dots (green: a table's
+places, red: a chair's front, as in Fig. 3.27(b)); used ones filled, joined by a line.
+
+Each piece of furniture is a few boxes in object coordinates given as fractions of its
+size (:data:`SHAPES`); :func:`item_boxes` places them in the world, :func:`project` is a
+pinhole camera. Only :func:`draw_scene` touches matplotlib.
+"""
+from __future__ import annotations
+
+import math
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .geometry import BOX_EDGES, BOX_FACES, rotation
+
+#: sub-boxes ``(x0, x1, y0, y1, z0, z1)`` of each shape, as fractions of the item's size
+#: (x, y centred on 0, z from the floor at 0 to the top at 1)
+SHAPES: dict[str, tuple[tuple[float, ...], ...]] = {
+    "table": ((-0.5, 0.5, -0.5, 0.5, 0.93, 1.0),
+              (-0.47, -0.42, -0.47, -0.40, 0.0, 0.93), (0.42, 0.47, -0.47, -0.40, 0.0, 0.93),
+              (0.42, 0.47, 0.40, 0.47, 0.0, 0.93), (-0.47, -0.42, 0.40, 0.47, 0.0, 0.93)),
+    "chair": ((-0.5, 0.5, -0.5, 0.5, 0.47, 0.53), (-0.5, -0.38, -0.5, 0.5, 0.53, 1.0),
+              (-0.5, -0.4, -0.5, -0.4, 0.0, 0.47), (0.4, 0.5, -0.5, -0.4, 0.0, 0.47),
+              (0.4, 0.5, 0.4, 0.5, 0.0, 0.47), (-0.5, -0.4, 0.4, 0.5, 0.0, 0.47)),
+    "box": ((-0.5, 0.5, -0.5, 0.5, 0.0, 1.0),),
+}
+SCENE_COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
+                 "#da8bc3", "#8c8c8c", "#ccb974", "#64b5cd")
+FEATURE_COLOURS = {"front": "#d62728"}     # every other kind: green
+
+
+def item_boxes(position: Sequence[float], yaw: float, size: Sequence[float],
+               shape: str = "box") -> list[np.ndarray]:
+    """The sub-boxes of an item as 8x3 corner arrays in world coordinates (corner order of
+    :func:`furniture_kb.geometry.box_corners`).
+
+    Examples
+    --------
+    >>> boxes = item_boxes([0, 0, 0], 0, [1, 1, 1], "box")
+    >>> len(boxes), boxes[0].min(axis=0).tolist(), boxes[0].max(axis=0).tolist()
+    (1, [-0.5, -0.5, 0.0], [0.5, 0.5, 1.0])
+    """
+    R = rotation(yaw)
+    sx, sy, sz = (float(v) for v in size)
+    out = []
+    for x0, x1, y0, y1, z0, z1 in SHAPES.get(shape, SHAPES["box"]):
+        local = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
+                          [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]])
+        local = local * np.array([sx, sy, sz])
+        out.append(local @ R.T + np.asarray(position, dtype=float))
+    return out
+
+
+def look_at(eye: Sequence[float], target: Sequence[float]) -> np.ndarray:
+    """A 3x3 world-to-camera rotation (rows: right, up, forward) for a camera at ``eye``."""
+    eye, target = np.asarray(eye, float), np.asarray(target, float)
+    fwd = target - eye
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    return np.vstack([right, up, fwd])
+
+
+def project(points: np.ndarray, eye: Sequence[float], target: Sequence[float],
+            focal: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Pinhole projection: ``(uv, depth)`` of Nx3 world points seen from ``eye``.
+
+    Examples
+    --------
+    >>> uv, depth = project(np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]), [0, -5, 0], [0, 0, 0])
+    >>> uv.round(3).tolist(), depth.tolist()
+    ([[0.0, 0.0], [0.2, 0.0]], [5.0, 5.0])
+    """
+    R = look_at(eye, target)
+    cam = (np.asarray(points, float) - np.asarray(eye, float)) @ R.T
+    depth = np.maximum(cam[:, 2], 1e-6)
+    return focal * cam[:, :2] / depth[:, None], cam[:, 2]
+
+
+def _camera(items) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    extent = max(float(np.max(hi[:2] - lo[:2])), 2.0)
+    eye = centre + np.array([-0.9 * extent, -1.4 * extent, 1.1 * extent])
+    target = centre + np.array([0.0, 0.0, 0.3])
+    eye[2] = max(eye[2], 2.5)
+    return eye, target
+
+
+def _shade(colour: str, normal: np.ndarray) -> tuple:
+    from matplotlib.colors import to_rgb
+    light = np.array([0.3, -0.5, 0.8])
+    light /= np.linalg.norm(light)
+    k = 0.55 + 0.45 * abs(float(np.dot(normal, light)))
+    return tuple(min(1.0, c * k) for c in to_rgb(colour))
+
+
+def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
+               links: Iterable[tuple[Sequence[float], Sequence[float]]] = (),
+               used: Iterable[tuple[str, str]] = (), title: str = "") -> str:
+    """Draw the top view and a perspective view of a scene into ``path`` (PNG or SVG).
+
+    Parameters
+    ----------
+    items : the scene's items (primitive data plus ``id``): ``position``, ``yaw``,
+        ``size``, ``shape``, ``features`` (name -> ``{kind, at}``).
+    scene_of : item id -> index of the detected scene it belongs to; the others are
+        drawn as wireframes.
+    links : pairs of world points (joined virtual features) drawn as lines.
+    used : ``(item id, feature name)`` of used features (filled dots).
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    used = set(map(tuple, used))
+    links = list(links)
+    fig, (top, persp) = plt.subplots(1, 2, figsize=(13, 6.2))
+    # -- top view --------------------------------------------------------------------
+    for it in sorted(items, key=lambda i: i["position"][2]):
+        k = scene_of.get(it["id"])
+        colour = SCENE_COLOURS[k % len(SCENE_COLOURS)] if k is not None else None
+        for box in item_boxes(it["position"], it["yaw"], it["size"], it.get("shape", "box")):
+            poly = box[4:8, :2]
+            if colour:
+                top.add_patch(Polygon(poly, closed=True, facecolor=colour, edgecolor="black",
+                                      linewidth=0.6, alpha=0.85))
+            else:
+                top.add_patch(Polygon(poly, closed=True, fill=False, edgecolor="0.45",
+                                      linewidth=0.7, linestyle="--"))
+        x, y = it["position"][:2]
+        a = math.radians(it["yaw"])
+        r = 0.35 * float(it["size"][0])
+        top.annotate("", xy=(x + r * math.cos(a), y + r * math.sin(a)), xytext=(x, y),
+                     arrowprops=dict(arrowstyle="->", color="0.2", lw=0.8))
+        top.text(x, y, it["id"], fontsize=6.5, ha="center", va="top", color="0.1")
+        for fname, f in (it.get("features") or {}).items():
+            fc = FEATURE_COLOURS.get(f["kind"], "#2ca02c")
+            filled = (it["id"], fname) in used
+            top.plot(f["at"][0], f["at"][1], "o", ms=4.5, mec=fc,
+                     mfc=fc if filled else "none", mew=1.0)
+    for a, b in links:
+        top.plot([a[0], b[0]], [a[1], b[1]], "-", color="black", lw=1.2)
+    top.set_aspect("equal")
+    top.autoscale_view()
+    top.margins(0.08)
+    top.set_title("top view")
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.grid(True, lw=0.3, alpha=0.5)
+    # -- perspective view ---------------------------------------------------------------
+    eye, target = _camera(items)
+    faces = []     # (depth, polygon uv, facecolour)
+    wires = []
+    for it in items:
+        k = scene_of.get(it["id"])
+        colour = SCENE_COLOURS[k % len(SCENE_COLOURS)] if k is not None else None
+        for box in item_boxes(it["position"], it["yaw"], it["size"], it.get("shape", "box")):
+            uv, depth = project(box, eye, target)
+            if colour is None:
+                wires.extend(uv[[i, j]] for i, j in BOX_EDGES)
+                continue
+            for face in BOX_FACES:
+                pts = box[list(face)]
+                normal = np.cross(pts[1] - pts[0], pts[3] - pts[0])
+                n = np.linalg.norm(normal)
+                normal = normal / n if n else normal
+                faces.append((float(depth[list(face)].mean()), uv[list(face)], _shade(colour, normal)))
+    for _, poly, fc in sorted(faces, key=lambda t: -t[0]):
+        persp.add_patch(Polygon(poly, closed=True, facecolor=fc, edgecolor="black", linewidth=0.4))
+    for seg in wires:
+        persp.plot(seg[:, 0], seg[:, 1], "-", color="0.4", lw=0.6)
+    # the floor grid
+    pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
+    lo, hi = pts.min(axis=0) - 1.0, pts.max(axis=0) + 1.0
+    for x in np.arange(math.floor(lo[0]), math.ceil(hi[0]) + 1):
+        uv, _ = project(np.array([[x, lo[1], 0], [x, hi[1], 0]]), eye, target)
+        persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)
+    for y in np.arange(math.floor(lo[1]), math.ceil(hi[1]) + 1):
+        uv, _ = project(np.array([[lo[0], y, 0], [hi[0], y, 0]]), eye, target)
+        persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)
+    persp.set_aspect("equal")
+    persp.autoscale_view()
+    persp.axis("off")
+    persp.set_title("perspective view (scenes solid, other items wireframe)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

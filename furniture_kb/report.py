@@ -1,0 +1,150 @@
+"""Report hook of the furniture KBs: what ``ernest analyze SCENE --kb furniture --out DIR``
+writes besides the engine's ``result.json``, ``search_tree.dot``/``.svg`` and
+``instances.dot``:
+
+* ``structures.txt`` -- each detected scene as a syntax tree like Fig. 3.28(c) (roles as
+  nodes of their own), its items and the virtual features that joined them, and the items
+  left out;
+* ``structures.json`` -- the same as JSON (trees in the engine's instance format);
+* ``scene.png`` and ``scene.svg`` -- top and perspective view, detected scenes solid,
+  the other items wireframes (Fig. 3.28(b)).
+
+The dict returned is merged into ``result.json`` (key ``furniture``).
+"""
+from __future__ import annotations
+
+import json
+import os
+
+from ernest.instances import Instance, bracketed, to_dict, walk
+
+
+def _role_label(role: str) -> str:
+    return role.split("#", 1)[0]
+
+
+def syntax_tree_text(inst: Instance) -> str:
+    """The syntactic structure as in Fig. 3.28(c): a part's role is a node above the
+    instance that fills it (``TABLE-PART`` above ``TABLE-SCENE``), items show their id.
+
+    Examples
+    --------
+    >>> from ernest import Primitive
+    >>> t = Instance.of_primitive(Primitive("t", "TABLE1"))
+    >>> c = Instance.of_primitive(Primitive("c", "CHAIR1"))
+    >>> s = Instance("TABLE-SCENE", parts=(("TABLE-PART", t), ("CHAIR-PART", c)), modality=0)
+    >>> print(syntax_tree_text(s))
+    TABLE-SCENE
+    ├── TABLE-PART
+    │   └── TABLE1 [t]
+    └── CHAIR-PART
+        └── CHAIR1 [c]
+    """
+    lines: list[str] = []
+
+    def label(node: Instance) -> str:
+        return node.concept if node.primitive is None else f"{node.concept} [{node.primitive.id}]"
+
+    def rec(node: Instance, prefix: str):
+        for k, (role, child) in enumerate(node.parts):
+            last = k == len(node.parts) - 1
+            lines.append(prefix + ("└── " if last else "├── ") + _role_label(role))
+            inner = prefix + ("    " if last else "│   ")
+            lines.append(inner + "└── " + label(child))
+            rec(child, inner + "    ")
+    lines.append(label(inst))
+    rec(inst, "")
+    return "\n".join(lines)
+
+
+def scene_links(inst: Instance) -> list[dict]:
+    """The feature pairs (attribute ``link``) of every instance of a tree, bottom first."""
+    out = [dict(n.attributes["link"]) for n in walk(inst) if n.attributes.get("link")]
+    return list(reversed(out))
+
+
+def _solution_roots(result):
+    if result.best is not None:
+        return list(result.best.roots)
+    if result.best_state is not None:
+        return list(result.best_state.roots)
+    return []
+
+
+def summarize(result) -> dict:
+    """The detected scenes of an analysis result as plain data (what ``structures.json``
+    holds)."""
+    kb, ds = result.kb, result.dataset
+    roots = _solution_roots(result)
+    scenes = [r for r in roots if kb.is_a(r.concept, kb.goal)]
+    in_scene = set().union(*(r.primitives for r in scenes)) if scenes else set()
+    order = [p.id for p in ds.primitives]
+    out_scenes = []
+    for k, r in enumerate(scenes):
+        out_scenes.append({
+            "index": k,
+            "concept": r.concept,
+            "structure": bracketed(r),
+            "items": sorted(r.primitives, key=order.index),
+            "links": scene_links(r),
+            "tree": to_dict(r),
+        })
+    return {
+        "scene": ds.meta.get("scene", ""),
+        "accepted": result.accepted,
+        "scenes": out_scenes,
+        "left_out": [pid for pid in order if pid not in in_scene],
+        "other_trees": [bracketed(r) for r in roots if not kb.is_a(r.concept, kb.goal)],
+    }
+
+
+def structures_text(result, summary: dict) -> str:
+    lines = [f"# {result.kb.name}: {summary['scene'] or result.dataset.source or ''}".rstrip()]
+    roots = [r for r in _solution_roots(result) if result.kb.is_a(r.concept, result.kb.goal)]
+    if not roots:
+        lines.append(f"no {result.kb.goal} found")
+    for k, (r, s) in enumerate(zip(roots, summary["scenes"])):
+        lines.append("")
+        lines.append(f"## scene {k + 1}: {len(s['items'])} items: {', '.join(s['items'])}")
+        lines.append(syntax_tree_text(r))
+        for lk in s["links"]:
+            (ai, af), (bi, bf) = lk["a"], lk["b"]
+            lines.append(f"  joined {ai}.{af} - {bi}.{bf} ({lk['distance']:.3f} m)")
+    lines.append("")
+    lines.append("left out: " + (", ".join(summary["left_out"]) or "nothing"))
+    return "\n".join(lines) + "\n"
+
+
+def write_report(result, out_dir: str) -> dict:
+    """Report hook: write ``structures.txt``, ``structures.json``, ``scene.png`` and
+    ``scene.svg`` into ``out_dir``; return ``{"furniture": summary-with-file-names}``."""
+    from .drawing import draw_scene
+
+    summary = summarize(result)
+    files = []
+    path = os.path.join(out_dir, "structures.txt")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(structures_text(result, summary))
+    files.append(path)
+    path = os.path.join(out_dir, "structures.json")
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(summary, fh, indent=2)
+    files.append(path)
+    prims = {p.id: p for p in result.dataset.primitives}
+    items = [dict(p.data, id=p.id) for p in result.dataset.primitives]
+    scene_of = {pid: s["index"] for s in summary["scenes"] for pid in s["items"]}
+    links, used = [], []
+    for s in summary["scenes"]:
+        for lk in s["links"]:
+            (ai, af), (bi, bf) = lk["a"], lk["b"]
+            links.append((prims[ai].data["features"][af]["at"], prims[bi].data["features"][bf]["at"]))
+            used += [(ai, af), (bi, bf)]
+    title = f"{summary['scene'] or os.path.basename(result.dataset.source or '')}: " \
+            f"{len(summary['scenes'])} {result.kb.goal}(s)"
+    for ext in ("png", "svg"):
+        files.append(draw_scene(items, scene_of, os.path.join(out_dir, f"scene.{ext}"),
+                                links=links, used=used, title=title))
+    brief = {k: v for k, v in summary.items()}
+    brief["scenes"] = [{k: v for k, v in s.items() if k != "tree"} for s in summary["scenes"]]
+    brief["outputs"] = files
+    return {"furniture": brief}
