@@ -14,7 +14,7 @@ modules: [furniture]
 control:
   strategy: bottom-up
   conjoin: true            # a table of an earlier scene may join a new one (X△Y, 3.2.2)
-  fallback: false          # a table that finds nothing stays a TABLE-PART tree of its own
+  fallback: false          # a table that finds nothing is given up by the engine ('drop')
   start: {function: furniture.start, args: {concepts: [TABLE-PART]}}
   candidates: furniture.mating_candidates
   roles: furniture.roles
@@ -30,10 +30,13 @@ concepts:
     description: a group of furniture around tables (binary partitions, 3.4.2)
     specializes: TABLE-PART
     modalities:
+      # parts are filled bottom-up only (by items or finished trees), never hypothesised
+      # top-down: the data, not the model, say where a scene goes on
       - name: table and chair
-        parts: [TABLE-PART, CHAIR-PART]
+        parts: [{concept: TABLE-PART, expand: false}, {concept: CHAIR-PART, expand: false}]
       - name: two tables
-        parts: [TABLE-PART, {role: "TABLE-PART#2", concept: TABLE-PART}]
+        parts: [{concept: TABLE-PART, expand: false},
+                {role: "TABLE-PART#2", concept: TABLE-PART, expand: false}]
     attributes:
       link: {function: furniture.link}            # the pair of virtual features joining the parts
       used: {function: furniture.used_features}   # the state of the scene's virtual features

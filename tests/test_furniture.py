@@ -89,8 +89,9 @@ def test_several_tables(kb):
     two_tables = [n for n in walk(big) if n.concept == "TABLE-SCENE" and n.modality == 1]
     assert len(two_tables) == 1
     assert [role for role, _ in two_tables[0].parts] == ["TABLE-PART", "TABLE-PART#2"]
-    # the lone table is a TABLE-PART tree of its own; the sofa is in no tree
-    assert [repr(x) for x in r.best.roots if x.concept != "TABLE-SCENE"] == ["TABLE2(t4)"]
+    # the lone table and the sofa are in no tree; nothing was hypothesised top-down
+    assert [repr(x) for x in r.best.roots if x.concept != "TABLE-SCENE"] == []
+    assert not any(d["rule"] == "expand" for _, d in r.tree.nodes(data=True))
 
 
 def test_two_tables_make_table_part_table_part(kb):
@@ -131,7 +132,8 @@ def test_no_tables_is_not_accepted(kb):
 def test_table_alone_is_no_table_scene(kb):
     r = analyse(kb, scene_yaml([("t", "table1", 0, 0, 0, 0), ("c", "chair1", 3, 0, 0, 0)]))
     assert not r.accepted
-    assert [repr(x) for x in r.best_state.roots] == ["TABLE1(t)"]
+    assert r.reason == "exhausted"
+    assert {d["rule"] for _, d in r.tree.nodes(data=True)} == {"initial", "start", "drop"}
 
 
 def greedy_oracle(kb, items, rng):
