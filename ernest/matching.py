@@ -335,6 +335,11 @@ class _Problem:
         self.ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
         # deletion of a model vertex: cost of each incident edge
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
+        # smallest increment of the iterative deepening (the smallest positive cost)
+        units = [c for c in (costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion,
+                             float(vs[vs > 0].min()) if (vs > 0).any() else 0.0,
+                             self.c_eff) if c > 0]
+        self.step = min(units) if units else 1.0
 
 
 def _counts(adj, L):
@@ -346,7 +351,40 @@ def _counts(adj, L):
     return out
 
 
+class _State:
+    """A search node.
+
+    ``C[u, x]``: exact cost of mapping the free model vertex ``u`` to input vertex ``x``
+    (column ``m``: deleting ``u``) given the assigned vertices; used columns hold ``_BIG``.
+    ``Cb``: ``C`` plus the star bound of the edges among free vertices (maintained
+    incrementally). ``MOo[u, l]``/``MOi[u, l]``: edges of label ``l`` from/to ``u`` towards free
+    model vertices; ``IOo``/``IOi``: the same for input vertices towards free input vertices.
+    """
+
+    __slots__ = ("C", "Cb", "MOo", "MOi", "IOo", "IOi", "rfree", "cfree")
+
+    def copy(self):
+        new = _State.__new__(_State)
+        for name in self.__slots__:
+            value = getattr(self, name)
+            setattr(new, name, None if value is None else value.copy())
+        return new
+
+
 class _Search:
+    """Depth-first branch and bound with iterative deepening on the lower bound.
+
+    The star bound: an edge ``e`` among free model vertices costs, if both ends are mapped,
+    at least ``c_eff`` (deleted, or matched to an edge of another label) unless it is
+    matched label for label; counting per vertex how many of its edges can be matched (label
+    multisets, ``sum_l min(MO[u, l], IO[x, l])``) gives at least ``mismatch(u, x)``
+    such edges at ``u``; each is charged ``k_e / 2`` at each end. If deleting a vertex frees
+    its edges (the thesis' definition), a deleted end refunds ``k_e / 2`` per edge, and
+    ``k_e = min(c_eff, vertex_deletion / max(deg u, deg w))`` keeps a deletion at
+    ``vertex_deletion / 2`` or more; if incident edges are charged, ``k_e = c_eff`` and a
+    deleted end adds ``edge_deletion / 2`` per edge.
+    """
+
     def __init__(self, p: _Problem, upper_bound, time_budget, max_alternatives, use_lsa):
         self.p = p
         self.best = math.inf
@@ -357,142 +395,203 @@ class _Search:
         self.timed_out = False
         self.nodes = 0
         self.use_lsa = use_lsa
+        self.greedy = False
         self.bound = upper_bound if upper_bound is not None else math.inf
+        am, ai = p.am, p.ai
+        n = p.n
+        self.star = bool(p.L) and p.c_eff > 0
+        abool = am > 0
+        # neighbour lists: model in-/out-neighbours of v, input in-/out-neighbours of y
+        self.m_in = [np.flatnonzero(am[:, v]) for v in range(n)]
+        self.m_out = [np.flatnonzero(am[v, :]) for v in range(n)]
+        self.i_in = [np.flatnonzero(ai[:, y]) for y in range(p.m)]
+        self.i_out = [np.flatnonzero(ai[y, :]) for y in range(p.m)]
+        # per-edge star charges k_e, per-vertex minima over out-/in-edges
+        if p.costs.charge_incident_edges:
+            K = np.where(abool, p.c_eff, 0.0)
+        else:
+            deg = abool.sum(axis=1) + (abool.sum(axis=0) if p.directed else 0)
+            dmax = np.maximum(np.maximum(deg[:, None], deg[None, :]), 1)
+            K = np.where(abool, np.minimum(p.c_eff, p.costs.vertex_deletion / dmax), 0.0)
+        self.K = K
+        self.kout = np.where(abool, K, p.c_eff).min(axis=1) if n else np.zeros(0)
+        self.kin = np.where(abool, K, p.c_eff).min(axis=0) if n else np.zeros(0)
+        self.half_ed = 0.5 * p.costs.edge_deletion
 
     def _prunes(self, lb):
-        """True if a partial assignment with lower bound ``lb`` cannot improve the result."""
+        """True if a partial assignment with lower bound ``lb`` cannot improve the result
+        (or exceeds the cap of the current iterative-deepening round)."""
         if self.max_alternatives and self.best_assign is not None:
-            return lb > self.best + _EPS  # equal costs are kept as alternatives
-        return lb >= min(self.best, self.bound) - _EPS
+            if lb > self.best + _EPS:  # equal costs are kept as alternatives
+                return True
+        elif lb >= min(self.best, self.bound) - _EPS:
+            return True
+        if lb > self.cap + _EPS:
+            self.next_cap = min(self.next_cap, lb)
+            return True
+        return False
 
     def run(self):
         p = self.p
         n, m = p.n, p.m
-        C = np.empty((n, m + 1))
-        C[:, :m] = p.vs
-        C[:, m] = p.costs.vertex_deletion
-        mo_out = _counts(p.am, p.L)
-        io_out = _counts(p.ai, p.L)
-        if p.directed:
-            mo_in = _counts(p.am.T, p.L)
-            io_in = _counts(p.ai.T, p.L)
-        else:
-            mo_in = io_in = None
-        state = (C, mo_out, mo_in, io_out, io_in,
-                 np.ones(n, dtype=bool), np.ones(m, dtype=bool))
-        self._dfs(state, 0.0, {})
+        st = _State()
+        st.C = np.empty((n, m + 1))
+        st.C[:, :m] = p.vs
+        st.C[:, m] = p.costs.vertex_deletion
+        st.Cb = st.C.copy()
+        st.rfree = np.ones(n, dtype=bool)
+        st.cfree = np.ones(m, dtype=bool)
+        st.MOo = st.MOi = st.IOo = st.IOi = None
+        if self.star:
+            st.MOo, st.IOo = _counts(p.am, p.L), _counts(p.ai, p.L)
+            so = np.minimum(st.MOo[:, None, 1:], st.IOo[None, :, 1:]).sum(axis=2)
+            do = st.MOo[:, 1:].sum(axis=1)
+            st.Cb[:, :m] += 0.5 * self.kout[:, None] * (do[:, None] - so)
+            deg = do
+            if p.directed:
+                st.MOi, st.IOi = _counts(p.am.T, p.L), _counts(p.ai.T, p.L)
+                si = np.minimum(st.MOi[:, None, 1:], st.IOi[None, :, 1:]).sum(axis=2)
+                di = st.MOi[:, 1:].sum(axis=1)
+                st.Cb[:, :m] += 0.5 * self.kin[:, None] * (di[:, None] - si)
+                deg = do + di
+            if p.costs.charge_incident_edges:
+                st.Cb[:, m] += self.half_ed * deg
+            else:
+                refund = self.K.sum(axis=1) + (self.K.sum(axis=0) if p.directed else 0)
+                st.Cb[:, m] -= 0.5 * refund
+        # 1. with a time budget, a greedy dive first: a solution to fall back on
+        self.cap, self.next_cap = math.inf, math.inf
+        if self.deadline is not None:
+            self.greedy = True
+            self._dfs(st, 0.0, {})
+        self.greedy = False
+        # 2. iterative deepening on the bound: round k explores the nodes whose lower bound
+        # is at most cap_k; a solution found within a round (with branch and bound on the
+        # best so far) is optimal, since the previous round excluded every cheaper one
+        rows = np.flatnonzero(st.rfree)
+        cap = 0.0
+        if len(rows):
+            T = st.Cb[rows]
+            cap = float(T.min(axis=1).sum())
+            if self.use_lsa and len(rows) > 1:
+                cap = max(cap, self._lsa_bound(st, T))
+        while not self.timed_out:
+            if cap >= min(self.best, self.bound) - _EPS:
+                cap = math.inf  # last round: plain branch and bound
+            self.cap, self.next_cap = cap, math.inf
+            self._dfs(st, 0.0, {})
+            if cap == math.inf or self.next_cap == math.inf or \
+                    (self.best_assign is not None and self.best <= cap + _EPS):
+                break
+            cap = max(self.next_cap, cap + self.p.step)
         return self
 
-    def _tables(self, state):
-        """Per free row: costs over free columns and the deletion column, with the star bound."""
-        p = self.p
-        C, mo_out, mo_in, io_out, io_in, rfree, cfree = state
-        rows = np.flatnonzero(rfree)
-        cols = np.flatnonzero(cfree)
-        T = np.empty((len(rows), len(cols) + 1))
-        T[:, :-1] = C[np.ix_(rows, cols)]
-        T[:, -1] = C[rows, p.m]
-        if p.L and p.c_eff > 0:
-            half = 0.5 * p.c_eff
-            mo = mo_out[rows, 1:]
-            io = io_out[cols, 1:]
-            deg = mo.sum(axis=1)
-            star = deg[:, None] - np.minimum(mo[:, None, :], io[None, :, :]).sum(axis=2)
-            if p.directed:
-                mi = mo_in[rows, 1:]
-                ii = io_in[cols, 1:]
-                degi = mi.sum(axis=1)
-                star += degi[:, None] - np.minimum(mi[:, None, :], ii[None, :, :]).sum(axis=2)
-                deg = deg + degi
-            T[:, :-1] += half * star
-            if p.costs.charge_incident_edges:
-                T[:, -1] += 0.5 * p.costs.edge_deletion * deg
-            else:
-                T[:, -1] -= half * deg
-        return rows, cols, T
-
-    def _lsa_bound(self, T):
-        r, k = T.shape[0], T.shape[1] - 1
+    def _lsa_bound(self, st, T):
+        cols = np.flatnonzero(st.cfree)
+        r, k = T.shape[0], len(cols)
         M = np.full((r, k + r), _BIG)
-        M[:, :k] = T[:, :-1]
+        M[:, :k] = T[:, cols]
         M[np.arange(r), k + np.arange(r)] = T[:, -1]
         ri, ci = linear_sum_assignment(M)
         return float(M[ri, ci].sum())
 
-    def _dfs(self, state, g, assign):
+    def _dfs(self, st, g, assign):
         self.nodes += 1
         if self.deadline is not None and time.perf_counter() > self.deadline:
             self.timed_out = True
             return
-        p = self.p
-        rows, cols, T = self._tables(state)
+        rows = np.flatnonzero(st.rfree)
         if len(rows) == 0:
             self._solution(g, assign)
             return
+        T = st.Cb[rows]
         rmin = T.min(axis=1)
         h = float(rmin.sum())
         if self._prunes(g + h):
             return
         if self.use_lsa and len(rows) > 1:
-            h2 = self._lsa_bound(T)
-            if self._prunes(g + h2):
+            if self._prunes(g + self._lsa_bound(st, T)):
                 return
         # most constrained row: largest minimum, then fewest candidates at the minimum
         ncand = (T <= rmin[:, None] + _EPS).sum(axis=1)
-        key = np.lexsort((rows, ncand, -rmin))
-        i = key[0]
+        i = np.lexsort((rows, ncand, -rmin))[0]
         u = int(rows[i])
         rest = h - rmin[i]
         trow = T[i]
-        order = np.argsort(trow, kind="stable")
-        C, mo_out, mo_in, io_out, io_in, rfree, cfree = state
-        for j in order:
-            lb = g + trow[j] + rest
-            if self._prunes(lb):
+        m = self.p.m
+        for j in np.argsort(trow, kind="stable"):
+            if self._prunes(g + trow[j] + rest):
                 break  # sorted: the remaining candidates cannot be better
-            x = int(cols[j]) if j < len(cols) else -1
-            inc = float(C[u, x if x >= 0 else p.m])
-            child = self._assign(state, u, x)
+            x = int(j) if j < m else -1
+            inc = float(st.C[u, j])
+            child = self._assign(st, u, x)
             assign[u] = x
             self._dfs(child, g + inc, assign)
             del assign[u]
-            if self.timed_out:
+            if self.timed_out or self.greedy:
                 return
 
-    def _assign(self, state, v, y):
+    def _assign(self, st, v, y):
         p = self.p
-        C, mo_out, mo_in, io_out, io_in, rfree, cfree = state
-        C = C.copy()
-        rfree = rfree.copy()
-        rfree[v] = False
+        m = p.m
+        st = st.copy()
+        st.rfree[v] = False
         col_v = p.am[:, v]
         row_v = p.am[v, :]
+        C, Cb = st.C, st.Cb
         if y >= 0:
-            cfree = cfree.copy()
-            cfree[y] = False
-            C[:, :p.m] += p.eout[y][col_v]
+            st.cfree[y] = False
+            d = p.eout[y][col_v]
             if p.directed:
-                C[:, :p.m] += p.ein[y][row_v]
+                d += p.ein[y][row_v]
+            C[:, :m] += d
+            Cb[:, :m] += d
+            C[:, y] = Cb[:, y] = _BIG
             if p.c_inc:
-                C[:, p.m] += p.c_inc * ((col_v > 0).astype(float) + (row_v > 0 if p.directed else 0))
+                de = p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0))
+                C[:, m] += de
+                Cb[:, m] += de
         elif p.c_inc:
-            inc = p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0))
-            C += inc[:, None]
-        if p.L:
-            n = p.n
-            mo_out = mo_out.copy()
-            mo_out[np.arange(n), col_v] -= 1
+            de = (p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0)))[:, None]
+            C += de
+            Cb += de
+        if self.star:
+            charged = p.costs.charge_incident_edges
+            U = self.m_in[v]
+            if len(U):
+                lu = col_v[U]
+                dec = st.IOo[:, lu].T >= st.MOo[U, lu][:, None]
+                Cb[U, :m] += (0.5 * self.kout[U])[:, None] * (dec - 1.0)
+                st.MOo[U, lu] -= 1
+                if charged:
+                    Cb[U, m] -= self.half_ed
             if p.directed:
-                mo_in = mo_in.copy()
-                mo_in[np.arange(n), row_v] -= 1
+                W = self.m_out[v]
+                if len(W):
+                    lw = row_v[W]
+                    dec = st.IOi[:, lw].T >= st.MOi[W, lw][:, None]
+                    Cb[W, :m] += (0.5 * self.kin[W])[:, None] * (dec - 1.0)
+                    st.MOi[W, lw] -= 1
+                    if charged:
+                        Cb[W, m] -= self.half_ed
+            if not charged:
+                Cb[:, m] += 0.5 * (self.K[:, v] + self.K[v, :]) if p.directed \
+                    else 0.5 * self.K[:, v]
             if y >= 0:
-                m = p.m
-                io_out = io_out.copy()
-                io_out[np.arange(m), p.ai[:, y]] -= 1
+                X = self.i_in[y]
+                if len(X):
+                    lx = p.ai[X, y]
+                    dec = st.MOo[:, lx] >= st.IOo[X, lx][None, :]
+                    Cb[:, X] += (0.5 * self.kout)[:, None] * dec
+                    st.IOo[X, lx] -= 1
                 if p.directed:
-                    io_in = io_in.copy()
-                    io_in[np.arange(m), p.ai[y, :]] -= 1
-        return (C, mo_out, mo_in, io_out, io_in, rfree, cfree)
+                    Z = self.i_out[y]
+                    if len(Z):
+                        lz = p.ai[y, Z]
+                        dec = st.MOi[:, lz] >= st.IOi[Z, lz][None, :]
+                        Cb[:, Z] += (0.5 * self.kin)[:, None] * dec
+                        st.IOi[Z, lz] -= 1
+        return st
 
     def _solution(self, g, assign):
         if g < min(self.best, self.bound) - _EPS:
@@ -500,7 +599,8 @@ class _Search:
             self.best_assign = dict(assign)
             self.alternatives = []
         elif self.best_assign is not None and abs(g - self.best) <= _EPS \
-                and len(self.alternatives) < self.max_alternatives:
+                and len(self.alternatives) < self.max_alternatives \
+                and assign != self.best_assign and assign not in self.alternatives:
             self.alternatives.append(dict(assign))
 
 
