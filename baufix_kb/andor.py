@@ -14,12 +14,13 @@ from typing import Iterator
 import networkx as nx
 
 from ernest import andor as core
+from ernest.errors import InputError
 
 from .chains import (BOLT_TYPES, NUT_TYPES, Assembly, Decomposition, Subassembly, decompositions,
                      format_subassembly)
 
 __all__ = ["andor_graph", "count_structures", "iter_structures", "structure_plan",
-           "structure_word", "structure_decompositions", "structure_to_plan", "andor_dot", "ROLE_NAMES"]
+           "structure_word", "structure_decompositions", "structure_to_plan", "assembly_plan", "andor_dot", "ROLE_NAMES"]
 
 #: The ``fnct`` of a complex part in a plan (4.2.3), by the functions it contributes.
 ROLE_NAMES = {frozenset({"BP"}): "ComplexBolt", frozenset({"MP"}): "ComplexMisc",
@@ -287,6 +288,24 @@ def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = N
     if indent is None:
         return " ".join(text for _d, text in lines)
     return "\n".join(indent * d + text for d, text in lines)
+
+
+def assembly_plan(assembly: Assembly, indent: str | None = None) -> str:
+    """A plan of the assembly: its first syntactic structure written as a plan.
+
+    Raises :class:`~ernest.errors.InputError` if the assembly has no structure (it cannot be
+    put together one bolt part, misc part and nut part at a time).
+
+    Examples
+    --------
+    >>> from baufix_kb.chains import assembly_from_chains
+    >>> assembly_plan(assembly_from_chains([["BOLT1", "RING1", "RNUT1"]]))
+    'ASSEMBLY(HighestLevel) BOLT1 RING1 (BOLT1) RNUT1 (BOLT1)'
+    """
+    g = andor_graph(assembly)
+    for t in core.iter_trees(g):
+        return structure_plan(t, g, indent=indent)
+    raise InputError("the assembly has no syntactic structure, so no plan")
 
 
 def structure_to_plan(tree: core.Tree, g: nx.DiGraph):

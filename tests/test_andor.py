@@ -388,3 +388,32 @@ def test_property_structures_are_plans_of_the_same_assembly(n, seed):
             assert check_feasibility(p) == []
             assert assembly_from_plan(p).chains == a.chains
     assert count == count_structures(a) >= 1
+
+
+def test_cli_random_plans_feed_the_other_commands(tmp_path, capsys):
+    assert main(["plan", "random", "--bolts", "4", "--count", "3", "--seed", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3
+    assert main(["plan", "random", "--bolts", "4", "--count", "3", "--seed", "2"]) == 0
+    assert capsys.readouterr().out.splitlines() == lines  # deterministic
+    f = tmp_path / "r.txt"
+    f.write_text(lines[0] + "\n")
+    assert main(["plan", "check", str(f)]) == 0
+    assert main(["plan", "count", str(f)]) == 0
+    n = int(capsys.readouterr().out.split()[-1])
+    assert main(["plan", "structures", str(f)]) == 0
+    structures = capsys.readouterr().out.splitlines()
+    assert len(structures) == n
+    graphs = []
+    for i, line in enumerate(structures[:6]):
+        s = tmp_path / f"s{i}.txt"
+        s.write_text(line)
+        assert main(["plan", "graph", "--json", str(s)]) == 0
+        import json
+        data = json.loads(capsys.readouterr().out)
+        graphs.append((sorted(json.dumps(v, sort_keys=True) for v in data["nodes"]),
+                       sorted(json.dumps(e, sort_keys=True) for e in data["edges"])))
+    assert all(g == graphs[0] for g in graphs)
+    assert main(["plan", "random", "--bolts", "0"]) == 2
+    assert main(["plan", "random", "--bolts", "2", "--json"]) == 0
+    assert '"structures": 2' in capsys.readouterr().out

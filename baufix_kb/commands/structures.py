@@ -63,6 +63,25 @@ def _andor(args) -> int:
     return 0
 
 
+def _random(args) -> int:
+    from ..andor import assembly_plan, count_structures
+    from ..generate import random_assembly
+    if args.bolts < 1:
+        raise UsageError("--bolts must be at least 1")
+    if args.count < 0:
+        raise UsageError("--count must be at least 0")
+    import random
+    rng = random.Random(args.seed)
+    for _ in range(args.count):
+        a = random_assembly(args.bolts, rng)
+        plan = assembly_plan(a)
+        if args.json:
+            print(json.dumps({"plan": plan, "structures": count_structures(a)}))
+        else:
+            print(plan)
+    return 0
+
+
 def _learn(args) -> int:
     from ..learning import learn_grammar_from_files, write_grammar_kb
     grammar, text = learn_grammar_from_files(args.plans)
@@ -99,6 +118,15 @@ def add_commands(cli) -> None:
     p.add_argument("--dot", metavar="OUT.dot", help="write the graph in DOT")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_andor)
+
+    p = cli.command("random", "Print plans of random feasible bolted assemblies "
+                    "(docs/andor.md), one a line.", group="plan")
+    p.add_argument("--bolts", type=int, required=True, metavar="N", help="number of bolts")
+    p.add_argument("--count", type=int, default=1, metavar="K", help="how many (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--json", action="store_true",
+                   help="one JSON object a line: the plan and its number of structures")
+    p.set_defaults(func=_random)
 
     p = cli.command("learn-grammar", "Learn an assembly grammar from example plans (3.1.2) "
                     "and print it in the text format of `ernest kb from-grammar`.")
