@@ -153,11 +153,7 @@ def attach_objects(ctx, part_instance, line: G.Line, kinds) -> list[str]:
             continue  # that hole is taken
         off = line.off(point) / max(G.tolerance(r, region(ctx, f["bolt"])), 1.0)
         found.append((off <= 1.0, -off, line.along(point), pid))
-    if not found:
-        return []
     on_line = sorted((a, pid) for ok, _, a, pid in found if ok)
-    if not on_line:  # none within tolerance: the nearest one
-        return [max(found)[3]]
     ids = [pid for _, pid in on_line]
     return ids[:1] if set(kinds) <= set(NUT_KINDS) else ids
 

@@ -1,0 +1,163 @@
+"""Baufix assembly detection through the engine (issue 6): thesis figures end to end."""
+import json
+
+import networkx as nx
+import pytest
+
+from baufix_kb.detect import analyze_cluster, clusters_of, detect, summarize
+from baufix_kb.mfg import plan_to_graph
+from baufix_kb.plans import parse_plan, read_plan
+from baufix_kb.vision import render_scene, segment_image, truth_to_regions
+from ernest import load_kb
+from ernest.cli import main
+
+PLANS = "examples/baufix/plans/"
+FIGURES = ["fig3-18b", "fig3-19b", "fig4-4b", "fig3-14-structure-1", "figB-6", "fig6-1a",
+           "fig3-21-with-ring", "fig3-25"]
+
+
+@pytest.fixture(scope="module")
+def kb():
+    return load_kb("baufix")
+
+
+def _node_match(a, b):
+    same = all(a.get(k) == b.get(k) for k in ("feature", "object", "holes"))
+    return same and (a.get("color") is None or b.get("color") is None or a["color"] == b["color"])
+
+
+def isomorphic(g1, g2):
+    return nx.is_isomorphic(g1, g2, node_match=_node_match,
+                            edge_match=lambda a, b: a.get("relation") == b.get("relation"))
+
+
+def scene(name, seed=3):
+    return render_scene([read_plan(PLANS + name + ".txt")], seed=seed, difficulty="easy")
+
+
+def found_graphs(kb, data):
+    s = summarize(data, detect(kb, data))
+    return s, [a["_graph"] for c in s["clusters"] for a in c["assemblies"]]
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_corrected_input_gives_the_ground_truth_graph(kb, name):
+    image, truth = scene(name)
+    s, graphs = found_graphs(kb, truth_to_regions(truth))
+    gt = plan_to_graph(parse_plan(truth["assemblies"][0]["plan"]))
+    assert any(isomorphic(g, gt) for g in graphs), [a["plan"] for c in s["clusters"] for a in c["assemblies"]]
+    for c in s["clusters"]:
+        for a in c["assemblies"]:
+            parse_plan(a["plan"])  # every plan we print is a valid plan
+
+
+@pytest.mark.parametrize("name", ["fig3-19b", "fig3-14-structure-1", "figB-6"])
+def test_real_input_gives_the_ground_truth_graph(kb, name):
+    image, truth = scene(name)
+    s, graphs = found_graphs(kb, segment_image(image))
+    gt = plan_to_graph(parse_plan(truth["assemblies"][0]["plan"]))
+    assert any(isomorphic(g, gt) for g in graphs)
+
+
+def test_nonlinear_assembly_is_found_whole(kb):
+    image, truth = scene("fig3-14-structure-1")
+    data = truth_to_regions(truth)
+    s, _ = found_graphs(kb, data)
+    biggest = max(s["clusters"], key=lambda c: c["size"])
+    assert biggest["alpha"] == 1.0 and len(biggest["assemblies"]) == 1
+    plan = parse_plan(biggest["assemblies"][0]["plan"])
+    # two complex parts on the highest level: not a linear structure
+    assert sum(1 for p in plan.root.parts if hasattr(p, "function")) == 2
+
+
+# --- synthetic clusters for Fig. 6.1 -----------------------------------------------------
+def box(cx, cy, w, h):
+    return [[cx - w / 2, cy - h / 2], [cx + w / 2, cy - h / 2], [cx + w / 2, cy + h / 2], [cx - w / 2, cy + h / 2]]
+
+
+def reg(rid, label, color, cx, cy, w, h, axis=None, **features):
+    axis = axis or ([[cx - w / 2, cy], [cx + w / 2, cy]] if w >= h else [[cx, cy - h / 2], [cx, cy + h / 2]])
+    return {"id": rid, "label": label, "color": color, "confidence": 1.0, "alternatives": [],
+            "polygon": box(cx, cy, w, h), "center": [cx, cy], "area": w * h, "axis": axis,
+            "features": {"width": min(w, h), **features}}
+
+
+def regions(*rs, pairs):
+    return {"image": {"width": 640, "height": 480}, "regions": list(rs),
+            "clusters": [[r["id"] for r in rs]], "adjacency": [list(p) for p in pairs]}
+
+
+def test_fig_6_1a_green_bolt_takes_two_of_four_cubes(kb):
+    bolt = reg(1, "BOLT", "green", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
+    cubes = [reg(2 + k, "CUBE", c, 60 + 26 * k, 100, 26, 26) for k, c in enumerate(["yellow", "red", "blue", "green"])]
+    data = regions(bolt, *cubes, pairs=[(1, 2), (2, 3), (3, 4), (4, 5)])
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert len(c["assemblies"]) == 1
+    a = c["assemblies"][0]
+    assert sorted(a["regions"]) == [1, 2, 3]
+    assert c["alpha"] == pytest.approx((3 / 5) / 1)
+    # with a longer (red) bolt all four cubes are taken
+    bolt["color"] = "red"
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert sorted(c["assemblies"][0]["regions"]) == [1, 2, 3, 4, 5]
+    bolt["color"] = "green"
+    plan = parse_plan(a["plan"])
+    assert [o.kind for o in plan.objects()] == ["BOLT", "CUBE", "CUBE"]
+
+
+def test_fig_6_1b_bolt_pointing_away_is_not_connected(kb):
+    # a red bolt -> bar -> cube assembly, and a blue bolt whose head touches the cube but
+    # whose thread points away from it
+    b1 = reg(1, "BOLT", "red", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
+    bar = reg(2, "BAR", "wood", 55, 100, 12, 60, axis=[[55, 70], [55, 130]], bar_holes=3,
+              hole_positions=[[55, 80], [55, 100], [55, 120]])
+    cube = reg(3, "CUBE", "yellow", 74, 100, 26, 26)
+    b2 = reg(4, "BOLT", "blue", 102, 100, 30, 14, axis=[[87, 100], [117, 100]], head=[87, 100])
+    data = regions(b1, bar, cube, b2, pairs=[(1, 2), (2, 3), (3, 4)])
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert len(c["assemblies"]) == 1
+    assert sorted(c["assemblies"][0]["regions"]) == [1, 2, 3]
+    # and with the blue bolt turned round it is connected
+    b2["features"]["head"] = [117, 100]
+    b2["axis"] = [[117, 100], [87, 100]]
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert sorted(c["assemblies"][0]["regions"]) == [1, 2, 3, 4]
+
+
+def test_fig_3_25_competing_labelings_rank_by_alpha(kb):
+    image, truth = scene("fig3-25", seed=5)
+    data = truth_to_regions(truth)
+    cube = next(r for r in data["regions"] if r["label"] == "CUBE")
+    cube["confidence"] = 0.6
+    cube["alternatives"] = [["FELLY", 0.55]]
+    s = summarize(data, detect(kb, data))
+    c = next(c for c in s["clusters"] if cube["id"] in c["regions"])
+    alphas = [round(x["alpha"], 4) for x in c["labelings"]]
+    assert alphas == [1.0, 0.3125]
+    assert c["labelings"][1]["changed"] == {str(cube["id"]): "FELLY"}
+
+
+def test_cli_analyze_regions_json(tmp_path, capsys):
+    image, truth = scene("fig3-18b")
+    path = tmp_path / "regions.json"
+    path.write_text(json.dumps(truth_to_regions(truth)))
+    out = tmp_path / "out"
+    assert main(["analyze", str(path), "--kb", "baufix", "--out", str(out), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["assemblies"] >= 1
+    for f in ("result.json", "plans.txt", "search_tree.dot", "annotated.png"):
+        assert (out / f).exists()
+    assert list(out.glob("mfg_*.dot"))
+    assert json.loads((out / "result.json").read_text())["clusters"] == result["clusters"]
+    text = (out / "search_tree.dot").read_text()
+    assert "ASSEMBLY-ANCHOR" in text and "peripheries=2" in text
+
+
+@pytest.mark.parametrize("content,words", [("", "not valid JSON"), ("{\"regions\": 3}", "regions"),
+                                           ("[1, 2", "not valid JSON")])
+def test_cli_bad_regions_file_exit_2(tmp_path, capsys, content, words):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    assert main(["analyze", str(path), "--kb", "baufix"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and str(path) in err and "\n" not in err
