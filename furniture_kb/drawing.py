@@ -26,8 +26,13 @@ SHAPES: dict[str, tuple[tuple[float, ...], ...]] = {
     "chair": ((-0.5, 0.5, -0.5, 0.5, 0.47, 0.53), (-0.5, -0.38, -0.5, 0.5, 0.53, 1.0),
               (-0.5, -0.4, -0.5, -0.4, 0.0, 0.47), (0.4, 0.5, -0.5, -0.4, 0.0, 0.47),
               (0.4, 0.5, 0.4, 0.5, 0.0, 0.47), (-0.5, -0.4, 0.4, 0.5, 0.0, 0.47)),
+    "rack": ((-0.5, -0.46, -0.5, 0.5, 0.0, 1.0), (0.46, 0.5, -0.5, 0.5, 0.0, 1.0),
+             (-0.46, 0.46, 0.46, 0.5, 0.0, 1.0), (-0.46, 0.46, -0.5, 0.5, 0.97, 1.0)),
+    "floor": ((-0.5, 0.5, -0.5, 0.5, 0.0, 0.002),),
     "box": ((-0.5, 0.5, -0.5, 0.5, 0.0, 1.0),),
 }
+#: shapes drawn beneath everything else, lightly (the floor of a room)
+FLAT = ("floor",)
 SCENE_COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
                  "#da8bc3", "#8c8c8c", "#ccb974", "#64b5cd")
 FEATURE_COLOURS = {"front": "#d62728"}     # every other kind: green
@@ -86,6 +91,7 @@ def _camera(items) -> tuple[np.ndarray, np.ndarray]:
     pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = (lo + hi) / 2
+    centre[2] = 0.0
     extent = max(float(np.max(hi[:2] - lo[:2])), 2.0)
     eye = centre + np.array([-0.9 * extent, -1.4 * extent, 1.1 * extent])
     target = centre + np.array([0.0, 0.0, 0.3])
@@ -124,18 +130,25 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
     links = list(links)
     fig, (top, persp) = plt.subplots(1, 2, figsize=(13, 6.2))
     # -- top view --------------------------------------------------------------------
-    for it in sorted(items, key=lambda i: i["position"][2]):
+    for it in sorted(items, key=lambda i: (i.get("shape") not in FLAT, i["position"][2])):
         k = scene_of.get(it["id"])
         colour = SCENE_COLOURS[k % len(SCENE_COLOURS)] if k is not None else None
         for box in item_boxes(it["position"], it["yaw"], it["size"], it.get("shape", "box")):
             poly = box[4:8, :2]
-            if colour:
+            if it.get("shape") in FLAT:
+                top.add_patch(Polygon(poly, closed=True, facecolor="0.93" if colour else "none",
+                                      edgecolor="0.3", linewidth=1.2, zorder=0))
+            elif colour:
                 top.add_patch(Polygon(poly, closed=True, facecolor=colour, edgecolor="black",
                                       linewidth=0.6, alpha=0.85))
             else:
                 top.add_patch(Polygon(poly, closed=True, fill=False, edgecolor="0.45",
                                       linewidth=0.7, linestyle="--"))
         x, y = it["position"][:2]
+        if it.get("shape") in FLAT:
+            corner = item_boxes(it["position"], it["yaw"], it["size"], it["shape"])[0][3]
+            top.text(corner[0] + 0.05, corner[1] - 0.05, it["id"], fontsize=7, ha="left", va="top")
+            continue
         a = math.radians(it["yaw"])
         r = 0.35 * float(it["size"][0])
         top.annotate("", xy=(x + r * math.cos(a), y + r * math.sin(a)), xytext=(x, y),
@@ -164,6 +177,10 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
         colour = SCENE_COLOURS[k % len(SCENE_COLOURS)] if k is not None else None
         for box in item_boxes(it["position"], it["yaw"], it["size"], it.get("shape", "box")):
             uv, depth = project(box, eye, target)
+            if it.get("shape") in FLAT:
+                persp.add_patch(Polygon(uv[4:8], closed=True, facecolor="0.93" if colour else "none",
+                                        edgecolor="0.3", linewidth=1.0, zorder=0))
+                continue
             if colour is None:
                 wires.extend(uv[[i, j]] for i, j in BOX_EDGES)
                 continue
@@ -179,7 +196,7 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
         persp.plot(seg[:, 0], seg[:, 1], "-", color="0.4", lw=0.6)
     # the floor grid
     pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
-    lo, hi = pts.min(axis=0) - 1.0, pts.max(axis=0) + 1.0
+    lo, hi = pts.min(axis=0) - 0.5, pts.max(axis=0) + 0.5
     for x in np.arange(math.floor(lo[0]), math.ceil(hi[0]) + 1):
         uv, _ = project(np.array([[x, lo[1], 0], [x, hi[1], 0]]), eye, target)
         persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)

@@ -22,6 +22,7 @@ Which kinds of features mate is the KB's ``data.mates`` table; the range is ``da
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Iterable, Mapping
 
@@ -181,25 +182,28 @@ def _candidates_hook(kb, concept: str):
 
 
 def roles(ctx: Context) -> list:
-    """Role hook: the places a new tree (``ctx.instance``) may take -- the first part of a
-    modality of a larger concept, when the modality's other part has a candidate (asked
-    from that concept's candidate hook). Ordered by the distance of the nearest candidate,
-    so the nearest item is attached first (thesis 3.4.2); KB order breaks ties."""
+    """Role hook: the places a new tree (``ctx.instance``) may take -- a part of a modality
+    of a larger concept whose other part has a candidate (asked from that concept's
+    candidate hook). A tree first grows (it takes the *first* part and the candidate the
+    other), nearest candidate first, so the nearest item is attached first (thesis 3.4.2);
+    then, when it cannot grow, it may become the later part of a larger whole (a finished
+    table scene is the space consuming part of a room scene). A role whose part has the
+    concept of an earlier part of the same modality is left out (it would only mirror the
+    earlier one). KB order breaks ties."""
     inst = ctx.instance
     scored = []
     for k, role in enumerate(ctx.kb.roles_of(inst.concept)):
-        if role.index != 0:
+        mod = ctx.kb.concepts[role.whole].modalities[role.modality]
+        if any(p.concept == mod.parts[role.index].concept for p in mod.parts[:role.index]):
             continue
         comp = _candidates_hook(ctx.kb, role.whole)
         if comp is None or comp.function is None:
             continue
-        mod = ctx.kb.concepts[role.whole].modalities[role.modality]
         others = tuple(i for i in range(len(mod.parts)) if i != role.index)
         if not others:
             continue
         frame = Frame(role.whole, role.modality, bound=((role.index, inst),), agenda=others,
                       origin="bottom-up")
-        # a root being hypothesised is no longer among the finished trees
         probe = Context(ctx.kb, ctx.state, ctx.primitives, ctx.order, ctx.meta, frame=frame,
                         part=mod.parts[others[0]], concept=role.whole, args=comp.args)
         best = None
@@ -208,9 +212,61 @@ def roles(ctx: Context) -> list:
             d = float(cand.notes.get("distance", 0.0))
             best = d if best is None else min(best, d)
         if best is not None:
-            scored.append((best, k, role))
-    scored.sort(key=lambda t: (t[0], t[1]))
-    return [r for _, _, r in scored]
+            scored.append((role.index != 0, best, k, role))
+    scored.sort(key=lambda t: t[:3])
+    return [t[3] for t in scored]
+
+
+def containing(ctx: Context) -> list[Candidate]:
+    """Candidate hook of a space providing part (thesis 3.4.1, Fig. 3.26): the items of
+    the pending part's concept (a room) whose footprint contains every item of the scene
+    under construction; nearest (room origin to the scene's centroid) first."""
+    frame, part = ctx.frame, ctx.part
+    if frame is None or part is None or not frame.bound:
+        return []
+    scene = sorted(frame.primitives, key=ctx.order.index)
+    busy = ctx.state.tree_primitives() if ctx.state is not None else frozenset()
+    pts = [ctx.primitives[p].data["position"] for p in scene]
+    cx = sum(p[0] for p in pts) / len(pts)
+    cy = sum(p[1] for p in pts) / len(pts)
+    found = []
+    for k, pid in enumerate(ctx.order):
+        if pid in frame.primitives or pid in busy:
+            continue
+        prim = ctx.primitives[pid]
+        if not ctx.kb.is_a(prim.concept, part.concept):
+            continue
+        if all(_inside(prim.data, q) for q in pts):
+            x, y = prim.data["position"][:2]
+            found.append((round(math.hypot(cx - x, cy - y), 9), k, pid))
+    found.sort()
+    return [Candidate(pid, notes={"distance": d}) for d, _, pid in found]
+
+
+def _inside(room: Mapping, point) -> bool:
+    """Is ``point`` (x, y) on the footprint of ``room`` (its position, yaw and size)?"""
+    x0, y0 = room["position"][:2]
+    a = math.radians(room["yaw"])
+    dx, dy = point[0] - x0, point[1] - y0
+    u = math.cos(a) * dx + math.sin(a) * dy
+    v = -math.sin(a) * dx + math.cos(a) * dy
+    return abs(u) <= room["size"][0] / 2 + 1e-9 and abs(v) <= room["size"][1] / 2 + 1e-9
+
+
+def inside(ctx: Context):
+    """Restriction of a room scene: every item of its later parts stands in the room of
+    its first part."""
+    a, b = _first_and_rest(ctx)
+    rooms = [p for i in a for p in sorted(i.primitives)
+             if ctx.kb.is_a(ctx.primitives[p].concept, ctx.args.get("concept", "ROOM"))]
+    if not rooms:
+        return False, "no room among the space providing part"
+    room = ctx.primitives[rooms[0]].data
+    items = [p for i in b for p in sorted(i.primitives)]
+    out = [p for p in items if not _inside(room, ctx.primitives[p].data["position"])]
+    if out:
+        return False, "outside the room: " + ", ".join(out)
+    return True
 
 
 # ---------------------------------------------------------------------------------------
@@ -275,6 +331,8 @@ FUNCTIONS = {
     "goal": goal,
     "mating_candidates": mating_candidates,
     "roles": roles,
+    "containing": containing,
+    "inside": inside,
     "link": link,
     "used_features": used_features,
     "in_range": in_range,

@@ -98,6 +98,32 @@ def summarize(result) -> dict:
     }
 
 
+def colouring(result) -> dict[str, int]:
+    """Item id -> colour index: by detected scene, or, when the KB's ``data.colour_by``
+    names concepts, by the topmost instances of those concepts (the table and shelf scenes
+    of a room scene); items of a scene in none of them get the scene's own index."""
+    kb = result.kb
+    roots = [r for r in _solution_roots(result) if kb.is_a(r.concept, kb.goal)]
+    by = list(kb.data.get("colour_by") or [])
+    out: dict[str, int] = {}
+    k = 0
+    for root in roots:
+        if by:
+            stack = [root]
+            while stack:
+                node = stack.pop()
+                if any(kb.is_a(node.concept, c) for c in by):
+                    for pid in node.primitives:
+                        out.setdefault(pid, k)
+                    k += 1
+                    continue
+                stack.extend(i for _, i in reversed(node.parts))
+        for pid in root.primitives:
+            out.setdefault(pid, k)
+        k += 1
+    return out
+
+
 def structures_text(result, summary: dict) -> str:
     lines = [f"# {result.kb.name}: {summary['scene'] or result.dataset.source or ''}".rstrip()]
     roots = [r for r in _solution_roots(result) if result.kb.is_a(r.concept, result.kb.goal)]
@@ -132,7 +158,7 @@ def write_report(result, out_dir: str) -> dict:
     files.append(path)
     prims = {p.id: p for p in result.dataset.primitives}
     items = [dict(p.data, id=p.id) for p in result.dataset.primitives]
-    scene_of = {pid: s["index"] for s in summary["scenes"] for pid in s["items"]}
+    scene_of = colouring(result)
     links, used = [], []
     for s in summary["scenes"]:
         for lk in s["links"]:
