@@ -215,20 +215,59 @@ def _subsequence(short, long) -> bool:
 
 
 def iter_structures(assembly: Assembly | nx.DiGraph) -> Iterator[core.Tree]:
-    """The syntactic structures one at a time (trees of :func:`andor_graph`)."""
-    g = assembly if isinstance(assembly, nx.DiGraph) else andor_graph(assembly)
-    return core.iter_trees(g)
+    """The syntactic structures one at a time: the trees of :func:`andor_graph`, in its
+    order. Given an assembly, no graph is built: subassemblies are decomposed when first
+    reached, so the first structures of a huge assembly come at once."""
+    if isinstance(assembly, nx.DiGraph):
+        return core.iter_trees(assembly)
+    return core.iter_trees_from(assembly.whole(), _Decomposer(assembly))
 
 
-def structure_decompositions(g: nx.DiGraph, tree: core.Tree):
+class _Decomposer:
+    """``decompose`` for :mod:`ernest.andor` with the decompositions remembered, so that a
+    structure's hyperlinks can be looked up (bolt, functions) without a graph."""
+
+    def __init__(self, assembly: Assembly):
+        self.assembly = assembly
+        self.cache: dict[Subassembly, list[Decomposition]] = {}
+
+    def decompositions(self, sub: Subassembly) -> list[Decomposition]:
+        ds = self.cache.get(sub)
+        if ds is None:
+            ds = self.cache[sub] = decompositions(sub, self.assembly)
+        return ds
+
+    def __call__(self, sub: Subassembly):
+        if sub.elementary:
+            return None
+        return [d.parts for d in self.decompositions(sub)]
+
+
+def _link_info(source, link: core.Hyperlink) -> tuple[str, tuple]:
+    """(bolt, functions) of a hyperlink, from a graph or by decomposing again."""
+    if isinstance(source, nx.DiGraph):
+        h = source.nodes[link]
+        return h["bolt"], h["functions"]
+    d = source.decompositions(link.parent)[link.index]
+    return d.bolt, d.functions
+
+
+def _source(g_or_assembly):
+    if isinstance(g_or_assembly, nx.DiGraph):
+        return g_or_assembly, g_or_assembly.graph["assembly"]
+    return _Decomposer(g_or_assembly), g_or_assembly
+
+
+def structure_decompositions(g: nx.DiGraph | Assembly, tree: core.Tree):
     """Walk a structure: yield ``(subassembly, bolt, [(part, functions), ...])`` top-down."""
+    source, _assembly = _source(g)
     stack = [tree]
     while stack:
         t = stack.pop()
         if t.link is None:
             continue
-        h = g.nodes[t.link]
-        yield t.node, h["bolt"], [(c.node, f) for c, f in zip(t.children, h["functions"])]
+        bolt, functions = _link_info(source, t.link)
+        yield t.node, bolt, [(c.node, f) for c, f in zip(t.children, functions)]
         stack.extend(reversed(t.children))
 
 
@@ -254,7 +293,7 @@ def _object_text(obj: str, assembly: Assembly) -> str:
     return " ".join([head, *holes])
 
 
-def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = None,
+def structure_plan(tree: core.Tree, g: nx.DiGraph | Assembly, assembly: Assembly | None = None,
                    indent: str | None = None) -> str:
     """A structure written as a high-level assembly sequence plan (3.3.1, Fig. 3.18).
 
@@ -274,7 +313,8 @@ def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = N
     ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () ASSEMBLY(ComplexNut) BOLT2 CUBE1 (BOLT1) (BOLT2) () ()
     ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexNut) BOLT1 BAR1 (BOLT1,a) () () CUBE1 (BOLT1) (BOLT2) () ()
     """
-    assembly = assembly if assembly is not None else g.graph["assembly"]
+    source, own = _source(g)
+    assembly = assembly if assembly is not None else own
     lines: list[tuple[int, str]] = []
 
     def walk(t: core.Tree, role: str, depth: int):
@@ -282,7 +322,7 @@ def structure_plan(tree: core.Tree, g: nx.DiGraph, assembly: Assembly | None = N
             lines.append((depth, _object_text(next(iter(t.node.objects)), assembly)))
             return
         lines.append((depth, f"ASSEMBLY({role})"))
-        for child, f in zip(t.children, g.nodes[t.link]["functions"]):
+        for child, f in zip(t.children, _link_info(source, t.link)[1]):
             walk(child, ROLE_NAMES.get(f, "ComplexMisc"), depth + 1)
     walk(tree, "HighestLevel", 0)
     if indent is None:
@@ -302,13 +342,12 @@ def assembly_plan(assembly: Assembly, indent: str | None = None) -> str:
     >>> assembly_plan(assembly_from_chains([["BOLT1", "RING1", "RNUT1"]]))
     'ASSEMBLY(HighestLevel) BOLT1 RING1 (BOLT1) RNUT1 (BOLT1)'
     """
-    g = andor_graph(assembly)
-    for t in core.iter_trees(g):
-        return structure_plan(t, g, indent=indent)
+    for t in iter_structures(assembly):
+        return structure_plan(t, assembly, indent=indent)
     raise InputError("the assembly has no syntactic structure, so no plan")
 
 
-def structure_to_plan(tree: core.Tree, g: nx.DiGraph):
+def structure_to_plan(tree: core.Tree, g: nx.DiGraph | Assembly):
     """A structure as a parsed :class:`baufix_kb.plans.Plan` (the text of
     :func:`structure_plan`, parsed back)."""
     from .plans import parse_plan

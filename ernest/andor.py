@@ -26,7 +26,7 @@ from typing import Callable, Hashable, Iterable, Iterator, Sequence
 import networkx as nx
 
 __all__ = ["Hyperlink", "Tree", "build_andor_graph", "hyperlinks", "count_trees",
-           "iter_trees", "tree_leaves", "to_dot"]
+           "iter_trees", "iter_trees_from", "tree_leaves", "to_dot"]
 
 
 @dataclass(frozen=True)
@@ -166,7 +166,8 @@ def iter_trees(g: nx.DiGraph, root: Hashable | None = None) -> Iterator[Tree]:
     """Yield the trees below ``root`` one at a time, never holding more than one.
 
     The order is deterministic: hyperlinks in index order, and for each the successors'
-    trees as in nested loops with the last successor varying fastest.
+    trees as in nested loops with the last successor varying fastest. Hyperlinks leading to
+    a dead end are skipped without being explored.
 
     Examples
     --------
@@ -176,15 +177,74 @@ def iter_trees(g: nx.DiGraph, root: Hashable | None = None) -> Iterator[Tree]:
     """
     root = g.graph["root"] if root is None else root
     table = _successor_table(g)
+    return _enumerate(root, table.__getitem__)
+
+
+def iter_trees_from(root: Hashable,
+                    decompose: Callable[[Hashable], Iterable[Sequence[Hashable]] | None]
+                    ) -> Iterator[Tree]:
+    """The trees of ``build_andor_graph(root, decompose)``, in the same order and with the
+    same hyperlinks, without building the graph: each item is decomposed when first reached
+    (and remembered), so the first trees of a huge graph come at once.
+
+    Examples
+    --------
+    >>> split = lambda s: [(s[:i], s[i:]) for i in range(1, len(s))] or None
+    >>> t = next(iter_trees_from("x" * 200, split))   # about 10**116 trees; none built
+    >>> t.link.index, t.children[0].node, len(list(tree_leaves(t)))
+    (0, 'x', 200)
+    """
+    memo: dict = {}
+
+    def links_of(item):
+        if item not in memo:
+            alternatives = decompose(item)
+            memo[item] = None if alternatives is None else [
+                (Hyperlink(item, i), tuple(succ)) for i, succ in enumerate(alternatives)]
+        return memo[item]
+    return _enumerate(root, links_of)
+
+
+def _enumerate(root, links_of) -> Iterator[Tree]:
+    alive: dict = {}
+
+    def has_tree(node) -> bool:
+        """Does any tree exist below node? Depth-first, stopping at the first one found
+        (iterative, so deep graphs do not hit the recursion limit)."""
+        if node in alive:
+            return alive[node]
+        stack = [[node, 0, 0]]  # item, hyperlink index, successor index
+        while stack:
+            frame = stack[-1]
+            n, li, si = frame
+            links = links_of(n)
+            if links is None or li >= len(links):
+                alive[n] = links is None
+                stack.pop()
+                continue
+            succ = links[li][1]
+            if si >= len(succ):
+                alive[n] = True
+                stack.pop()
+                continue
+            known = alive.get(succ[si])
+            if known is None:
+                stack.append([succ[si], 0, 0])
+            elif known:
+                frame[2] += 1
+            else:
+                frame[1], frame[2] = li + 1, 0
+        return alive[node]
 
     def trees(node):
-        links = table[node]
+        links = links_of(node)
         if links is None:
             yield Tree(node)
             return
         for h, succ in links:
-            for children in product(succ, 0):
-                yield Tree(node, h, children)
+            if all(has_tree(s) for s in succ):
+                for children in product(succ, 0):
+                    yield Tree(node, h, children)
 
     def product(succ, i):  # lazy cartesian product of the successors' tree generators
         if i == len(succ):
@@ -194,7 +254,8 @@ def iter_trees(g: nx.DiGraph, root: Hashable | None = None) -> Iterator[Tree]:
             for rest in product(succ, i + 1):
                 yield (first,) + rest
 
-    yield from trees(root)
+    if has_tree(root):
+        yield from trees(root)
 
 
 def tree_leaves(tree: Tree) -> Iterator[Hashable]:

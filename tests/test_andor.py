@@ -13,7 +13,8 @@ from baufix_kb.andor import (andor_dot, andor_graph, count_structures, iter_stru
 from baufix_kb.chains import assembly_from_chains, assembly_from_plan
 from baufix_kb.generate import random_assemblies, random_assembly
 from baufix_kb.plans import check_feasibility, format_plan, read_plan
-from ernest.andor import build_andor_graph, count_trees, iter_trees, tree_leaves, to_dot
+from ernest.andor import (build_andor_graph, count_trees, iter_trees, iter_trees_from,
+                          to_dot, tree_leaves)
 
 PLANS = Path(__file__).resolve().parents[1] / "examples" / "baufix" / "plans"
 
@@ -70,10 +71,24 @@ def test_core_dead_end_and_repeated_successors():
     assert "shape=point" in to_dot(g) and 'label="1,2"' in to_dot(g)
 
 
+def test_core_skips_dead_hyperlinks_without_exploring_them():
+    # the first hyperlink pairs a node with 10**16 trees with a dead end
+    def dec(n):
+        if n == "root":
+            return [("x" * 40, "dead"), ("x", "x")]
+        if n == "dead":
+            return []
+        return _brackets(n)
+    assert len(list(iter_trees_from("root", dec))) == 1
+    g = build_andor_graph("root", dec)
+    assert count_trees(g) == 1 and len(list(iter_trees(g))) == 1
+
+
 def test_core_enumeration_is_lazy():
     g = build_andor_graph("x" * 30, _brackets)
     first = list(itertools.islice(iter_trees(g), 3))
     assert len(first) == 3
+    assert list(itertools.islice(iter_trees_from("x" * 30, _brackets), 3)) == first
 
 
 # ----------------------------------------------------------------- thesis checks
@@ -417,3 +432,20 @@ def test_cli_random_plans_feed_the_other_commands(tmp_path, capsys):
     assert main(["plan", "random", "--bolts", "0"]) == 2
     assert main(["plan", "random", "--bolts", "2", "--json"]) == 0
     assert '"structures": 2' in capsys.readouterr().out
+
+
+def test_lazy_enumeration_equals_graph_enumeration():
+    for n in (3, 4, 5):
+        for a in random_assemblies(n, 4, seed=21):
+            g = andor_graph(a)
+            lazy = list(iter_structures(a))
+            assert lazy == list(iter_structures(g))
+            assert [structure_plan(t, a) for t in lazy] == [structure_plan(t, g) for t in lazy]
+
+
+def test_first_structures_of_a_huge_assembly_without_the_graph():
+    a = random_assembly(14, seed=3)
+    first = list(itertools.islice(iter_structures(a), 3))
+    assert len(first) == 3 and count_structures(a) > 10 ** 7
+    for t in first:
+        assert assembly_from_plan(structure_to_plan(t, a)).chains == a.chains

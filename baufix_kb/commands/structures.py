@@ -25,12 +25,12 @@ def _count(args) -> int:
 
 
 def _structures(args) -> int:
-    from ..andor import andor_graph, iter_structures, structure_plan, structure_word
+    from ..andor import iter_structures, structure_plan, structure_word
     if args.limit is not None and args.limit < 0:
         raise UsageError("--limit must be at least 0")
     a = _assembly(args.plan)
-    g = andor_graph(a)
-    trees = iter_structures(g)
+    g = a  # lazy: no AND/OR graph is built, decompositions are made as the walk needs them
+    trees = iter_structures(a)
     if args.limit is not None:
         trees = itertools.islice(trees, args.limit)
     out = sys.stdout
