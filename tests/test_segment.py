@@ -239,3 +239,15 @@ def test_scene_01_is_reproducible():
     for a in truth["assemblies"]:
         a.pop("file", None)
     assert again == truth
+
+
+def test_cluster_measures_of_thesis_6_2():
+    from baufix_kb.vision.evaluate import cluster_measures
+    img, truth = _scene("fig4-4b.txt", 9, "easy", loose=0)
+    seg = segment_image(img)
+    (m,) = [c for c in cluster_measures(seg, truth) if c["P"] > 1]
+    assert (m["P"], m["B"]) == (6, 3)            # Fig. 4.4: 3 bolts, a bar, 2 cubes
+    assert 1.0 <= m["A"] <= 3.0 and 0.0 <= m["O"] < 0.05
+    # the corrected input gives the same measures
+    (t,) = [c for c in cluster_measures(truth_to_regions(truth), truth) if c["P"] > 1]
+    assert (t["P"], t["B"]) == (6, 3) and t["O"] == 0.0

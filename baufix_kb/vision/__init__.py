@@ -8,12 +8,12 @@ segment_image(image) -> regions
 truth_to_regions(truth) -> regions
 layout_assembly(spec) -> placed parts;  spec_from_plan(plan) -> AssemblySpec
 read_image(path) -> BGR image
-score(regions, truth) -> recognition scores
+score(regions, truth) -> recognition scores; cluster_measures(regions, truth=None) -> 6.2 factors
 
 Formats: ``docs/formats.md`` (truth.json, regions.json); part proportions:
 ``docs/baufix-parts.md``.
 """
-from .evaluate import match, score
+from .evaluate import cluster_measures, match, score
 from .imageio import read_image, write_image
 from .layout import AssemblySpec, ChainLink, LayoutError, PartSpec, layout_assembly
 from .plan_adapter import spec_from_file, spec_from_plan, spec_from_text
@@ -24,4 +24,4 @@ from .truth import truth_to_regions
 __all__ = ["render_scene", "segment_image", "truth_to_regions", "layout_assembly",
            "spec_from_plan", "spec_from_text", "spec_from_file", "AssemblySpec", "PartSpec",
            "ChainLink", "LayoutError", "read_image", "write_image", "score", "match",
-           "parse_loose", "DIFFICULTIES"]
+           "parse_loose", "DIFFICULTIES", "cluster_measures"]

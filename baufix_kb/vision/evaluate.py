@@ -99,3 +99,43 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
         "assemblies": len(assemblies), "clusters_correct": ok, "clusters_complete": complete,
         "confusion": confusion,
     }
+
+
+def cluster_measures(regions: dict, truth: dict | None = None) -> list:
+    """The four influencing factors of thesis 6.2 for every cluster of ``regions``.
+
+    ``P`` the number of visible parts (object regions, shadows and unknown regions not
+    counted), ``B`` the number of visible bolts, ``A`` the mean number of adjacent objects
+    ``A(C) = 1/P sum_p A(p)`` (neighbours within the cluster), and -- when ``truth`` is
+    given -- ``O`` the mean degree of perspective occlusion ``O(C) = 1 - 1/P sum_p v(p)``
+    with ``v(p)`` the visible fraction of the truth part a region shows (its size over
+    the size it would have unoccluded, capped at 1); without truth ``O`` is None.
+
+    Returns a list of dicts ``{"cluster", "P", "B", "A", "O"}`` in cluster order.
+
+    Examples
+    --------
+    >>> r = {"regions": [{"id": 1, "label": "BOLT", "adjacent": [2]},
+    ...                  {"id": 2, "label": "BAR", "adjacent": [1, 3]},
+    ...                  {"id": 3, "label": "CUBE", "adjacent": [2]}], "clusters": [[1, 2, 3]]}
+    >>> cluster_measures(r)
+    [{'cluster': 0, 'P': 3, 'B': 1, 'A': 1.333, 'O': None}]
+    """
+    by_id = {r["id"]: r for r in regions["regions"]}
+    vis = {}
+    if truth is not None:
+        m = match(regions, truth)
+        tp = {p["id"]: p for p in truth["parts"]}
+        vis = {rid: tp[pid]["visible_fraction"] for pid, rid in m.items() if rid is not None}
+    out = []
+    for k, cl in enumerate(regions["clusters"]):
+        objs = [i for i in cl if by_id[i]["label"] not in ("SHADOW", "UNKNOWN")]
+        n = len(objs)
+        inside = set(objs)
+        adj = [sum(1 for j in by_id[i].get("adjacent", []) if j in inside) for i in objs]
+        occl = None
+        if truth is not None and n:
+            occl = round(1.0 - sum(min(1.0, vis.get(i, 0.0)) for i in objs) / n, 3)
+        out.append({"cluster": k, "P": n, "B": sum(by_id[i]["label"] == "BOLT" for i in objs),
+                    "A": round(sum(adj) / n, 3) if n else 0.0, "O": occl})
+    return out

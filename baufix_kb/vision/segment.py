@@ -356,7 +356,7 @@ def _round(v, nd=2):
 
 def adjacency_radius(shape) -> int:
     """Dilation radius (px) used for adjacency: about 1 % of the image's smaller side."""
-    return max(2, int(round(min(shape[:2]) / 480 * 5)))
+    return max(3, int(round(min(shape[:2]) / 480 * 5)))
 
 
 def assemble_regions(raw, shape) -> dict:
