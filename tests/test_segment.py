@@ -143,6 +143,7 @@ def test_segment_cli_and_debug(tmp_path, capsys):
     r = json.loads(out.read_text())
     assert {x["label"] for x in r["regions"]} >= {"BOLT", "BAR", "CUBE"}
     assert (tmp_path / "dbg" / "scene-regions.png").stat().st_size > 1000
+    assert cv2.imread(str(tmp_path / "dbg" / "scene-classes.png")).shape == img.shape
     tj = tmp_path / "truth.json"
     tj.write_text(json.dumps(truth))
     assert main(["segment", "--from-truth", str(tj), "-o", str(tmp_path / "t.json")]) == 0
@@ -251,3 +252,23 @@ def test_cluster_measures_of_thesis_6_2():
     # the corrected input gives the same measures
     (t,) = [c for c in cluster_measures(truth_to_regions(truth), truth) if c["P"] > 1]
     assert (t["P"], t["B"]) == (6, 3) and t["O"] == 0.0
+
+
+def test_cube_holes_where_the_bolt_line_meets_the_cube_border():
+    """Thesis 3.3.1, Fig. 3.18(a): a bolt's line meets the cube's region border at the hole."""
+    from baufix_kb.vision.segment import border_points
+    img, truth = _scene("fig3-18b.txt", 4, "easy", loose=0)
+    r = segment_image(img)
+    m = match(r, truth)
+    by = {x["id"]: x for x in r["regions"]}
+    parts = {p["name"]: p for p in truth["parts"]}
+    cube = by[m[parts["CUBE1"]["id"]]]
+    checked = 0
+    for bolt, slot in (("BOLT1", 0), ("BOLT2", 2)):
+        reg = by[m[parts[bolt]["id"]]]
+        pts = border_points(cube["polygon"], reg["features"]["head"], reg["features"]["direction"])
+        assert len(pts) >= 2
+        hole = np.asarray(parts["CUBE1"]["features"]["holes"][slot])
+        assert np.linalg.norm(np.asarray(pts[0]) - hole) < 8
+        checked += 1
+    assert checked == 2

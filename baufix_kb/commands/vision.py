@@ -64,7 +64,7 @@ def _render(args) -> int:
 
 def _segment(args) -> int:
     from baufix_kb.vision.imageio import read_image, write_image
-    from baufix_kb.vision.overlay import draw_regions
+    from baufix_kb.vision.overlay import draw_classes, draw_regions
     from baufix_kb.vision.segment import segment_image
     from baufix_kb.vision.truth import truth_to_regions
     image = None
@@ -97,6 +97,8 @@ def _segment(args) -> int:
         os.makedirs(args.debug, exist_ok=True)
         stem = os.path.splitext(os.path.basename(args.image))[0]
         write_image(os.path.join(args.debug, f"{stem}-regions.png"), draw_regions(image, regions))
+        if not args.from_truth:
+            write_image(os.path.join(args.debug, f"{stem}-classes.png"), draw_classes(image))
     if args.output:
         _write_json(args.output, regions)
     if args.json or not args.output:
@@ -129,7 +131,8 @@ def add_commands(cli) -> None:
     p = cli.command("segment", "Segment an image into labeled baufix regions (regions.json).")
     p.add_argument("image", nargs="?", metavar="IMAGE")
     p.add_argument("-o", "--output", metavar="REGIONS.json", help="regions to write (default: stdout)")
-    p.add_argument("--debug", metavar="DIR", help="write an overlay PNG of labels and clusters")
+    p.add_argument("--debug", metavar="DIR", help="write overlay PNGs: DIR/IMAGE-regions.png (labels, axes, bar holes, "
+                        "adjacency, clusters) and DIR/IMAGE-classes.png (pixel colour classes)")
     p.add_argument("--from-truth", metavar="TRUTH.json",
                    help="make the regions from ground truth instead (the corrected input)")
     p.add_argument("--json", action="store_true", help="print the regions JSON")

@@ -44,3 +44,19 @@ def draw_regions(image: np.ndarray, regions: dict) -> np.ndarray:
         cv2.putText(out, text, (cx - 12, cy + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (0, 0, 0), 3, cv2.LINE_AA)
         cv2.putText(out, text, (cx - 12, cy + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (255, 255, 255), 1, cv2.LINE_AA)
     return out
+
+
+def draw_classes(image: np.ndarray) -> np.ndarray:
+    """The pixel classes of :func:`~baufix_kb.vision.segment.classify_pixels` in false
+    colours: kit colours as themselves, background grey, shadow dark blue, separators black,
+    foreign colours magenta."""
+    from . import parts as P
+    from .segment import CLASS_NAMES, classify_pixels, normalize_illumination
+    cls = classify_pixels(normalize_illumination(image))
+    table = np.zeros((256, 3), np.uint8)
+    table[CLASS_NAMES.index("background")] = (128, 128, 128)
+    table[CLASS_NAMES.index("shadow")] = (90, 40, 40)
+    table[CLASS_NAMES.index("other")] = (255, 0, 255)
+    for name, bgr in P.PALETTE.items():
+        table[CLASS_NAMES.index(name)] = bgr
+    return table[cls]

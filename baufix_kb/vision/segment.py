@@ -474,6 +474,36 @@ def bolt_geometry(f) -> dict:
             "direction": _round([float(d[0]), float(d[1])], 3)}
 
 
+def border_points(polygon, point, direction) -> list:
+    """Where the line through ``point`` along ``direction`` crosses the border of
+    ``polygon``, ordered along the direction.
+
+    Thesis 3.3.1: the mating features of a cube are where the lines of the bolts' objects
+    meet the border of the cube's region (Fig. 3.18(a)).
+
+    >>> square = [[0, 0], [10, 0], [10, 10], [0, 10]]
+    >>> border_points(square, [-5, 5], [1, 0])
+    [[0.0, 5.0], [10.0, 5.0]]
+    """
+    p = np.asarray(point, float)
+    d = np.asarray(direction, float)
+    d = d / max(np.linalg.norm(d), 1e-12)
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    hits = []
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        den = d[0] * -e[1] - d[1] * -e[0]
+        if abs(den) < 1e-12:
+            continue
+        r = a - p
+        t = (r[0] * -e[1] - r[1] * -e[0]) / den
+        u = (d[0] * r[1] - d[1] * r[0]) / den
+        if -1e-9 <= u <= 1 + 1e-9:
+            hits.append(t)
+    hits = sorted(set(round(t, 6) for t in hits))
+    return [[round(float(v), 2) for v in p + t * d] for t in hits]
+
+
 def alts_holes(f) -> int:
     """Number of holes of a bar region: from its length/width ratio (holes at
     :data:`parts.BAR_PITCH`, width :data:`parts.BAR_WIDTH`), at least the visible ones,
