@@ -99,6 +99,10 @@ def test_robust_to_strong_illumination_gradient_and_noise():
     dark = np.clip(img * ramp + rng.normal(0, 6, img.shape), 0, 255).astype(np.uint8)
     s = score(segment_image(dark), truth)
     assert s["label_correct"] == s["parts"]
+    # a white-balance error (warm light) is taken out on the table's grey
+    warm = np.clip(img * np.array([0.88, 1.0, 1.1], np.float32), 0, 255).astype(np.uint8)
+    s = score(segment_image(warm), truth)
+    assert s["label_correct"] == s["color_correct"] == s["parts"]
 
 
 def test_cube_and_felly_alternatives():

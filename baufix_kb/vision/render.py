@@ -37,13 +37,13 @@ from .layout import AssemblySpec, Placed, layout_assembly
 DIFFICULTIES = {
     #            loose parts  clutter  gap px  overlap  noise  blur  gradient  jpeg
     "easy":      dict(loose=(0, 1), clutter=0, gap=28, overlap=0.0, noise=2.0, blur=0.6,
-                      gradient=0.12, jpeg=None),
+                      gradient=0.12, jpeg=None, cast=0.0),
     "medium":    dict(loose=(2, 4), clutter=1, gap=16, overlap=0.0, noise=4.0, blur=0.8,
-                      gradient=0.2, jpeg=None),
+                      gradient=0.2, jpeg=None, cast=0.03),
     "hard":      dict(loose=(4, 7), clutter=2, gap=1, overlap=0.12, noise=6.0, blur=1.0,
-                      gradient=0.28, jpeg=85),
+                      gradient=0.28, jpeg=85, cast=0.05),
     "very-hard": dict(loose=(7, 10), clutter=3, gap=0, overlap=0.3, noise=9.0, blur=1.3,
-                      gradient=0.35, jpeg=65),
+                      gradient=0.35, jpeg=65, cast=0.07),
 }
 
 BACKGROUND = (122, 110, 98)          # a cool grey table, BGR
@@ -388,6 +388,8 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
     u = ((xx - w / 2) * np.cos(ga) + (yy - h / 2) * np.sin(ga)) / half
     r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / half ** 2
     image *= (1.0 + g * u - 0.08 * r2)[:, :, None]
+    if cfg["cast"]:       # the light's colour: a white-balance error
+        image *= np.clip(1.0 + rng.normal(0, cfg["cast"], 3), 0.8, 1.2).astype(np.float32)
     image = cv2.GaussianBlur(image, (0, 0), cfg["blur"])
     image += rng.normal(0, cfg["noise"], image.shape).astype(np.float32)
     out = np.clip(image, 0, 255).astype(np.uint8)

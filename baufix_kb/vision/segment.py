@@ -49,9 +49,11 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
     The background is taken to be the dominant unsaturated colour; a quadratic surface
     is fitted to the logarithm of its brightness (trimmed least squares, thesis-free
     engineering) and the image is scaled so that the background has brightness
-    :data:`BACKGROUND_LEVEL` everywhere.
+    :data:`BACKGROUND_LEVEL` everywhere; finally the channels are scaled so that the
+    background's mean colour is the reference grey (a grey-world white balance on the
+    table).
 
-    Returns a float32 BGR image.
+    Returns a uint8 BGR image (saturated).
     """
     h, w = image.shape[:2]
     sw, sh = max(8, w // 8), max(8, h // 8)
@@ -65,7 +67,7 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
     logv = np.log(np.maximum(mx, 1.0)).reshape(-1)
     keep = (sat.reshape(-1) < 0.3) & (mx.reshape(-1) > 20)
     if keep.sum() < 12:
-        return image.astype(np.float32)
+        return image.copy()
     med = np.median(logv[keep])
     keep &= np.abs(logv - med) < 0.5
     coef = None
@@ -78,10 +80,14 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
         s = 1.4826 * np.median(np.abs(r[keep])) + 1e-3
         keep = keep & (np.abs(r) < max(2.5 * s, 0.04))
     if coef is None:
-        return image.astype(np.float32)
+        return image.copy()
     field = np.exp(basis @ coef).reshape(sh, sw).astype(np.float32)
+    # white balance: the background's mean colour becomes the reference grey
+    flat = (small * (BACKGROUND_LEVEL / field)[:, :, None]).reshape(-1, 3)[keep]
+    wb = np.clip(_BG / np.maximum(flat.mean(axis=0), 1.0), 0.7, 1.4).astype(np.float32)
     gain = cv2.resize(BACKGROUND_LEVEL / field, (w, h), interpolation=cv2.INTER_LINEAR)
-    return image.astype(np.float32) * gain[:, :, None]
+    gains = cv2.merge([gain * float(wb[0]), gain * float(wb[1]), gain * float(wb[2])])
+    return cv2.multiply(image, gains, dtype=cv2.CV_8U)
 
 
 def _build_lut() -> np.ndarray:
@@ -126,7 +132,8 @@ def _lut():
 
 def classify_pixels(norm: np.ndarray) -> np.ndarray:
     """Per-pixel class index (:data:`CLASS_NAMES`) of an illumination-normalised image."""
-    img = cv2.medianBlur(np.clip(norm, 0, 255).astype(np.uint8), 3)
+    img = cv2.medianBlur(norm if norm.dtype == np.uint8 else
+                         np.clip(norm, 0, 255).astype(np.uint8), 3)
     b, g, r = cv2.split(img)
     idx = ((b.astype(np.int32) >> 3) << 10) | ((g.astype(np.int32) >> 3) << 5) | (r >> 3)
     cls = _lut()[idx]
@@ -293,11 +300,16 @@ def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
     distance transform); two regions are adjacent where their zones meet. This is the
     dilation of every region by ``radius`` without dilating region by region.
     """
-    lab = np.ascontiguousarray(label_image, np.int32)
-    if not (lab > 0).any():
+    full = np.asarray(label_image, np.int32)
+    ys, xs = np.nonzero(full.any(axis=1))[0], np.nonzero(full.any(axis=0))[0]
+    if not len(ys):
         return []
+    m = radius + 2                      # work on the labelled part of the image only
+    y0, y1 = max(0, ys[0] - m), min(full.shape[0], ys[-1] + m + 1)
+    x0, x1 = max(0, xs[0] - m), min(full.shape[1], xs[-1] + m + 1)
+    lab = np.ascontiguousarray(full[y0:y1, x0:x1])
     src = (lab == 0).astype(np.uint8)
-    dist, near = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 5,
+    dist, near = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 3,
                                                  labelType=cv2.DIST_LABEL_PIXEL)
     ids = np.concatenate([[0], lab[lab > 0]]).astype(np.int32)
     owner = ids[near]
