@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 from ernest.errors import InputError
+from ernest.andor import tree_counts
 from ernest.grammar import Grammar, format_grammar, grammar_to_kb
 
 from .andor import andor_graph
@@ -123,6 +124,7 @@ def and_or_grammar(assembly: Assembly) -> tuple[Grammar, dict[str, Subassembly]]
     """
     g = andor_graph(assembly)
     root = assembly.whole()
+    alive = tree_counts(g, root)  # dead ends (no structure) contribute no productions
     names: dict[Subassembly, str] = {}
     queue = [root]
     names[root] = "A1"
@@ -133,6 +135,8 @@ def and_or_grammar(assembly: Assembly) -> tuple[Grammar, dict[str, Subassembly]]
         i += 1
         alts = []
         for h in sorted(g.successors(sub), key=lambda h: h.index):
+            if not all(alive[s] for s in g.nodes[h]["successors"]):
+                continue
             rhs = []
             for s in g.nodes[h]["successors"]:
                 if s.elementary:

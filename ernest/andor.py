@@ -26,7 +26,7 @@ from typing import Callable, Hashable, Iterable, Iterator, Sequence
 import networkx as nx
 
 __all__ = ["Hyperlink", "Tree", "build_andor_graph", "hyperlinks", "count_trees",
-           "iter_trees", "iter_trees_from", "tree_leaves", "to_dot"]
+           "tree_counts", "iter_trees", "iter_trees_from", "tree_leaves", "to_dot"]
 
 
 @dataclass(frozen=True)
@@ -135,6 +135,19 @@ def count_trees(g: nx.DiGraph, root: Hashable | None = None) -> int:
     42
     """
     root = g.graph["root"] if root is None else root
+    return tree_counts(g, root)[root]
+
+
+def tree_counts(g: nx.DiGraph, root: Hashable | None = None) -> dict:
+    """The number of trees below every OR node reachable from ``root``, as a dict (one pass).
+
+    Examples
+    --------
+    >>> g = build_andor_graph(2, lambda n: [(n - 1, n - 1), (n - 1,)] if n else None)
+    >>> tree_counts(g)
+    {0: 1, 1: 2, 2: 6}
+    """
+    root = g.graph["root"] if root is None else root
     table = _successor_table(g)
     memo: dict = {}
     stack = [(root, False)]
@@ -159,7 +172,7 @@ def count_trees(g: nx.DiGraph, root: Hashable | None = None) -> int:
                     break
             total += prod
         memo[n] = total
-    return memo[root]
+    return memo
 
 
 def iter_trees(g: nx.DiGraph, root: Hashable | None = None) -> Iterator[Tree]:
