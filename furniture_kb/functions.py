@@ -26,6 +26,8 @@ import math
 from dataclasses import replace
 from typing import Iterable, Mapping
 
+import numpy as np
+
 from ernest import Candidate, Instance
 from ernest.analysis import Context, Frame
 from ernest.errors import KnowledgeBaseError
@@ -84,9 +86,24 @@ def _range(ctx: Context) -> float:
     return float(value)
 
 
+def _position(ctx: Context) -> dict[str, int]:
+    """Primitive id -> index in the input order (cached on the order list's identity)."""
+    key = id(ctx.order)
+    cached = _ORDER_CACHE.get(key)
+    if cached is None or cached[0] is not ctx.order:
+        cached = (ctx.order, {pid: k for k, pid in enumerate(ctx.order)})
+        _ORDER_CACHE.clear()
+        _ORDER_CACHE[key] = cached
+    return cached[1]
+
+
+_ORDER_CACHE: dict[int, tuple] = {}
+
+
 def _free(ctx: Context, items: Iterable[str], used: set[Feature]) -> list[tuple[str, str, dict]]:
     out = []
-    for pid in sorted(items, key=ctx.order.index):
+    pos = _position(ctx)
+    for pid in sorted(items, key=pos.__getitem__):
         for name, f in _features(ctx, pid).items():
             if (pid, name) not in used:
                 out.append((pid, name, f))
@@ -162,15 +179,40 @@ def mating_candidates(ctx: Context) -> list[Candidate]:
     scene_free = _free(ctx, scene, used)
     if not scene_free:
         return []
-    found = []
-    for pid in ctx.order:
+    # every free feature of every fitting item against every free scene feature, at once
+    owners, b_at, b_kind, b_name = [], [], [], []
+    for k, pid in enumerate(ctx.order):
         if pid in scene or pid in busy:
             continue
         if not ctx.kb.is_a(ctx.primitives[pid].concept, part.concept):
             continue
-        best = _best_pair(ctx, scene_free, _free(ctx, [pid], used), mates)
-        if best is not None and best[0] <= rng + 1e-9:
-            found.append((best[0], ctx.order.index(pid), pid, best[1]))
+        for name, f in _features(ctx, pid).items():
+            if (pid, name) not in used:
+                owners.append(k)
+                b_at.append(f["at"])
+                b_kind.append(f["kind"])
+                b_name.append(name)
+    if not owners:
+        return []
+    a_at = np.array([f["at"] for _, _, f in scene_free], dtype=float)
+    dist = np.linalg.norm(a_at[:, None, :] - np.array(b_at, dtype=float)[None, :, :], axis=2)
+    kinds = np.array(b_kind, dtype=object)
+    for row, (_, _, f) in enumerate(scene_free):
+        dist[row, ~np.isin(kinds, sorted(mates.get(f["kind"], ())))] = np.inf
+    owners_arr = np.array(owners)
+    near = owners_arr[dist.min(axis=0) <= rng + 1e-9]     # only items with a feature in range
+    found = []
+    for k in dict.fromkeys(near.tolist()):
+        cols = np.flatnonzero(owners_arr == k)
+        block = dist[:, cols]
+        flat = int(np.argmin(block))          # first minimum: scene feature, then item feature
+        row, col = divmod(flat, len(cols))
+        d = float(block[row, col])
+        if d <= rng + 1e-9:
+            a_id, a_name, _ = scene_free[row]
+            pid = ctx.order[k]
+            found.append((round(d, 9), k, pid, {"a": [a_id, a_name], "b": [pid, b_name[cols[col]]],
+                                                "distance": round(d, 9)}))
     found.sort(key=lambda t: (t[0], t[1]))
     return [Candidate(pid, notes={"link": link, "distance": link["distance"]})
             for _, _, pid, link in found]

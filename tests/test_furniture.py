@@ -260,3 +260,56 @@ def test_doctests_of_furniture_kb():
         module = importlib.import_module(f"furniture_kb.{name}")
         failed, _ = doctest.testmod(module)
         assert failed == 0, name
+
+
+@st.composite
+def random_scenes(draw):
+    """A few tables and chairs on a 4 m x 4 m floor, positions on a 5 cm grid."""
+    n_tables = draw(st.integers(1, 3))
+    n_chairs = draw(st.integers(0, 7))
+    coord = st.integers(-40, 40).map(lambda v: v * 0.05)
+    items = []
+    for k in range(n_tables):
+        items.append((f"t{k}", draw(st.sampled_from(["table1", "table2"])), draw(coord), draw(coord),
+                      0, draw(st.sampled_from([0, 90, 30]))))
+    for k in range(n_chairs):
+        items.append((f"c{k}", draw(st.sampled_from(["chair1", "chair2"])), draw(coord), draw(coord),
+                      0, draw(st.sampled_from([0, 90, 180, -90, 45]))))
+    return items
+
+
+@settings(max_examples=30, deadline=None)
+@given(random_scenes())
+def test_random_scenes_are_consistent_and_maximal(kb, items):
+    """Invariants of the parse (3.4.2): every feature is used at most once, every joined
+    pair is within range, and the result is maximal -- no item left out has a free feature
+    in range of a free feature of a scene or of another item left out that it mates with."""
+    ds = parse_scene(scene_yaml(items), types(kb))
+    r = ernest.analyze(kb, ds)
+    rng = kb.data["range"]
+    prims = {p.id: p for p in ds.primitives}
+    found = scenes(r) if r.accepted else []
+    used = []
+    for s in found:
+        used += [tuple(u) for u in s.attributes["used"]]
+        for n in walk(s):
+            if n.attributes.get("link"):
+                assert n.attributes["link"]["distance"] <= rng + 1e-9
+    assert len(used) == len(set(used))
+    used = set(used)
+    in_scene = set().union(*(s.primitives for s in found)) if found else set()
+    left = [pid for pid in prims if pid not in in_scene]
+    mates = {("place", "front"), ("front", "place"), ("place", "place")}
+
+    def free(pid):
+        return [(n, f) for n, f in prims[pid].data["features"].items() if (pid, n) not in used]
+
+    for pid in left:
+        partners = [q for q in in_scene] + [q for q in left if q != pid and
+                                            (prims[pid].concept.startswith("TABLE") or
+                                             prims[q].concept.startswith("TABLE"))]
+        for q in partners:
+            for _, f in free(pid):
+                for _, g in free(q):
+                    if (f["kind"], g["kind"]) in mates:
+                        assert math.dist(f["at"], g["at"]) > rng, (pid, q)
