@@ -1,0 +1,273 @@
+"""Detection benchmark: baufix assemblies found through the engine (thesis Fig. 6.5 and 5.4).
+
+Part 1 (Fig. 6.5, success per difficulty). For every difficulty, N scenes (default 20) of
+one random planar assembly each (:mod:`baufix_kb.planar`, 1..6 bolts at random) plus the
+loose parts the difficulty prescribes are rendered (seeds 300000 + ...; the tests use
+seeds below 1000). Two series, as in the thesis: *corrected input* -- the ground-truth
+regions (``truth_to_regions``) -- and *real input* -- the regions ``segment_image`` finds.
+A scene counts as a success if the mating feature graph of the ground-truth plan is
+isomorphic to the graph of one detected assembly (vertices match on feature, object and
+holes, and on colour where both sides know it; edges on relation; as in
+``tests/test_detect.py``).
+
+Part 2 (Fig. 5.4, time against size). For n = 1..9 bolts, 10 planar assemblies each,
+rendered alone (easy, no loose parts), corrected input: the median time of ``detect`` on
+the cluster holding the assembly (wall clock and process CPU time), the success rate, the
+ratio t(9)/t(3) and the slope of log t against log n (the exponent of a fitted power law
+t ~ n^k: polynomial, not exponential, growth). A peer operation timed in the same process
+(sorting 10^5 floats) gives a machine-independent scale.
+
+Usage::
+
+    python benchmarks/detection.py [-n 20] [--difficulties easy,medium,hard]
+                                   [--per-size 10] [--max-bolts 9] [--out benchmarks/results]
+                                   [--skip-success] [--skip-timing]
+
+prints both tables and writes ``detection.png`` (success per difficulty and series),
+``detection_timing.png``, ``detection.json`` and ``detection_failures.md`` (the plans of
+the failed scenes, truth against found) into ``--out``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import statistics
+import sys
+import time
+
+import networkx as nx
+import numpy as np
+
+from baufix_kb.detect import detect, summarize
+from baufix_kb.mfg import plan_to_graph
+from baufix_kb.planar import planar_plans, random_planar_plan
+from baufix_kb.plans import parse_plan
+from baufix_kb.vision import render_scene, segment_image, truth_to_regions
+from ernest import load_kb
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SERIES = ("corrected", "real")
+AIMS = {("corrected", "easy"): 1.0, ("corrected", "medium"): 1.0, ("corrected", "hard"): 0.95,
+        ("real", "easy"): 0.95, ("real", "medium"): 0.95}
+
+
+def _node_match(a, b):
+    same = all(a.get(k) == b.get(k) for k in ("feature", "object", "holes"))
+    return same and (a.get("color") is None or b.get("color") is None or a["color"] == b["color"])
+
+
+def isomorphic(g1, g2) -> bool:
+    """Mating feature graphs equal up to colours one side does not know (test_detect.py)."""
+    return nx.is_isomorphic(g1, g2, node_match=_node_match,
+                            edge_match=lambda a, b: a.get("relation") == b.get("relation"))
+
+
+def evaluate(kb, data, truth_plan: str):
+    """Detect on ``data``; (success, found plans, seconds, summary)."""
+    gt = plan_to_graph(parse_plan(truth_plan))
+    t0 = time.perf_counter()
+    s = summarize(data, detect(kb, data))
+    dt = time.perf_counter() - t0
+    found = [a for c in s["clusters"] for a in c["assemblies"]]
+    ok = any(isomorphic(a["_graph"], gt) for a in found)
+    return ok, [a["plan"] for a in found], dt, s
+
+
+def success_part(kb, n: int, difficulties, seed0: int = 300000):
+    rows, failures = {}, []
+    for di, d in enumerate(difficulties):
+        counts = {s: 0 for s in SERIES}
+        times = {s: [] for s in SERIES}
+        for k in range(n):
+            seed = seed0 + 1000 * di + k
+            bolts = random.Random(seed).randint(1, 6)
+            text = random_planar_plan(bolts, seed)
+            image, truth = render_scene([text], seed=seed, difficulty=d)
+            truth_plan = truth["assemblies"][0]["plan"]
+            inputs = {"corrected": lambda: truth_to_regions(truth),
+                      "real": lambda: segment_image(image)}
+            for series in SERIES:
+                data = inputs[series]()
+                ok, found, dt, s = evaluate(kb, data, truth_plan)
+                counts[series] += ok
+                times[series].append(dt)
+                if not ok:
+                    failures.append({"difficulty": d, "series": series, "seed": seed,
+                                     "bolts": bolts, "truth": truth_plan, "found": found,
+                                     "regions": len(data["regions"]),
+                                     "truth_parts": len(truth["parts"]),
+                                     "clusters": [len(c["regions"]) for c in s["clusters"]]})
+            print(f"  {d:9s} scene {k + 1:3d}/{n}: {bolts} bolts", file=sys.stderr, end="\r")
+        rows[d] = {s: {"success": counts[s] / n, "n": n,
+                       "median_s": statistics.median(times[s])} for s in SERIES}
+    print(" " * 60, file=sys.stderr, end="\r")
+    return rows, failures
+
+
+def _peer() -> float:
+    x = np.random.default_rng(0).random(100_000)
+    t0 = time.perf_counter()
+    np.sort(x)
+    return time.perf_counter() - t0
+
+
+def timing_part(kb, per_size: int, max_bolts: int, seed0: int = 400000):
+    rows = {}
+    peers = []
+    for n in range(1, max_bolts + 1):
+        wall, cpu, ok_count, sizes, expanded = [], [], 0, [], []
+        for j, text in enumerate(planar_plans(n, per_size, seed=seed0)):
+            seed = seed0 + 100 * n + j
+            image, truth = render_scene([text], seed=seed, difficulty="easy", loose=0)
+            data = truth_to_regions(truth)
+            parts = set(truth["assemblies"][0]["parts"])
+            cluster = max(data["clusters"], key=lambda c: len(parts & set(c)))
+            sub = dict(data, clusters=[cluster])
+            gt = plan_to_graph(parse_plan(truth["assemblies"][0]["plan"]))
+            peers.append(_peer())
+            t0, c0 = time.perf_counter(), time.process_time()
+            dets = detect(kb, sub)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+            s = summarize(sub, dets)
+            ok_count += any(isomorphic(a["_graph"], gt) for c in s["clusters"]
+                            for a in c["assemblies"])
+            sizes.append(len(cluster))
+            expanded.append(s["clusters"][0]["search"].get("expanded", 0))
+            print(f"  timing {n} bolts {j + 1}/{per_size}", file=sys.stderr, end="\r")
+        rows[n] = {"median_s": statistics.median(wall), "median_cpu_s": statistics.median(cpu),
+                   "max_s": max(wall), "success": ok_count / per_size, "count": per_size,
+                   "median_regions": statistics.median(sizes),
+                   "median_expanded": statistics.median(expanded)}
+    print(" " * 60, file=sys.stderr, end="\r")
+    ns = np.array(sorted(rows), float)
+    t = np.array([rows[int(k)]["median_cpu_s"] for k in ns])
+    slope = float(np.polyfit(np.log(ns), np.log(t), 1)[0]) if len(ns) > 1 else float("nan")
+    big = [k for k in (9, max_bolts) if k in rows]
+    ratio = rows[big[0]]["median_cpu_s"] / rows[3]["median_cpu_s"] if big and 3 in rows else None
+    return rows, {"exponent": slope, "ratio_t_max_over_t3": ratio, "t_max_n": big[0] if big else None,
+                  "peer_sort_1e5_s": statistics.median(peers)}
+
+
+def print_success(rows):
+    print("Detection success (ground-truth assembly graph isomorphic to a detected one)")
+    print(f"{'difficulty':10s} {'scenes':>6s} {'corrected':>10s} {'real':>8s} "
+          f"{'t corr [s]':>11s} {'t real [s]':>11s}")
+    for d, r in rows.items():
+        marks = {}
+        for s in SERIES:
+            aim = AIMS.get((s, d))
+            marks[s] = "" if aim is None else (" ok" if r[s]["success"] >= aim else " <aim")
+        print(f"{d:10s} {r['corrected']['n']:6d} {100 * r['corrected']['success']:9.1f}%"
+              f"{marks['corrected']:5s} {100 * r['real']['success']:6.1f}%{marks['real']:5s}"
+              f" {r['corrected']['median_s']:8.3f} {r['real']['median_s']:11.3f}")
+
+
+def print_timing(rows, fit):
+    print("Detection time per cluster against the number of bolts (corrected input)")
+    print(f"{'bolts':>5s} {'regions':>7s} {'median wall [s]':>15s} {'median cpu [s]':>14s} "
+          f"{'max [s]':>8s} {'expanded':>8s} {'success':>8s}")
+    for n, r in rows.items():
+        print(f"{n:5d} {r['median_regions']:7.0f} {r['median_s']:15.4f} {r['median_cpu_s']:14.4f} "
+              f"{r['max_s']:8.3f} {r['median_expanded']:8.0f} {100 * r['success']:7.0f}%")
+    if fit["ratio_t_max_over_t3"] is not None:
+        print(f"t({fit['t_max_n']})/t(3) = {fit['ratio_t_max_over_t3']:.2f}; "
+              f"fitted exponent (slope of log t over log n) = {fit['exponent']:.2f}; "
+              f"peer (sort 1e5 floats) = {1000 * fit['peer_sort_1e5_s']:.2f} ms")
+
+
+def plot(rows, timing, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    paths = []
+    if rows:
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        ds = list(rows)
+        x = np.arange(len(ds))
+        for i, s in enumerate(SERIES):
+            vals = [100 * rows[d][s]["success"] for d in ds]
+            bars = ax.bar(x + (i - 0.5) * 0.38, vals, 0.38, label=f"{s} input")
+            ax.bar_label(bars, fmt="%.0f", fontsize=8)
+        ax.set_xticks(x, ds)
+        ax.set_ylim(0, 110)
+        ax.set_ylabel("scenes with the assembly found [%]")
+        ax.set_title("Assembly detection (cf. thesis Fig. 6.5)")
+        ax.legend(loc="lower left", fontsize=8)
+        fig.tight_layout()
+        paths.append(os.path.join(out, "detection.png"))
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+    if timing:
+        trows, fit = timing
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        ns = sorted(trows)
+        ax.plot(ns, [1000 * trows[n]["median_cpu_s"] for n in ns], "o-", label="median CPU time")
+        ax.plot(ns, [1000 * trows[n]["median_s"] for n in ns], "s--", label="median wall time")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.set_xlabel("bolts in the assembly")
+        ax.set_ylabel("detect per cluster [ms]")
+        ax.set_title(f"Time against size (cf. Fig. 5.4), slope {fit['exponent']:.2f}")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        paths.append(os.path.join(out, "detection_timing.png"))
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+    return paths
+
+
+def write_failures(failures, path):
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("# Detection failures (generated by benchmarks/detection.py)\n\n")
+        for f in failures:
+            fh.write(f"## {f['difficulty']} / {f['series']} input, seed {f['seed']}, "
+                     f"{f['bolts']} bolts\n\n")
+            fh.write(f"regions: {f['regions']} (truth parts {f['truth_parts']}), "
+                     f"cluster sizes {f['clusters']}\n\n")
+            fh.write(f"truth:\n\n    {f['truth']}\n\nfound:\n\n")
+            for p in f["found"] or ["(nothing)"]:
+                fh.write(f"    {p}\n")
+            fh.write("\n")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("-n", "--scenes", type=int, default=20, help="scenes per difficulty")
+    ap.add_argument("--difficulties", default="easy,medium,hard",
+                    help="comma-separated (easy, medium, hard, very-hard)")
+    ap.add_argument("--per-size", type=int, default=10, help="assemblies per bolt count (timing)")
+    ap.add_argument("--max-bolts", type=int, default=9, help="largest bolt count (timing)")
+    ap.add_argument("--out", default=os.path.join(HERE, "results"))
+    ap.add_argument("--skip-success", action="store_true")
+    ap.add_argument("--skip-timing", action="store_true")
+    args = ap.parse_args(argv)
+    if args.scenes < 1 or args.per_size < 1 or not 1 <= args.max_bolts <= 12:
+        ap.error("counts must be positive and --max-bolts 1..12")
+    os.makedirs(args.out, exist_ok=True)
+    kb = load_kb("baufix")
+    result = {}
+    rows = failures = timing = None
+    if not args.skip_success:
+        rows, failures = success_part(kb, args.scenes, [d.strip() for d in args.difficulties.split(",")])
+        print_success(rows)
+        write_failures(failures, os.path.join(args.out, "detection_failures.md"))
+        result["success"] = rows
+        result["failures"] = failures
+    if not args.skip_timing:
+        timing = timing_part(kb, args.per_size, args.max_bolts)
+        print_timing(*timing)
+        result["timing"] = {str(k): v for k, v in timing[0].items()}
+        result["fit"] = timing[1]
+    with open(os.path.join(args.out, "detection.json"), "w", encoding="utf-8") as fh:
+        json.dump(result, fh, indent=1)
+    for p in plot(rows, timing, args.out):
+        print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
