@@ -211,6 +211,11 @@ def test_every_enumerated_plan_gives_an_isomorphic_mating_feature_graph():
     mfg = pytest.importorskip("baufix_kb.mfg")
     cases = [assembly_from_plan(read_plan(f)) for f in sorted(PLANS.glob("*.txt"))]
     cases += list(random_assemblies(4, 3, seed=5)) + list(random_assemblies(5, 2, seed=5))
+    cases += [assembly_from_chains(c) for c in (
+        [["BOLT1", "BAR1", "BAR2", "CUBE1"], ["BOLT2", "BAR1", "BAR2", "CUBE2"]],
+        [["BOLT1", "BAR1", "BAR2", "RNUT1"], ["BOLT2", "BAR1", "CUBE1"], ["BOLT3", "BAR2", "CUBE1"]],
+        [["BOLT1", "BAR1", "CUBE1"], ["BOLT2", "BAR1", "CUBE2"], ["BOLT3", "BAR2", "CUBE1"],
+         ["BOLT4", "BAR2", "CUBE2"]])]
     for a in cases:
         g = andor_graph(a)
         graphs = [mfg.plan_to_graph(structure_to_plan(t, g)) for t in iter_structures(g)]
@@ -449,3 +454,17 @@ def test_first_structures_of_a_huge_assembly_without_the_graph():
     assert len(first) == 3 and count_structures(a) > 10 ** 7
     for t in first:
         assert assembly_from_plan(structure_to_plan(t, a)).chains == a.chains
+
+
+def test_cli_structures_exit_1_when_there_is_none(tmp_path, capsys):
+    # two spacers side by side between two bars, each held by one bolt only: the plan
+    # parses, but no sequence puts it together bolt part, misc parts, nut part at a time
+    f = tmp_path / "spacers.txt"
+    f.write_text("ASSEMBLY(HighestLevel) BOLT4 ASSEMBLY(ComplexMisc) BOLT6 "
+                 "BAR1 (BOLT4,a) (BOLT6,a) () BAR3 (BOLT4,a) () () BAR4 (BOLT6,a) () () "
+                 "BAR2 (BOLT4,a) (BOLT6,a) () CUBE3 (BOLT6) () () () CUBE2 (BOLT4) () () ()\n")
+    assert main(["plan", "count", str(f)]) == 0
+    assert capsys.readouterr().out == "0\n"
+    assert main(["plan", "structures", str(f)]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and "no syntactic structure" in captured.err

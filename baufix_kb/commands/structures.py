@@ -34,12 +34,17 @@ def _structures(args) -> int:
     if args.limit is not None:
         trees = itertools.islice(trees, args.limit)
     out = sys.stdout
+    printed = 0
     for t in trees:
+        printed += 1
         if args.json:
             out.write(json.dumps({"plan": structure_plan(t, g),
                                   "word": structure_word(t, a)}) + "\n")
         else:
             out.write(structure_plan(t, g) + "\n")
+    if not printed and args.limit != 0:
+        print(f"ernest: {args.plan}: the assembly has no syntactic structure", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -105,7 +110,7 @@ def add_commands(cli) -> None:
     p.set_defaults(func=_count)
 
     p = cli.command("structures", "Print every syntactic structure of a plan's assembly, "
-                    "one plan a line.", group="plan")
+                    "one plan a line; exit 1 if it has none.", group="plan")
     p.add_argument("plan", metavar="PLAN.txt")
     p.add_argument("--limit", type=int, metavar="N", help="print at most N structures")
     p.add_argument("--json", action="store_true",
