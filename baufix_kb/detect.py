@@ -275,48 +275,90 @@ COLOUR_HINTS = {"wood": ["BAR"], "purple": ["RING"], "red": ["CUBE", "FELLY", "B
                 "green": ["CUBE", "BOLT"], "blue": ["CUBE", "BOLT"]}
 
 
+def _context(result: AnalysisResult, state):
+    from ernest.analysis import Context
+    prims = {p.id: p for p in result.dataset.primitives}
+    return Context(result.kb, state, prims, [p.id for p in result.dataset.primitives],
+                   result.dataset.meta)
+
+
+def _expected_after(kind: str) -> list[str]:
+    """What the grammar lets follow an object of ``kind`` on a bolt (3.1.1)."""
+    if kind == "BOLT" or kind in MISC_KINDS:
+        return list(MISC_KINDS) + ["CUBE", "RNUT"]
+    return list(MISC_KINDS) + ["BOLT"]
+
+
+def _narrow(r: dict, expected: list[str]) -> list[str]:
+    """Colour and size narrow the syntactically expected labels (Fig. 3.23)."""
+    by_colour = COLOUR_HINTS.get(r.get("color"))
+    labels = [x for x in expected if by_colour is None or x in by_colour] or expected
+    elongation = float((r.get("features") or {}).get("elongation") or 0.0)
+    if "BAR" in labels and elongation > 0.6:
+        labels = ["BAR"] + [x for x in labels if x != "BAR"]
+    return labels
+
+
 def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> list[dict]:
-    """Labels for UNKNOWN regions from the syntactic context plus colour and size (Fig. 3.23):
-    an unknown region next to an assembly's bolt or misc part is expected to be a misc part
-    or a nut, one next to a nut a misc part or a bolt; colour narrows the choice."""
+    """Labels for UNKNOWN regions from the syntactic context plus colour and size (Fig. 3.23).
+
+    Where the search stopped with a partial assembly whose search line runs into an unknown
+    region, the region is expected to be what may follow the last object on that line; an
+    unknown region merely adjacent to labeled objects gets what may neighbour them. Colour
+    and elongation narrow the choice. Hypotheses are reported, never put into structures."""
+    from .functions import _chain_so_far, assembly_frame
     by_id = {str(r["id"]): r for r in data["regions"]}
     adj = adjacency_of(data)
-    out = []
-    in_assembly: dict[str, str] = {}
-    for a in best.assemblies:
-        for pid in a.primitives:
-            in_assembly[pid] = by_id[pid]["label"]
-    for rid in map(str, cluster):
-        r = by_id[rid]
-        if r["label"] != "UNKNOWN":
+    unknown = [str(rid) for rid in cluster if by_id[str(rid)]["label"] == "UNKNOWN"]
+    out: dict[str, dict] = {}
+    for state in best.result.dead_ends:
+        ctx = _context(best.result, state)
+        frame = assembly_frame(ctx)
+        if frame is None:
             continue
-        neighbours = [in_assembly[q] for q in adj.get(rid, ()) if q in in_assembly]
-        expected = []
-        for lab in neighbours:
-            if lab in ("BOLT",) + MISC_KINDS:
-                expected += list(MISC_KINDS) + ["CUBE", "RNUT"]
-            elif lab in NUT_KINDS:
-                expected += list(MISC_KINDS) + ["BOLT"]
+        bolt, line, chain, mode = _chain_so_far(ctx, frame)
+        if mode != "forward":
+            continue
+        last = chain[-1] if chain else bolt
+        for rid in unknown:
+            if rid in out or rid not in adj.get(last, ()):
+                continue
+            r = by_id[rid]
+            if line.off(G.center(r)) <= G.tolerance(r, by_id[bolt]) + 0.5 * G.size(r) and line.along(G.center(r)) > 0:
+                kind = CONCEPT_TO_KIND.get(by_id[last]["label"], by_id[last]["label"])
+                out[rid] = {"region": r["id"], "hypotheses": _narrow(r, _expected_after(kind)),
+                            "reason": f"next on the line of bolt {bolt} after {kind} {last}"}
+    for rid in unknown:
+        if rid in out:
+            continue
+        neighbours = [by_id[q]["label"] for q in adj.get(rid, ()) if q in by_id
+                      and by_id[q]["label"] not in ("UNKNOWN",) + NEGLECTED]
         if not neighbours:
             continue
-        expected = list(dict.fromkeys(expected))
-        by_colour = COLOUR_HINTS.get(r.get("color"), expected)
-        labels = [x for x in expected if x in by_colour] or expected
-        if r.get("color") == "wood" or "BAR" in labels and (r.get("features") or {}).get("elongation", 0) > 0.6:
-            labels = ["BAR"] + [x for x in labels if x != "BAR"]
-        out.append({"region": r["id"], "hypotheses": labels,
-                    "reason": f"adjacent to {', '.join(sorted(set(neighbours)))} of a found assembly"})
-    return out
+        expected = list(dict.fromkeys(x for n in neighbours for x in _expected_after(CONCEPT_TO_KIND.get(n, n))))
+        out[rid] = {"region": by_id[rid]["id"], "hypotheses": _narrow(by_id[rid], expected),
+                    "reason": f"adjacent to {', '.join(sorted(set(neighbours)))}"}
+    return [out[k] for k in sorted(out, key=lambda s: (len(s), s))]
 
 
-def expectations(data: dict, best: ClusterResult) -> list[dict]:
-    """Parts the structure needs but the image does not show: from the deepest dead ends
-    of the search that had an ASSEMBLY waiting for its bolt, the admissible angular range
-    where a bolt is expected (Fig. 3.24)."""
+def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = None) -> list[dict]:
+    """Parts the structure needs but the image does not show (Fig. 3.24).
+
+    The objects no assembly explains are analysed once more without pruning structures
+    that need more objects than the cluster has; the deepest dead ends where an ASSEMBLY
+    has its nut and misc parts but waits for its bolt give the admissible angular range in
+    which the bolt is expected."""
     by_id = {str(r["id"]): r for r in data["regions"]}
     out = []
     seen = set()
-    for state in getattr(best.result, "dead_ends", []):
+    left = [p for p in best.result.dataset.primitives
+            if not any(p.id in a.primitives for a in best.assemblies)]
+    if kb is None or len(left) < 2:
+        return out
+    relaxed = strategy_kb(kb, "linear")
+    relaxed = replace(relaxed, control={**relaxed.control, "prune_infeasible": False, "max_nodes": 400})
+    probe = analyze(relaxed, Dataset(left, best.result.dataset.meta), record_tree=False)
+    for state in probe.dead_ends:
         for frame in state.stack:
             if frame.concept != "ASSEMBLY":
                 continue
@@ -376,7 +418,7 @@ def _assembly_record(inst: Instance, regions_by_id: dict, name: str) -> dict:
             "_plan": plan, "_graph": graph}
 
 
-def summarize(data: dict, detections: list[dict]) -> dict:
+def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = None) -> dict:
     by_id = {str(r["id"]): r for r in data["regions"]}
     clusters = []
     for det in detections:
@@ -396,7 +438,7 @@ def summarize(data: dict, detections: list[dict]) -> dict:
                            "assemblies": len(c.assemblies), "assembled": c.assembled}
                           for c in det["ranked"]],
             "hypotheses": hypotheses_for_unknown(data, det["cluster"], best),
-            "expectations": expectations(data, best),
+            "expectations": expectations(data, best, kb),
             "_best": best,
         })
     return {"image": data.get("image"), "clusters": clusters,
@@ -462,6 +504,8 @@ def draw_annotated(image, data: dict, summary: dict, path: str) -> None:
     out = image.copy()
     by_id = {str(r["id"]): r for r in data["regions"]}
     for r in data["regions"]:
+        if r["label"] in NEGLECTED:
+            continue
         c = tuple(int(v) for v in r["center"])
         cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
                     (0, 0, 0), 2, cv2.LINE_AA)
@@ -498,7 +542,7 @@ def analyze_job(kb, input_path, out_dir, as_json, options) -> int:
     strategy = options.pop("strategy", None) or "best"
     options.pop("k_best", None)
     detections = detect(kb, data, strategy, **options)
-    summary = summarize(data, detections)
+    summary = summarize(data, detections, kb)
     result = public(summary)
     result["input"] = input_path
     if out_dir:

@@ -243,6 +243,7 @@ class _Analyzer:
         self.conjoin = bool(self.control.get("conjoin", False))
         self.fallback = bool(self.control.get("fallback", self.strategy == "bottom-up"))
         self.merge = bool(self.control.get("merge_equivalent", True))
+        self.prune_infeasible = bool(self.control.get("prune_infeasible", True))
         self.unexplained_cost = float(self.control.get("unexplained_cost", 1.0))
         self.root_cost = float(self.control.get("root_cost", 0.0))
         # every solution either keeps a tree or leaves a primitive unexplained
@@ -289,6 +290,8 @@ class _Analyzer:
         return need
 
     def feasible(self, state: State) -> bool:
+        if not self.prune_infeasible:
+            return True
         # with conjoin, primitives of other finished trees may be shared by the current one
         taken = len(state.tree_primitives()) if self.conjoin else len(state.used)
         return taken + self.pending_need(state.stack) <= self.total

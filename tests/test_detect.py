@@ -161,3 +161,35 @@ def test_cli_bad_regions_file_exit_2(tmp_path, capsys, content, words):
     assert main(["analyze", str(path), "--kb", "baufix"]) == 2
     err = capsys.readouterr().err.strip()
     assert words in err and str(path) in err and "\n" not in err
+
+
+def test_fig_3_23_unknown_region_on_the_line_is_hypothesised_a_bar(kb):
+    # upper assembly bolt -> bar -> cube; lower bolt whose next object is an unknown wooden region
+    b1 = reg(1, "BOLT", "red", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
+    bar = reg(2, "BAR", "wood", 55, 100, 12, 60, axis=[[55, 70], [55, 130]], bar_holes=3,
+              hole_positions=[[55, 80], [55, 100], [55, 120]])
+    cube = reg(3, "CUBE", "yellow", 74, 100, 26, 26)
+    b2 = reg(4, "BOLT", "blue", 30, 200, 30, 14, axis=[[15, 200], [45, 200]], head=[15, 200])
+    unknown = reg(5, "UNKNOWN", "wood", 55, 200, 12, 60, axis=[[55, 170], [55, 230]], elongation=0.8)
+    cube2 = reg(6, "CUBE", "red", 74, 200, 26, 26)
+    data = regions(b1, bar, cube, b2, unknown, cube2, pairs=[(1, 2), (2, 3), (4, 5), (5, 6), (3, 6)])
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert sorted(c["assemblies"][0]["regions"]) == [1, 2, 3]
+    hyp = {h["region"]: h for h in c["hypotheses"]}
+    assert hyp[5]["hypotheses"][0] == "BAR"
+    assert "line of bolt 4" in hyp[5]["reason"]
+
+
+def test_fig_3_24_missing_bolt_is_expected_in_an_angular_range(kb):
+    # a rhomb-nut, a bar and a felly in a row, no bolt visible
+    rnut = reg(1, "RNUT", "orange", 40, 100, 10, 22)
+    bar = reg(2, "BAR", "wood", 60, 100, 12, 60, axis=[[60, 70], [60, 130]], bar_holes=3,
+              hole_positions=[[60, 80], [60, 100], [60, 120]])
+    felly = reg(3, "FELLY", "red", 85, 100, 10, 40)
+    data = regions(rnut, bar, felly, pairs=[(1, 2), (2, 3)])
+    c = summarize(data, detect(kb, data), kb)["clusters"][0]
+    assert c["assemblies"] == []
+    exp = c["expectations"]
+    assert exp and exp[0]["expects"] == "BOLT" and sorted(exp[0]["objects"]) == [1, 2, 3]
+    lo, hi = exp[0]["angular_range_deg"]
+    assert lo < 0.0 < hi  # the bolt is expected beyond the felly, along +x
