@@ -44,7 +44,7 @@ from baufix_kb.detect import detect, summarize
 from baufix_kb.mfg import plan_to_graph
 from baufix_kb.planar import planar_plans, random_planar_plan
 from baufix_kb.plans import parse_plan
-from baufix_kb.vision import render_scene, segment_image, truth_to_regions
+from baufix_kb.vision import match, render_scene, segment_image, truth_to_regions
 from ernest import load_kb
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -75,6 +75,58 @@ def evaluate(kb, data, truth_plan: str):
     return ok, [a["plan"] for a in found], dt, s
 
 
+def segmentation_problems(data, truth) -> list[str]:
+    """What the regions get wrong about the assembly's parts (empty: nothing)."""
+    asm = set(truth["assemblies"][0]["parts"])
+    parts = {p["id"]: p for p in truth["parts"] if p["id"] in asm}
+    by_id = {r["id"]: r for r in data["regions"]}
+    m = match(data, truth)
+    out, seen = [], {}
+    for pid, p in parts.items():
+        rid = m.get(pid)
+        if rid is None:
+            out.append(f"{p['name']} ({p['label']}, {100 * p['visible_fraction']:.0f}% visible) "
+                       "has no region")
+            continue
+        r = by_id[rid]
+        if r["label"] != p["label"]:
+            out.append(f"{p['name']} ({p['label']}) labeled {r['label']}")
+        elif p["label"] in ("BOLT", "CUBE") and r.get("color") != p["color"]:
+            out.append(f"{p['name']} ({p['color']} {p['label']}) coloured {r.get('color')}")
+        if rid in seen:
+            out.append(f"{p['name']} and {seen[rid]} merged into one region")
+        seen[rid] = p["name"]
+    clusters = {k for k, c in enumerate(data.get("clusters") or []) for rid in seen if rid in c}
+    if len(clusters) > 1:
+        out.append(f"the assembly's regions lie in {len(clusters)} clusters")
+    return out
+
+
+def confident(data) -> dict:
+    """The regions with every label certain (confidence 1, no alternatives)."""
+    out = dict(data)
+    out["regions"] = [dict(r, confidence=1.0, alternatives=[]) for r in data["regions"]]
+    return out
+
+
+def diagnose(kb, data, truth, truth_plan, summary) -> dict:
+    """Why a scene failed: segmentation problems, the search budget, and whether the same
+    regions with all labels certain succeed (the detector's result depends on confidences)."""
+    problems = segmentation_problems(data, truth)
+    partial = any(c["partial"] for c in summary["clusters"])
+    ok_confident = evaluate(kb, confident(data), truth_plan)[0]
+    if problems:
+        cause = "segmentation"
+    elif ok_confident:
+        cause = "parsing: confidence-dependent"
+    elif partial:
+        cause = "parsing: search budget"
+    else:
+        cause = "parsing"
+    return {"cause": cause, "segmentation": problems, "partial": partial,
+            "ok_if_confident": ok_confident}
+
+
 def success_part(kb, n: int, difficulties, seed0: int = 300000):
     rows, failures = {}, []
     for di, d in enumerate(difficulties):
@@ -98,7 +150,8 @@ def success_part(kb, n: int, difficulties, seed0: int = 300000):
                                      "bolts": bolts, "truth": truth_plan, "found": found,
                                      "regions": len(data["regions"]),
                                      "truth_parts": len(truth["parts"]),
-                                     "clusters": [len(c["regions"]) for c in s["clusters"]]})
+                                     "clusters": [len(c["regions"]) for c in s["clusters"]],
+                                     **diagnose(kb, data, truth, truth_plan, s)})
             print(f"  {d:9s} scene {k + 1:3d}/{n}: {bolts} bolts", file=sys.stderr, end="\r")
         rows[d] = {s: {"success": counts[s] / n, "n": n,
                        "median_s": statistics.median(times[s])} for s in SERIES}
@@ -116,8 +169,9 @@ def _peer() -> float:
 def timing_part(kb, per_size: int, max_bolts: int, seed0: int = 400000):
     rows = {}
     peers = []
+    failures = []
     for n in range(1, max_bolts + 1):
-        wall, cpu, ok_count, sizes, expanded = [], [], 0, [], []
+        wall, cpu, ok_count, sizes, expanded, partial = [], [], 0, [], [], 0
         for j, text in enumerate(planar_plans(n, per_size, seed=seed0)):
             seed = seed0 + 100 * n + j
             image, truth = render_scene([text], seed=seed, difficulty="easy", loose=0)
@@ -132,15 +186,26 @@ def timing_part(kb, per_size: int, max_bolts: int, seed0: int = 400000):
             wall.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
             s = summarize(sub, dets)
-            ok_count += any(isomorphic(a["_graph"], gt) for c in s["clusters"]
-                            for a in c["assemblies"])
+            ok = any(isomorphic(a["_graph"], gt) for c in s["clusters"] for a in c["assemblies"])
+            ok_count += ok
             sizes.append(len(cluster))
             expanded.append(s["clusters"][0]["search"].get("expanded", 0))
+            partial += bool(s["clusters"][0]["partial"])
+            if not ok:
+                failures.append({"difficulty": "easy (timing, no loose parts)", "series": "corrected",
+                                 "seed": seed, "bolts": n, "truth": truth["assemblies"][0]["plan"],
+                                 "found": [a["plan"] for c in s["clusters"] for a in c["assemblies"]],
+                                 "regions": len(data["regions"]), "truth_parts": len(truth["parts"]),
+                                 "clusters": [len(c["regions"]) for c in s["clusters"]],
+                                 "cause": "parsing: search budget" if s["clusters"][0]["partial"]
+                                 else "parsing", "segmentation": [],
+                                 "partial": bool(s["clusters"][0]["partial"]),
+                                 "ok_if_confident": False})
             print(f"  timing {n} bolts {j + 1}/{per_size}", file=sys.stderr, end="\r")
         rows[n] = {"median_s": statistics.median(wall), "median_cpu_s": statistics.median(cpu),
                    "max_s": max(wall), "success": ok_count / per_size, "count": per_size,
                    "median_regions": statistics.median(sizes),
-                   "median_expanded": statistics.median(expanded)}
+                   "median_expanded": statistics.median(expanded), "partial": partial / per_size}
     print(" " * 60, file=sys.stderr, end="\r")
     ns = np.array(sorted(rows), float)
     t = np.array([rows[int(k)]["median_cpu_s"] for k in ns])
@@ -148,7 +213,20 @@ def timing_part(kb, per_size: int, max_bolts: int, seed0: int = 400000):
     big = [k for k in (9, max_bolts) if k in rows]
     ratio = rows[big[0]]["median_cpu_s"] / rows[3]["median_cpu_s"] if big and 3 in rows else None
     return rows, {"exponent": slope, "ratio_t_max_over_t3": ratio, "t_max_n": big[0] if big else None,
-                  "peer_sort_1e5_s": statistics.median(peers)}
+                  "peer_sort_1e5_s": statistics.median(peers), "failures": failures}
+
+
+def print_causes(failures):
+    if not failures:
+        return
+    print("Failures by cause (see detection_failures.md)")
+    counts = {}
+    for f in failures:
+        key = (f["difficulty"], f["series"])
+        counts.setdefault(key, {}).setdefault(f["cause"], 0)
+        counts[key][f["cause"]] += 1
+    for (d, series), c in counts.items():
+        print(f"  {d:9s} {series:9s} " + ", ".join(f"{k}: {v}" for k, v in sorted(c.items())))
 
 
 def print_success(rows):
@@ -168,10 +246,11 @@ def print_success(rows):
 def print_timing(rows, fit):
     print("Detection time per cluster against the number of bolts (corrected input)")
     print(f"{'bolts':>5s} {'regions':>7s} {'median wall [s]':>15s} {'median cpu [s]':>14s} "
-          f"{'max [s]':>8s} {'expanded':>8s} {'success':>8s}")
+          f"{'max [s]':>8s} {'expanded':>8s} {'budget hit':>10s} {'success':>8s}")
     for n, r in rows.items():
         print(f"{n:5d} {r['median_regions']:7.0f} {r['median_s']:15.4f} {r['median_cpu_s']:14.4f} "
-              f"{r['max_s']:8.3f} {r['median_expanded']:8.0f} {100 * r['success']:7.0f}%")
+              f"{r['max_s']:8.3f} {r['median_expanded']:8.0f} {100 * r['partial']:9.0f}% "
+              f"{100 * r['success']:7.0f}%")
     if fit["ratio_t_max_over_t3"] is not None:
         print(f"t({fit['t_max_n']})/t(3) = {fit['ratio_t_max_over_t3']:.2f}; "
               f"fitted exponent (slope of log t over log n) = {fit['exponent']:.2f}; "
@@ -228,6 +307,12 @@ def write_failures(failures, path):
                      f"{f['bolts']} bolts\n\n")
             fh.write(f"regions: {f['regions']} (truth parts {f['truth_parts']}), "
                      f"cluster sizes {f['clusters']}\n\n")
+            fh.write(f"cause: **{f['cause']}**; search budget hit: {f['partial']}; "
+                     f"succeeds with all labels certain: {f['ok_if_confident']}\n\n")
+            for p in f["segmentation"]:
+                fh.write(f"- {p}\n")
+            if f["segmentation"]:
+                fh.write("\n")
             fh.write(f"truth:\n\n    {f['truth']}\n\nfound:\n\n")
             for p in f["found"] or ["(nothing)"]:
                 fh.write(f"    {p}\n")
@@ -254,6 +339,7 @@ def main(argv=None) -> int:
     if not args.skip_success:
         rows, failures = success_part(kb, args.scenes, [d.strip() for d in args.difficulties.split(",")])
         print_success(rows)
+        print_causes(failures)
         write_failures(failures, os.path.join(args.out, "detection_failures.md"))
         result["success"] = rows
         result["failures"] = failures
@@ -261,7 +347,10 @@ def main(argv=None) -> int:
         timing = timing_part(kb, args.per_size, args.max_bolts)
         print_timing(*timing)
         result["timing"] = {str(k): v for k, v in timing[0].items()}
-        result["fit"] = timing[1]
+        result["fit"] = {k: v for k, v in timing[1].items() if k != "failures"}
+        result["timing_failures"] = timing[1]["failures"]
+        write_failures((failures or []) + timing[1]["failures"],
+                       os.path.join(args.out, "detection_failures.md"))
     with open(os.path.join(args.out, "detection.json"), "w", encoding="utf-8") as fh:
         json.dump(result, fh, indent=1)
     for p in plot(rows, timing, args.out):
