@@ -41,6 +41,8 @@ import networkx as nx
 import numpy as np
 
 from baufix_kb.detect import detect, summarize
+from baufix_kb.functions import features
+from baufix_kb.geometry import holes_of
 from baufix_kb.mfg import plan_to_graph
 from baufix_kb.planar import planar_plans, random_planar_plan
 from baufix_kb.plans import parse_plan
@@ -93,12 +95,36 @@ def segmentation_problems(data, truth) -> list[str]:
             out.append(f"{p['name']} ({p['label']}) labeled {r['label']}")
         elif p["label"] in ("BOLT", "CUBE") and r.get("color") != p["color"]:
             out.append(f"{p['name']} ({p['color']} {p['label']}) coloured {r.get('color')}")
+        elif p["label"] == "BAR" and holes_of(r) != p.get("holes"):
+            out.append(f"{p['name']} (bar of {p.get('holes')} holes) seen with {holes_of(r)} holes")
         if rid in seen:
             out.append(f"{p['name']} and {seen[rid]} merged into one region")
         seen[rid] = p["name"]
     clusters = {k for k, c in enumerate(data.get("clusters") or []) for rid in seen if rid in c}
     if len(clusters) > 1:
         out.append(f"the assembly's regions lie in {len(clusters)} clusters")
+    return out
+
+
+def chain_differences(data, truth, summary) -> list[str]:
+    """Per bolt of the assembly whose chain the detection got wrong: truth against found
+    (regions named after the truth parts they show)."""
+    tp = {p["id"]: p for p in truth["parts"]}
+    if all("truth_id" in r for r in data["regions"]):
+        name = {str(r["id"]): tp[r["truth_id"]]["name"] for r in data["regions"]}
+    else:
+        name = {str(rid): tp[pid]["name"] for pid, rid in match(data, truth).items()
+                if rid is not None}
+    found = {}
+    for c in summary["clusters"]:
+        for inst in c["_best"].assemblies:
+            for b, ch in (features(inst) or {}).get("chains", {}).items():
+                found[name.get(b, f"region {b}")] = [name.get(o, f"region {o}") for o in ch]
+    out = []
+    for b, ch in truth["assemblies"][0]["chains"].items():
+        if found.get(b) != ch:
+            got = " ".join(found[b]) if b in found else "(in no found assembly)"
+            out.append(f"{b}: truth {' '.join(ch)}; found {got}")
     return out
 
 
@@ -124,7 +150,7 @@ def diagnose(kb, data, truth, truth_plan, summary) -> dict:
     else:
         cause = "parsing"
     return {"cause": cause, "segmentation": problems, "partial": partial,
-            "ok_if_confident": ok_confident}
+            "ok_if_confident": ok_confident, "chains": chain_differences(data, truth, summary)}
 
 
 def success_part(kb, n: int, difficulties, seed0: int = 300000):
@@ -199,6 +225,7 @@ def timing_part(kb, per_size: int, max_bolts: int, seed0: int = 400000):
                                  "clusters": [len(c["regions"]) for c in s["clusters"]],
                                  "cause": "parsing: search budget" if s["clusters"][0]["partial"]
                                  else "parsing", "segmentation": [],
+                                 "chains": chain_differences(sub, truth, s),
                                  "partial": bool(s["clusters"][0]["partial"]),
                                  "ok_if_confident": False})
             print(f"  timing {n} bolts {j + 1}/{per_size}", file=sys.stderr, end="\r")
@@ -311,7 +338,9 @@ def write_failures(failures, path):
                      f"succeeds with all labels certain: {f['ok_if_confident']}\n\n")
             for p in f["segmentation"]:
                 fh.write(f"- {p}\n")
-            if f["segmentation"]:
+            for p in f.get("chains", []):
+                fh.write(f"- chain {p}\n")
+            if f["segmentation"] or f.get("chains"):
                 fh.write("\n")
             fh.write(f"truth:\n\n    {f['truth']}\n\nfound:\n\n")
             for p in f["found"] or ["(nothing)"]:
