@@ -7,7 +7,9 @@ time and keeps a bolt only if the assembly so far still lays out (thesis 3.3.1 a
 the objects on a bolt lie on its axis in chain order, bolts through one bar are parallel
 and perpendicular to it, a cube's four holes face four directions, so bolts in
 neighbouring holes enclose 90 degrees and in opposite holes 180 degrees), does not overlap
-itself and stays small enough for a 640x480 scene. Every new bolt either passes through a
+itself, stays small enough for a 640x480 scene and can be told apart from other
+interpretations (no two collinear bolts meet in a cube while one passes a nut on its way:
+which of them goes through that nut cannot be seen). Every new bolt either passes through a
 free hole of a bar already there (from either side, possibly through further bars) or is
 screwed into a free hole of a cube already there; it may carry new miscellaneous parts
 (bars of 3, 5 or 7 holes, rings, sockets, fellies) and ends in a new cube or rhomb-nut
@@ -202,6 +204,22 @@ class _Builder:
                         dict(self.colors))
 
 
+def _decidable(b: _Builder) -> bool:
+    """No two bolts meet head to head in a cube while one of them passes a nut on its way:
+    the image cannot tell which of the two collinear bolts goes through that nut (their
+    shafts are hidden), so such a scene has two equally good interpretations."""
+    through = {bolt for bolt, chain in b.chains.items()
+               if any(b.types[o] in ("CUBE", "RNUT") for o in chain[1:-1])}
+    for (bolt, obj), att in b.slots.items():
+        if b.types[obj] != "CUBE":
+            continue
+        opposite = (att.hole + 1) % 4 + 1
+        for (other, o2), a2 in b.slots.items():
+            if o2 == obj and a2.hole == opposite and (bolt in through or other in through):
+                return False
+    return True
+
+
 def _spec(b: _Builder):
     """The layout's view of the assembly built so far."""
     from .vision.layout import AssemblySpec, ChainLink, PartSpec
@@ -254,7 +272,7 @@ def random_planar_assembly(n_bolts: int, seed: int | random.Random | None = None
                     continue
                 snap = b.snapshot()
                 b.add(prop)
-                if _lays_out(_spec(b)):
+                if _decidable(b) and _lays_out(_spec(b)):
                     break
                 b.restore(snap)
             else:
