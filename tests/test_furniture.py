@@ -74,6 +74,12 @@ def test_fig3_28_structure(kb):
     assert [r for r, _ in scene.parts] == ["TABLE-PART", "CHAIR-PART"]
     text = syntax_tree_text(scene)
     assert text.splitlines()[:3] == ["TABLE-SCENE", "├── TABLE-PART", "│   └── TABLE-SCENE"]
+    # all items in range were considered as further components, nearest first (3.4.2)
+    t = r.tree
+    first_role = min(n for n, d in t.nodes(data=True) if isinstance(n, int) and d["rule"] == "role")
+    links = [t.nodes[c]["detail"].split()[0] for c in t.successors(first_role)
+             if t.nodes[c]["rule"] == "link"]
+    assert links == ["chair-right-front", "armchair-head", "chair-left-back"]
     # features used: one place of the table per chair, each chair's front once
     used = scene.attributes["used"]
     assert len(used) == 6 and len({tuple(u) for u in used}) == 6
@@ -256,8 +262,8 @@ def test_engine_has_no_furniture_words():
 def test_doctests_of_furniture_kb():
     import doctest
     import importlib
-    for name in ("geometry", "scene", "drawing", "report", "functions"):
-        module = importlib.import_module(f"furniture_kb.{name}")
+    for name in ("", ".geometry", ".scene", ".drawing", ".report", ".functions"):
+        module = importlib.import_module(f"furniture_kb{name}")
         failed, _ = doctest.testmod(module)
         assert failed == 0, name
 
