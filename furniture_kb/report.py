@@ -25,7 +25,8 @@ def _role_label(role: str) -> str:
 
 def syntax_tree_text(inst: Instance) -> str:
     """The syntactic structure as in Fig. 3.28(c): a part's role is a node above the
-    instance that fills it (``TABLE-PART`` above ``TABLE-SCENE``), items show their id.
+    instance that fills it (``TABLE-PART`` above ``TABLE-SCENE``), unless the role is named
+    like the concept; items show their id.
 
     Examples
     --------
@@ -48,8 +49,12 @@ def syntax_tree_text(inst: Instance) -> str:
     def rec(node: Instance, prefix: str):
         for k, (role, child) in enumerate(node.parts):
             last = k == len(node.parts) - 1
-            lines.append(prefix + ("└── " if last else "├── ") + _role_label(role))
             inner = prefix + ("    " if last else "│   ")
+            if _role_label(role) == child.concept:      # the role is the concept: one node
+                lines.append(prefix + ("└── " if last else "├── ") + label(child))
+                rec(child, inner)
+                continue
+            lines.append(prefix + ("└── " if last else "├── ") + _role_label(role))
             lines.append(inner + "└── " + label(child))
             rec(child, inner + "    ")
     lines.append(label(inst))
