@@ -222,3 +222,111 @@ def test_cli_render_bad_plan_names_file_and_position(tmp_path, capsys):
     assert main(["render", str(bad), "-o", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip()
     assert str(bad) in err and len(err.splitlines()) == 1
+
+
+# ------------------------------------------------------------------ random plans: invariants
+from hypothesis import given, settings, strategies as st
+
+
+@st.composite
+def random_specs(draw):
+    """Random assemblies: bolts whose chains go through bars, rings, ... into a nut,
+    reusing bars and cubes (shared objects) at random."""
+    parts = {}
+    chains = {}
+    free = {}                      # object -> free slots
+    n_bolts = draw(st.integers(1, 4))
+    counter = {}
+
+    def new(kind, **kw):
+        counter[kind] = counter.get(kind, 0) + 1
+        name = f"{kind}{counter[kind]}"
+        parts[name] = PartSpec(name, kind, **kw)
+        if kind == "BAR":
+            free[name] = list(range(kw["holes"]))
+        elif kind == "CUBE":
+            free[name] = [0, 1, 2, 3]
+        return name
+
+    for i in range(n_bolts):
+        bolt = new("BOLT")
+        chain = []
+        # later bolts join what is there: through a shared bar or into a shared cube
+        join = draw(st.sampled_from(["bar", "cube"])) if i else None
+        bars = [o for o in free if parts[o].kind == "BAR" and free[o]]
+        if join == "bar" and not bars:
+            join = "cube"
+        for k in range(draw(st.integers(1 if join == "bar" else 0, 2))):
+            reuse = [o for o in free if parts[o].kind == "BAR" and free[o]
+                     and o not in [c.obj for c in chain]]
+            if reuse and (draw(st.booleans()) or (join == "bar" and k == 0)):
+                bar = draw(st.sampled_from(sorted(reuse)))
+            else:
+                kind = draw(st.sampled_from(["BAR", "BAR", "RING", "SOCKET", "FELLY"]))
+                if kind != "BAR":
+                    chain.append(ChainLink(new(kind), 0))
+                    continue
+                bar = new("BAR", holes=draw(st.sampled_from([3, 5, 7])))
+            slot = draw(st.sampled_from(free[bar]))
+            free[bar].remove(slot)
+            chain.append(ChainLink(bar, slot, draw(st.sampled_from("ab"))))
+        cubes = [o for o in free if parts[o].kind == "CUBE" and free[o]]
+        if join != "cube" and draw(st.booleans()):
+            chain.append(ChainLink(new("RNUT"), 0))
+        else:
+            share = cubes and (join == "cube" or draw(st.booleans()))
+            cube = draw(st.sampled_from(sorted(cubes))) if share else new("CUBE")
+            slot = draw(st.sampled_from(free[cube]))
+            free[cube].remove(slot)
+            chain.append(ChainLink(cube, slot))
+        chains[bolt] = chain
+    return AssemblySpec(parts, chains)
+
+
+def _on_axis(point, bolt):
+    return _dist_to_axis(point, bolt) < 1e-6
+
+
+@settings(max_examples=60, deadline=None)
+@given(random_specs())
+def test_random_plans_lay_out_by_the_rules_or_are_refused(spec):
+    try:
+        placed = layout_assembly(spec)
+    except LayoutError as exc:
+        assert "cannot be laid out in the plane" in str(exc) or "not connected" in str(exc)
+        return
+    pl = {p.name: p for p in placed}
+    assert set(pl) == set(spec.parts)
+    for bolt, chain in spec.chains.items():
+        b = pl[bolt]
+        along = []
+        for link in chain:
+            o = pl[link.obj]
+            if o.kind == "BAR":
+                hole = o.features()["holes"][link.slot]
+                assert _on_axis(hole, b)
+                a0, a1 = map(np.asarray, o.features()["axis"])
+                assert abs(np.dot(a1 - a0, b.e2)) < 1e-6                       # perpendicular
+                assert np.dot(o.e2, b.e2) == pytest.approx(1.0 if link.side == "a" else -1.0)
+                along.append(np.dot(hole - b.origin, b.e2))
+            elif o.kind == "CUBE":
+                face = o.features()["holes"][link.slot]
+                assert _on_axis(face, b) and _on_axis(o.origin, b)
+                # the bolt enters through that face, towards the centre
+                assert np.dot(o.origin - np.asarray(face), b.e2) > 0
+                along.append(np.dot(np.asarray(face) - b.origin, b.e2))
+            else:
+                assert _on_axis(o.origin, b)
+                along.append(np.dot(o.origin - b.origin, b.e2))
+        assert along == sorted(along) and (not along or along[0] > 0)   # chain order
+    # angles between bolts meeting in one object (4.2.2): bars 0/180, cubes 90/180
+    for name, p in spec.parts.items():
+        users = [(b, l) for b, ch in spec.chains.items() for l in ch if l.obj == name]
+        for (b1, l1) in users:
+            for (b2, l2) in users:
+                c = float(np.dot(pl[b1].e2, pl[b2].e2))
+                if p.kind == "BAR":
+                    assert c == pytest.approx(1.0 if l1.side == l2.side else -1.0)
+                if p.kind == "CUBE":
+                    want = {0: 1.0, 1: 0.0, 2: -1.0, 3: 0.0}[(l2.slot - l1.slot) % 4]
+                    assert c == pytest.approx(want, abs=1e-9)
