@@ -252,7 +252,9 @@ def instance_to_plan(inst: Instance, regions_by_id: dict):
     def build(node: Instance, function: str):
         bp = node.role("BOLT-PART")[0]
         misc = node.role("MISC-PART")
-        nut = node.role("NUT-PART")[0]
+        # a MISC-NUT-PART (A.2) is written as the nut part: plans have no own form for it,
+        # its misc feature shows in the slots
+        nut = (node.role("NUT-PART") or node.role("MISC-NUT-PART"))[0]
 
         def sub(part_inst, fn):
             c = child(part_inst)

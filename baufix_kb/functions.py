@@ -165,7 +165,8 @@ def mating_features(ctx) -> dict:
     bp = ctx.parts["BOLT-PART"][0]
     miscs = list(ctx.parts.get("MISC-PART") or [])
     nuts = list(ctx.parts.get("NUT-PART") or [])
-    subs = [features(child(p)) for p in [bp] + miscs + nuts
+    both = list(ctx.parts.get("MISC-NUT-PART") or [])
+    subs = [features(child(p)) for p in [bp] + miscs + nuts + both
             if child(p) is not None and child(p).primitive is None and features(child(p))]
     merged, conflicts = _merge_features(subs)
     bolt = main_bolt(bp)
@@ -173,18 +174,43 @@ def mating_features(ctx) -> dict:
     line = G.bolt_line(bolt_region)
     chain = list(merged["chains"].get(bolt, []))
     behind = []
-    for part, kinds in [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]:
+    steps = [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]
+    for p in both:  # one found assembly gives the misc and the nut feature (A.2)
+        steps += [(p, MISC_KINDS), (p, NUT_KINDS)]
+    for part, kinds in steps:
         objs = attach_objects(ctx, part, line, kinds)
         if not objs:
             conflicts.append(f"no object of {part.concept} takes {bolt}")
         for obj in objs:
             _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj)
+    for part in nuts:
+        _check_passed_objects(ctx, part, line, bolt, chain, merged, conflicts)
     merged["chains"][bolt] = chain
     merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
     merged["bolt"] = bolt
     merged["conflicts"] = conflicts
     merged["behind"] = behind
     return merged
+
+
+def _check_passed_objects(ctx, nut_part, line, bolt, chain, merged, conflicts):
+    """A bolt ending in a found assembly passes whatever of it lies on its line before the
+    nut: such an object must be in the bolt's chain (else the assembly is a MISC-NUT-PART)."""
+    c = child(nut_part)
+    if c is None or c.primitive is not None or not chain:
+        return
+    nut = chain[-1]
+    limit = line.along(G.reference_point(region(ctx, nut), line)[0])
+    bolt_region = region(ctx, bolt)
+    for pid in objects_of(c):
+        if pid in chain or label(ctx, pid) not in MISC_KINDS:
+            continue
+        r = region(ctx, pid)
+        point, hole = G.reference_point(r, line)
+        if str(hole) in merged["holes"].get(pid, {}):
+            continue
+        if 0 < line.along(point) < limit and line.off(point) <= G.tolerance(r, bolt_region):
+            conflicts.append(f"{bolt} passes {pid} of the nut part without holding it")
 
 
 def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):

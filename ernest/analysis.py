@@ -562,6 +562,37 @@ class _Analyzer:
             inst, _ = self.make_instance(state, parent.concept, m, parts)
             if inst is not None:
                 return inst
+        return self._rewrap(state, parent, new_parts, order)
+
+    def _rewrap(self, state, parent: Instance, new_parts, order) -> Instance | None:
+        """Second try: a part whose instance has a single part may be re-wrapped into the
+        concept of a link no other part fills (e.g. a whole that now contributes two kinds of
+        features becomes a part of a third kind, thesis App. A.2)."""
+        concept = self.kb.concepts[parent.concept]
+        for m in order:
+            mod = concept.modalities[m]
+            have = {r for r, _ in new_parts}
+            for k, (role, inst) in enumerate(new_parts):
+                if len(inst.parts) != 1:
+                    continue
+                content = inst.parts[0][1]
+                for link in mod.parts:
+                    if link.role in have or link.concept == inst.concept:
+                        continue
+                    wrapper = self.kb.concepts[link.concept]
+                    for wm, wmod in enumerate(wrapper.modalities):
+                        if len(wmod.parts) == 1 and self.kb.is_a(content.concept, wmod.parts[0].concept):
+                            wrapped, _ = self.make_instance(state, link.concept, wm,
+                                                           ((wmod.parts[0].role, content),))
+                            if wrapped is None:
+                                continue
+                            trial = new_parts[:k] + ((link.role, wrapped),) + new_parts[k + 1:]
+                            parts = self._fit(mod, trial)
+                            if parts is None:
+                                continue
+                            made, _ = self.make_instance(state, parent.concept, m, parts)
+                            if made is not None:
+                                return made
         return None
 
     def _fit(self, mod, new_parts):

@@ -43,6 +43,11 @@ concepts:
           - {role: BOLT-PART, concept: BOLT-PART}
           - {role: MISC-PART, concept: MISC-PART, min: 0, max: null}
           - {role: NUT-PART, concept: NUT-PART}
+      - name: bolt misc-nut (A.2)
+        ordered: true
+        parts:
+          - {role: BOLT-PART, concept: BOLT-PART}
+          - {role: MISC-NUT-PART, concept: MISC-NUT-PART}
     attributes:
       features: {function: baufix.mating_features}
       bolts: "len(features.chains)"

@@ -62,3 +62,51 @@ def test_part_with_expand_false_is_never_expanded_top_down():
     # the nested structure is still found: W(x Y(W(x Y(y)))) through roles
     shapes = {bracketed(s.roots[0]) for s in r.solutions}
     assert "W(x Y(W(x Y(y))))" in shapes
+
+
+CONJOIN_KB = """
+name: conjoin
+goal: W
+control: {strategy: bottom-up, conjoin: true}
+concepts:
+  W:
+    modalities:
+      - parts: [H, M, E]
+        ordered: true
+      - parts: [H, B]
+        ordered: true
+  H: {modalities: [{parts: [x]}, {parts: [{concept: W, expand: false}]}]}
+  M: {modalities: [{parts: [y]}, {parts: [{concept: W, expand: false}]}]}
+  E: {modalities: [{parts: [z]}, {parts: [{concept: W, expand: false}]}]}
+  B: {modalities: [{parts: [{concept: W, expand: false}]}]}
+  x: {primitive: true}
+  y: {primitive: true}
+  z: {primitive: true}
+"""
+
+
+def _tree(an, prims, h, m, e):
+    from ernest.instances import Instance
+    def wrap(concept, p):
+        leaf = Instance.of_primitive(prims[p])
+        return Instance(concept, parts=((leaf.concept, leaf),), modality=0)
+    return Instance("W", parts=(("H", wrap("H", h)), ("M", wrap("M", m)), ("E", wrap("E", e))), modality=0)
+
+
+def test_conjoin_with_several_shared_objects_unifies_and_rewraps():
+    from ernest.analysis import _Analyzer
+    from ernest.instances import conjoin
+    kb = loads_kb(CONJOIN_KB, "conjoin.yaml")
+    prims = {p.id: p for p in [Primitive("x0", "x"), Primitive("x1", "x"), Primitive("y", "y"), Primitive("z", "z")]}
+    an = _Analyzer(kb, Dataset(list(prims.values())), None, None, None, None, True)
+    current = _tree(an, prims, "x0", "y", "z")
+    incoming = _tree(an, prims, "x1", "y", "z")
+    joined = conjoin(incoming, current, lambda parent, parts: an.rebuild(None, parent, parts))
+    # both shared objects are now represented by the one current tree, wrapped as B
+    assert bracketed(joined) == "W(H(x) B(W(H(x) M(y) E(z))))"
+    assert joined.modality == 1 and sorted(joined.primitives) == ["x0", "x1", "y", "z"]
+    # a single shared object is simply substituted: incoming's leaf y becomes the current tree
+    prims["z2"] = Primitive("z2", "z")
+    current2 = _tree(an, prims, "x0", "y", "z2")
+    joined = conjoin(incoming, current2, lambda parent, parts: an.rebuild(None, parent, parts))
+    assert bracketed(joined) == "W(H(x) M(W(H(x) M(y) E(z))) E(z))"

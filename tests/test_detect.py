@@ -193,3 +193,24 @@ def test_fig_3_24_missing_bolt_is_expected_in_an_angular_range(kb):
     assert exp and exp[0]["expects"] == "BOLT" and sorted(exp[0]["objects"]) == [1, 2, 3]
     lo, hi = exp[0]["angular_range_deg"]
     assert lo < 0.0 < hi  # the bolt is expected beyond the felly, along +x
+
+
+def test_a2_misc_nut_part_one_assembly_gives_misc_and_nut_feature(kb):
+    # X: BOLT1 (down) -> BAR1 hole 1 -> CUBE1; BOLT3 (from the right) -> CUBE2 -> CUBE1.
+    # BOLT2 (down) goes through BAR1 hole 3 into CUBE2: both belong to X (Fig. A.6(c)).
+    b1 = reg(1, "BOLT", "red", 54, 50, 14, 30, axis=[[54, 35], [54, 65]], head=[54, 35])
+    bar = reg(2, "BAR", "wood", 74, 75, 60, 12, axis=[[44, 75], [104, 75]], bar_holes=3,
+              hole_positions=[[54, 75], [74, 75], [94, 75]])
+    c1 = reg(3, "CUBE", "yellow", 54, 100, 26, 26)
+    c2 = reg(4, "CUBE", "red", 94, 100, 26, 26)
+    b3 = reg(5, "BOLT", "blue", 125, 100, 30, 14, axis=[[140, 100], [110, 100]], head=[140, 100])
+    b2 = reg(6, "BOLT", "yellow", 94, 50, 14, 30, axis=[[94, 35], [94, 65]], head=[94, 35])
+    data = regions(b1, bar, c1, c2, b3, b2, pairs=[(1, 2), (2, 3), (3, 4), (4, 5), (6, 2), (2, 4)])
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert c["alpha"] == 1.0 and len(c["assemblies"]) == 1
+    a = c["assemblies"][0]
+    assert "MISC-NUT-PART" in a["text_tree"]
+    plan = parse_plan(a["plan"])
+    bolts_in = {o.kind + (o.color or ""): sorted(s.bolt for s in o.slots if s.bolt) for o in plan.objects() if o.slots}
+    # the bar holds two bolts, each cube two (BOLT3 passes through CUBE2 into CUBE1)
+    assert sorted(len(v) for v in bolts_in.values()) == [2, 2, 2]
