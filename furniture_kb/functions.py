@@ -19,6 +19,24 @@ Features are ``(item id, feature name)`` pairs; a feature's world position is in
 primitive's data (``features``), placed there by the scene reader (:mod:`furniture_kb.scene`).
 Which kinds of features mate is the KB's ``data.mates`` table; the range is ``data.range``
 (or the hook's ``range`` argument).
+
+Examples
+--------
+>>> import ernest
+>>> from furniture_kb.scene import parse_scene
+>>> kb = ernest.load_kb("furniture")
+>>> scene = parse_scene('''items:
+...   - {id: t, type: table2, position: [0, 0]}
+...   - {id: far, type: chair1, position: [0.85, 0], yaw: 180}
+...   - {id: near, type: chair1, position: [0, -0.76], yaw: 90}
+...   - {id: up, type: chair1, position: [0, 0, 0.72]}
+... ''', kb.hooks["reader"].args["types"])
+>>> result = ernest.analyze(kb, scene)
+>>> root = result.best.root
+>>> ernest.bracketed(root), [i.primitive.id for i in ernest.instances.leaves(root)]
+('TABLE-SCENE(TABLE-SCENE(TABLE2 CHAIR1) CHAIR1)', ['t', 'near', 'far'])
+>>> root.attributes["link"]
+{'a': ['t', 'east'], 'b': ['far', 'front'], 'distance': 0.1}
 """
 from __future__ import annotations
 

@@ -107,3 +107,12 @@ def test_cli_room(tmp_path, capsys):
     assert out["furniture"]["left_out"] == ["shelf-top", "book-on-table", "lamp"]
     assert (tmp_path / "scene.png").stat().st_size > 0
     assert "C-SPC-PROV-PRT" in (tmp_path / "structures.txt").read_text()
+
+
+def test_both_kbs_bundled_and_valid(capsys):
+    assert main(["kb", "list", "--json"]) == 0
+    kbs = json.loads(capsys.readouterr().out)
+    assert {"furniture", "room"} <= set(kbs)
+    for name in ("furniture", "room"):
+        assert main(["kb", "check", name]) == 0
+    assert "ok" in capsys.readouterr().out
