@@ -48,7 +48,7 @@ def run(n: int, difficulties, seed0: int = 100000):
                    regions=0, truth_parts=0, complete=0)
         confusion = {}
         for k in range(n):
-            seed = seed0 + 1000 * di + k
+            seed = seed0 + 1000 * list(PLANS_PER_SCENE).index(d) + k
             rng = np.random.default_rng(seed)
             lo, hi = PLANS_PER_SCENE[d]
             chosen = [specs[i] for i in rng.choice(len(specs), int(rng.integers(lo, hi + 1)),

@@ -330,3 +330,13 @@ def test_random_plans_lay_out_by_the_rules_or_are_refused(spec):
                 if p.kind == "CUBE":
                     want = {0: 1.0, 1: 0.0, 2: -1.0, 3: 0.0}[(l2.slot - l1.slot) % 4]
                     assert c == pytest.approx(want, abs=1e-9)
+
+
+def test_cli_refuses_a_plan_that_cannot_be_laid_out(tmp_path, capsys):
+    plan = tmp_path / "overlap.txt"
+    plan.write_text("ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexMisc) BOLT1 BAR1 (BOLT1,a) "
+                    "(BOLT2,a) () CUBE1 (BOLT1) () () () CUBE2 (BOLT2) () () ()\n")
+    assert main(["render", str(plan), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(plan) in err[0] and "would overlap" in err[0]
+    assert not (tmp_path / "x.png").exists()

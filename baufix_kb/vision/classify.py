@@ -28,6 +28,8 @@ CANDIDATES = {c: [k for k, cols in P.KIND_COLOURS.items() if c in cols] for c in
 #: widening of all the feature tolerances (the Gaussians were read off clean renders;
 #: real images and occlusion spread the features)
 SPREAD = 1.5
+#: a bolt shows no hole: a region with one is a cube (or a bar) more likely
+HOLE_PENALTY = 2.0
 
 
 def _gauss(x, mu, sd):
@@ -52,7 +54,7 @@ def _scores(label: str, f: dict) -> float:
                + _gauss(ext, 0.61, 0.05))
         nail = (_gauss(e, math.log(6.0), 0.5) + _gauss(sol, 0.59, 0.06)
                 + _gauss(ext, 0.39, 0.06) + _gauss(tp, math.log(2.67), 0.25))
-        return max(dome, tee, nail) - (2.0 if holes else 0.0)
+        return max(dome, tee, nail) - (HOLE_PENALTY if holes else 0.0)
     if label == "RNUT":
         return (_gauss(e, math.log(2.2), 0.15) + _gauss(min(sol, 0.95), 0.95, 0.04)
                 + _gauss(ext, 0.58, 0.05) + _gauss(tp, 0.0, 0.15))
