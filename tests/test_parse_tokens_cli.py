@@ -53,3 +53,43 @@ def test_node_budget_flags_partial(kb_file, capsys):
                  "det", "n", "v", "n"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert out["partial"] is True and out["reason"] == "node budget"
+
+
+def test_generic_analyze_with_a_primitives_file(tmp_path, capsys):
+    import re
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "kb-format.md").read_text()
+    kb_text, prims_text = re.findall(r"```yaml\n(.*?)```", doc, re.S)[:2]
+    (tmp_path / "kb.yaml").write_text(kb_text)
+    (tmp_path / "words.yaml").write_text(prims_text)
+    out = tmp_path / "out"
+    assert main(["analyze", str(tmp_path / "words.yaml"), "--kb", str(tmp_path / "kb.yaml"),
+                 "--out", str(out), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["accepted"] and result["solutions"][0]["trees"][0]["concept"] == "NP"
+    assert (out / "result.json").exists() and (out / "search_tree.dot").exists()
+    (tmp_path / "bad.yaml").write_text("primitives:\n  - {concept: N}\n")
+    assert main(["analyze", str(tmp_path / "bad.yaml"), "--kb", str(tmp_path / "kb.yaml")]) == 2
+    assert "bad.yaml:2:5: each primitive needs 'id' and 'concept'" in capsys.readouterr().err
+
+
+def test_every_command_has_help(capsys):
+    from ernest.cli import build_parser
+    import argparse
+    parser = build_parser()
+    names = []
+
+    def walk(p, prefix):
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    names.append(prefix + [name])
+                    walk(sub, prefix + [name])
+    walk(parser, [])
+    assert ["kb", "check"] in names and ["parse-tokens"] in names and ["analyze"] in names
+    for cmd in names:
+        try:
+            main(cmd + ["--help"])
+        except SystemExit as exc:
+            assert exc.code == 0, cmd
+        assert "usage:" in capsys.readouterr().out
