@@ -35,12 +35,14 @@ solution keeps at least one tree or leaves a primitive unexplained, and no futur
 can lower the cost, so h is admissible (and lets a finished solution win ties against the
 partial states that could only reach its cost); states that need more primitives than remain (each pending
 part needs at least :meth:`KnowledgeBase.min_primitives`) are pruned. Nodes are expanded by
-lowest ``f = g + h``; ties go to the state that explains more primitives, then the deeper
-one, then the one generated first -- fully deterministic.
+lowest ``f = g + h`` (rounded to ``control.cost_resolution``, default 1e-9, so that a KB can
+make small judgment differences count as ties); ties go to the state that explains more
+primitives, then the deeper one, then the one generated first -- fully deterministic.
 """
 from __future__ import annotations
 
 import heapq
+import math
 import itertools
 import time
 from dataclasses import dataclass, field, replace
@@ -246,6 +248,7 @@ class _Analyzer:
         self.prune_infeasible = bool(self.control.get("prune_infeasible", True))
         self.unexplained_cost = float(self.control.get("unexplained_cost", 1.0))
         self.root_cost = float(self.control.get("root_cost", 0.0))
+        self.resolution = float(self.control.get("cost_resolution", 1e-9))
         # every solution either keeps a tree or leaves a primitive unexplained
         self.estimate = min(self.root_cost, self.unexplained_cost) if dataset.primitives else 0.0
         self.record = record_tree
@@ -704,7 +707,8 @@ class _Analyzer:
             goal = self.is_goal(s)
             f = self.goal_cost(s) if goal else s.cost + self.estimate
             self.add_node(s, "open")
-            heapq.heappush(heap, (round(f, 9), -len(s.used), -s.depth, next(self._seq), goal, s))
+            key = math.floor(f / self.resolution + 1e-9) * self.resolution
+            heapq.heappush(heap, (key, -len(s.used), -s.depth, next(self._seq), goal, f, s))
 
         for s in self.initial():
             push(s)
@@ -715,7 +719,7 @@ class _Analyzer:
             if self.max_seconds is not None and time.perf_counter() - t0 > self.max_seconds:
                 reason = "time budget"
                 break
-            f, _, _, _, goal, state = heapq.heappop(heap)
+            _, _, _, _, goal, f, state = heapq.heappop(heap)
             if goal:
                 solutions.append(Solution(replace(state, cost=f)))
                 if self.record:

@@ -20,6 +20,7 @@ control:
   fallback: true
   unexplained_cost: 1.0
   root_cost: 0.5                 # one assembly explains a cluster better than several
+  cost_resolution: 0.1           # recognition confidences rank solutions, they do not reorder the search
   max_nodes: 4000
 hooks:
   job: baufix.analyze_job
