@@ -18,6 +18,7 @@ Examples
 """
 from __future__ import annotations
 
+import math
 import numbers
 from typing import Any, Mapping
 
@@ -32,7 +33,7 @@ TOP_KEYS = ("scene", "description", "units", "items")
 
 
 def _is_number(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _vector(value, n_min: int, n_max: int) -> list[float] | None:

@@ -228,6 +228,10 @@ def test_cli_text_output_and_no_table_exit_1(tmp_path, capsys):
     ("items:\n  - {id: a, type: table1, position: [0, 0]}\n  - {id: a, type: chair1, position: [1, 0]}\n",
      (3, 10), "duplicate id 'a'"),
     ("items:\n  - {id: a, type: chair1, position: [0, 0], yaw: north}\n", (2, 50), "'yaw'"),
+    ("items:\n  - {id: a, type: chair1, position: [.nan, 0]}\n", (2, 37), "'position'"),
+    ("items:\n  - {id: a, type: chair1, position: [0, 0], yaw: .inf}\n", (2, 50), "'yaw'"),
+    ("items: {a: 1}\n", (1, 8), "list 'items'"),
+    ("items:\n  - 3\n", (2, 5), "expected a mapping"),
     ("items:\n  - {id: a, type: chair1, position: [0, 0], size: [1, 0, 1]}\n", (2, 51), "'size'"),
 ])
 def test_malformed_scene_files_exit_2(tmp_path, capsys, text, where, message):
