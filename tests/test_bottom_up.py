@@ -110,3 +110,43 @@ def test_conjoin_with_several_shared_objects_unifies_and_rewraps():
     current2 = _tree(an, prims, "x0", "y", "z2")
     joined = conjoin(incoming, current2, lambda parent, parts: an.rebuild(None, parent, parts))
     assert bracketed(joined) == "W(H(x) M(W(H(x) M(y) E(z))) E(z))"
+
+
+def test_user_module_functions_and_only_those(tmp_path):
+    from ernest.errors import KnowledgeBaseError
+    import pytest
+    mod = tmp_path / "mydomain.py"
+    mod.write_text("def double(ctx):\n    return 2 * ctx.primitive.value('size')\n\n"
+                   "def _hidden(ctx):\n    return 0\n")
+    kb_text = """
+name: sizes
+goal: S
+control: {candidates: ernest.sequential}
+concepts:
+  S: {parts: [a], attributes: {total: "a.twice"}}
+  a: {primitive: true, attributes: {twice: {function: mydomain.double}}}
+"""
+    kb = loads_kb(kb_text, "sizes.yaml", modules=[str(mod)])
+    r = analyze(kb, Dataset([Primitive("p", "a", {"size": 21})]))
+    assert r.best.root.attributes["total"] == 42
+    with pytest.raises(KnowledgeBaseError, match="no function '_hidden'"):
+        loads_kb(kb_text.replace("mydomain.double", "mydomain._hidden"), "sizes.yaml", modules=[str(mod)])
+    with pytest.raises(KnowledgeBaseError, match="unknown function module 'mydomain'"):
+        loads_kb(kb_text, "sizes.yaml")
+
+
+def test_instance_visitor_dispatches_on_concept_names():
+    from ernest import InstanceVisitor
+    kb = loads_kb(KB, "toy.yaml")
+    root = analyze(kb, ds("x", "y")).best.roots[0]
+    seen = []
+
+    class V(InstanceVisitor):
+        def visit_W(self, inst):
+            seen.append(("W", sorted(inst.primitives)))
+            self.generic_visit(inst)
+
+        def visit_y(self, inst):
+            seen.append(("y", inst.primitive.id))
+    V().visit(root)
+    assert seen == [("W", ["p0", "p1"]), ("y", "p1")]

@@ -214,3 +214,24 @@ def test_a2_misc_nut_part_one_assembly_gives_misc_and_nut_feature(kb):
     bolts_in = {o.kind + (o.color or ""): sorted(s.bolt for s in o.slots if s.bolt) for o in plan.objects() if o.slots}
     # the bar holds two bolts, each cube two (BOLT3 passes through CUBE2 into CUBE1)
     assert sorted(len(v) for v in bolts_in.values()) == [2, 2, 2]
+
+
+def test_linear_strategy_finds_linear_assemblies_only(kb):
+    # Fig. 3.18: linear (one complex part per level) -- both strategies find it whole
+    image, truth = scene("fig3-18b")
+    data = truth_to_regions(truth)
+    cluster = max(clusters_of(data), key=len)
+    for strategy in ("linear", "discourse"):
+        cr = analyze_cluster(kb, data, cluster, strategy)
+        assert cr.alpha == 1.0, strategy
+    linear = analyze_cluster(kb, data, cluster, "linear")
+    rules = {d["rule"] for _, d in linear.result.tree.nodes(data=True)}
+    assert "conjoin" not in rules and "role" in rules
+    # Fig. 3.14 is nonlinear: the linear strategy cannot find it as one assembly (3.2.2)
+    image, truth = scene("fig3-14-structure-1")
+    data = truth_to_regions(truth)
+    cluster = max(clusters_of(data), key=len)
+    linear = analyze_cluster(kb, data, cluster, "linear")
+    discourse = analyze_cluster(kb, data, cluster, "discourse")
+    assert discourse.alpha == 1.0 and linear.alpha < 1.0
+    assert analyze_cluster(kb, data, cluster, "best").strategy == "discourse"
