@@ -28,7 +28,8 @@ from scipy.optimize import linear_sum_assignment
 __all__ = [
     "EditCosts", "MatchResult", "label_cost", "label_matcher", "is_isomorphic",
     "isomorphisms", "subgraph_isomorphisms", "is_subgraph_isomorphic",
-    "error_correcting_subgraph_match", "brute_force_subgraph_match", "edit_cost",
+    "error_correcting_subgraph_match", "subgraph_distance_lower_bound",
+    "brute_force_subgraph_match", "edit_cost",
 ]
 
 _EPS = 1e-9
@@ -431,13 +432,16 @@ class _Search:
             return True
         return False
 
-    def run(self):
+    def root(self) -> _State:
+        """The search's root node."""
         p = self.p
         n, m = p.n, p.m
         st = _State()
         st.C = np.empty((n, m + 1))
         st.C[:, :m] = p.vs
-        st.C[:, m] = p.costs.vertex_deletion
+        # ties are broken towards fewer deleted vertices: a deletion costs a hair more in
+        # the search (the distance reported is recomputed exactly)
+        st.C[:, m] = p.costs.vertex_deletion + 1e-7 * p.step
         st.Cb = st.C.copy()
         st.rfree = np.ones(n, dtype=bool)
         st.cfree = np.ones(m, dtype=bool)
@@ -459,6 +463,21 @@ class _Search:
             else:
                 refund = self.K.sum(axis=1) + (self.K.sum(axis=0) if p.directed else 0)
                 st.Cb[:, m] -= 0.5 * refund
+        return st
+
+    def root_bound(self, st) -> float:
+        """Lower bound of the subgraph distance at the root (per-vertex minima, assignment)."""
+        rows = np.flatnonzero(st.rfree)
+        if not len(rows):
+            return 0.0
+        T = st.Cb[rows]
+        bound = float(T.min(axis=1).sum())
+        if self.use_lsa and len(rows) > 1:
+            bound = max(bound, self._lsa_bound(st, T))
+        return max(bound, 0.0)
+
+    def run(self):
+        st = self.root()
         # 1. with a time budget, a greedy dive first: a solution to fall back on
         self.cap, self.next_cap = math.inf, math.inf
         if self.deadline is not None:
@@ -468,13 +487,7 @@ class _Search:
         # 2. iterative deepening on the bound: round k explores the nodes whose lower bound
         # is at most cap_k; a solution found within a round (with branch and bound on the
         # best so far) is optimal, since the previous round excluded every cheaper one
-        rows = np.flatnonzero(st.rfree)
-        cap = 0.0
-        if len(rows):
-            T = st.Cb[rows]
-            cap = float(T.min(axis=1).sum())
-            if self.use_lsa and len(rows) > 1:
-                cap = max(cap, self._lsa_bound(st, T))
+        cap = self.root_bound(st)
         while not self.timed_out:
             if cap >= min(self.best, self.bound) - _EPS:
                 cap = math.inf  # last round: plain branch and bound
@@ -735,6 +748,28 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
     return MatchResult(distance=distance, mapping=mapping, operations=ops,
                        exact=distance == 0 and not s.timed_out, partial=s.timed_out,
                        alternatives=alternatives, nodes=s.nodes)
+
+
+def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
+                                  costs: EditCosts | None = None,
+                                  weights: Mapping[str, float] | None = None,
+                                  edge_weights: Mapping[str, float] | None = None,
+                                  default_weight: float = 1.0) -> float:
+    """A cheap lower bound of the subgraph distance: the search's bound at its root.
+
+    Per model vertex the cheapest of its candidates (label substitution plus half the
+    star bound of its edges), minimised jointly by a linear sum assignment. Useful to rank
+    candidate models before running :func:`error_correcting_subgraph_match` on them.
+
+    Examples
+    --------
+    >>> a = nx.DiGraph([(1, 2, {"r": "x"})]); b = nx.DiGraph([(1, 2, {"r": "y"})])
+    >>> subgraph_distance_lower_bound(a, a), subgraph_distance_lower_bound(a, b) > 0
+    (0.0, True)
+    """
+    p = _Problem(model, input, costs or EditCosts(), weights, edge_weights, default_weight)
+    s = _Search(p, None, None, 0, True)
+    return s.root_bound(s.root())
 
 
 def brute_force_subgraph_match(model: nx.Graph, input: nx.Graph,

@@ -150,3 +150,112 @@ def test_undirected_against_networkx_ged():
 def test_mixed_kinds_rejected():
     with pytest.raises(ValueError):
         error_correcting_subgraph_match(nx.Graph(), nx.DiGraph())
+
+
+# ----------------------------------------------------------------------------- lower bound, doctests
+
+def test_lower_bound_is_admissible():
+    from ernest.matching import subgraph_distance_lower_bound
+    rng = random.Random(5)
+    for k in range(20):
+        model = random_graph(rng, rng.randint(1, 4))
+        inp = random_graph(rng, rng.randint(1, 5))
+        costs = COSTS[k % len(COSTS)]
+        want = brute_force_subgraph_match(model, inp, costs, weights={"pos": 0})
+        lb = subgraph_distance_lower_bound(model, inp, costs, weights={"pos": 0})
+        assert 0 <= lb <= want + 1e-6
+
+
+def test_doctests():
+    import doctest
+    import ernest.matchconfig
+    import ernest.matching
+    for module in (ernest.matching, ernest.matchconfig):
+        assert doctest.testmod(module).failed == 0
+
+
+# ----------------------------------------------------------------------------- the thesis, the CLI
+
+from pathlib import Path
+
+PLANS = Path(__file__).resolve().parent.parent / "examples" / "baufix" / "plans"
+WITHOUT_RING, WITH_RING = PLANS / "fig3-21-without-ring.txt", PLANS / "fig3-21-with-ring.txt"
+
+
+def test_fig_4_7_ring_example_costs_one_chain_edge():
+    from baufix_kb.mfg import MATCH_WEIGHTS, plan_to_graph
+    from baufix_kb.plans import read_plan
+    model = plan_to_graph(read_plan(WITHOUT_RING))
+    inp = plan_to_graph(read_plan(WITH_RING))
+    r = error_correcting_subgraph_match(model, inp, weights=MATCH_WEIGHTS)
+    assert r.distance == 1 and not r.exact and not r.partial
+    (op,) = r.operations
+    assert op["op"] == "delete_edge" and model.edges[op["model"]]["relation"] == "CHAIN"
+    u, v = op["model"]
+    assert model.nodes[u]["object"] == "BOLT" and model.nodes[u]["color"] == "orange"
+    assert model.nodes[v]["object"] == "BAR"
+    # the reverse direction needs more: the ring must go, and the bolt-bar edge be inserted
+    assert error_correcting_subgraph_match(inp, model, weights=MATCH_WEIGHTS).distance > 1
+
+
+def test_cli_match(capsys, tmp_path):
+    import json
+    from ernest.cli import main
+    from baufix_kb.mfg import graph_to_json, plan_to_graph
+    from baufix_kb.plans import read_plan
+    assert main(["match", str(WITHOUT_RING), str(WITH_RING), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"distance", "mapping", "operations", "exact", "partial"}
+    assert out["distance"] == 1 and out["exact"] is False and out["partial"] is False
+    assert out["operations"][0]["op"] == "delete_edge"
+    # graph JSON input, costs from YAML and options
+    gj = tmp_path / "g.json"
+    gj.write_text(json.dumps(graph_to_json(plan_to_graph(read_plan(WITH_RING)))))
+    costs = tmp_path / "costs.yaml"
+    costs.write_text("costs:\n  edge_deletion: 4\nweights:\n  xy: 0\n")
+    assert main(["match", str(WITHOUT_RING), str(gj), "--json", "--costs", str(costs)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["distance"] == 1 and out["operations"][0]["op"] == "delete_vertex"
+    assert main(["match", str(WITHOUT_RING), str(gj), "--json", "--costs", str(costs),
+                 "--edge-deletion", "0.5"]) == 0
+    assert json.loads(capsys.readouterr().out)["distance"] == 0.5
+    assert main(["match", str(WITH_RING), str(WITH_RING), "--json", "--time-budget", "5"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["exact"] and out["distance"] == 0
+    assert main(["match", str(WITHOUT_RING), str(WITH_RING)]) == 0
+    assert "subgraph distance 1" in capsys.readouterr().out
+    # bad input: one line naming the file, exit 2
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("costs: [1, 2\n")
+    worse = tmp_path / "worse.yaml"
+    worse.write_text("costs:\n  vertex_deletion: -1\n")
+    broken = tmp_path / "broken.json"
+    broken.write_text("{\"nodes\": ")
+    for argv in (["match", str(WITHOUT_RING), str(WITH_RING), "--costs", str(bad)],
+                 ["match", str(WITHOUT_RING), str(WITH_RING), "--costs", str(worse)],
+                 ["match", str(WITHOUT_RING), str(broken)],
+                 ["match", str(WITHOUT_RING), str(WITH_RING), "--weight", "xy"]):
+        assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 4
+    assert "bad.yaml:" in err[0] and "worse.yaml" in err[1] and "broken.json:1:" in err[2]
+
+
+def test_config_file_errors(tmp_path):
+    from ernest.errors import InputError
+    from ernest.matchconfig import config_from_mapping, load_match_config
+    for data in ([1], {"cost": {}}, {"costs": {"vertex_deletion": "x"}},
+                 {"costs": {"charge_incident_edges": 1}}, {"weights": {"a": -2}},
+                 {"costs": {"bogus": 1}}):
+        with pytest.raises(InputError):
+            config_from_mapping(data, file="c.yaml")
+    empty = tmp_path / "e.yaml"
+    empty.write_text("")
+    with pytest.raises(InputError, match="empty"):
+        load_match_config(empty)
+    good = tmp_path / "g.yaml"
+    good.write_text("costs: {vertex_deletion: 2, charge_incident_edges: true}\n"
+                    "weights: {color: 0.5}\nedge_weights: {relation: 3}\ndefault_weight: 2\n")
+    c = load_match_config(good)
+    assert c.costs == EditCosts(2, 1, 10, True)
+    assert (c.weights, c.edge_weights, c.default_weight) == ({"color": 0.5}, {"relation": 3}, 2)

@@ -1,0 +1,367 @@
+"""A database of assembly models: recognition by graph matching and autonomous learning.
+
+Bauckhage (2002), 4.3.1: mating feature graphs derived from plans are matched against a
+database of known graphs; an input that matches none is inserted as a new model ("an
+autonomously learning vision system"), and names can be given to models later.
+
+Storage is SQLite (schema in ``docs/matching.md``); every write is one transaction, so a crash
+mid-write loses nothing that was committed. Recognition ranks the models by their relation
+to the input:
+
+``identical``
+    the model is isomorphic to the input (distance 0);
+``subassembly of``
+    the input is isomorphic to an induced subgraph of the model (the input is a subassembly
+    of the model);
+``contains``
+    the model is isomorphic to an induced subgraph of the input (the input contains the
+    model);
+``similar``
+    otherwise, with the subgraph distance of the model to the input (error-correcting
+    subgraph isomorphism, 4.3).
+
+Examples
+--------
+>>> from baufix_kb.plans import parse_plan
+>>> from baufix_kb.mfg import plan_to_graph
+>>> db = ModelDB(":memory:")
+>>> g = plan_to_graph(parse_plan("ASSEMBLY(HighestLevel) BOLT1[red] CUBE1[yellow] (BOLT1) () () ()"))
+>>> db.add(g, name="red bolt in yellow cube")
+1
+>>> [(m.id, m.relation, m.distance) for m in db.recognize(g)]
+[(1, 'identical', 0.0)]
+"""
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import networkx as nx
+
+from ernest.errors import InputError
+from ernest.matchconfig import MatchConfig
+from ernest.matching import (_hashable, _weight, error_correcting_subgraph_match, is_isomorphic,
+                             subgraph_distance_lower_bound, subgraph_isomorphisms)
+
+from .mfg import MATCH_WEIGHTS, graph_from_json, graph_to_json
+
+__all__ = ["ModelDB", "Model", "Recognition", "default_db_path", "default_config",
+           "RELATIONS_ORDER"]
+
+SCHEMA_VERSION = 1
+RELATIONS_ORDER = ("identical", "subassembly of", "contains", "similar")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS models (
+    id       INTEGER PRIMARY KEY AUTOINCREMENT,
+    name     TEXT,
+    graph    TEXT NOT NULL,
+    vertices INTEGER NOT NULL,
+    edges    INTEGER NOT NULL,
+    source   TEXT,
+    created  TEXT NOT NULL
+);
+"""
+
+
+def default_db_path() -> Path:
+    """``models.sqlite`` in the user data directory (``platformdirs.user_data_dir('ernest')``)."""
+    import platformdirs
+    return Path(platformdirs.user_data_dir("ernest")) / "models.sqlite"
+
+
+def default_config() -> MatchConfig:
+    """The thesis' costs (1, 1, 10) and weights (1; image coordinates 0)."""
+    return MatchConfig(weights=dict(MATCH_WEIGHTS))
+
+
+@dataclass
+class Model:
+    """A stored model: its id, name (or None), graph and where it came from."""
+
+    id: int
+    name: str | None
+    graph: nx.DiGraph
+    source: str | None = None
+    created: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "name": self.name, "vertices": self.graph.number_of_nodes(),
+                "edges": self.graph.number_of_edges(), "source": self.source,
+                "created": self.created}
+
+
+@dataclass
+class Recognition:
+    """One model's relation to an input graph."""
+
+    id: int
+    name: str | None
+    relation: str
+    distance: float
+    mapping: dict = field(default_factory=dict)
+    partial: bool = False
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "name": self.name, "relation": self.relation,
+                "distance": self.distance, "mapping": self.mapping, "partial": self.partial}
+
+
+def _names(graphs, vertices: bool, config: MatchConfig) -> list:
+    weights = config.weights if vertices else config.edge_weights
+    names = set()
+    for g in graphs:
+        for *_, d in (g.nodes(data=True) if vertices else g.edges(data=True)):
+            names.update(d)
+    return [a for a in sorted(names, key=str) if _weight(weights, a, config.default_weight)]
+
+
+def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
+    """Multisets of the vertex and edge labels (weighted components only)."""
+    v = Counter(tuple(_hashable(d.get(a)) for a in vnames) for _, d in g.nodes(data=True))
+    e = Counter(tuple(_hashable(d.get(a)) for a in enames) for *_, d in g.edges(data=True))
+    return v, e
+
+
+def _within(a: Counter, b: Counter) -> bool:
+    return all(b[k] >= v for k, v in a.items())
+
+
+class ModelDB:
+    """A SQLite database of model graphs.
+
+    Parameters
+    ----------
+    path : str or Path
+        The database file (created with its directory if missing); ``":memory:"`` for tests.
+    """
+
+    def __init__(self, path):
+        self.path = str(path)
+        if self.path != ":memory:":
+            p = Path(self.path)
+            if p.is_dir():
+                raise InputError("is a directory, not a model database", file=self.path)
+            try:
+                p.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise InputError(f"cannot create the directory: {exc.strerror or exc}",
+                                 file=self.path) from None
+        try:
+            self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30)
+            self.conn.execute("PRAGMA foreign_keys = ON")
+            with self._transaction():
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        self.conn.execute(statement)
+                row = self.conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+                if row is None:
+                    self.conn.execute("INSERT INTO meta VALUES ('schema_version', ?)",
+                                      (str(SCHEMA_VERSION),))
+                elif row[0] != str(SCHEMA_VERSION):
+                    raise InputError(f"model database schema version {row[0]}, expected "
+                                     f"{SCHEMA_VERSION}", file=self.path)
+        except sqlite3.DatabaseError as exc:
+            raise InputError(f"not a model database: {exc}", file=self.path) from None
+
+    # ----------------------------------------------------------------- transactions
+    class _Tx:
+        def __init__(self, conn):
+            self.conn = conn
+
+        def __enter__(self):
+            self.conn.execute("BEGIN IMMEDIATE")
+            return self.conn
+
+        def __exit__(self, exc_type, exc, tb):
+            if exc_type is None:
+                self.conn.execute("COMMIT")
+            else:
+                self.conn.execute("ROLLBACK")
+            return False
+
+    def _transaction(self):
+        """A write transaction: committed as a whole on success, rolled back on any error."""
+        return ModelDB._Tx(self.conn)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # ----------------------------------------------------------------- models
+    def _insert(self, conn, graph: nx.DiGraph, name, source) -> int:
+        text = json.dumps(graph_to_json(graph), sort_keys=True, ensure_ascii=False)
+        cur = conn.execute(
+            "INSERT INTO models (name, graph, vertices, edges, source, created) "
+            "VALUES (?, ?, ?, ?, ?, ?)",
+            (name, text, graph.number_of_nodes(), graph.number_of_edges(), source,
+             time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())))
+        return int(cur.lastrowid)
+
+    def add(self, graph: nx.DiGraph, name: str | None = None, source: str | None = None) -> int:
+        """Insert a model; returns its id."""
+        with self._transaction() as conn:
+            return self._insert(conn, graph, name, source)
+
+    def name(self, model_id: int, name: str) -> None:
+        """Give model ``model_id`` a name (4.3.1: names are annotated to learned graphs)."""
+        with self._transaction() as conn:
+            cur = conn.execute("UPDATE models SET name = ? WHERE id = ?", (name, model_id))
+            if cur.rowcount == 0:
+                raise InputError(f"no model with id {model_id}", file=self.path)
+
+    def _row_model(self, row) -> Model:
+        mid, name, text, source, created = row
+        try:
+            graph = graph_from_json(text)
+        except InputError as exc:
+            raise InputError(f"model {mid}: {exc.message}", file=self.path) from None
+        return Model(mid, name, graph, source, created)
+
+    def get(self, model_id: int) -> Model:
+        row = self.conn.execute("SELECT id, name, graph, source, created FROM models WHERE id = ?",
+                                (model_id,)).fetchone()
+        if row is None:
+            raise InputError(f"no model with id {model_id}", file=self.path)
+        return self._row_model(row)
+
+    def models(self) -> list[Model]:
+        """All models, by id."""
+        rows = self.conn.execute(
+            "SELECT id, name, graph, source, created FROM models ORDER BY id").fetchall()
+        return [self._row_model(r) for r in rows]
+
+    def __len__(self) -> int:
+        return self.conn.execute("SELECT COUNT(*) FROM models").fetchone()[0]
+
+    # ----------------------------------------------------------------- recognition
+    def recognize(self, graph: nx.DiGraph, config: MatchConfig | None = None, top: int = 10,
+                  max_distance: float | None = None,
+                  time_budget: float | None = None) -> list[Recognition]:
+        """Rank the models by their relation to ``graph`` (see the module docstring).
+
+        Exact relations are tested only where the label multisets allow them; the
+        error-correcting search runs on the remaining models in the order of a cheap lower
+        bound (label multisets, an assignment bound), each with the ``top``-th best distance
+        so far as its upper bound, so that hopeless models are dismissed without search.
+
+        Parameters
+        ----------
+        graph : nx.DiGraph
+        config : MatchConfig, optional
+            Costs and weights (default :func:`default_config`).
+        top : int
+            How many models to return at most.
+        max_distance : float, optional
+            Leave out similar models farther than this.
+        time_budget : float, optional
+            Seconds per error-correcting search; a result cut short is flagged ``partial``.
+        """
+        config = config or default_config()
+        labels = config.label_options()
+        n, e = graph.number_of_nodes(), graph.number_of_edges()
+        found: list[Recognition] = []
+        rest: list[tuple[float, Model]] = []
+        for model in self.models():
+            mg = model.graph
+            vnames = _names((mg, graph), True, config)
+            enames = _names((mg, graph), False, config)
+            mv, me = _signatures(mg, vnames, enames)
+            vsig, esig = _signatures(graph, vnames, enames)
+            relation, mapping = None, None
+            if mv == vsig and me == esig and len(mg) == n and mg.number_of_edges() == e:
+                if is_isomorphic(mg, graph, **labels):
+                    relation = "identical"
+                    mapping = next(subgraph_isomorphisms(mg, graph, **labels))
+            if relation is None and _within(mv, vsig) and _within(me, esig):
+                mapping = next(subgraph_isomorphisms(mg, graph, **labels), None)
+                if mapping is not None:
+                    relation = "contains"
+            if relation is None and _within(vsig, mv) and _within(esig, me):
+                inverse = next(subgraph_isomorphisms(graph, mg, **labels), None)
+                if inverse is not None:
+                    relation = "subassembly of"
+                    mapping = {m: i for i, m in inverse.items()}
+            if relation is not None:
+                found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
+            else:
+                # label multiset bound: model vertices without an equally labelled partner
+                # are deleted or substituted
+                unmatched = sum((mv - vsig).values())
+                unit = min([config.costs.vertex_deletion] +
+                           [w for w in list(config.weights.values()) + [config.default_weight]
+                            if w > 0])
+                bound = unmatched * unit
+                if max_distance is not None and bound > max_distance:
+                    continue
+                rest.append((bound, model))
+        order = {r: i for i, r in enumerate(RELATIONS_ORDER)}
+        found.sort(key=lambda r: (order[r.relation],
+                                  self._size(r.id) if r.relation == "subassembly of"
+                                  else -self._size(r.id), r.id))
+        # error-correcting search, best candidates first
+        refined = []
+        for bound, model in rest:
+            refined.append((max(bound, subgraph_distance_lower_bound(model.graph, graph,
+                                                                     **config.options())),
+                            model.id, model))
+        refined.sort(key=lambda t: (t[0], t[1]))
+        similar: list[Recognition] = []
+        need = max(0, top - len(found))
+        for bound, _, model in refined:
+            if need == 0:
+                break
+            limit = math.inf if max_distance is None else max_distance + 1e-6
+            if len(similar) >= need:
+                limit = min(limit, similar[need - 1].distance)
+            if bound >= limit - 1e-9 and limit != math.inf:
+                break  # sorted by bound: no later model can do better
+            r = error_correcting_subgraph_match(
+                model.graph, graph, **config.options(), time_budget=time_budget,
+                upper_bound=None if limit == math.inf else limit)
+            if r is None:
+                continue
+            similar.append(Recognition(model.id, model.name, "similar", r.distance,
+                                       dict(r.mapping), r.partial))
+            similar.sort(key=lambda s: (s.distance, s.id))
+        if max_distance is not None:
+            similar = [s for s in similar if s.distance <= max_distance + 1e-9]
+        return (found + similar)[:top]
+
+    def _size(self, model_id: int) -> int:
+        row = self.conn.execute("SELECT vertices FROM models WHERE id = ?", (model_id,)).fetchone()
+        return row[0] if row else 0
+
+    def learn(self, graph: nx.DiGraph, config: MatchConfig | None = None,
+              threshold: float = 0.0, name: str | None = None, source: str | None = None,
+              time_budget: float | None = None) -> tuple[bool, Recognition]:
+        """Recognise ``graph``, else insert it as a new model (4.3.1, the learning vision system).
+
+        The input counts as recognised if a model is identical to it or, with
+        ``threshold > 0``, similar within that distance. Recognition and insertion happen in
+        one transaction. Returns ``(learned, recognition)``: ``learned`` is True when a new
+        model was inserted (the recognition then names it, relation ``"identical"``).
+        """
+        with self._transaction() as conn:
+            ranked = self.recognize(graph, config, top=max(1, len(self)),
+                                    max_distance=threshold, time_budget=time_budget)
+            for r in ranked:
+                if r.relation == "identical" or (r.relation == "similar"
+                                                 and r.distance <= threshold + 1e-9):
+                    return False, r
+            new_id = self._insert(conn, graph, name, source)
+            return True, Recognition(new_id, name, "identical", 0.0,
+                                     {v: v for v in graph.nodes})
+

@@ -1,0 +1,155 @@
+"""The model database (baufix_kb.modeldb, 4.3.1) and the ``ernest db`` commands."""
+import json
+import sqlite3
+import subprocess
+import sys
+
+import networkx as nx
+import pytest
+
+from ernest.cli import main
+from ernest.errors import InputError
+from ernest.matching import error_correcting_subgraph_match
+from baufix_kb.mfg import MATCH_WEIGHTS, graph_to_json, plan_to_graph
+from baufix_kb.modeldb import ModelDB
+from baufix_kb.plans import parse_plan
+
+FULL = ("ASSEMBLY(HighestLevel) BOLT3[red] ASSEMBLY(ComplexNut) BOLT2[red] ASSEMBLY(ComplexMisc) "
+        "BOLT1[yellow] BAR1 () (BOLT1,a) () (BOLT2,a) () CUBE2[red] (BOLT1) () () () "
+        "CUBE1[yellow] (BOLT2) () (BOLT3) ()")                      # Fig. 4.4 with colours
+SUB = ("ASSEMBLY(HighestLevel) BOLT1[yellow] BAR1 () (BOLT1,a) () () () "
+       "CUBE2[red] (BOLT1) () () ()")                                # its yellow-bolt part
+RECOLOURED = FULL.replace("CUBE2[red]", "CUBE2[green]").replace("BOLT3[red]", "BOLT3[blue]")
+OTHER = "ASSEMBLY(HighestLevel) BOLT1[green] RNUT1 (BOLT1)"
+
+
+def graph(text):
+    return plan_to_graph(parse_plan(text))
+
+
+@pytest.fixture
+def db(tmp_path):
+    with ModelDB(tmp_path / "models.sqlite") as d:
+        yield d
+
+
+def test_relations(db):
+    full, sub = db.add(graph(FULL), name="fig 4.4"), db.add(graph(SUB))
+    other = db.add(graph(OTHER))
+    ranked = db.recognize(graph(FULL))
+    assert [(r.id, r.relation) for r in ranked[:2]] == [(full, "identical"), (sub, "contains")]
+    assert ranked[0].name == "fig 4.4" and ranked[0].distance == 0
+    ranked = db.recognize(graph(SUB))
+    assert [(r.id, r.relation) for r in ranked[:2]] == [(sub, "identical"), (full, "subassembly of")]
+    # the recoloured assembly is similar to the full one: distance as computed by the matcher
+    ranked = db.recognize(graph(RECOLOURED))
+    want = {m.id: error_correcting_subgraph_match(m.graph, graph(RECOLOURED),
+                                                  weights=MATCH_WEIGHTS).distance
+            for m in db.models()}
+    assert all(r.relation == "similar" for r in ranked)
+    assert [(r.id, r.distance) for r in ranked] == sorted(want.items(), key=lambda t: (t[1], t[0]))
+    assert ranked[0].id in (full, sub) and ranked[0].distance > 0
+    assert other in [r.id for r in ranked]
+
+
+def test_top_k_with_bounds_matches_exhaustive(db):
+    plans = [FULL, SUB, RECOLOURED, OTHER,
+             "ASSEMBLY(HighestLevel) BOLT1[red] CUBE1[yellow] (BOLT1) () () ()",
+             "ASSEMBLY(HighestLevel) BOLT1[red] BAR1 (BOLT1,a) () () RNUT1 (BOLT1)"]
+    for text in plans:
+        db.add(graph(text))
+    probe = graph(FULL.replace("BOLT1[yellow]", "BOLT1[red]"))
+    every = sorted((error_correcting_subgraph_match(m.graph, probe, weights=MATCH_WEIGHTS).distance,
+                    m.id) for m in db.models())
+    for top in (1, 2, 3, 6):
+        got = [(r.distance, r.id) for r in db.recognize(probe, top=top)]
+        assert [d for d, _ in got] == [d for d, _ in every[:top]]
+    assert all(r.distance <= 2 for r in db.recognize(probe, max_distance=2))
+
+
+def test_learn_and_name(db):
+    learned, r = db.learn(graph(FULL), name="first")
+    assert learned and r.id == 1
+    learned, r = db.learn(graph(FULL))
+    assert not learned and r.relation == "identical" and r.name == "first"
+    learned, r = db.learn(graph(RECOLOURED))           # not identical: a new model
+    assert learned and r.id == 2
+    learned, r = db.learn(graph(SUB))                  # a subassembly is a new assembly too
+    assert learned and r.id == 3
+    d = error_correcting_subgraph_match(graph(FULL), graph(FULL.replace("BOLT3[red]", "BOLT3[green]")),
+                                        weights=MATCH_WEIGHTS).distance
+    learned, r = db.learn(graph(FULL.replace("BOLT3[red]", "BOLT3[green]")), threshold=d)
+    assert not learned and r.relation == "similar" and r.distance == d
+    db.name(2, "recoloured")
+    assert [(m.id, m.name) for m in db.models()] == [(1, "first"), (2, "recoloured"), (3, None)]
+    with pytest.raises(InputError):
+        db.name(99, "x")
+
+
+def test_transactions_roll_back_and_survive_a_crash(tmp_path):
+    path = tmp_path / "m.sqlite"
+    with ModelDB(path) as db:
+        db.add(graph(FULL))
+        with pytest.raises(RuntimeError):
+            with db._transaction() as conn:
+                db._insert(conn, graph(SUB), "half", None)
+                raise RuntimeError("crash")
+        assert len(db) == 1
+    script = (
+        "import os, sys\n"
+        "from baufix_kb.modeldb import ModelDB\n"
+        "from baufix_kb.mfg import plan_to_graph\n"
+        "from baufix_kb.plans import parse_plan\n"
+        "db = ModelDB(sys.argv[1])\n"
+        f"db.add(plan_to_graph(parse_plan({SUB!r})), name='committed')\n"
+        "tx = db._transaction(); conn = tx.__enter__()\n"
+        f"db._insert(conn, plan_to_graph(parse_plan({OTHER!r})), 'lost', None)\n"
+        "os._exit(1)\n")
+    out = subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True, text=True)
+    assert out.returncode == 1, out.stderr
+    with ModelDB(path) as db:
+        assert [m.name for m in db.models()] == [None, "committed"]
+        assert db.conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_not_a_database(tmp_path):
+    bad = tmp_path / "bad.sqlite"
+    bad.write_text("this is not sqlite " * 100)
+    with pytest.raises(InputError) as exc:
+        ModelDB(bad)
+    assert str(bad) in str(exc.value)
+
+
+def test_cli(tmp_path, capsys):
+    plan = tmp_path / "full.txt"
+    plan.write_text(FULL + "\n")
+    sub = tmp_path / "sub.txt"
+    sub.write_text(SUB + "\n")
+    gjson = tmp_path / "sub.json"
+    gjson.write_text(json.dumps(graph_to_json(graph(SUB))))
+    db = str(tmp_path / "db.sqlite")
+    assert main(["db", "add", str(plan), "--db", db, "--name", "fig 4.4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"id": 1, "name": "fig 4.4"}
+    assert main(["db", "learn", str(gjson), "--db", db, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["learned"] and out["id"] == 2
+    assert main(["db", "learn", str(sub), "--db", db]) == 0
+    assert "recognised model 2: identical" in capsys.readouterr().out
+    assert main(["db", "recognize", str(sub), "--db", db, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [(m["id"], m["relation"]) for m in out["matches"]] == [(2, "identical"), (1, "subassembly of")]
+    assert main(["db", "name", "2", "yellow bolt part", "--db", db]) == 0
+    capsys.readouterr()
+    assert main(["db", "list", "--db", db, "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [(m["id"], m["name"]) for m in listed] == [(1, "fig 4.4"), (2, "yellow bolt part")]
+    # errors: one line, exit 2
+    assert main(["db", "name", "7", "x", "--db", db]) == 2
+    assert main(["db", "add", str(tmp_path / "missing.txt"), "--db", db]) == 2
+    empty = tmp_path / "empty.txt"
+    empty.write_text("")
+    assert main(["db", "learn", str(empty), "--db", db]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and "missing.txt" in err[1] and "empty.txt" in err[2]
+    # an empty database recognises nothing: exit 1
+    assert main(["db", "recognize", str(sub), "--db", str(tmp_path / "new.sqlite")]) == 1
