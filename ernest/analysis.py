@@ -26,11 +26,14 @@ focus), and which primitives are used and examined. Successors come from these r
 
 Judgment and order (A*-style). The cost of a state is
 
-    g = Σ over instances made (1 − J(instance)) + u · (primitives examined but unexplained)
+    g = Σ over instances made (1 − J(instance)) + u · (primitives left unexplained) + r · (trees)
 
-with J the concept's judgment in [0, 1] (default 1) and ``u`` = ``control.unexplained_cost``
-(default 1). The estimate h for what is pending is 0, which is admissible because no future
-judgment can lower the cost; states that need more primitives than remain (each pending
+with J the concept's judgment in [0, 1] (default 1), ``u`` = ``control.unexplained_cost``
+(default 1) and ``r`` = ``control.root_cost`` (default 0); the last two terms are added when
+a state is a solution. The estimate h of a state that is not a solution is min(r, u): every
+solution keeps at least one tree or leaves a primitive unexplained, and no future judgment
+can lower the cost, so h is admissible (and lets a finished solution win ties against the
+partial states that could only reach its cost); states that need more primitives than remain (each pending
 part needs at least :meth:`KnowledgeBase.min_primitives`) are pruned. Nodes are expanded by
 lowest ``f = g + h``; ties go to the state that explains more primitives, then the deeper
 one, then the one generated first -- fully deterministic.
@@ -50,6 +53,7 @@ from .instances import Instance, Primitive, conjoin
 from .model import Computation, KnowledgeBase, PartLink, Role
 
 DEFAULT_MAX_NODES = 20000
+MAX_DEAD_ENDS = 20   # deepest states where a modified concept could not go on
 
 
 # ---------------------------------------------------------------------------------------
@@ -195,6 +199,7 @@ class AnalysisResult:
     best_state: State | None
     kb: KnowledgeBase
     dataset: Dataset
+    dead_ends: list[State] = field(default_factory=list)
 
     @property
     def accepted(self) -> bool:
@@ -238,7 +243,11 @@ class _Analyzer:
         self.conjoin = bool(self.control.get("conjoin", False))
         self.fallback = bool(self.control.get("fallback", self.strategy == "bottom-up"))
         self.merge = bool(self.control.get("merge_equivalent", True))
+        self.prune_infeasible = bool(self.control.get("prune_infeasible", True))
         self.unexplained_cost = float(self.control.get("unexplained_cost", 1.0))
+        self.root_cost = float(self.control.get("root_cost", 0.0))
+        # every solution either keeps a tree or leaves a primitive unexplained
+        self.estimate = min(self.root_cost, self.unexplained_cost) if dataset.primitives else 0.0
         self.record = record_tree
         self.tree = nx.DiGraph()
         self._ids = itertools.count()
@@ -281,7 +290,11 @@ class _Analyzer:
         return need
 
     def feasible(self, state: State) -> bool:
-        return len(state.used) + self.pending_need(state.stack) <= self.total
+        if not self.prune_infeasible:
+            return True
+        # with conjoin, primitives of other finished trees may be shared by the current one
+        taken = len(state.tree_primitives()) if self.conjoin else len(state.used)
+        return taken + self.pending_need(state.stack) <= self.total
 
     # -- rules --------------------------------------------------------------------------
     def initial(self) -> list[State]:
@@ -538,25 +551,37 @@ class _Analyzer:
         return out
 
     def rebuild(self, state, parent: Instance, new_parts) -> Instance | None:
+        """Re-instantiate ``parent`` with changed parts: the first modality that admits them
+        (its own first), attributes recomputed, restrictions checked; None if none does."""
         concept = self.kb.concepts[parent.concept]
-        concepts = [i.concept for _, i in new_parts]
-        for m, mod in enumerate(concept.modalities):
-            if m != parent.modality and len(mod.parts) != len(new_parts):
+        order = [parent.modality] + [m for m in range(len(concept.modalities)) if m != parent.modality]
+        for m in order:
+            parts = self._fit(concept.modalities[m], new_parts)
+            if parts is None:
                 continue
-            if self._admits(mod, new_parts):
-                parts = tuple((mod.parts[k].role if len(mod.parts) == len(new_parts) else r, i)
-                              for k, (r, i) in enumerate(new_parts))
-                inst, _ = self.make_instance(state, parent.concept, m, parts)
-                if inst is not None:
-                    return inst
-        del concepts
+            inst, _ = self.make_instance(state, parent.concept, m, parts)
+            if inst is not None:
+                return inst
         return None
 
-    def _admits(self, mod, new_parts) -> bool:
-        roles = {p.role: p for p in mod.parts}
-        if len(mod.parts) == len(new_parts):
-            return all(self.kb.is_a(i.concept, p.concept) for p, (_, i) in zip(mod.parts, new_parts))
-        return all(r in roles and self.kb.is_a(i.concept, roles[r].concept) for r, i in new_parts)
+    def _fit(self, mod, new_parts):
+        """``new_parts`` assigned to the part links of ``mod``: by position when the lengths
+        agree, else by role; counts must lie within each link's min..max."""
+        if len(mod.parts) == len(new_parts) and all(
+                self.kb.is_a(i.concept, p.concept) for p, (_, i) in zip(mod.parts, new_parts)):
+            return tuple((p.role, i) for p, (_, i) in zip(mod.parts, new_parts))
+        links = {p.role: p for p in mod.parts}
+        counts: dict[str, int] = {}
+        for role, inst in new_parts:
+            link = links.get(role)
+            if link is None or not self.kb.is_a(inst.concept, link.concept):
+                return None
+            counts[role] = counts.get(role, 0) + 1
+        for p in mod.parts:
+            n = counts.get(p.role, 0)
+            if n < p.min or (p.max is not None and n > p.max):
+                return None
+        return tuple(new_parts)
 
     def start(self, state: State) -> list[State]:
         anchor = self.control.get("anchor")
@@ -599,7 +624,7 @@ class _Analyzer:
 
     def goal_cost(self, state: State) -> float:
         unexplained = self.total - len(state.used)
-        return state.cost + self.unexplained_cost * unexplained
+        return state.cost + self.unexplained_cost * unexplained + self.root_cost * len(state.roots)
 
     # -- bookkeeping --------------------------------------------------------------------
     def add_node(self, state: State, status="open", reason=""):
@@ -628,6 +653,7 @@ class _Analyzer:
         expanded = generated = merged = 0
         reason = "exhausted"
         best_partial: State | None = None
+        dead_ends: list[State] = []
 
         def push(s: State):
             nonlocal generated, merged
@@ -645,7 +671,7 @@ class _Analyzer:
                     return
                 seen.add(sig)
             goal = self.is_goal(s)
-            f = self.goal_cost(s) if goal else s.cost
+            f = self.goal_cost(s) if goal else s.cost + self.estimate
             self.add_node(s, "open")
             heapq.heappush(heap, (round(f, 9), -len(s.used), -s.depth, next(self._seq), goal, s))
 
@@ -675,15 +701,22 @@ class _Analyzer:
                     (len(best_partial.used), -best_partial.cost, -best_partial.id):
                 if not state.stack:
                     best_partial = state
-            for s in self.successors(state):
+            succ = self.successors(state)
+            if not succ and state.stack:
+                dead_ends.append(state)
+                if len(dead_ends) > 4 * MAX_DEAD_ENDS:
+                    dead_ends.sort(key=lambda s: (-len(s.used), s.id))
+                    del dead_ends[MAX_DEAD_ENDS:]
+            for s in succ:
                 push(s)
         if solutions and reason == "exhausted":
             reason = "goal"
         partial = reason in ("node budget", "time budget")
         stats = {"expanded": expanded, "generated": generated, "merged": merged,
                  "seconds": round(time.perf_counter() - t0, 6), "primitives": self.total}
+        dead_ends.sort(key=lambda s: (-len(s.used), s.id))
         return AnalysisResult(solutions, self.tree, partial, reason, stats, best_partial,
-                              self.kb, self.dataset)
+                              self.kb, self.dataset, dead_ends[:MAX_DEAD_ENDS])
 
 
 class _Env(Mapping):

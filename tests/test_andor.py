@@ -13,7 +13,8 @@ from baufix_kb.andor import (andor_dot, andor_graph, count_structures, iter_stru
 from baufix_kb.chains import assembly_from_chains, assembly_from_plan
 from baufix_kb.generate import random_assemblies, random_assembly
 from baufix_kb.plans import check_feasibility, format_plan, read_plan
-from ernest.andor import build_andor_graph, count_trees, iter_trees, tree_leaves, to_dot
+from ernest.andor import (build_andor_graph, count_trees, iter_trees, iter_trees_from,
+                          to_dot, tree_leaves)
 
 PLANS = Path(__file__).resolve().parents[1] / "examples" / "baufix" / "plans"
 
@@ -70,10 +71,24 @@ def test_core_dead_end_and_repeated_successors():
     assert "shape=point" in to_dot(g) and 'label="1,2"' in to_dot(g)
 
 
+def test_core_skips_dead_hyperlinks_without_exploring_them():
+    # the first hyperlink pairs a node with 10**16 trees with a dead end
+    def dec(n):
+        if n == "root":
+            return [("x" * 40, "dead"), ("x", "x")]
+        if n == "dead":
+            return []
+        return _brackets(n)
+    assert len(list(iter_trees_from("root", dec))) == 1
+    g = build_andor_graph("root", dec)
+    assert count_trees(g) == 1 and len(list(iter_trees(g))) == 1
+
+
 def test_core_enumeration_is_lazy():
     g = build_andor_graph("x" * 30, _brackets)
     first = list(itertools.islice(iter_trees(g), 3))
     assert len(first) == 3
+    assert list(itertools.islice(iter_trees_from("x" * 30, _brackets), 3)) == first
 
 
 # ----------------------------------------------------------------- thesis checks
@@ -196,6 +211,11 @@ def test_every_enumerated_plan_gives_an_isomorphic_mating_feature_graph():
     mfg = pytest.importorskip("baufix_kb.mfg")
     cases = [assembly_from_plan(read_plan(f)) for f in sorted(PLANS.glob("*.txt"))]
     cases += list(random_assemblies(4, 3, seed=5)) + list(random_assemblies(5, 2, seed=5))
+    cases += [assembly_from_chains(c) for c in (
+        [["BOLT1", "BAR1", "BAR2", "CUBE1"], ["BOLT2", "BAR1", "BAR2", "CUBE2"]],
+        [["BOLT1", "BAR1", "BAR2", "RNUT1"], ["BOLT2", "BAR1", "CUBE1"], ["BOLT3", "BAR2", "CUBE1"]],
+        [["BOLT1", "BAR1", "CUBE1"], ["BOLT2", "BAR1", "CUBE2"], ["BOLT3", "BAR2", "CUBE1"],
+         ["BOLT4", "BAR2", "CUBE2"]])]
     for a in cases:
         g = andor_graph(a)
         graphs = [mfg.plan_to_graph(structure_to_plan(t, g)) for t in iter_structures(g)]
@@ -417,3 +437,34 @@ def test_cli_random_plans_feed_the_other_commands(tmp_path, capsys):
     assert main(["plan", "random", "--bolts", "0"]) == 2
     assert main(["plan", "random", "--bolts", "2", "--json"]) == 0
     assert '"structures": 2' in capsys.readouterr().out
+
+
+def test_lazy_enumeration_equals_graph_enumeration():
+    for n in (3, 4, 5):
+        for a in random_assemblies(n, 4, seed=21):
+            g = andor_graph(a)
+            lazy = list(iter_structures(a))
+            assert lazy == list(iter_structures(g))
+            assert [structure_plan(t, a) for t in lazy] == [structure_plan(t, g) for t in lazy]
+
+
+def test_first_structures_of_a_huge_assembly_without_the_graph():
+    a = random_assembly(14, seed=3)
+    first = list(itertools.islice(iter_structures(a), 3))
+    assert len(first) == 3 and count_structures(a) > 10 ** 7
+    for t in first:
+        assert assembly_from_plan(structure_to_plan(t, a)).chains == a.chains
+
+
+def test_cli_structures_exit_1_when_there_is_none(tmp_path, capsys):
+    # two spacers side by side between two bars, each held by one bolt only: the plan
+    # parses, but no sequence puts it together bolt part, misc parts, nut part at a time
+    f = tmp_path / "spacers.txt"
+    f.write_text("ASSEMBLY(HighestLevel) BOLT4 ASSEMBLY(ComplexMisc) BOLT6 "
+                 "BAR1 (BOLT4,a) (BOLT6,a) () BAR3 (BOLT4,a) () () BAR4 (BOLT6,a) () () "
+                 "BAR2 (BOLT4,a) (BOLT6,a) () CUBE3 (BOLT6) () () () CUBE2 (BOLT4) () () ()\n")
+    assert main(["plan", "count", str(f)]) == 0
+    assert capsys.readouterr().out == "0\n"
+    assert main(["plan", "structures", str(f)]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and "no syntactic structure" in captured.err

@@ -37,13 +37,13 @@ from .layout import AssemblySpec, Placed, layout_assembly
 DIFFICULTIES = {
     #            loose parts  clutter  gap px  overlap  noise  blur  gradient  jpeg
     "easy":      dict(loose=(0, 1), clutter=0, gap=28, overlap=0.0, noise=2.0, blur=0.6,
-                      gradient=0.12, jpeg=None),
+                      gradient=0.12, jpeg=None, cast=0.0),
     "medium":    dict(loose=(2, 4), clutter=1, gap=16, overlap=0.0, noise=4.0, blur=0.8,
-                      gradient=0.2, jpeg=None),
+                      gradient=0.2, jpeg=None, cast=0.03),
     "hard":      dict(loose=(4, 7), clutter=2, gap=1, overlap=0.12, noise=6.0, blur=1.0,
-                      gradient=0.28, jpeg=85),
+                      gradient=0.28, jpeg=85, cast=0.05),
     "very-hard": dict(loose=(7, 10), clutter=3, gap=0, overlap=0.3, noise=9.0, blur=1.3,
-                      gradient=0.35, jpeg=65),
+                      gradient=0.35, jpeg=65, cast=0.07),
 }
 
 BACKGROUND = (122, 110, 98)          # a cool grey table, BGR
@@ -195,16 +195,20 @@ def _background(rng, w, h):
     return img
 
 
+#: clutter colours: none of the kit's (dark things, and paper of foreign colours)
+CLUTTER_COLOURS = ((45, 45, 48), (230, 230, 120), (200, 150, 255), (200, 200, 80), (60, 90, 60))
+
+
 def _clutter(rng, w, h, scale):
-    """Non-kit distractors: dark, neutral blobs (a pen, a cable piece)."""
+    """A non-kit distractor: an irregular blob of a colour no baufix part has."""
     n = int(rng.integers(5, 9))
     c = np.array([rng.uniform(0.1, 0.9) * w, rng.uniform(0.1, 0.9) * h])
     r = rng.uniform(8, 18) * scale
     ang = np.sort(rng.uniform(0, 2 * np.pi, n))
     rad = r * rng.uniform(0.4, 1.0, n)
     poly = c + np.stack([rad * np.cos(ang), rad * np.sin(ang) * rng.uniform(0.3, 1.0)], axis=1)
-    grey = float(rng.uniform(35, 60))
-    return poly, (grey, grey, grey * 1.05)
+    col = CLUTTER_COLOURS[int(rng.integers(len(CLUTTER_COLOURS)))]
+    return poly, tuple(float(v) * rng.uniform(0.9, 1.05) for v in col)
 
 
 def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "easy",
@@ -353,7 +357,7 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
     shadow = cv2.GaussianBlur(shadow, (0, 0), max(1.0, 0.8 * s0))
     image *= (1.0 - SHADOW_DEPTH * shadow)[:, :, None]
 
-    rim = max(1, int(round(0.75 * s0)))
+    rim = max(2, int(round(0.75 * s0 + 0.8 * cfg["blur"] - 0.5)))
     kernel = np.ones((2 * rim + 1, 2 * rim + 1), np.uint8)
     for k, (it, p) in enumerate(parts):
         bb, m = full_masks[k]
@@ -384,6 +388,8 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
     u = ((xx - w / 2) * np.cos(ga) + (yy - h / 2) * np.sin(ga)) / half
     r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / half ** 2
     image *= (1.0 + g * u - 0.08 * r2)[:, :, None]
+    if cfg["cast"]:       # the light's colour: a white-balance error
+        image *= np.clip(1.0 + rng.normal(0, cfg["cast"], 3), 0.8, 1.2).astype(np.float32)
     image = cv2.GaussianBlur(image, (0, 0), cfg["blur"])
     image += rng.normal(0, cfg["noise"], image.shape).astype(np.float32)
     out = np.clip(image, 0, 255).astype(np.uint8)

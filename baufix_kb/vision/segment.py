@@ -38,6 +38,8 @@ DARK, BACKGROUND, SHADOW, OTHER = 0, 1, 2, 3
 COLOUR_CLASSES = list(P.PALETTE)            # class 4 + i
 CLASS_NAMES = ["dark", "background", "shadow", "other"] + COLOUR_CLASSES
 BACKGROUND_LEVEL = 122.0
+#: colours farther than this (weighted Lab) from every prototype are of no kit colour
+FAR = 24.0
 _BG = np.array((122, 110, 98), np.float32)
 
 
@@ -47,9 +49,11 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
     The background is taken to be the dominant unsaturated colour; a quadratic surface
     is fitted to the logarithm of its brightness (trimmed least squares, thesis-free
     engineering) and the image is scaled so that the background has brightness
-    :data:`BACKGROUND_LEVEL` everywhere.
+    :data:`BACKGROUND_LEVEL` everywhere; finally the channels are scaled so that the
+    background's mean colour is the reference grey (a grey-world white balance on the
+    table).
 
-    Returns a float32 BGR image.
+    Returns a uint8 BGR image (saturated).
     """
     h, w = image.shape[:2]
     sw, sh = max(8, w // 8), max(8, h // 8)
@@ -63,7 +67,7 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
     logv = np.log(np.maximum(mx, 1.0)).reshape(-1)
     keep = (sat.reshape(-1) < 0.3) & (mx.reshape(-1) > 20)
     if keep.sum() < 12:
-        return image.astype(np.float32)
+        return image.copy()
     med = np.median(logv[keep])
     keep &= np.abs(logv - med) < 0.5
     coef = None
@@ -76,10 +80,14 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
         s = 1.4826 * np.median(np.abs(r[keep])) + 1e-3
         keep = keep & (np.abs(r) < max(2.5 * s, 0.04))
     if coef is None:
-        return image.astype(np.float32)
+        return image.copy()
     field = np.exp(basis @ coef).reshape(sh, sw).astype(np.float32)
+    # white balance: the background's mean colour becomes the reference grey
+    flat = (small * (BACKGROUND_LEVEL / field)[:, :, None]).reshape(-1, 3)[keep]
+    wb = np.clip(_BG / np.maximum(flat.mean(axis=0), 1.0), 0.7, 1.4).astype(np.float32)
     gain = cv2.resize(BACKGROUND_LEVEL / field, (w, h), interpolation=cv2.INTER_LINEAR)
-    return image.astype(np.float32) * gain[:, :, None]
+    gains = cv2.merge([gain * float(wb[0]), gain * float(wb[1]), gain * float(wb[2])])
+    return cv2.multiply(image, gains, dtype=cv2.CV_8U)
 
 
 def _build_lut() -> np.ndarray:
@@ -105,7 +113,7 @@ def _build_lut() -> np.ndarray:
     d = (((lab[:, None, :] - pl[None, :, :]) * wts) ** 2).sum(axis=-1)
     best = d.argmin(axis=1)
     lut = np.array(classes, np.uint8)[best]
-    far = np.sqrt(d[np.arange(len(best)), best]) > 38.0
+    far = np.sqrt(d[np.arange(len(best)), best]) > FAR
     lut[far] = OTHER
     v = bgr.reshape(-1, 3).max(axis=1)
     lut[v < 58] = DARK
@@ -124,14 +132,15 @@ def _lut():
 
 def classify_pixels(norm: np.ndarray) -> np.ndarray:
     """Per-pixel class index (:data:`CLASS_NAMES`) of an illumination-normalised image."""
-    img = cv2.medianBlur(np.clip(norm, 0, 255).astype(np.uint8), 3)
+    img = cv2.medianBlur(norm if norm.dtype == np.uint8 else
+                         np.clip(norm, 0, 255).astype(np.uint8), 3)
     b, g, r = cv2.split(img)
     idx = ((b.astype(np.int32) >> 3) << 10) | ((g.astype(np.int32) >> 3) << 5) | (r >> 3)
     cls = _lut()[idx]
     v = cv2.max(cv2.max(b, g), r)
     k = max(5, int(round(min(img.shape[:2]) / 480 * 7)) | 1)
     bh = cv2.morphologyEx(v, cv2.MORPH_BLACKHAT, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
-    valley = (bh.astype(np.int32) * 100 > 30 * (v.astype(np.int32) + bh)) & (bh > 22)
+    valley = (bh.astype(np.int32) * 100 > 25 * (v.astype(np.int32) + bh)) & (bh > 20)
     cls = cls.copy()
     cls[valley & (cls != SHADOW) & (cls != BACKGROUND)] = DARK
     return cls
@@ -177,7 +186,7 @@ def components(cls: np.ndarray, min_area: int):
     sh = (cls == SHADOW).astype(np.uint8)
     if sh.any():
         sh = cv2.morphologyEx(sh, cv2.MORPH_OPEN, kernel)
-        _crop_components(sh, (0, 0), 3 * min_area, SHADOW, out)
+        _crop_components(sh, (0, 0), 4 * min_area, SHADOW, out)
     return out
 
 
@@ -255,6 +264,26 @@ def region_features(mask: np.ndarray, offset) -> dict:
     }
 
 
+def shadow_features(mask: np.ndarray, offset) -> dict:
+    """The few features kept for a shadow region: outline, area, centre, axis."""
+    m = np.pad(mask.astype(np.uint8), 1)
+    cs, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    outer = max(cs, key=cv2.contourArea)
+    ox, oy = offset[0] - 1, offset[1] - 1
+    mom = cv2.moments(m, binaryImage=True)
+    cx, cy = mom["m10"] / mom["m00"], mom["m01"] / mom["m00"]
+    theta = 0.5 * np.arctan2(2 * mom["mu11"], mom["mu20"] - mom["mu02"])
+    d = np.array([np.cos(theta), np.sin(theta)])
+    t = (outer.reshape(-1, 2) - (cx, cy)) @ d
+    lam = np.linalg.eigvalsh(np.array([[mom["mu20"], mom["mu11"]], [mom["mu11"], mom["mu02"]]]))
+    p0, p1 = np.array([cx, cy]) + d * t.min(), np.array([cx, cy]) + d * t.max()
+    poly = cv2.approxPolyDP(outer, 1.5, True).reshape(-1, 2) + (ox, oy)
+    return {"area": int(mask.sum()), "center": [cx + ox, cy + oy],
+            "axis": [[float(p0[0] + ox), float(p0[1] + oy)], [float(p1[0] + ox), float(p1[1] + oy)]],
+            "elongation": float(np.sqrt(max(lam[1], 1e-9) / max(lam[0], 1e-9))),
+            "polygon": [[int(x), int(y)] for x, y in poly]}
+
+
 def _label_image(regions, shape):
     lab = np.zeros(shape, np.int32)
     for r in regions:
@@ -263,23 +292,37 @@ def _label_image(regions, shape):
     return lab
 
 
-def adjacency(label_image: np.ndarray, regions, radius: int) -> list:
-    """Pairs of region ids whose regions come within ``2 * radius`` pixels of each other
-    (each dilated by ``radius``): touching, nearly touching or nested regions."""
-    h, w = label_image.shape
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (4 * radius + 1,) * 2)
+def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
+    """Pairs of region ids whose regions come within about ``2 * radius`` pixels of each
+    other: touching, nearly touching or nested regions.
+
+    Every pixel within ``radius`` of some region is given to its nearest region (one
+    distance transform); two regions are adjacent where their zones meet. This is the
+    dilation of every region by ``radius`` without dilating region by region.
+    """
+    full = np.asarray(label_image, np.int32)
+    ys, xs = np.nonzero(full.any(axis=1))[0], np.nonzero(full.any(axis=0))[0]
+    if not len(ys):
+        return []
+    m = radius + 2                      # work on the labelled part of the image only
+    y0, y1 = max(0, ys[0] - m), min(full.shape[0], ys[-1] + m + 1)
+    x0, x1 = max(0, xs[0] - m), min(full.shape[1], xs[-1] + m + 1)
+    lab = np.ascontiguousarray(full[y0:y1, x0:x1])
+    src = (lab == 0).astype(np.uint8)
+    dist, near = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 3,
+                                                 labelType=cv2.DIST_LABEL_PIXEL)
+    ids = np.concatenate([[0], lab[lab > 0]]).astype(np.int32)
+    owner = ids[near]
+    owner[dist > radius] = 0
     pairs = set()
-    for r in regions:
-        x, y, bw, bh = r["_bbox"]
-        pad = 2 * radius + 1
-        x0, y0, x1, y1 = max(0, x - pad), max(0, y - pad), min(w, x + bw + pad), min(h, y + bh + pad)
-        m = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        m[y - y0:y - y0 + bh, x - x0:x - x0 + bw][r["_mask"]] = 1
-        grown = cv2.dilate(m, k).astype(bool)
-        sub = label_image[y0:y1, x0:x1]
-        for other in np.unique(sub[grown]):
-            if other > 0 and other != r["id"]:
-                pairs.add((min(r["id"], int(other)), max(r["id"], int(other))))
+    for a, b in ((owner[:, :-1], owner[:, 1:]), (owner[:-1, :], owner[1:, :]),
+                 (owner[:-1, :-1], owner[1:, 1:]), (owner[:-1, 1:], owner[1:, :-1])):
+        sel = (a != b) & (a > 0) & (b > 0)
+        if sel.any():
+            lo = np.minimum(a[sel], b[sel]).astype(np.int64)
+            hi = np.maximum(a[sel], b[sel]).astype(np.int64)
+            for code in np.unique(lo * 1_000_000 + hi):
+                pairs.add((int(code // 1_000_000), int(code % 1_000_000)))
     return sorted(pairs)
 
 
@@ -325,7 +368,7 @@ def _round(v, nd=2):
 
 def adjacency_radius(shape) -> int:
     """Dilation radius (px) used for adjacency: about 1 % of the image's smaller side."""
-    return max(2, int(round(min(shape[:2]) / 480 * 5)))
+    return max(3, int(round(min(shape[:2]) / 480 * 5)))
 
 
 def assemble_regions(raw, shape) -> dict:
@@ -371,6 +414,14 @@ def segment_image(image: np.ndarray) -> dict:
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
     for c, bbox, mask in components(cls, min_area):
+        if c == SHADOW:
+            f = shadow_features(mask, bbox[:2])
+            raw.append({"id": 0, "label": "SHADOW", "color": None, "confidence": 0.8,
+                        "alternatives": [], "polygon": f["polygon"], "center": _round(f["center"]),
+                        "area": f["area"], "axis": _round(f["axis"]),
+                        "features": {"area": f["area"], "elongation": round(f["elongation"], 3)},
+                        "_bbox": bbox, "_mask": mask})
+            continue
         f = region_features(mask, bbox[:2])
         if f["width"] < 3.5:          # a sliver along an edge, not an object
             continue
@@ -433,6 +484,36 @@ def bolt_geometry(f) -> dict:
     return {"head": _round([float(head[0]), float(head[1])]),
             "tip": _round([float(tip[0]), float(tip[1])]),
             "direction": _round([float(d[0]), float(d[1])], 3)}
+
+
+def border_points(polygon, point, direction) -> list:
+    """Where the line through ``point`` along ``direction`` crosses the border of
+    ``polygon``, ordered along the direction.
+
+    Thesis 3.3.1: the mating features of a cube are where the lines of the bolts' objects
+    meet the border of the cube's region (Fig. 3.18(a)).
+
+    >>> square = [[0, 0], [10, 0], [10, 10], [0, 10]]
+    >>> border_points(square, [-5, 5], [1, 0])
+    [[0.0, 5.0], [10.0, 5.0]]
+    """
+    p = np.asarray(point, float)
+    d = np.asarray(direction, float)
+    d = d / max(np.linalg.norm(d), 1e-12)
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    hits = []
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        den = d[0] * -e[1] - d[1] * -e[0]
+        if abs(den) < 1e-12:
+            continue
+        r = a - p
+        t = (r[0] * -e[1] - r[1] * -e[0]) / den
+        u = (d[0] * r[1] - d[1] * r[0]) / den
+        if -1e-9 <= u <= 1 + 1e-9:
+            hits.append(t)
+    hits = sorted(set(round(t, 6) for t in hits))
+    return [[round(float(v), 2) for v in p + t * d] for t in hits]
 
 
 def alts_holes(f) -> int:
