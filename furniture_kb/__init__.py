@@ -10,8 +10,8 @@ Examples
 >>> import os, tempfile
 >>> path = os.path.join(tempfile.mkdtemp(), "two-tables.yaml")
 >>> with open(path, "w") as fh:  # as examples/furniture/two-tables.yaml
-...     _ = fh.write("items:\n  - {id: t1, type: table1, position: [0.0, 0.0], yaw: 0}\n"
-...                  "  - {id: t2, type: table1, position: [0.0, 0.92], yaw: 0}\n")
+...     _ = fh.write("items:\\n  - {id: t1, type: table1, position: [0.0, 0.0], yaw: 0}\\n"
+...                  "  - {id: t2, type: table1, position: [0.0, 0.92], yaw: 0}\\n")
 >>> result = analyze_scene(path)
 >>> summarize(result)["scenes"][0]["structure"]
 'TABLE-SCENE(TABLE1 TABLE1)'
