@@ -50,6 +50,11 @@ def read_regions(path: str) -> dict:
     return check_regions(data, path)
 
 
+def _is_point(p) -> bool:
+    return (isinstance(p, (list, tuple)) and len(p) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p))
+
+
 def check_regions(data, path=None) -> dict:
     if not isinstance(data, dict) or not isinstance(data.get("regions"), list):
         raise InputError("expected a regions.json object with a list 'regions'", path)
@@ -58,6 +63,14 @@ def check_regions(data, path=None) -> dict:
         for key in ("id", "label", "center", "axis"):
             if not isinstance(r, dict) or key not in r:
                 raise InputError(f"region {k + 1} has no {key!r}", path)
+        if not _is_point(r["center"]) or not (isinstance(r["axis"], list) and len(r["axis"]) == 2
+                                              and all(_is_point(p) for p in r["axis"])):
+            raise InputError(f"region {r['id']}: 'center' must be [x, y] and 'axis' [[x, y], [x, y]]", path)
+        poly = r.get("polygon")
+        if poly is not None and not (isinstance(poly, list) and all(_is_point(p) for p in poly)):
+            raise InputError(f"region {r['id']}: 'polygon' must be a list of [x, y]", path)
+        if not isinstance(r["label"], str):
+            raise InputError(f"region {r['id']}: 'label' must be a string", path)
         if r["id"] in ids:
             raise InputError(f"region id {r['id']} appears twice", path)
         ids.add(r["id"])

@@ -238,6 +238,10 @@ class _Analyzer:
         if len(self.primitives) != len(dataset.primitives):
             raise InputError("primitive ids must be unique", dataset.source)
         self.order = [p.id for p in dataset.primitives]
+        for p in dataset.primitives:
+            if p.concept not in kb.concepts:
+                raise InputError(f"primitive {p.id} is a {p.concept!r}, a concept the knowledge "
+                                 f"base {kb.name!r} does not define", dataset.source)
         self.max_nodes = max_nodes or self.control.get("max_nodes", DEFAULT_MAX_NODES)
         self.max_seconds = max_seconds if max_seconds is not None else self.control.get("max_seconds")
         self.k_best = k_best or self.control.get("k_best", 1)
@@ -265,7 +269,14 @@ class _Analyzer:
         if comp.expression is not None:
             return comp.expression.evaluate(_Env(ctx))
         ctx.args = comp.args
-        return comp.function(ctx)
+        try:
+            return comp.function(ctx)
+        except ErnestError:
+            raise
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            # a domain function that cannot read the data it was given: bad input for this KB
+            raise InputError(f"{comp.function_name} cannot handle this input "
+                             f"({type(exc).__name__}: {exc})", self.dataset.source) from exc
 
     def hook(self, name: str, concept: str | None = None) -> Computation | None:
         if concept is not None and name in self.kb.concepts[concept].hooks:

@@ -235,3 +235,17 @@ def test_linear_strategy_finds_linear_assemblies_only(kb):
     discourse = analyze_cluster(kb, data, cluster, "discourse")
     assert discourse.alpha == 1.0 and linear.alpha < 1.0
     assert analyze_cluster(kb, data, cluster, "best").strategy == "discourse"
+
+
+@pytest.mark.parametrize("regions_json,words", [
+    ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": "x"}]}', "'axis'"),
+    ('{"regions": [{"id": 1, "label": "FOO", "center": [0, 0], "axis": [[0, 0], [1, 0]]}]}', "'FOO'"),
+    ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": [[0, 0], [1, 0]]}],'
+     ' "clusters": [[2]]}', "unknown region 2"),
+])
+def test_cli_malformed_regions_exit_2(tmp_path, capsys, regions_json, words):
+    path = tmp_path / "r.json"
+    path.write_text(regions_json)
+    assert main(["analyze", str(path), "--kb", "baufix"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err
