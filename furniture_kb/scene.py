@@ -47,8 +47,7 @@ def _vector(value, n_min: int, n_max: int) -> list[float] | None:
 def check_types(types: Mapping[str, Any]) -> dict[str, dict]:
     """Validate the KB's type table (``data.types``); returns it normalised.
 
-    Each type: ``concept`` (a concept name, or ``null`` for items no concept of the KB
-    uses), ``size`` ``[length, width, height]`` (metres, all > 0), ``shape`` (a drawing
+    Each type: ``concept`` (the primitive concept its items instantiate), ``size`` ``[length, width, height]`` (metres, all > 0), ``shape`` (a drawing
     hint: ``table``, ``chair``, ``box``...; default ``box``) and ``features``: a list of
     ``{name, kind, at: [x, y, z]}`` in object coordinates for the nominal size.
     """
@@ -73,7 +72,9 @@ def check_types(types: Mapping[str, Any]) -> dict[str, dict]:
             names.add(f["name"])
             feats.append({"name": f["name"], "kind": f["kind"], "at": at})
         concept = spec.get("concept")
-        out[str(name)] = {"concept": None if concept is None else str(concept), "size": size,
+        if not isinstance(concept, str) or not concept:
+            raise KnowledgeBaseError(f"{where}: 'concept' must name a concept of the KB")
+        out[str(name)] = {"concept": concept, "size": size,
                           "shape": str(spec.get("shape", "box")), "features": feats}
     return out
 
@@ -140,7 +141,7 @@ def parse_scene(text: str, types: Mapping[str, Any], file: str | None = None) ->
             if size is None or min(size) <= 0:
                 raise err("'size' must be 3 positive numbers [length, width, height]", ("size",))
         line, _ = marks.at(path)
-        prims.append(Primitive(pid, spec["concept"] or "", {
+        prims.append(Primitive(pid, spec["concept"], {
             "type": tname, "position": pos, "yaw": float(yaw), "size": list(size),
             "shape": spec["shape"], "label": str(item.get("label", pid)), "line": line,
             "features": item_features(spec, pos, float(yaw), size)}))

@@ -50,6 +50,7 @@ concepts:
   TABLE2: {primitive: true, specializes: TABLE-PART, description: a square table}
   CHAIR1: {primitive: true, specializes: CHAIR-PART, description: a chair}
   CHAIR2: {primitive: true, specializes: CHAIR-PART, description: an armchair}
+  OTHER-FURNITURE: {primitive: true, description: "a piece of furniture no scene uses (drawn, never parsed)"}
 
 data:
   range: 0.3               # metres: features farther apart do not mate
@@ -91,12 +92,12 @@ data:
       size: [0.6, 0.6, 0.85]
       features:
         - {name: front, kind: front, at: [0.32, 0.0, 0.42]}
-    # pieces of furniture no table scene uses: drawn, never parsed
-    shelf: {concept: null, shape: box, size: [0.8, 0.3, 0.03]}
-    rack:  {concept: null, shape: box, size: [0.9, 0.35, 1.8]}
-    book:  {concept: null, shape: box, size: [0.15, 0.22, 0.03]}
-    sofa:  {concept: null, shape: box, size: [1.9, 0.85, 0.8]}
-    lamp:  {concept: null, shape: box, size: [0.3, 0.3, 1.6]}
+    # pieces of furniture no table scene uses: drawn, never parsed (concept OTHER-FURNITURE)
+    shelf: {concept: OTHER-FURNITURE, shape: box, size: [0.8, 0.3, 0.03]}
+    rack:  {concept: OTHER-FURNITURE, shape: box, size: [0.9, 0.35, 1.8]}
+    book:  {concept: OTHER-FURNITURE, shape: box, size: [0.15, 0.22, 0.03]}
+    sofa:  {concept: OTHER-FURNITURE, shape: box, size: [1.9, 0.85, 0.8]}
+    lamp:  {concept: OTHER-FURNITURE, shape: box, size: [0.3, 0.3, 1.6]}
 
 # the reader gets the type table above (a YAML alias: the data are written once)
 hooks:

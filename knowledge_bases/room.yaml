@@ -78,6 +78,7 @@ concepts:
   C-SPC-CONS-PRT: {abstract: true, description: "BOOK | ..."}
   SHELF: {primitive: true, specializes: C-SPC-PROV-PRT}
   BOOK: {primitive: true, specializes: C-SPC-CONS-PRT}
+  OTHER-FURNITURE: {primitive: true, description: "a piece of furniture no scene uses (drawn, never parsed)"}
 
 data:
   range: 0.3
@@ -145,8 +146,8 @@ data:
       shape: box
       size: [0.04, 0.16, 0.23]
       features: [{name: base, kind: base, at: [0.0, 0.0, 0.0]}]
-    sofa: {concept: null, shape: box, size: [1.9, 0.85, 0.8]}
-    lamp: {concept: null, shape: box, size: [0.3, 0.3, 1.6]}
+    sofa: {concept: OTHER-FURNITURE, shape: box, size: [1.9, 0.85, 0.8]}
+    lamp: {concept: OTHER-FURNITURE, shape: box, size: [0.3, 0.3, 1.6]}
 
 hooks:
   reader: {function: furniture.read_scene, args: {types: *types}}
