@@ -341,6 +341,15 @@ class _Problem:
                              float(vs[vs > 0].min()) if (vs > 0).any() else 0.0,
                              self.c_eff) if c > 0]
         self.step = min(units) if units else 1.0
+        # if every cost is a multiple of a quantum q, so is every distance: lower bounds
+        # round up to the next multiple (much stronger pruning with the thesis' costs)
+        base = [costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion]
+        base += [float(x) for x in np.unique(vs)] + [float(x) for x in np.unique(ec)]
+        self.quantum = 0.0
+        for q in (1.0, 0.5, 0.25, 0.125, 0.1, 0.05, 0.01):
+            if all(abs(b / q - round(b / q)) < 1e-9 for b in base):
+                self.quantum = q
+                break
 
 
 def _counts(adj, L):
@@ -419,9 +428,15 @@ class _Search:
         self.kin = np.where(abool, K, p.c_eff).min(axis=0) if n else np.zeros(0)
         self.half_ed = 0.5 * p.costs.edge_deletion
 
+    def _round(self, lb):
+        """``lb`` rounded up to the cost quantum (if the costs have one)."""
+        q = self.p.quantum
+        return q * math.ceil(lb / q - 1e-6) if q else lb
+
     def _prunes(self, lb):
         """True if a partial assignment with lower bound ``lb`` cannot improve the result
         (or exceeds the cap of the current iterative-deepening round)."""
+        lb = self._round(lb)
         if self.max_alternatives and self.best_assign is not None:
             if lb > self.best + _EPS:  # equal costs are kept as alternatives
                 return True
@@ -439,9 +454,7 @@ class _Search:
         st = _State()
         st.C = np.empty((n, m + 1))
         st.C[:, :m] = p.vs
-        # ties are broken towards fewer deleted vertices: a deletion costs a hair more in
-        # the search (the distance reported is recomputed exactly)
-        st.C[:, m] = p.costs.vertex_deletion + 1e-7 * p.step
+        st.C[:, m] = p.costs.vertex_deletion
         st.Cb = st.C.copy()
         st.rfree = np.ones(n, dtype=bool)
         st.cfree = np.ones(m, dtype=bool)
@@ -474,7 +487,7 @@ class _Search:
         bound = float(T.min(axis=1).sum())
         if self.use_lsa and len(rows) > 1:
             bound = max(bound, self._lsa_bound(st, T))
-        return max(bound, 0.0)
+        return max(self._round(bound), 0.0)
 
     def run(self):
         st = self.root()
@@ -522,7 +535,9 @@ class _Search:
         h = float(rmin.sum())
         if self._prunes(g + h):
             return
-        if self.use_lsa and len(rows) > 1:
+        # the assignment bound costs a linear sum assignment: only where it may prune
+        if self.use_lsa and len(rows) > 1 and \
+                g + h + self.p.step > min(self.best, self.bound, self.cap):
             if self._prunes(g + self._lsa_bound(st, T)):
                 return
         # most constrained row: largest minimum, then fewest candidates at the minimum
@@ -615,6 +630,28 @@ class _Search:
                 and len(self.alternatives) < self.max_alternatives \
                 and assign != self.best_assign and assign not in self.alternatives:
             self.alternatives.append(dict(assign))
+
+
+def _prefer_mapped(p: _Problem, assign: dict) -> dict:
+    """Map deleted model vertices where that costs no more than deleting them (ties between
+    optimal matches are broken towards keeping model vertices, e.g. deleting an edge rather
+    than the vertex it ends at, Fig. 4.7)."""
+    assign = dict(assign)
+    for u in sorted(v for v, x in assign.items() if x < 0):
+        V = np.array(sorted(v for v, x in assign.items() if x >= 0), dtype=np.int64)
+        F = np.array([assign[v] for v in V], dtype=np.int64)
+        cost = p.vs[u].copy()
+        delete = p.costs.vertex_deletion
+        if len(V):
+            cost += p.ec[p.am[u, V][:, None], p.ai[:, F].T].sum(axis=0)
+            if p.directed:
+                cost += p.ec[p.am[V, u][:, None], p.ai[F, :]].sum(axis=0)
+            edges = (p.am[u, V] > 0).sum() + ((p.am[V, u] > 0).sum() if p.directed else 0)
+            delete += p.c_inc * edges
+            cost[F] = math.inf
+        if len(cost) and cost.min() <= delete + _EPS:
+            assign[u] = int(np.argmin(cost))
+    return assign
 
 
 def edit_cost(model: nx.Graph, input: nx.Graph, mapping: Mapping, costs: EditCosts | None = None,
@@ -741,7 +778,8 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
         if upper_bound is not None:
             return None
         s.best_assign = {}  # out of time before the first leaf: delete the whole model
-    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(s.best_assign.items()) if x >= 0}
+    best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
+    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
     distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
     alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
                     for a in s.alternatives]
