@@ -86,6 +86,20 @@ def _features(ctx: Context, pid: str) -> dict[str, dict]:
 
 
 def _mates(kb) -> dict[str, set[str]]:
+    cached = _MATES_CACHE.get(id(kb))
+    if cached is not None and cached[0] is kb:
+        return cached[1]
+    out = _read_mates(kb)
+    _MATES_CACHE.clear()
+    _MATES_CACHE[id(kb)] = (kb, out)
+    return out
+
+
+_MATES_CACHE: dict[int, tuple] = {}
+
+
+def _read_mates(kb) -> dict[str, set[str]]:
+    """``data.mates`` made symmetric: kind -> the kinds it mates with."""
     table = kb.data.get("mates") or {}
     if not isinstance(table, Mapping):
         raise KnowledgeBaseError(f"{kb.name}: data.mates must map a feature kind to the kinds it mates with")
@@ -214,9 +228,13 @@ def mating_candidates(ctx: Context) -> list[Candidate]:
         return []
     a_at = np.array([f["at"] for _, _, f in scene_free], dtype=float)
     dist = np.linalg.norm(a_at[:, None, :] - np.array(b_at, dtype=float)[None, :, :], axis=2)
-    kinds = np.array(b_kind, dtype=object)
+    masks: dict[str, np.ndarray] = {}
     for row, (_, _, f) in enumerate(scene_free):
-        dist[row, ~np.isin(kinds, sorted(mates.get(f["kind"], ())))] = np.inf
+        mask = masks.get(f["kind"])
+        if mask is None:
+            allowed = mates.get(f["kind"], set())
+            mask = masks[f["kind"]] = np.array([k not in allowed for k in b_kind])
+        dist[row, mask] = np.inf
     owners_arr = np.array(owners)
     near = owners_arr[dist.min(axis=0) <= rng + 1e-9]     # only items with a feature in range
     found = []
