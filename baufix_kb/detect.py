@@ -30,6 +30,8 @@ from .functions import MISC_KINDS, NUT_KINDS, child, features, objects_of
 LABEL_TO_CONCEPT = {"RNUT": "RHOMBNUT"}
 CONCEPT_TO_KIND = {"RHOMBNUT": "RNUT"}
 NEGLECTED = ("SHADOW",)
+#: the labels of regions.json (docs/formats.md)
+LABELS = ("BOLT", "BAR", "CUBE", "RNUT", "RING", "FELLY", "SOCKET", "UNKNOWN", "SHADOW")
 MAX_LABELINGS = 8
 
 
@@ -69,8 +71,8 @@ def check_regions(data, path=None) -> dict:
         poly = r.get("polygon")
         if poly is not None and not (isinstance(poly, list) and all(_is_point(p) for p in poly)):
             raise InputError(f"region {r['id']}: 'polygon' must be a list of [x, y]", path)
-        if not isinstance(r["label"], str):
-            raise InputError(f"region {r['id']}: 'label' must be a string", path)
+        if r["label"] not in LABELS:
+            raise InputError(f"region {r['id']}: unknown label {r['label']!r} (one of {', '.join(LABELS)})", path)
         if r["id"] in ids:
             raise InputError(f"region id {r['id']} appears twice", path)
         ids.add(r["id"])

@@ -238,10 +238,6 @@ class _Analyzer:
         if len(self.primitives) != len(dataset.primitives):
             raise InputError("primitive ids must be unique", dataset.source)
         self.order = [p.id for p in dataset.primitives]
-        for p in dataset.primitives:
-            if p.concept not in kb.concepts:
-                raise InputError(f"primitive {p.id} is a {p.concept!r}, a concept the knowledge "
-                                 f"base {kb.name!r} does not define", dataset.source)
         self.max_nodes = max_nodes or self.control.get("max_nodes", DEFAULT_MAX_NODES)
         self.max_seconds = max_seconds if max_seconds is not None else self.control.get("max_seconds")
         self.k_best = k_best or self.control.get("k_best", 1)
@@ -279,7 +275,7 @@ class _Analyzer:
                              f"({type(exc).__name__}: {exc})", self.dataset.source) from exc
 
     def hook(self, name: str, concept: str | None = None) -> Computation | None:
-        if concept is not None and name in self.kb.concepts[concept].hooks:
+        if concept in self.kb.concepts and name in self.kb.concepts[concept].hooks:
             return self.kb.concepts[concept].hooks[name]
         return self.kb.hooks.get(name)
 

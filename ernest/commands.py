@@ -100,12 +100,16 @@ def _parse_tokens(args) -> int:
                          max_seconds=args.max_seconds, k_best=args.k_best)
     files: list[str] = []
     _write_search_outputs(result, args, files)
+    everything = {f"t{i}" for i in range(len(tokens))}
+    accepted = any(len(s.roots) == 1 and kb.is_a(s.roots[0].concept, kb.goal)
+                   and s.roots[0].primitives == everything for s in result.solutions)
     if args.json:
         out = result_to_dict(result)
         out["tokens"] = tokens
         out["files"] = files
+        out["accepted"] = accepted
         print(json.dumps(out, indent=2))
-    elif result.accepted:
+    elif accepted:
         for k, sol in enumerate(result.solutions):
             if len(result.solutions) > 1:
                 print(f"# solution {k + 1} (cost {sol.cost:g})")
@@ -114,7 +118,7 @@ def _parse_tokens(args) -> int:
     else:
         why = "search budget ended" if result.partial else "no interpretation"
         print(f"not accepted ({why})", file=sys.stderr)
-    return 0 if result.accepted else 1
+    return 0 if accepted else 1
 
 
 def _analyze(args) -> int:
