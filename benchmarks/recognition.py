@@ -8,7 +8,8 @@ reported per difficulty, over parts at least 80 % visible: label accuracy, colou
 accuracy; over assemblies: cluster completeness (all regions of the assembly in one
 cluster) and correctness (complete, and no region of another assembly in it: at hard and
 very-hard assemblies are placed touching on purpose, the 6.2 factor "adjacency"); also
-label accuracy over all parts at least 30 % visible, and the median time of
+label accuracy over all parts at least 30 % visible; the share of correctly labeled bars
+with the right number of holes and of bolts with the right head-to-tip direction; and the median time of
 ``segment_image`` on 640x480 (wall clock and process CPU time: on a shared machine the CPU
 time is the steadier one) beside the median time of a peer operation in the same process
 (one ``cv2.GaussianBlur`` 5x5 of the image) as a machine-independent ratio.
@@ -45,7 +46,7 @@ def run(n: int, difficulties, seed0: int = 100000):
     times, peer, cpu = [], [], []
     for di, d in enumerate(difficulties):
         acc = dict(parts=0, label=0, color=0, parts30=0, label30=0, asm=0, clusters=0,
-                   regions=0, truth_parts=0, complete=0)
+                   regions=0, truth_parts=0, complete=0, bars=0, bars_ok=0, bolts=0, bolts_ok=0)
         confusion = {}
         for k in range(n):
             seed = seed0 + 1000 * list(PLANS_PER_SCENE).index(d) + k
@@ -71,6 +72,10 @@ def run(n: int, difficulties, seed0: int = 100000):
             acc["asm"] += s["assemblies"]
             acc["clusters"] += s["clusters_correct"]
             acc["complete"] += s["clusters_complete"]
+            acc["bars"] += s["bars"]
+            acc["bars_ok"] += s["bar_holes_correct"]
+            acc["bolts"] += s["bolts"]
+            acc["bolts_ok"] += s["bolt_directions_correct"]
             acc["regions"] += sum(r["label"] != "SHADOW" for r in regions["regions"])
             acc["truth_parts"] += len(truth["parts"])
             for key, v in s["confusion"].items():
@@ -85,6 +90,8 @@ def run(n: int, difficulties, seed0: int = 100000):
             "assemblies": acc["asm"],
             "cluster_correctness": acc["clusters"] / max(acc["asm"], 1),
             "cluster_completeness": acc["complete"] / max(acc["asm"], 1),
+            "bar_holes_accuracy": acc["bars_ok"] / max(acc["bars"], 1),
+            "bolt_direction_accuracy": acc["bolts_ok"] / max(acc["bolts"], 1),
             "regions_per_scene": acc["regions"] / n,
             "parts_per_scene": acc["truth_parts"] / n,
             "errors": {f"{a}->{b}": c for (a, b), c in sorted(confusion.items()) if a != b},
@@ -98,11 +105,13 @@ def run(n: int, difficulties, seed0: int = 100000):
 
 def table(rows, timing) -> str:
     out = ["| difficulty | scenes | parts (>=80% vis.) | label acc. | colour acc. | "
-           "label acc. (>=30% vis.) | assemblies | cluster complete | cluster correct | regions/scene | parts/scene |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "label acc. (>=30% vis.) | bar holes | bolt direction | assemblies | cluster complete | "
+           "cluster correct | regions/scene | parts/scene |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for d, r in rows.items():
         out.append(f"| {d} | {r['scenes']} | {r['parts_80']} | {100 * r['label_accuracy_80']:.1f} % | "
                    f"{100 * r['color_accuracy_80']:.1f} % | {100 * r['label_accuracy_30']:.1f} % | "
+                   f"{100 * r['bar_holes_accuracy']:.1f} % | {100 * r['bolt_direction_accuracy']:.1f} % | "
                    f"{r['assemblies']} | {100 * r['cluster_completeness']:.1f} % | "
                    f"{100 * r['cluster_correctness']:.1f} % | "
                    f"{r['regions_per_scene']:.1f} | {r['parts_per_scene']:.1f} |")

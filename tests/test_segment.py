@@ -276,3 +276,50 @@ def test_cube_holes_where_the_bolt_line_meets_the_cube_border():
         assert np.linalg.norm(np.asarray(pts[0]) - hole) < 8
         checked += 1
     assert checked == 2
+
+
+def test_foreign_colours_are_unknown_and_shadows_are_shadows():
+    img, truth = _scene("fig4-4b.txt", 13, "easy", loose=0)
+    pink = (200, 150, 255)
+    cv2.rectangle(img, (10, 10), (50, 40), pink, -1)
+    r = segment_image(img)
+    unknown = [x for x in r["regions"] if x["label"] == "UNKNOWN"]
+    assert len(unknown) == 1 and unknown[0]["color"] is None
+    cx, cy = unknown[0]["center"]
+    assert 25 <= cx <= 35 and 20 <= cy <= 30
+    shadows = [x for x in r["regions"] if x["label"] == "SHADOW"]
+    assert shadows and all(x["cluster"] is None for x in shadows)
+    # shadows lie beside the parts, on the table: hardly inside any part's outline
+    from baufix_kb.vision.evaluate import _raster
+    parts = _raster([(p["id"], p["full_polygon"]) for p in truth["parts"]], 480, 640)
+    for x in shadows:
+        m = np.zeros((480, 640), np.uint8)
+        cv2.fillPoly(m, [np.asarray(x["polygon"], np.int32)], 1)
+        assert np.count_nonzero(parts[m > 0]) <= 0.5 * m.sum()
+
+
+def test_a_bar_cut_in_two_by_an_occluder_is_one_bar_with_all_its_holes():
+    from baufix_kb.vision import parts as P
+    img = np.full((240, 320, 3), (122, 110, 98), np.uint8)
+    wood, red = P.PALETTE["wood"], P.PALETTE["red"]
+    dark = tuple(int(c * 0.22) for c in wood)
+    # a 7-hole bar from x=20 to x=300 (pitch 40, width 24), rims, free holes drawn dark
+    cv2.rectangle(img, (20 + 12, 108), (300 - 12, 132), dark, -1)
+    cv2.circle(img, (32, 120), 12, dark, -1)
+    cv2.circle(img, (288, 120), 12, dark, -1)
+    cv2.rectangle(img, (32, 110), (288, 130), wood, -1)
+    cv2.circle(img, (32, 120), 10, wood, -1)
+    cv2.circle(img, (288, 120), 10, wood, -1)
+    for k in range(7):
+        if k != 3:
+            cv2.circle(img, (40 + 40 * k, 120), 6, dark, -1)
+    # a red bolt lying across the middle
+    cv2.rectangle(img, (148, 60), (172, 200), (10, 10, 45), -1)
+    cv2.rectangle(img, (150, 62), (170, 198), red, -1)
+    r = segment_image(img)
+    bars = [x for x in r["regions"] if x["label"] == "BAR"]
+    assert len(bars) == 1
+    assert bars[0]["features"]["bar_holes"] == 7
+    xs = [p[0] for p in bars[0]["features"]["hole_positions"]]
+    assert np.allclose(sorted(xs), [40 + 40 * k for k in range(7)], atol=6)
+    assert any(x["label"] == "BOLT" for x in r["regions"])

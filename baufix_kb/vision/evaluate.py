@@ -1,8 +1,8 @@
 """Matching recognised regions to ground-truth parts, and the scores of a recognition.
 
-A region is matched to the truth part it overlaps most (outlines rasterised, holes
-filled) if they share at least half of the smaller of the two; every truth part keeps the
-region that overlaps it best. Label accuracy counts, over truth parts, those whose
+A region and a truth part (outlines rasterised, holes filled) are candidates if they share
+at least half of the smaller of the two; every truth part keeps the candidate region of
+largest intersection over union. Label accuracy counts, over truth parts, those whose
 matched region carries their label (a part without a region counts as wrong).
 
 Examples
@@ -49,9 +49,10 @@ def match(regions: dict, truth: dict) -> dict:
             if pid == 0:
                 continue
             if c >= 0.5 * min(ra, areas[int(pid)]):
+                iou = c / (ra + areas[int(pid)] - c)
                 cur = best.get(int(pid))
-                if cur is None or c > cur[1]:
-                    best[int(pid)] = (r["id"], int(c))
+                if cur is None or iou > cur[1]:
+                    best[int(pid)] = (r["id"], float(iou))
     return {p["id"]: (best[p["id"]][0] if p["id"] in best else None) for p in truth["parts"]}
 
 
@@ -62,11 +63,15 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
     ``label_correct``, ``color_correct``, ``label_accuracy``, ``color_accuracy``,
     ``assemblies``, ``clusters_complete`` (assemblies whose regions all lie in one
     cluster), ``clusters_correct`` (complete, and nothing of another assembly in that
-    cluster; loose parts may touch it) and ``confusion`` {(truth, found): count}.
+    cluster; loose parts may touch it), ``bars`` / ``bar_holes_correct`` (correctly
+    labeled bars whose number of holes is right), ``bolts`` / ``bolt_directions_correct``
+    (correctly labeled bolts whose head-to-tip direction is within 25 degrees) and
+    ``confusion`` {(truth, found): count}.
     """
     m = match(regions, truth)
     by_id = {r["id"]: r for r in regions["regions"]}
     n = lc = cc = 0
+    bars = bars_ok = bolts = bolts_ok = 0
     confusion = {}
     for p in truth["parts"]:
         if p["visible_fraction"] < min_visible:
@@ -77,6 +82,13 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
         confusion[(p["label"], found)] = confusion.get((p["label"], found), 0) + 1
         lc += found == p["label"]
         cc += bool(r) and r["color"] == p["color"]
+        if found == p["label"] == "BAR":
+            bars += 1
+            bars_ok += r["features"].get("bar_holes") == p.get("holes")
+        if found == p["label"] == "BOLT" and "direction" in p["features"]:
+            bolts += 1
+            d = r["features"].get("direction")
+            bolts_ok += bool(d) and float(np.dot(d, p["features"]["direction"])) > 0.9
     cluster_of = {i: k for k, g in enumerate(regions["clusters"]) for i in g}
     owner = {}
     for p in truth["parts"]:
@@ -97,6 +109,8 @@ def score(regions: dict, truth: dict, min_visible: float = 0.8) -> dict:
         "parts": n, "label_correct": lc, "color_correct": cc,
         "label_accuracy": lc / n if n else 1.0, "color_accuracy": cc / n if n else 1.0,
         "assemblies": len(assemblies), "clusters_correct": ok, "clusters_complete": complete,
+        "bars": bars, "bar_holes_correct": bars_ok,
+        "bolts": bolts, "bolt_directions_correct": bolts_ok,
         "confusion": confusion,
     }
 

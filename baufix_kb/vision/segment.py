@@ -190,6 +190,82 @@ def components(cls: np.ndarray, min_area: int):
     return out
 
 
+def _axis_of(mask, offset):
+    m = cv2.moments(mask.astype(np.uint8), binaryImage=True)
+    c = np.array([m["m10"] / m["m00"] + offset[0], m["m01"] / m["m00"] + offset[1]])
+    theta = 0.5 * np.arctan2(2 * m["mu11"], m["mu20"] - m["mu02"])
+    lam = np.linalg.eigvalsh(np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"])
+    return c, np.array([np.cos(theta), np.sin(theta)]), 4 * np.sqrt(max(lam[0], 0)), \
+        4 * np.sqrt(max(lam[1], 0))
+
+
+def merge_collinear(comps, colour_class: int) -> list:
+    """Join pieces of one bar that an occluding part (or a hole) cut apart.
+
+    Regions of class ``colour_class`` (wood) whose principal axes are nearly collinear and
+    whose ends are close are one bar seen in pieces: they are merged, the gap between
+    them filled (the convex hull of the pieces without their holes), so the bar's length
+    -- and the number of its holes, thesis 3.2.1 -- is that of the whole bar. A merged
+    entry carries a fourth element, the bridged mask its shape features are measured on
+    (its pixels, for adjacency, stay those seen).
+    """
+    bars = [k for k, c in enumerate(comps) if c[0] == colour_class]
+    if len(bars) < 2:
+        return comps
+    geo = {k: _axis_of(comps[k][2], comps[k][1][:2]) for k in bars}
+    parent = {k: k for k in bars}
+
+    def find(k):
+        while parent[k] != k:
+            k = parent[k]
+        return k
+    for i, a in enumerate(bars):
+        for b in bars[i + 1:]:
+            ca, da, wa, la = geo[a]
+            cb, db, wb, lb = geo[b]
+            long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
+            if not (long_a or long_b):
+                continue
+            d = da if (long_a and (la >= lb or not long_b)) else db
+            width = max(wa if long_a else 0, wb if long_b else 0)
+            if long_a and long_b and abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
+                continue
+            v = cb - ca
+            off = abs(v[0] * d[1] - v[1] * d[0])
+            gap = abs(float(np.dot(v, d))) - (la + lb) / 2
+            if off < 0.35 * width and gap < 1.5 * width:
+                parent[find(b)] = find(a)
+    groups = {}
+    for k in bars:
+        groups.setdefault(find(k), []).append(k)
+    out = [c for k, c in enumerate(comps) if k not in parent]
+    for members in groups.values():
+        if len(members) == 1:
+            out.append(comps[members[0]])
+            continue
+        x0 = min(comps[k][1][0] for k in members)
+        y0 = min(comps[k][1][1] for k in members)
+        x1 = max(comps[k][1][0] + comps[k][1][2] for k in members)
+        y1 = max(comps[k][1][1] + comps[k][1][3] for k in members)
+        union = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        holes = np.zeros_like(union)
+        for k in members:
+            x, y, w, h = comps[k][1]
+            piece = comps[k][2].astype(np.uint8)
+            filled = piece.copy()
+            cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+            cv2.drawContours(filled, cs, -1, 1, -1)
+            union[y - y0:y + h - y0, x - x0:x + w - x0] |= piece
+            holes[y - y0:y + h - y0, x - x0:x + w - x0] |= filled & (1 - piece)
+        pts = cv2.findNonZero(union)
+        hull = np.zeros_like(union)
+        cv2.fillConvexPoly(hull, cv2.convexHull(pts), 1)
+        merged = (hull & (1 - holes)).astype(bool)
+        # the pixels stay those seen; the shape features are those of the bridged bar
+        out.append((colour_class, (x0, y0, x1 - x0, y1 - y0), union.astype(bool), merged))
+    return out
+
+
 def region_features(mask: np.ndarray, offset) -> dict:
     """Shape features of one region given as a crop mask at ``offset`` (x, y)."""
     m = np.pad(mask.astype(np.uint8), 1)
@@ -413,7 +489,8 @@ def segment_image(image: np.ndarray) -> dict:
     cls = classify_pixels(norm)
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
-    for c, bbox, mask in components(cls, min_area):
+    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"))
+    for c, bbox, mask, *bridged in comps:
         if c == SHADOW:
             f = shadow_features(mask, bbox[:2])
             raw.append({"id": 0, "label": "SHADOW", "color": None, "confidence": 0.8,
@@ -422,7 +499,7 @@ def segment_image(image: np.ndarray) -> dict:
                         "features": {"area": f["area"], "elongation": round(f["elongation"], 3)},
                         "_bbox": bbox, "_mask": mask})
             continue
-        f = region_features(mask, bbox[:2])
+        f = region_features(bridged[0] if bridged else mask, bbox[:2])
         if f["width"] < 3.5:          # a sliver along an edge, not an object
             continue
         colour = CLASS_NAMES[c] if c >= 4 else None
@@ -517,9 +594,24 @@ def border_points(polygon, point, direction) -> list:
 
 
 def alts_holes(f) -> int:
-    """Number of holes of a bar region: from its length/width ratio (holes at
-    :data:`parts.BAR_PITCH`, width :data:`parts.BAR_WIDTH`), at least the visible ones,
-    snapped to the kit's 3, 5, 7."""
-    est = f["length"] / max(f["width"], 1.0) * P.BAR_WIDTH / P.BAR_PITCH
-    n = max(int(round(est)), f["holes"])
-    return min(P.BAR_HOLES, key=lambda k: (abs(k - n), k))
+    """Number of holes of a bar region.
+
+    The pitch in pixels comes from the bar's width (pitch = width x
+    :data:`parts.BAR_PITCH` / :data:`parts.BAR_WIDTH`), refined by the spacing of the
+    holes seen when there are two or more (each spacing is a whole number of pitches); the
+    count is the kit's size (3, 5, 7) nearest to the length over the pitch among those
+    not smaller than the number of holes seen.
+    """
+    L = f["length"]
+    pitch = max(f["width"], 1.0) * P.BAR_PITCH / P.BAR_WIDTH
+    pts = f.get("hole_points") or []
+    if len(pts) >= 2:
+        a0, a1 = np.asarray(f["axis"][0], float), np.asarray(f["axis"][1], float)
+        d = (a1 - a0) / max(np.linalg.norm(a1 - a0), 1e-9)
+        t = np.sort(np.asarray(pts, float) @ d)
+        est = [gap / round(gap / pitch) for gap in np.diff(t) if round(gap / pitch) >= 1]
+        if est:
+            pitch = float(np.median(est))
+    n = L / pitch
+    sizes = [h for h in P.BAR_HOLES if h >= f["holes"]] or [max(P.BAR_HOLES)]
+    return min(sizes, key=lambda h: (abs(h - n), h))
