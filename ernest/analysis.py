@@ -461,7 +461,7 @@ class _Analyzer:
         except ExpressionError as exc:
             return None, str(exc)
         return Instance(concept_name, parts=tuple(parts), modality=modality,
-                        attributes=dict(ctx.values), judgment=j), ""
+                        attributes=dict(ctx.values), judgment=j, notes=tuple(notes)), ""
 
     def instantiate(self, state: State) -> list[State]:
         frame = state.focus
@@ -569,7 +569,7 @@ class _Analyzer:
             parts = self._fit(concept.modalities[m], new_parts)
             if parts is None:
                 continue
-            inst, _ = self.make_instance(state, parent.concept, m, parts)
+            inst, _ = self.make_instance(state, parent.concept, m, parts, parent.notes)
             if inst is not None:
                 return inst
         return self._rewrap(state, parent, new_parts, order)
@@ -600,7 +600,7 @@ class _Analyzer:
                             parts = self._fit(mod, trial)
                             if parts is None:
                                 continue
-                            made, _ = self.make_instance(state, parent.concept, m, parts)
+                            made, _ = self.make_instance(state, parent.concept, m, parts, parent.notes)
                             if made is not None:
                                 return made
         return None

@@ -58,8 +58,16 @@ def read_primitives(path: str) -> Dataset:
 
 
 def _call_hook(kb: KnowledgeBase, name: str, *args):
+    """Call a KB-level hook with its ``args``; a function with a ``kb`` parameter gets the KB."""
+    import inspect
     comp = kb.hooks[name]
-    return comp.function(*args, **comp.args)
+    extra = dict(comp.args)
+    try:
+        if "kb" in inspect.signature(comp.function).parameters:
+            extra["kb"] = kb
+    except (TypeError, ValueError):  # builtins without a signature
+        pass
+    return comp.function(*args, **extra)
 
 
 def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,

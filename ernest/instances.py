@@ -58,6 +58,7 @@ class Instance:
     attributes: Mapping[str, Any] = field(default_factory=dict)
     judgment: float = 1.0
     uid: int = field(default_factory=lambda: next(_ids))
+    notes: tuple[tuple[str, Any], ...] = ()   # annotations of the modified concept it came from
 
     @staticmethod
     def of_primitive(p: Primitive, concept: str | None = None, attributes=None,

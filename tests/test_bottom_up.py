@@ -150,3 +150,34 @@ def test_instance_visitor_dispatches_on_concept_names():
             seen.append(("y", inst.primitive.id))
     V().visit(root)
     assert seen == [("W", ["p0", "p1"]), ("y", "p1")]
+
+
+def test_conjoin_keeps_the_notes_of_rebuilt_parents():
+    from ernest.analysis import _Analyzer
+    from ernest.instances import Instance, conjoin
+    kb = loads_kb(CONJOIN_KB.replace("  H: {modalities:", "  H: {attributes: {k: \"notes.k\"}, modalities:"),
+                  "conjoin.yaml")
+    prims = {p.id: p for p in [Primitive("x0", "x"), Primitive("x1", "x"), Primitive("y", "y"), Primitive("z", "z")]}
+    an = _Analyzer(kb, Dataset(list(prims.values())), None, None, None, None, True)
+    h_leaf = Instance.of_primitive(prims["y"])
+    noted = Instance("M", parts=(("y", h_leaf),), modality=0, notes=(("k", 7),))
+    current = _tree(an, prims, "x0", "y", "z")
+    incoming = Instance("W", parts=(("H", _tree(an, prims, "x1", "y", "z").parts[0][1]), ("M", noted),
+                                    ("E", current.parts[2][1])), modality=0)
+    joined = conjoin(incoming, Instance("W", parts=current.parts[:2] + ((
+        "E", Instance("E", parts=(("z", Instance.of_primitive(Primitive("z2", "z"))),), modality=0)),),
+        modality=0), lambda parent, parts: an.rebuild(None, parent, parts))
+    m_part = [i for r, i in joined.parts if r == "M"][0]
+    assert m_part.notes == (("k", 7),)
+
+
+def test_reader_hook_gets_the_kb_when_it_asks(tmp_path):
+    from ernest.api import run_analysis_job
+    mod = tmp_path / "rd.py"
+    mod.write_text("from ernest import Dataset, Primitive\n"
+                   "def read(path, kb):\n    return Dataset([Primitive('p', kb.data['label'])])\n")
+    kb = loads_kb("name: r\ngoal: S\ndata: {label: a}\nhooks: {reader: rd.read}\n"
+                  "control: {candidates: ernest.sequential}\n"
+                  "concepts:\n  S: {parts: [a]}\n  a: {primitive: true}\n", "r.yaml", modules=[str(mod)])
+    (tmp_path / "in.txt").write_text("x")
+    assert run_analysis_job(kb, str(tmp_path / "in.txt"), None) == 0
