@@ -523,7 +523,7 @@ class _Search:
 
     def _dfs(self, st, g, assign):
         self.nodes += 1
-        if self.deadline is not None and time.perf_counter() > self.deadline:
+        if self.deadline is not None and not self.greedy and time.perf_counter() > self.deadline:
             self.timed_out = True
             return
         rows = np.flatnonzero(st.rfree)

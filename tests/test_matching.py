@@ -83,6 +83,10 @@ def test_time_budget_returns_best_found_flagged():
     r = error_correcting_subgraph_match(model, inp, weights={"pos": 0}, time_budget=0.0)
     assert r.partial and not r.exact
     assert edit_cost(model, inp, r.mapping, weights={"pos": 0})[0] == r.distance
+    # the greedy first dive always completes: better than deleting the whole model
+    assert r.mapping and r.distance < len(model)
+    full = error_correcting_subgraph_match(model, inp, weights={"pos": 0}, time_budget=60)
+    assert not full.partial and full.distance <= r.distance
 
 
 def test_induced_subgraph_found_exactly():
