@@ -58,12 +58,13 @@ def read_primitives(path: str) -> Dataset:
 
 
 def _call_hook(kb: KnowledgeBase, name: str, *args):
-    """Call a KB-level hook with its ``args``; a function with a ``kb`` parameter gets the KB."""
+    """Call a KB-level hook with its ``args``; a reader or report function with a ``kb``
+    parameter gets the KB as well."""
     import inspect
     comp = kb.hooks[name]
     extra = dict(comp.args)
     try:
-        if "kb" in inspect.signature(comp.function).parameters:
+        if name in ("reader", "report") and "kb" in inspect.signature(comp.function).parameters:
             extra["kb"] = kb
     except (TypeError, ValueError):  # builtins without a signature
         pass
