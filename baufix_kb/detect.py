@@ -30,6 +30,8 @@ from .functions import MISC_KINDS, NUT_KINDS, child, features, objects_of
 LABEL_TO_CONCEPT = {"RNUT": "RHOMBNUT"}
 CONCEPT_TO_KIND = {"RHOMBNUT": "RNUT"}
 NEGLECTED = ("SHADOW",)
+#: the labels of regions.json (docs/formats.md)
+LABELS = ("BOLT", "BAR", "CUBE", "RNUT", "RING", "FELLY", "SOCKET", "UNKNOWN", "SHADOW")
 MAX_LABELINGS = 8
 
 
@@ -50,6 +52,11 @@ def read_regions(path: str) -> dict:
     return check_regions(data, path)
 
 
+def _is_point(p) -> bool:
+    return (isinstance(p, (list, tuple)) and len(p) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p))
+
+
 def check_regions(data, path=None) -> dict:
     if not isinstance(data, dict) or not isinstance(data.get("regions"), list):
         raise InputError("expected a regions.json object with a list 'regions'", path)
@@ -58,6 +65,14 @@ def check_regions(data, path=None) -> dict:
         for key in ("id", "label", "center", "axis"):
             if not isinstance(r, dict) or key not in r:
                 raise InputError(f"region {k + 1} has no {key!r}", path)
+        if not _is_point(r["center"]) or not (isinstance(r["axis"], list) and len(r["axis"]) == 2
+                                              and all(_is_point(p) for p in r["axis"])):
+            raise InputError(f"region {r['id']}: 'center' must be [x, y] and 'axis' [[x, y], [x, y]]", path)
+        poly = r.get("polygon")
+        if poly is not None and not (isinstance(poly, list) and all(_is_point(p) for p in poly)):
+            raise InputError(f"region {r['id']}: 'polygon' must be a list of [x, y]", path)
+        if r["label"] not in LABELS:
+            raise InputError(f"region {r['id']}: unknown label {r['label']!r} (one of {', '.join(LABELS)})", path)
         if r["id"] in ids:
             raise InputError(f"region id {r['id']} appears twice", path)
         ids.add(r["id"])
@@ -252,7 +267,9 @@ def instance_to_plan(inst: Instance, regions_by_id: dict):
     def build(node: Instance, function: str):
         bp = node.role("BOLT-PART")[0]
         misc = node.role("MISC-PART")
-        nut = node.role("NUT-PART")[0]
+        # a MISC-NUT-PART (A.2) is written as the nut part: plans have no own form for it,
+        # its misc feature shows in the slots
+        nut = (node.role("NUT-PART") or node.role("MISC-NUT-PART"))[0]
 
         def sub(part_inst, fn):
             c = child(part_inst)

@@ -35,12 +35,14 @@ solution keeps at least one tree or leaves a primitive unexplained, and no futur
 can lower the cost, so h is admissible (and lets a finished solution win ties against the
 partial states that could only reach its cost); states that need more primitives than remain (each pending
 part needs at least :meth:`KnowledgeBase.min_primitives`) are pruned. Nodes are expanded by
-lowest ``f = g + h``; ties go to the state that explains more primitives, then the deeper
-one, then the one generated first -- fully deterministic.
+lowest ``f = g + h`` (rounded to ``control.cost_resolution``, default 1e-9, so that a KB can
+make small judgment differences count as ties); ties go to the state that explains more
+primitives, then the deeper one, then the one generated first -- fully deterministic.
 """
 from __future__ import annotations
 
 import heapq
+import math
 import itertools
 import time
 from dataclasses import dataclass, field, replace
@@ -246,6 +248,7 @@ class _Analyzer:
         self.prune_infeasible = bool(self.control.get("prune_infeasible", True))
         self.unexplained_cost = float(self.control.get("unexplained_cost", 1.0))
         self.root_cost = float(self.control.get("root_cost", 0.0))
+        self.resolution = float(self.control.get("cost_resolution", 1e-9))
         # every solution either keeps a tree or leaves a primitive unexplained
         self.estimate = min(self.root_cost, self.unexplained_cost) if dataset.primitives else 0.0
         self.record = record_tree
@@ -262,10 +265,17 @@ class _Analyzer:
         if comp.expression is not None:
             return comp.expression.evaluate(_Env(ctx))
         ctx.args = comp.args
-        return comp.function(ctx)
+        try:
+            return comp.function(ctx)
+        except ErnestError:
+            raise
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            # a domain function that cannot read the data it was given: bad input for this KB
+            raise InputError(f"{comp.function_name} cannot handle this input "
+                             f"({type(exc).__name__}: {exc})", self.dataset.source) from exc
 
     def hook(self, name: str, concept: str | None = None) -> Computation | None:
-        if concept is not None and name in self.kb.concepts[concept].hooks:
+        if concept in self.kb.concepts and name in self.kb.concepts[concept].hooks:
             return self.kb.concepts[concept].hooks[name]
         return self.kb.hooks.get(name)
 
@@ -451,7 +461,7 @@ class _Analyzer:
         except ExpressionError as exc:
             return None, str(exc)
         return Instance(concept_name, parts=tuple(parts), modality=modality,
-                        attributes=dict(ctx.values), judgment=j), ""
+                        attributes=dict(ctx.values), judgment=j, notes=tuple(notes)), ""
 
     def instantiate(self, state: State) -> list[State]:
         frame = state.focus
@@ -559,9 +569,40 @@ class _Analyzer:
             parts = self._fit(concept.modalities[m], new_parts)
             if parts is None:
                 continue
-            inst, _ = self.make_instance(state, parent.concept, m, parts)
+            inst, _ = self.make_instance(state, parent.concept, m, parts, parent.notes)
             if inst is not None:
                 return inst
+        return self._rewrap(state, parent, new_parts, order)
+
+    def _rewrap(self, state, parent: Instance, new_parts, order) -> Instance | None:
+        """Second try: a part whose instance has a single part may be re-wrapped into the
+        concept of a link no other part fills (e.g. a whole that now contributes two kinds of
+        features becomes a part of a third kind, thesis App. A.2)."""
+        concept = self.kb.concepts[parent.concept]
+        for m in order:
+            mod = concept.modalities[m]
+            have = {r for r, _ in new_parts}
+            for k, (role, inst) in enumerate(new_parts):
+                if len(inst.parts) != 1:
+                    continue
+                content = inst.parts[0][1]
+                for link in mod.parts:
+                    if link.role in have or link.concept == inst.concept:
+                        continue
+                    wrapper = self.kb.concepts[link.concept]
+                    for wm, wmod in enumerate(wrapper.modalities):
+                        if len(wmod.parts) == 1 and self.kb.is_a(content.concept, wmod.parts[0].concept):
+                            wrapped, _ = self.make_instance(state, link.concept, wm,
+                                                           ((wmod.parts[0].role, content),))
+                            if wrapped is None:
+                                continue
+                            trial = new_parts[:k] + ((link.role, wrapped),) + new_parts[k + 1:]
+                            parts = self._fit(mod, trial)
+                            if parts is None:
+                                continue
+                            made, _ = self.make_instance(state, parent.concept, m, parts, parent.notes)
+                            if made is not None:
+                                return made
         return None
 
     def _fit(self, mod, new_parts):
@@ -673,7 +714,8 @@ class _Analyzer:
             goal = self.is_goal(s)
             f = self.goal_cost(s) if goal else s.cost + self.estimate
             self.add_node(s, "open")
-            heapq.heappush(heap, (round(f, 9), -len(s.used), -s.depth, next(self._seq), goal, s))
+            key = math.floor(f / self.resolution + 1e-9) * self.resolution
+            heapq.heappush(heap, (key, -len(s.used), -s.depth, next(self._seq), goal, f, s))
 
         for s in self.initial():
             push(s)
@@ -684,7 +726,7 @@ class _Analyzer:
             if self.max_seconds is not None and time.perf_counter() - t0 > self.max_seconds:
                 reason = "time budget"
                 break
-            f, _, _, _, goal, state = heapq.heappop(heap)
+            _, _, _, _, goal, f, state = heapq.heappop(heap)
             if goal:
                 solutions.append(Solution(replace(state, cost=f)))
                 if self.record:

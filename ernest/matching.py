@@ -28,7 +28,8 @@ from scipy.optimize import linear_sum_assignment
 __all__ = [
     "EditCosts", "MatchResult", "label_cost", "label_matcher", "is_isomorphic",
     "isomorphisms", "subgraph_isomorphisms", "is_subgraph_isomorphic",
-    "error_correcting_subgraph_match", "brute_force_subgraph_match", "edit_cost",
+    "error_correcting_subgraph_match", "subgraph_distance_lower_bound",
+    "brute_force_subgraph_match", "edit_cost",
 ]
 
 _EPS = 1e-9
@@ -340,6 +341,15 @@ class _Problem:
                              float(vs[vs > 0].min()) if (vs > 0).any() else 0.0,
                              self.c_eff) if c > 0]
         self.step = min(units) if units else 1.0
+        # if every cost is a multiple of a quantum q, so is every distance: lower bounds
+        # round up to the next multiple (much stronger pruning with the thesis' costs)
+        base = [costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion]
+        base += [float(x) for x in np.unique(vs)] + [float(x) for x in np.unique(ec)]
+        self.quantum = 0.0
+        for q in (1.0, 0.5, 0.25, 0.125, 0.1, 0.05, 0.01):
+            if all(abs(b / q - round(b / q)) < 1e-9 for b in base):
+                self.quantum = q
+                break
 
 
 def _counts(adj, L):
@@ -418,9 +428,15 @@ class _Search:
         self.kin = np.where(abool, K, p.c_eff).min(axis=0) if n else np.zeros(0)
         self.half_ed = 0.5 * p.costs.edge_deletion
 
+    def _round(self, lb):
+        """``lb`` rounded up to the cost quantum (if the costs have one)."""
+        q = self.p.quantum
+        return q * math.ceil(lb / q - 1e-6) if q else lb
+
     def _prunes(self, lb):
         """True if a partial assignment with lower bound ``lb`` cannot improve the result
         (or exceeds the cap of the current iterative-deepening round)."""
+        lb = self._round(lb)
         if self.max_alternatives and self.best_assign is not None:
             if lb > self.best + _EPS:  # equal costs are kept as alternatives
                 return True
@@ -431,7 +447,8 @@ class _Search:
             return True
         return False
 
-    def run(self):
+    def root(self) -> _State:
+        """The search's root node."""
         p = self.p
         n, m = p.n, p.m
         st = _State()
@@ -459,6 +476,21 @@ class _Search:
             else:
                 refund = self.K.sum(axis=1) + (self.K.sum(axis=0) if p.directed else 0)
                 st.Cb[:, m] -= 0.5 * refund
+        return st
+
+    def root_bound(self, st) -> float:
+        """Lower bound of the subgraph distance at the root (per-vertex minima, assignment)."""
+        rows = np.flatnonzero(st.rfree)
+        if not len(rows):
+            return 0.0
+        T = st.Cb[rows]
+        bound = float(T.min(axis=1).sum())
+        if self.use_lsa and len(rows) > 1:
+            bound = max(bound, self._lsa_bound(st, T))
+        return max(self._round(bound), 0.0)
+
+    def run(self):
+        st = self.root()
         # 1. with a time budget, a greedy dive first: a solution to fall back on
         self.cap, self.next_cap = math.inf, math.inf
         if self.deadline is not None:
@@ -468,13 +500,7 @@ class _Search:
         # 2. iterative deepening on the bound: round k explores the nodes whose lower bound
         # is at most cap_k; a solution found within a round (with branch and bound on the
         # best so far) is optimal, since the previous round excluded every cheaper one
-        rows = np.flatnonzero(st.rfree)
-        cap = 0.0
-        if len(rows):
-            T = st.Cb[rows]
-            cap = float(T.min(axis=1).sum())
-            if self.use_lsa and len(rows) > 1:
-                cap = max(cap, self._lsa_bound(st, T))
+        cap = self.root_bound(st)
         while not self.timed_out:
             if cap >= min(self.best, self.bound) - _EPS:
                 cap = math.inf  # last round: plain branch and bound
@@ -497,7 +523,7 @@ class _Search:
 
     def _dfs(self, st, g, assign):
         self.nodes += 1
-        if self.deadline is not None and time.perf_counter() > self.deadline:
+        if self.deadline is not None and not self.greedy and time.perf_counter() > self.deadline:
             self.timed_out = True
             return
         rows = np.flatnonzero(st.rfree)
@@ -509,7 +535,9 @@ class _Search:
         h = float(rmin.sum())
         if self._prunes(g + h):
             return
-        if self.use_lsa and len(rows) > 1:
+        # the assignment bound costs a linear sum assignment: only where it may prune
+        if self.use_lsa and len(rows) > 1 and \
+                g + h + self.p.step > min(self.best, self.bound, self.cap):
             if self._prunes(g + self._lsa_bound(st, T)):
                 return
         # most constrained row: largest minimum, then fewest candidates at the minimum
@@ -602,6 +630,28 @@ class _Search:
                 and len(self.alternatives) < self.max_alternatives \
                 and assign != self.best_assign and assign not in self.alternatives:
             self.alternatives.append(dict(assign))
+
+
+def _prefer_mapped(p: _Problem, assign: dict) -> dict:
+    """Map deleted model vertices where that costs no more than deleting them (ties between
+    optimal matches are broken towards keeping model vertices, e.g. deleting an edge rather
+    than the vertex it ends at, Fig. 4.7)."""
+    assign = dict(assign)
+    for u in sorted(v for v, x in assign.items() if x < 0):
+        V = np.array(sorted(v for v, x in assign.items() if x >= 0), dtype=np.int64)
+        F = np.array([assign[v] for v in V], dtype=np.int64)
+        cost = p.vs[u].copy()
+        delete = p.costs.vertex_deletion
+        if len(V):
+            cost += p.ec[p.am[u, V][:, None], p.ai[:, F].T].sum(axis=0)
+            if p.directed:
+                cost += p.ec[p.am[V, u][:, None], p.ai[F, :]].sum(axis=0)
+            edges = (p.am[u, V] > 0).sum() + ((p.am[V, u] > 0).sum() if p.directed else 0)
+            delete += p.c_inc * edges
+            cost[F] = math.inf
+        if len(cost) and cost.min() <= delete + _EPS:
+            assign[u] = int(np.argmin(cost))
+    return assign
 
 
 def edit_cost(model: nx.Graph, input: nx.Graph, mapping: Mapping, costs: EditCosts | None = None,
@@ -728,13 +778,36 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
         if upper_bound is not None:
             return None
         s.best_assign = {}  # out of time before the first leaf: delete the whole model
-    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(s.best_assign.items()) if x >= 0}
+    best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
+    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
     distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
     alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
                     for a in s.alternatives]
     return MatchResult(distance=distance, mapping=mapping, operations=ops,
                        exact=distance == 0 and not s.timed_out, partial=s.timed_out,
                        alternatives=alternatives, nodes=s.nodes)
+
+
+def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
+                                  costs: EditCosts | None = None,
+                                  weights: Mapping[str, float] | None = None,
+                                  edge_weights: Mapping[str, float] | None = None,
+                                  default_weight: float = 1.0) -> float:
+    """A cheap lower bound of the subgraph distance: the search's bound at its root.
+
+    Per model vertex the cheapest of its candidates (label substitution plus half the
+    star bound of its edges), minimised jointly by a linear sum assignment. Useful to rank
+    candidate models before running :func:`error_correcting_subgraph_match` on them.
+
+    Examples
+    --------
+    >>> a = nx.DiGraph([(1, 2, {"r": "x"})]); b = nx.DiGraph([(1, 2, {"r": "y"})])
+    >>> subgraph_distance_lower_bound(a, a), subgraph_distance_lower_bound(a, b) > 0
+    (0.0, True)
+    """
+    p = _Problem(model, input, costs or EditCosts(), weights, edge_weights, default_weight)
+    s = _Search(p, None, None, 0, True)
+    return s.root_bound(s.root())
 
 
 def brute_force_subgraph_match(model: nx.Graph, input: nx.Graph,

@@ -20,6 +20,7 @@ control:
   fallback: true
   unexplained_cost: 1.0
   root_cost: 0.5                 # one assembly explains a cluster better than several
+  cost_resolution: 0.1           # recognition confidences rank solutions, they do not reorder the search
   max_nodes: 4000
 hooks:
   job: baufix.analyze_job
@@ -43,6 +44,11 @@ concepts:
           - {role: BOLT-PART, concept: BOLT-PART}
           - {role: MISC-PART, concept: MISC-PART, min: 0, max: null}
           - {role: NUT-PART, concept: NUT-PART}
+      - name: bolt misc-nut (A.2)
+        ordered: true
+        parts:
+          - {role: BOLT-PART, concept: BOLT-PART}
+          - {role: MISC-NUT-PART, concept: MISC-NUT-PART}
     attributes:
       features: {function: baufix.mating_features}
       bolts: "len(features.chains)"

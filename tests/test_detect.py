@@ -193,3 +193,59 @@ def test_fig_3_24_missing_bolt_is_expected_in_an_angular_range(kb):
     assert exp and exp[0]["expects"] == "BOLT" and sorted(exp[0]["objects"]) == [1, 2, 3]
     lo, hi = exp[0]["angular_range_deg"]
     assert lo < 0.0 < hi  # the bolt is expected beyond the felly, along +x
+
+
+def test_a2_misc_nut_part_one_assembly_gives_misc_and_nut_feature(kb):
+    # X: BOLT1 (down) -> BAR1 hole 1 -> CUBE1; BOLT3 (from the right) -> CUBE2 -> CUBE1.
+    # BOLT2 (down) goes through BAR1 hole 3 into CUBE2: both belong to X (Fig. A.6(c)).
+    b1 = reg(1, "BOLT", "red", 54, 50, 14, 30, axis=[[54, 35], [54, 65]], head=[54, 35])
+    bar = reg(2, "BAR", "wood", 74, 75, 60, 12, axis=[[44, 75], [104, 75]], bar_holes=3,
+              hole_positions=[[54, 75], [74, 75], [94, 75]])
+    c1 = reg(3, "CUBE", "yellow", 54, 100, 26, 26)
+    c2 = reg(4, "CUBE", "red", 94, 100, 26, 26)
+    b3 = reg(5, "BOLT", "blue", 125, 100, 30, 14, axis=[[140, 100], [110, 100]], head=[140, 100])
+    b2 = reg(6, "BOLT", "yellow", 94, 50, 14, 30, axis=[[94, 35], [94, 65]], head=[94, 35])
+    data = regions(b1, bar, c1, c2, b3, b2, pairs=[(1, 2), (2, 3), (3, 4), (4, 5), (6, 2), (2, 4)])
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert c["alpha"] == 1.0 and len(c["assemblies"]) == 1
+    a = c["assemblies"][0]
+    assert "MISC-NUT-PART" in a["text_tree"]
+    plan = parse_plan(a["plan"])
+    bolts_in = {o.kind + (o.color or ""): sorted(s.bolt for s in o.slots if s.bolt) for o in plan.objects() if o.slots}
+    # the bar holds two bolts, each cube two (BOLT3 passes through CUBE2 into CUBE1)
+    assert sorted(len(v) for v in bolts_in.values()) == [2, 2, 2]
+
+
+def test_linear_strategy_finds_linear_assemblies_only(kb):
+    # Fig. 3.18: linear (one complex part per level) -- both strategies find it whole
+    image, truth = scene("fig3-18b")
+    data = truth_to_regions(truth)
+    cluster = max(clusters_of(data), key=len)
+    for strategy in ("linear", "discourse"):
+        cr = analyze_cluster(kb, data, cluster, strategy)
+        assert cr.alpha == 1.0, strategy
+    linear = analyze_cluster(kb, data, cluster, "linear")
+    rules = {d["rule"] for _, d in linear.result.tree.nodes(data=True)}
+    assert "conjoin" not in rules and "role" in rules
+    # Fig. 3.14 is nonlinear: the linear strategy cannot find it as one assembly (3.2.2)
+    image, truth = scene("fig3-14-structure-1")
+    data = truth_to_regions(truth)
+    cluster = max(clusters_of(data), key=len)
+    linear = analyze_cluster(kb, data, cluster, "linear")
+    discourse = analyze_cluster(kb, data, cluster, "discourse")
+    assert discourse.alpha == 1.0 and linear.alpha < 1.0
+    assert analyze_cluster(kb, data, cluster, "best").strategy == "discourse"
+
+
+@pytest.mark.parametrize("regions_json,words", [
+    ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": "x"}]}', "'axis'"),
+    ('{"regions": [{"id": 1, "label": "FOO", "center": [0, 0], "axis": [[0, 0], [1, 0]]}]}', "'FOO'"),
+    ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": [[0, 0], [1, 0]]}],'
+     ' "clusters": [[2]]}', "unknown region 2"),
+])
+def test_cli_malformed_regions_exit_2(tmp_path, capsys, regions_json, words):
+    path = tmp_path / "r.json"
+    path.write_text(regions_json)
+    assert main(["analyze", str(path), "--kb", "baufix"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err

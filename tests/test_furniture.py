@@ -74,6 +74,12 @@ def test_fig3_28_structure(kb):
     assert [r for r, _ in scene.parts] == ["TABLE-PART", "CHAIR-PART"]
     text = syntax_tree_text(scene)
     assert text.splitlines()[:3] == ["TABLE-SCENE", "├── TABLE-PART", "│   └── TABLE-SCENE"]
+    # all items in range were considered as further components, nearest first (3.4.2)
+    t = r.tree
+    first_role = min(n for n, d in t.nodes(data=True) if isinstance(n, int) and d["rule"] == "role")
+    links = [t.nodes[c]["detail"].split()[0] for c in t.successors(first_role)
+             if t.nodes[c]["rule"] == "link"]
+    assert links == ["chair-right-front", "armchair-head", "chair-left-back"]
     # features used: one place of the table per chair, each chair's front once
     used = scene.attributes["used"]
     assert len(used) == 6 and len({tuple(u) for u in used}) == 6
@@ -222,6 +228,10 @@ def test_cli_text_output_and_no_table_exit_1(tmp_path, capsys):
     ("items:\n  - {id: a, type: table1, position: [0, 0]}\n  - {id: a, type: chair1, position: [1, 0]}\n",
      (3, 10), "duplicate id 'a'"),
     ("items:\n  - {id: a, type: chair1, position: [0, 0], yaw: north}\n", (2, 50), "'yaw'"),
+    ("items:\n  - {id: a, type: chair1, position: [.nan, 0]}\n", (2, 37), "'position'"),
+    ("items:\n  - {id: a, type: chair1, position: [0, 0], yaw: .inf}\n", (2, 50), "'yaw'"),
+    ("items: {a: 1}\n", (1, 8), "list 'items'"),
+    ("items:\n  - 3\n", (2, 5), "expected a mapping"),
     ("items:\n  - {id: a, type: chair1, position: [0, 0], size: [1, 0, 1]}\n", (2, 51), "'size'"),
 ])
 def test_malformed_scene_files_exit_2(tmp_path, capsys, text, where, message):
@@ -256,8 +266,8 @@ def test_engine_has_no_furniture_words():
 def test_doctests_of_furniture_kb():
     import doctest
     import importlib
-    for name in ("geometry", "scene", "drawing", "report", "functions"):
-        module = importlib.import_module(f"furniture_kb.{name}")
+    for name in ("", ".geometry", ".scene", ".drawing", ".report", ".functions"):
+        module = importlib.import_module(f"furniture_kb{name}")
         failed, _ = doctest.testmod(module)
         assert failed == 0, name
 
