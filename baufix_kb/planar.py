@@ -85,7 +85,7 @@ class _Builder:
         self.chains: dict[str, tuple[str, ...]] = {}
         self.slots: dict[tuple[str, str], Attachment] = {}
         self.counters: dict[str, int] = {}
-        self.blocked: set[tuple[str, int]] = set()   # the far hole of a cube a bolt passes
+        self.blocked: set[tuple[str, int]] = set()   # the other holes of a cube a bolt passes
 
     # -- objects -------------------------------------------------------------------------
     def name(self, kind: str) -> str:
@@ -187,8 +187,9 @@ class _Builder:
         for o in chain:
             self.slots[(bolt, o)] = Attachment(holes[o], side if self.types[o] == "BAR" else None)
         for o in chain[:-1]:
-            if self.types[o] == "CUBE":     # the bolt leaves through the opposite hole
-                self.blocked.add((o, (holes[o] + 1) % 4 + 1))
+            if self.types[o] == "CUBE":
+                # a bolt passing through a cube fills its centre: no other bolt fits in
+                self.blocked.update((o, h) for h in range(1, 5) if h != holes[o])
         return bolt
 
     def snapshot(self):
