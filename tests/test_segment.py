@@ -323,3 +323,27 @@ def test_a_bar_cut_in_two_by_an_occluder_is_one_bar_with_all_its_holes():
     xs = [p[0] for p in bars[0]["features"]["hole_positions"]]
     assert np.allclose(sorted(xs), [40 + 40 * k for k in range(7)], atol=6)
     assert any(x["label"] == "BOLT" for x in r["regions"])
+
+
+def test_two_bars_end_to_end_stay_two():
+    from baufix_kb.vision import parts as P
+    img = np.full((480, 400, 3), (122, 110, 98), np.uint8)
+    wood = P.PALETTE["wood"]
+    dark = tuple(int(c * 0.22) for c in wood)
+
+    def bar(x0, n):
+        x1 = x0 + 40 * n
+        cv2.rectangle(img, (x0 + 12, 88), (x1 - 12, 112), dark, -1)
+        cv2.circle(img, (x0 + 12, 100), 12, dark, -1)
+        cv2.circle(img, (x1 - 12, 100), 12, dark, -1)
+        cv2.rectangle(img, (x0 + 12, 90), (x1 - 12, 110), wood, -1)
+        cv2.circle(img, (x0 + 12, 100), 10, wood, -1)
+        cv2.circle(img, (x1 - 12, 100), 10, wood, -1)
+        for k in range(n):
+            cv2.circle(img, (x0 + 20 + 40 * k, 100), 6, dark, -1)
+    bar(40, 3)
+    bar(162, 3)           # 2 px of table between the rounded ends
+    r = segment_image(img)
+    bars = [x for x in r["regions"] if x["label"] == "BAR"]
+    assert [b["features"]["bar_holes"] for b in bars] == [3, 3]
+    assert [bars[0]["id"], bars[1]["id"]] in r["adjacency"]

@@ -199,11 +199,38 @@ def _axis_of(mask, offset):
         4 * np.sqrt(max(lam[1], 0))
 
 
-def merge_collinear(comps, colour_class: int) -> list:
+def _bridge_is_occluded(comps, a, b, cls) -> bool:
+    """Whether the gap between pieces ``a`` and ``b`` is covered (by another part, its rim
+    or a hole) rather than open table: only then were they one bar."""
+    (_, (xa, ya, wa, ha), ma), (_, (xb, yb, wb, hb), mb) = comps[a][:3], comps[b][:3]
+    x0, y0 = min(xa, xb), min(ya, yb)
+    x1, y1 = max(xa + wa, xb + wb), max(ya + ha, yb + hb)
+    both = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    both[ya - y0:ya - y0 + ha, xa - x0:xa - x0 + wa] |= ma.astype(np.uint8)
+    both[yb - y0:yb - y0 + hb, xb - x0:xb - x0 + wb] |= mb.astype(np.uint8)
+    hull = np.zeros_like(both)
+    cv2.fillConvexPoly(hull, cv2.convexHull(cv2.findNonZero(both)), 1)
+    bridge = (hull > 0) & (both == 0)
+    n = int(bridge.sum())
+    if n == 0:
+        return True
+    sub = cls[y0:y1, x0:x1][bridge]
+    open_table = np.count_nonzero((sub == BACKGROUND) | (sub == SHADOW))
+    return open_table <= 0.2 * n
+
+
+def _extent_along(comp, d):
+    ys, xs = np.nonzero(comp[2])
+    t = (xs + comp[1][0]) * d[0] + (ys + comp[1][1]) * d[1]
+    return float(t.min()), float(t.max())
+
+
+def merge_collinear(comps, colour_class: int, cls=None) -> list:
     """Join pieces of one bar that an occluding part (or a hole) cut apart.
 
     Regions of class ``colour_class`` (wood) whose principal axes are nearly collinear and
-    whose ends are close are one bar seen in pieces: they are merged, the gap between
+    whose ends are close, with the gap between them covered (not open table: two bars
+    lying end to end stay two), are one bar seen in pieces: they are merged, the gap between
     them filled (the convex hull of the pieces without their holes), so the bar's length
     -- and the number of its holes, thesis 3.2.1 -- is that of the whole bar. A merged
     entry carries a fourth element, the bridged mask its shape features are measured on
@@ -232,8 +259,12 @@ def merge_collinear(comps, colour_class: int) -> list:
                 continue
             v = cb - ca
             off = abs(v[0] * d[1] - v[1] * d[0])
-            gap = abs(float(np.dot(v, d))) - (la + lb) / 2
-            if off < 0.35 * width and gap < 1.5 * width:
+            ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
+            gap = max(tb[0] - ta[1], ta[0] - tb[1])
+            # a real gap (a hole, an occluder), not two bars touching end to end, and one
+            # that is covered rather than open table
+            if off < 0.35 * width and 0.35 * width <= gap < 1.5 * width and (
+                    cls is None or _bridge_is_occluded(comps, a, b, cls)):
                 parent[find(b)] = find(a)
     groups = {}
     for k in bars:
@@ -489,7 +520,7 @@ def segment_image(image: np.ndarray) -> dict:
     cls = classify_pixels(norm)
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
-    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"))
+    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
     for c, bbox, mask, *bridged in comps:
         if c == SHADOW:
             f = shadow_features(mask, bbox[:2])
