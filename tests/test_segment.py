@@ -347,3 +347,17 @@ def test_two_bars_end_to_end_stay_two():
     bars = [x for x in r["regions"] if x["label"] == "BAR"]
     assert [b["features"]["bar_holes"] for b in bars] == [3, 3]
     assert [bars[0]["id"], bars[1]["id"]] in r["adjacency"]
+
+
+def test_bars_at_small_scale_broken_at_their_holes_are_put_together():
+    # at ~1.2 px/mm only a pixel or two of wood is left beside a hole: the pieces of a bar
+    # must be joined again to count its holes
+    ok = total = 0
+    for seed in range(3):
+        img, truth = render_scene([], seed=seed, size=(320, 240), loose="5xBAR:7,3xBOLT")
+        assert truth["scale"] < 1.3
+        s = score(segment_image(img), truth)
+        assert s["label_correct"] == s["parts"]
+        ok += s["bar_holes_correct"]
+        total += s["bars"]
+    assert total == 15 and ok >= 9

@@ -215,7 +215,7 @@ def _bridge_is_occluded(comps, a, b, cls) -> bool:
     if n == 0:
         return True
     sub = cls[y0:y1, x0:x1][bridge]
-    open_table = np.count_nonzero((sub == BACKGROUND) | (sub == SHADOW))
+    open_table = np.count_nonzero(sub == BACKGROUND)   # (dim mixed pixels look like shadow)
     return open_table <= 0.2 * n
 
 
@@ -223,6 +223,20 @@ def _extent_along(comp, d):
     ys, xs = np.nonzero(comp[2])
     t = (xs + comp[1][0]) * d[0] + (ys + comp[1][1]) * d[1]
     return float(t.min()), float(t.max())
+
+
+def _one_bar(comps, members, geo) -> bool:
+    """Whether pieces put together form one bar: no wider than its pieces."""
+    pts = np.concatenate([np.stack(np.nonzero(comps[k][2])[::-1], axis=1) + comps[k][1][:2]
+                          for k in members]).astype(np.float64)
+    c = pts.mean(axis=0)
+    cov = np.cov((pts - c).T)
+    lam, vec = np.linalg.eigh(cov)
+    minor = vec[:, 0]
+    s = (pts - c) @ minor
+    width = float(s.max() - s.min()) + 1.0
+    piece = float(np.median([geo[k][2] for k in members]))
+    return width <= 1.4 * piece + 2.0
 
 
 def merge_collinear(comps, colour_class: int, cls=None) -> list:
@@ -251,19 +265,33 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
             ca, da, wa, la = geo[a]
             cb, db, wb, lb = geo[b]
             long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
-            if not (long_a or long_b):
-                continue
-            d = da if (long_a and (la >= lb or not long_b)) else db
-            width = max(wa if long_a else 0, wb if long_b else 0)
-            if long_a and long_b and abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
-                continue
+            if long_a and long_b:
+                # two long pieces: collinear, with a real gap (a hole, an occluder) between
+                # them -- not two bars touching end to end
+                if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
+                    continue
+                d = da if la >= lb else db
+                width = max(wa, wb)
+                lo_gap = 0.35 * width
+            else:
+                # a short piece: a bar broken at a hole (at small scales only a pixel or two
+                # of wood is left beside a hole) or an end cut off by an occluder
+                v = cb - ca
+                u = v / max(np.linalg.norm(v), 1e-9)
+                if long_a or long_b:
+                    d = da if long_a else db
+                    if abs(float(np.dot(u, d))) < np.cos(np.radians(12)):
+                        continue
+                else:
+                    d = u
+                width = max(wa, wb)
+                lo_gap = -0.2 * width
             v = cb - ca
             off = abs(v[0] * d[1] - v[1] * d[0])
             ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
             gap = max(tb[0] - ta[1], ta[0] - tb[1])
-            # a real gap (a hole, an occluder), not two bars touching end to end, and one
-            # that is covered rather than open table
-            if off < 0.35 * width and 0.35 * width <= gap < 1.5 * width and (
+            hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
+            if off < 0.35 * width and lo_gap <= gap < hi_gap and (
                     cls is None or _bridge_is_occluded(comps, a, b, cls)):
                 parent[find(b)] = find(a)
     groups = {}
@@ -271,6 +299,9 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
         groups.setdefault(find(k), []).append(k)
     out = [c for k, c in enumerate(comps) if k not in parent]
     for members in groups.values():
+        if len(members) > 1 and not _one_bar(comps, members, geo):
+            out.extend(comps[k] for k in members)
+            continue
         if len(members) == 1:
             out.append(comps[members[0]])
             continue
