@@ -334,6 +334,14 @@ class _Problem:
         # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
         self.eout = [ec[:, ai[:, y]] for y in range(m)]
         self.ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
+        # directed: pair[y][a * (L + 1) + b, x] = eout[y][a, x] + ein[y][b, x] for the model
+        # labels a = am[u, v], b = am[v, u]; one gather per assignment
+        L1 = L + 1
+        if self.directed:
+            self.pair = [(self.eout[y][:, None, :] + self.ein[y][None, :, :]).reshape(L1 * L1, m)
+                         for y in range(m)]
+        else:
+            self.pair = self.eout
         # deletion of a model vertex: cost of each incident edge
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
         # smallest increment of the iterative deepening (the smallest positive cost)
@@ -364,14 +372,15 @@ def _counts(adj, L):
 class _State:
     """A search node.
 
-    ``C[u, x]``: exact cost of mapping the free model vertex ``u`` to input vertex ``x``
-    (column ``m``: deleting ``u``) given the assigned vertices; used columns hold ``_BIG``.
-    ``Cb``: ``C`` plus the star bound of the edges among free vertices (maintained
+    ``C[u, x]``: exact cost of mapping the free model vertex ``u`` to input vertex ``x`` given
+    the assigned vertices (used columns hold ``_BIG``), ``Ce[u]``: of deleting ``u``. ``Cb``,
+    ``Ceb``: the same plus the star bound of the edges among free vertices (maintained
     incrementally). ``MOo[u, l]``/``MOi[u, l]``: edges of label ``l`` from/to ``u`` towards free
-    model vertices; ``IOo``/``IOi``: the same for input vertices towards free input vertices.
+    model vertices; ``IOoT[l, x]``/``IOiT[l, x]``: the same for input vertices towards free
+    input vertices (transposed).
     """
 
-    __slots__ = ("C", "Cb", "MOo", "MOi", "IOo", "IOi", "rfree", "cfree")
+    __slots__ = ("C", "Ce", "Cb", "Ceb", "MOo", "MOi", "IOoT", "IOiT", "rfree", "cfree")
 
     def copy(self):
         new = _State.__new__(_State)
@@ -452,30 +461,32 @@ class _Search:
         p = self.p
         n, m = p.n, p.m
         st = _State()
-        st.C = np.empty((n, m + 1))
-        st.C[:, :m] = p.vs
-        st.C[:, m] = p.costs.vertex_deletion
+        st.C = p.vs.copy()
+        st.Ce = np.full(n, float(p.costs.vertex_deletion))
         st.Cb = st.C.copy()
+        st.Ceb = st.Ce.copy()
         st.rfree = np.ones(n, dtype=bool)
         st.cfree = np.ones(m, dtype=bool)
-        st.MOo = st.MOi = st.IOo = st.IOi = None
+        st.MOo = st.MOi = st.IOoT = st.IOiT = None
         if self.star:
-            st.MOo, st.IOo = _counts(p.am, p.L), _counts(p.ai, p.L)
-            so = np.minimum(st.MOo[:, None, 1:], st.IOo[None, :, 1:]).sum(axis=2)
+            st.MOo, IOo = _counts(p.am, p.L), _counts(p.ai, p.L)
+            st.IOoT = np.ascontiguousarray(IOo.T)
+            so = np.minimum(st.MOo[:, None, 1:], IOo[None, :, 1:]).sum(axis=2)
             do = st.MOo[:, 1:].sum(axis=1)
-            st.Cb[:, :m] += 0.5 * self.kout[:, None] * (do[:, None] - so)
+            st.Cb += 0.5 * self.kout[:, None] * (do[:, None] - so)
             deg = do
             if p.directed:
-                st.MOi, st.IOi = _counts(p.am.T, p.L), _counts(p.ai.T, p.L)
-                si = np.minimum(st.MOi[:, None, 1:], st.IOi[None, :, 1:]).sum(axis=2)
+                st.MOi, IOi = _counts(p.am.T, p.L), _counts(p.ai.T, p.L)
+                st.IOiT = np.ascontiguousarray(IOi.T)
+                si = np.minimum(st.MOi[:, None, 1:], IOi[None, :, 1:]).sum(axis=2)
                 di = st.MOi[:, 1:].sum(axis=1)
-                st.Cb[:, :m] += 0.5 * self.kin[:, None] * (di[:, None] - si)
+                st.Cb += 0.5 * self.kin[:, None] * (di[:, None] - si)
                 deg = do + di
             if p.costs.charge_incident_edges:
-                st.Cb[:, m] += self.half_ed * deg
+                st.Ceb += self.half_ed * deg
             else:
                 refund = self.K.sum(axis=1) + (self.K.sum(axis=0) if p.directed else 0)
-                st.Cb[:, m] -= 0.5 * refund
+                st.Ceb -= 0.5 * refund
         return st
 
     def root_bound(self, st) -> float:
@@ -483,10 +494,10 @@ class _Search:
         rows = np.flatnonzero(st.rfree)
         if not len(rows):
             return 0.0
-        T = st.Cb[rows]
-        bound = float(T.min(axis=1).sum())
+        T, Te = st.Cb[rows], st.Ceb[rows]
+        bound = float(np.minimum(T.min(axis=1) if T.shape[1] else np.inf, Te).sum())
         if self.use_lsa and len(rows) > 1:
-            bound = max(bound, self._lsa_bound(st, T))
+            bound = max(bound, self._lsa_bound(st, T, Te))
         return max(self._round(bound), 0.0)
 
     def run(self):
@@ -512,12 +523,12 @@ class _Search:
             cap = max(self.next_cap, cap + self.p.step)
         return self
 
-    def _lsa_bound(self, st, T):
+    def _lsa_bound(self, st, T, Te):
         cols = np.flatnonzero(st.cfree)
         r, k = T.shape[0], len(cols)
         M = np.full((r, k + r), _BIG)
         M[:, :k] = T[:, cols]
-        M[np.arange(r), k + np.arange(r)] = T[:, -1]
+        M[np.arange(r), k + np.arange(r)] = Te
         ri, ci = linear_sum_assignment(M)
         return float(M[ri, ci].sum())
 
@@ -530,38 +541,43 @@ class _Search:
         if len(rows) == 0:
             self._solution(g, assign)
             return
-        T = st.Cb[rows]
-        rmin = T.min(axis=1)
+        T, Te = st.Cb[rows], st.Ceb[rows]
+        rmin = np.minimum(T.min(axis=1), Te) if T.shape[1] else Te.copy()
         h = float(rmin.sum())
         if self._prunes(g + h):
             return
         # the assignment bound costs a linear sum assignment: only where it may prune
         if self.use_lsa and len(rows) > 1 and \
                 g + h + self.p.step > min(self.best, self.bound, self.cap):
-            if self._prunes(g + self._lsa_bound(st, T)):
+            if self._prunes(g + self._lsa_bound(st, T, Te)):
                 return
         # most constrained row: largest minimum, then fewest candidates at the minimum
-        ncand = (T <= rmin[:, None] + _EPS).sum(axis=1)
+        lim = rmin + _EPS
+        ncand = (T <= lim[:, None]).sum(axis=1) + (Te <= lim)
         i = np.lexsort((rows, ncand, -rmin))[0]
         u = int(rows[i])
         rest = h - rmin[i]
-        trow = T[i]
+        trow = np.append(T[i], Te[i])
         m = self.p.m
+        exact_row = np.append(st.C[u], st.Ce[u])
+        last = len(rows) == 1
         for j in np.argsort(trow, kind="stable"):
             if self._prunes(g + trow[j] + rest):
                 break  # sorted: the remaining candidates cannot be better
             x = int(j) if j < m else -1
-            inc = float(st.C[u, j])
-            child = self._assign(st, u, x)
+            inc = float(exact_row[j])
             assign[u] = x
-            self._dfs(child, g + inc, assign)
+            if last:  # a leaf: no child state needed
+                self.nodes += 1
+                self._solution(g + inc, assign)
+            else:
+                self._dfs(self._assign(st, u, x), g + inc, assign)
             del assign[u]
             if self.timed_out or self.greedy:
                 return
 
     def _assign(self, st, v, y):
         p = self.p
-        m = p.m
         st = st.copy()
         st.rfree[v] = False
         col_v = p.am[:, v]
@@ -569,56 +585,58 @@ class _Search:
         C, Cb = st.C, st.Cb
         if y >= 0:
             st.cfree[y] = False
-            d = p.eout[y][col_v]
-            if p.directed:
-                d += p.ein[y][row_v]
-            C[:, :m] += d
-            Cb[:, :m] += d
-            C[:, y] = Cb[:, y] = _BIG
+            idx = col_v * (p.L + 1) + row_v if p.directed else col_v
+            d = p.pair[y].take(idx, axis=0)
+            np.add(C, d, out=C)
+            np.add(Cb, d, out=Cb)
+            C[:, y] = _BIG
+            Cb[:, y] = _BIG
             if p.c_inc:
                 de = p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0))
-                C[:, m] += de
-                Cb[:, m] += de
+                st.Ce += de
+                st.Ceb += de
         elif p.c_inc:
-            de = (p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0)))[:, None]
-            C += de
-            Cb += de
+            de = p.c_inc * ((col_v > 0).astype(float) + ((row_v > 0) if p.directed else 0))
+            C += de[:, None]
+            Cb += de[:, None]
+            st.Ce += de
+            st.Ceb += de
         if self.star:
             charged = p.costs.charge_incident_edges
             U = self.m_in[v]
             if len(U):
                 lu = col_v[U]
-                dec = st.IOo[:, lu].T >= st.MOo[U, lu][:, None]
-                Cb[U, :m] += (0.5 * self.kout[U])[:, None] * (dec - 1.0)
-                st.MOo[U, lu] -= 1
+                dec = st.IOoT[lu] >= st.MOo[U, lu][:, None]
+                Cb[U] = Cb[U] + (0.5 * self.kout[U])[:, None] * (dec - 1.0)
+                st.MOo[U, lu] = st.MOo[U, lu] - 1
                 if charged:
-                    Cb[U, m] -= self.half_ed
+                    st.Ceb[U] -= self.half_ed
             if p.directed:
                 W = self.m_out[v]
                 if len(W):
                     lw = row_v[W]
-                    dec = st.IOi[:, lw].T >= st.MOi[W, lw][:, None]
-                    Cb[W, :m] += (0.5 * self.kin[W])[:, None] * (dec - 1.0)
-                    st.MOi[W, lw] -= 1
+                    dec = st.IOiT[lw] >= st.MOi[W, lw][:, None]
+                    Cb[W] = Cb[W] + (0.5 * self.kin[W])[:, None] * (dec - 1.0)
+                    st.MOi[W, lw] = st.MOi[W, lw] - 1
                     if charged:
-                        Cb[W, m] -= self.half_ed
+                        st.Ceb[W] -= self.half_ed
             if not charged:
-                Cb[:, m] += 0.5 * (self.K[:, v] + self.K[v, :]) if p.directed \
+                st.Ceb += 0.5 * (self.K[:, v] + self.K[v, :]) if p.directed \
                     else 0.5 * self.K[:, v]
             if y >= 0:
                 X = self.i_in[y]
                 if len(X):
                     lx = p.ai[X, y]
-                    dec = st.MOo[:, lx] >= st.IOo[X, lx][None, :]
-                    Cb[:, X] += (0.5 * self.kout)[:, None] * dec
-                    st.IOo[X, lx] -= 1
+                    dec = st.MOo[:, lx] >= st.IOoT[lx, X][None, :]
+                    Cb[:, X] = Cb[:, X] + (0.5 * self.kout)[:, None] * dec
+                    st.IOoT[lx, X] = st.IOoT[lx, X] - 1
                 if p.directed:
                     Z = self.i_out[y]
                     if len(Z):
                         lz = p.ai[y, Z]
-                        dec = st.MOi[:, lz] >= st.IOi[Z, lz][None, :]
-                        Cb[:, Z] += (0.5 * self.kin)[:, None] * dec
-                        st.IOi[Z, lz] -= 1
+                        dec = st.MOi[:, lz] >= st.IOiT[lz, Z][None, :]
+                        Cb[:, Z] = Cb[:, Z] + (0.5 * self.kin)[:, None] * dec
+                        st.IOiT[lz, Z] = st.IOiT[lz, Z] - 1
         return st
 
     def _solution(self, g, assign):
