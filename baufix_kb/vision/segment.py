@@ -206,8 +206,11 @@ def _bridge_is_occluded(comps, a, b, cls) -> bool:
     x0, y0 = min(xa, xb), min(ya, yb)
     x1, y1 = max(xa + wa, xb + wb), max(ya + ha, yb + hb)
     both = np.zeros((y1 - y0, x1 - x0), np.uint8)
-    both[ya - y0:ya - y0 + ha, xa - x0:xa - x0 + wa] |= ma.astype(np.uint8)
-    both[yb - y0:yb - y0 + hb, xb - x0:xb - x0 + wb] |= mb.astype(np.uint8)
+    for (x, y, w, h), m in (((xa, ya, wa, ha), ma), ((xb, yb, wb, hb), mb)):
+        piece = m.astype(np.uint8)
+        cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(piece, cs, -1, 1, -1)      # a piece's own holes are no gap
+        both[y - y0:y - y0 + h, x - x0:x - x0 + w] |= piece
     hull = np.zeros_like(both)
     cv2.fillConvexPoly(hull, cv2.convexHull(cv2.findNonZero(both)), 1)
     bridge = (hull > 0) & (both == 0)
@@ -266,13 +269,14 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
             cb, db, wb, lb = geo[b]
             long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
             if long_a and long_b:
-                # two long pieces: collinear, with a real gap (a hole, an occluder) between
-                # them -- not two bars touching end to end
+                # two long pieces: collinear, the gap between them covered (a hole, an
+                # occluder) -- two bars touching end to end leave table in the notches
+                # between their rounded ends
                 if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
                     continue
                 d = da if la >= lb else db
                 width = max(wa, wb)
-                lo_gap = 0.35 * width
+                lo_gap = -0.2 * width
             else:
                 # a short piece: a bar broken at a hole (at small scales only a pixel or two
                 # of wood is left beside a hole) or an end cut off by an occluder
