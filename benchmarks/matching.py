@@ -109,6 +109,8 @@ def run(sizes, reps, nx_timeout, seed=0):
             t_nx.append(tn)
             if tn < nx_timeout:
                 solved += 1
+                # both solve the same problem: an optimal networkx run must agree with us
+                assert dn is not None and abs(dn - r.distance) < 1e-9, (n, dn, r.distance)
             if dn is not None and abs(dn - r.distance) < 1e-9:
                 agree += 1
             exact = distorted_model(rng, inp, n, distort=False)
