@@ -153,3 +153,16 @@ def test_cli(tmp_path, capsys):
     assert len(err) == 3 and "missing.txt" in err[1] and "empty.txt" in err[2]
     # an empty database recognises nothing: exit 1
     assert main(["db", "recognize", str(sub), "--db", str(tmp_path / "new.sqlite")]) == 1
+
+
+def test_different_plans_of_one_assembly_are_one_model(db):
+    from pathlib import Path
+    from baufix_kb.graphs import read_graph
+    plans = Path(__file__).resolve().parent.parent / "examples" / "baufix" / "plans"
+    for stem in ("fig2-1-structure", "fig3-1b-structure"):
+        files = sorted(plans.glob(f"{stem}-*.txt"))
+        assert len(files) == 5
+        outcomes = [db.learn(read_graph(f)) for f in files]
+        assert outcomes[0][0] and not any(learned for learned, _ in outcomes[1:])
+        assert {r.id for _, r in outcomes} == {outcomes[0][1].id}
+    assert len(db) == 2
