@@ -166,3 +166,21 @@ def test_different_plans_of_one_assembly_are_one_model(db):
         assert outcomes[0][0] and not any(learned for learned, _ in outcomes[1:])
         assert {r.id for _, r in outcomes} == {outcomes[0][1].id}
     assert len(db) == 2
+
+
+def test_colour_weight_zero_makes_recoloured_assemblies_identical(db):
+    # Table 4.1 / 4.3.1: colour differences are errors only as long as colour has a weight
+    from ernest.matchconfig import MatchConfig
+    full = db.add(graph(FULL))
+    assert db.recognize(graph(RECOLOURED))[0].relation == "similar"
+    colourblind = MatchConfig(weights={"xy": 0, "color": 0})
+    best = db.recognize(graph(RECOLOURED), colourblind)[0]
+    assert (best.id, best.relation, best.distance) == (full, "identical", 0.0)
+
+
+def test_default_path_in_user_data_dir(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    assert main(["db", "list", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == []
+    assert (tmp_path / "data" / "ernest" / "models.sqlite").exists()
