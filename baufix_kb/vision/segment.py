@@ -199,11 +199,55 @@ def _axis_of(mask, offset):
         4 * np.sqrt(max(lam[1], 0))
 
 
-def merge_collinear(comps, colour_class: int) -> list:
+def _bridge_is_occluded(comps, a, b, cls) -> bool:
+    """Whether the gap between pieces ``a`` and ``b`` is covered (by another part, its rim
+    or a hole) rather than open table: only then were they one bar."""
+    (_, (xa, ya, wa, ha), ma), (_, (xb, yb, wb, hb), mb) = comps[a][:3], comps[b][:3]
+    x0, y0 = min(xa, xb), min(ya, yb)
+    x1, y1 = max(xa + wa, xb + wb), max(ya + ha, yb + hb)
+    both = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    for (x, y, w, h), m in (((xa, ya, wa, ha), ma), ((xb, yb, wb, hb), mb)):
+        piece = m.astype(np.uint8)
+        cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(piece, cs, -1, 1, -1)      # a piece's own holes are no gap
+        both[y - y0:y - y0 + h, x - x0:x - x0 + w] |= piece
+    hull = np.zeros_like(both)
+    cv2.fillConvexPoly(hull, cv2.convexHull(cv2.findNonZero(both)), 1)
+    bridge = (hull > 0) & (both == 0)
+    n = int(bridge.sum())
+    if n == 0:
+        return True
+    sub = cls[y0:y1, x0:x1][bridge]
+    open_table = np.count_nonzero(sub == BACKGROUND)   # (dim mixed pixels look like shadow)
+    return open_table <= 0.2 * n
+
+
+def _extent_along(comp, d):
+    ys, xs = np.nonzero(comp[2])
+    t = (xs + comp[1][0]) * d[0] + (ys + comp[1][1]) * d[1]
+    return float(t.min()), float(t.max())
+
+
+def _one_bar(comps, members, geo) -> bool:
+    """Whether pieces put together form one bar: no wider than its pieces."""
+    pts = np.concatenate([np.stack(np.nonzero(comps[k][2])[::-1], axis=1) + comps[k][1][:2]
+                          for k in members]).astype(np.float64)
+    c = pts.mean(axis=0)
+    cov = np.cov((pts - c).T)
+    lam, vec = np.linalg.eigh(cov)
+    minor = vec[:, 0]
+    s = (pts - c) @ minor
+    width = float(s.max() - s.min()) + 1.0
+    piece = float(np.median([geo[k][2] for k in members]))
+    return width <= 1.4 * piece + 2.0
+
+
+def merge_collinear(comps, colour_class: int, cls=None) -> list:
     """Join pieces of one bar that an occluding part (or a hole) cut apart.
 
     Regions of class ``colour_class`` (wood) whose principal axes are nearly collinear and
-    whose ends are close are one bar seen in pieces: they are merged, the gap between
+    whose ends are close, with the gap between them covered (not open table: two bars
+    lying end to end stay two), are one bar seen in pieces: they are merged, the gap between
     them filled (the convex hull of the pieces without their holes), so the bar's length
     -- and the number of its holes, thesis 3.2.1 -- is that of the whole bar. A merged
     entry carries a fourth element, the bridged mask its shape features are measured on
@@ -224,22 +268,44 @@ def merge_collinear(comps, colour_class: int) -> list:
             ca, da, wa, la = geo[a]
             cb, db, wb, lb = geo[b]
             long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
-            if not (long_a or long_b):
-                continue
-            d = da if (long_a and (la >= lb or not long_b)) else db
-            width = max(wa if long_a else 0, wb if long_b else 0)
-            if long_a and long_b and abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
-                continue
+            if long_a and long_b:
+                # two long pieces: collinear, the gap between them covered (a hole, an
+                # occluder) -- two bars touching end to end leave table in the notches
+                # between their rounded ends
+                if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
+                    continue
+                d = da if la >= lb else db
+                width = max(wa, wb)
+                lo_gap = -0.2 * width
+            else:
+                # a short piece: a bar broken at a hole (at small scales only a pixel or two
+                # of wood is left beside a hole) or an end cut off by an occluder
+                v = cb - ca
+                u = v / max(np.linalg.norm(v), 1e-9)
+                if long_a or long_b:
+                    d = da if long_a else db
+                    if abs(float(np.dot(u, d))) < np.cos(np.radians(12)):
+                        continue
+                else:
+                    d = u
+                width = max(wa, wb)
+                lo_gap = -0.2 * width
             v = cb - ca
             off = abs(v[0] * d[1] - v[1] * d[0])
-            gap = abs(float(np.dot(v, d))) - (la + lb) / 2
-            if off < 0.35 * width and gap < 1.5 * width:
+            ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
+            gap = max(tb[0] - ta[1], ta[0] - tb[1])
+            hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
+            if off < 0.35 * width and lo_gap <= gap < hi_gap and (
+                    cls is None or _bridge_is_occluded(comps, a, b, cls)):
                 parent[find(b)] = find(a)
     groups = {}
     for k in bars:
         groups.setdefault(find(k), []).append(k)
     out = [c for k, c in enumerate(comps) if k not in parent]
     for members in groups.values():
+        if len(members) > 1 and not _one_bar(comps, members, geo):
+            out.extend(comps[k] for k in members)
+            continue
         if len(members) == 1:
             out.append(comps[members[0]])
             continue
@@ -489,7 +555,7 @@ def segment_image(image: np.ndarray) -> dict:
     cls = classify_pixels(norm)
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
-    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"))
+    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
     for c, bbox, mask, *bridged in comps:
         if c == SHADOW:
             f = shadow_features(mask, bbox[:2])
