@@ -127,12 +127,49 @@ def run(sizes, reps, nx_timeout, seed=0):
     return rows
 
 
+def run_db(n_models, reps, seed=0):
+    """Recognition in a database of models: prefiltered ranking vs. matching every model."""
+    from baufix_kb.modeldb import ModelDB
+    from ernest.matchconfig import MatchConfig
+    rng = random.Random(seed)
+    config = MatchConfig(weights={"pos": 0})
+    t_db, t_all, cut, budget = [], [], 0, 0.5
+    for _ in range(reps):
+        scenes = [random_input(rng, 45) for _ in range(5)]
+        db = ModelDB(":memory:")
+        for k in range(n_models):
+            g = distorted_model(rng, scenes[k % 5], rng.randint(8, 24))
+            for v in g:
+                del g.nodes[v]["pos"]
+            db.add(g)
+        probe = nx.DiGraph(scenes[0])
+        for v in probe:
+            del probe.nodes[v]["pos"]
+        t0 = time.perf_counter()
+        ranked = db.recognize(probe, config, top=5)
+        t_db.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        # the peer: every model matched on its own, without bounds (unrelated models make
+        # exact matching exponential: each gets at most `budget` seconds)
+        every = sorted((r.distance, r.partial) for r in
+                       (error_correcting_subgraph_match(m.graph, probe, **config.options(),
+                                                        time_budget=budget)
+                        for m in db.models()))
+        t_all.append(time.perf_counter() - t0)
+        cut += sum(p for _, p in every)
+        if not any(p for _, p in every[:5]):
+            assert [r.distance for r in ranked] == [d for d, _ in every[:5]]
+    return statistics.median(t_db), statistics.median(t_all), cut
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 20, 30, 40, 50, 60])
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--nx-timeout", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--db-models", type=int, default=60,
+                    help="models in the recognition benchmark (0: skip it)")
     args = ap.parse_args(argv)
     rows = run(args.sizes, args.reps, args.nx_timeout, args.seed)
     print("| model | input | ours (ms) | networkx (ms) | nx optimal | same distance | ratio "
@@ -144,6 +181,13 @@ def main(argv=None):
         print(f"| {n} | {m} | {to * 1e3:.1f} | {capped}{tn * 1e3:.0f} | {solved}/{reps} | "
               f"{agree}/{reps} | {capped}{ratio:.1f}x | {tt * 1e3:.1f} | {d:g} | {tv * 1e3:.2f} | "
               f"{ti * 1e3:.2f} |")
+    if args.db_models:
+        reps = max(1, args.reps // 4)
+        td, ta, cut = run_db(args.db_models, reps, args.seed)
+        print(f"\nrecognize top 5 among {args.db_models} models (8-24 vertices) for a 45-vertex "
+              f"input, median of {reps}: {td * 1e3:.0f} ms with prefilter and bounds, "
+              f"{ta * 1e3:.0f} ms matching every model on its own ({ta / td:.1f}x; "
+              f"{cut} of {reps * args.db_models} single matches cut at 0.5 s), same top 5")
 
 
 if __name__ == "__main__":
