@@ -199,7 +199,7 @@ def _axis_of(mask, offset):
         4 * np.sqrt(max(lam[1], 0))
 
 
-def _bridge_is_occluded(comps, a, b, cls) -> bool:
+def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True) -> bool:
     """Whether the gap between pieces ``a`` and ``b`` is covered (by another part, its rim
     or a hole) rather than open table: only then were they one bar."""
     (_, (xa, ya, wa, ha), ma), (_, (xb, yb, wb, hb), mb) = comps[a][:3], comps[b][:3]
@@ -218,7 +218,8 @@ def _bridge_is_occluded(comps, a, b, cls) -> bool:
     if n == 0:
         return True
     sub = cls[y0:y1, x0:x1][bridge]
-    open_table = np.count_nonzero(sub == BACKGROUND)   # (dim mixed pixels look like shadow)
+    table = (sub == BACKGROUND) | (sub == SHADOW) if shadow_is_table else sub == BACKGROUND
+    open_table = np.count_nonzero(table)
     return open_table <= 0.2 * n
 
 
@@ -295,8 +296,11 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
             ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
             gap = max(tb[0] - ta[1], ta[0] - tb[1])
             hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
+            # (between the small pieces of a bar broken at its holes, dim mixed pixels look
+            # like shadow; between two long pieces, shadow in the gap is table)
             if off < 0.35 * width and lo_gap <= gap < hi_gap and (
-                    cls is None or _bridge_is_occluded(comps, a, b, cls)):
+                    cls is None or _bridge_is_occluded(comps, a, b, cls,
+                                                       shadow_is_table=long_a and long_b)):
                 parent[find(b)] = find(a)
     groups = {}
     for k in bars:
