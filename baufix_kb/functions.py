@@ -445,14 +445,16 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
 def anchor_start(ctx):
     """Start hook of ASSEMBLY-ANCHOR: unexamined bolts first; if there are none, other
     obligatory parts (nuts); failing those, whatever is left, so that every object gets
-    examined (3.2.2, footnote 13)."""
+    examined (3.2.2, footnote 13). ``args.alternatives`` limits how many are proposed at
+    once (the fallback gives up just those; the others come next)."""
     s = ctx.state
     todo = [pid for pid in ctx.order if pid not in s.examined and pid not in s.used]
+    limit = int(ctx.args.get("alternatives", 0)) if ctx.args else 0
     for group in (("BOLT",), NUT_KINDS):
         picked = [pid for pid in todo if label(ctx, pid) in group]
         if picked:
-            return picked
-    return todo
+            return picked[:limit] if limit else picked
+    return todo[:limit] if limit else todo
 
 
 def roles(ctx):

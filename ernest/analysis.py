@@ -24,20 +24,22 @@ focus), and which primitives are used and examined. Successors come from these r
 ``keep``/``drop`` a new root of the goal concept may stay a tree of its own; any other root
                   that takes no role is given up (its primitives stay examined, unexplained).
 
-Judgment and order (A*-style). The cost of a state is
+Judgment and order (A*-style). The cost of a solution is
 
     g = Σ over instances made (1 − J(instance)) + u · (primitives left unexplained) + r · (trees)
 
 with J the concept's judgment in [0, 1] (default 1), ``u`` = ``control.unexplained_cost``
-(default 1) and ``r`` = ``control.root_cost`` (default 0); the last two terms are added when
-a state is a solution. The estimate h of a state that is not a solution is min(r, u): every
-solution keeps at least one tree or leaves a primitive unexplained, and no future judgment
-can lower the cost, so h is admissible (and lets a finished solution win ties against the
-partial states that could only reach its cost); states that need more primitives than remain (each pending
-part needs at least :meth:`KnowledgeBase.min_primitives`) are pruned. Nodes are expanded by
-lowest ``f = g + h`` (rounded to ``control.cost_resolution``, default 1e-9, so that a KB can
-make small judgment differences count as ties); ties go to the state that explains more
-primitives, then the deeper one, then the one generated first -- fully deterministic.
+(default 1) and ``r`` = ``control.root_cost`` (default 0). A state that is not a solution
+is ranked by f = Σ(1 − J) + max(u · (primitives examined and given up) + r · min(1, trees),
+min(r, u)): what it has given up so far (a primitive given up may still be used later, so
+this part guesses rather than bounds) plus at least one tree or one unexplained primitive,
+which every solution has. When no primitive has been given up -- always so top-down, where
+examined means used -- f is an admissible estimate. States that need more primitives than
+remain (each pending part needs at least :meth:`KnowledgeBase.min_primitives`) are pruned.
+Nodes are expanded by lowest f (rounded down to ``control.cost_resolution``, default 1e-9,
+so that a KB can make small judgment differences count as ties); ties go to the state that
+explains more primitives, then the deeper one, then the one generated first -- fully
+deterministic.
 """
 from __future__ import annotations
 
@@ -663,6 +665,15 @@ class _Analyzer:
                     and len(state.used) == self.total)
         return len(state.examined | state.used) == self.total
 
+    def priority(self, state: State) -> float:
+        """f of a state that is not a solution: its cost so far, the primitives it examined
+        and left unexplained (they may still be used later, so this is a guess, not a bound),
+        one tree -- at least the estimate min(r, u)."""
+        given_up = len(state.examined - state.used)
+        # trees may still be conjoined into one: count one
+        so_far = self.unexplained_cost * given_up + self.root_cost * min(1, len(state.roots))
+        return state.cost + max(so_far, self.estimate)
+
     def goal_cost(self, state: State) -> float:
         unexplained = self.total - len(state.used)
         return state.cost + self.unexplained_cost * unexplained + self.root_cost * len(state.roots)
@@ -712,8 +723,10 @@ class _Analyzer:
                     return
                 seen.add(sig)
             goal = self.is_goal(s)
-            f = self.goal_cost(s) if goal else s.cost + self.estimate
+            f = self.goal_cost(s) if goal else self.priority(s)
             self.add_node(s, "open")
+            if self.record:
+                self.tree.nodes[s.id]["f"] = round(f, 6)
             key = math.floor(f / self.resolution + 1e-9) * self.resolution
             heapq.heappush(heap, (key, -len(s.used), -s.depth, next(self._seq), goal, f, s))
 

@@ -100,9 +100,18 @@ class Instance:
 
     def signature(self):
         """What makes two instances interchangeable for the search: concept, modality,
-        parts by role and the primitives explained (the internal tree may differ)."""
-        return (self.concept, self.modality, self.primitive.id if self.primitive else None,
-                tuple((r, i.concept, i.primitives) for r, i in self.parts))
+        parts by role with the primitives they explain, and the attribute values (the
+        internal tree may differ where it changes no attribute)."""
+        cached = self.__dict__.get("_signature")
+        if cached is None:
+            cached = (self.concept, self.modality, self.primitive.id if self.primitive else None,
+                      tuple((r, i.concept, i.primitives, i._attribute_key()) for r, i in self.parts),
+                      self._attribute_key())
+            object.__setattr__(self, "_signature", cached)
+        return cached
+
+    def _attribute_key(self) -> str:
+        return repr(sorted(self.attributes.items(), key=lambda kv: kv[0])) if self.attributes else ""
 
     def __repr__(self) -> str:
         if self.primitive is not None:

@@ -34,7 +34,7 @@ concepts:
     description: Proposes start points for (sub)cluster analysis, and a fallback (3.2.2).
     primitive: true
     hooks:
-      start: baufix.anchor_start
+      start: {function: baufix.anchor_start, args: {alternatives: 1}}
   ASSEMBLY:
     description: A bolted assembly (productions 3.1, 3.2 and A.2).
     modalities:
