@@ -360,4 +360,4 @@ def test_bars_at_small_scale_broken_at_their_holes_are_put_together():
         assert s["label_correct"] == s["parts"]
         ok += s["bar_holes_correct"]
         total += s["bars"]
-    assert total == 15 and ok >= 9
+    assert total == 15 and ok >= 12

@@ -243,6 +243,44 @@ def _one_bar(comps, members, geo) -> bool:
     return width <= 1.4 * piece + 2.0
 
 
+def _split_group(members, links, comps, geo) -> list:
+    """Pieces of two or more bars that touch (a crossing, an L) joined into one group:
+    take the links of one direction at a time and keep the chains that form one bar."""
+    left = set(members)
+    mine = [(a, b, d) for a, b, d in links if a in left and b in left]
+    out = []
+    for _ in range(4):
+        mine = [(a, b, d) for a, b, d in mine if a in left and b in left]
+        if not mine:
+            break
+        dirs = [d for _, _, d in mine]
+        best = max(dirs, key=lambda d: sum(abs(float(np.dot(d, e))) > np.cos(np.radians(12))
+                                           for e in dirs))
+        sel = [(a, b) for a, b, d in mine if abs(float(np.dot(d, best))) > np.cos(np.radians(12))]
+        par = {}
+
+        def f(k):
+            par.setdefault(k, k)
+            while par[k] != k:
+                k = par[k]
+            return k
+        for a, b in sel:
+            par[f(b)] = f(a)
+        chains = {}
+        for k in par:
+            chains.setdefault(f(k), []).append(k)
+        took = False
+        for chain in chains.values():
+            if len(chain) > 1 and _one_bar(comps, chain, geo):
+                out.append(sorted(chain))
+                left -= set(chain)
+                took = True
+        mine = [(a, b, d) for a, b, d in mine
+                if abs(float(np.dot(d, best))) <= np.cos(np.radians(12))] if not took else mine
+    out.extend([k] for k in sorted(left))
+    return out
+
+
 def merge_collinear(comps, colour_class: int, cls=None) -> list:
     """Join pieces of one bar that an occluding part (or a hole) cut apart.
 
@@ -259,6 +297,7 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
         return comps
     geo = {k: _axis_of(comps[k][2], comps[k][1][:2]) for k in bars}
     parent = {k: k for k in bars}
+    links = []
 
     def find(k):
         while parent[k] != k:
@@ -302,14 +341,18 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
                     cls is None or _bridge_is_occluded(comps, a, b, cls,
                                                        shadow_is_table=long_a and long_b)):
                 parent[find(b)] = find(a)
+                links.append((a, b, d))
     groups = {}
     for k in bars:
         groups.setdefault(find(k), []).append(k)
-    out = [c for k, c in enumerate(comps) if k not in parent]
+    final = []
     for members in groups.values():
         if len(members) > 1 and not _one_bar(comps, members, geo):
-            out.extend(comps[k] for k in members)
-            continue
+            final.extend(_split_group(members, links, comps, geo))
+        else:
+            final.append(members)
+    out = [c for k, c in enumerate(comps) if k not in parent]
+    for members in final:
         if len(members) == 1:
             out.append(comps[members[0]])
             continue
