@@ -546,6 +546,13 @@ class _Search:
         h = float(rmin.sum())
         if self._prunes(g + h):
             return
+        # the plain bound (exact costs only, deletion at full price) is sometimes stronger:
+        # when most vertices must be deleted or substituted
+        C0, Ce0 = st.C[rows], st.Ce[rows]
+        rmin0 = np.minimum(C0.min(axis=1), Ce0) if C0.shape[1] else Ce0
+        h0 = float(rmin0.sum())
+        if self._prunes(g + h0):
+            return
         # the assignment bound costs a linear sum assignment: only where it may prune
         if self.use_lsa and len(rows) > 1 and \
                 g + h + self.p.step > min(self.best, self.bound, self.cap):
@@ -557,6 +564,7 @@ class _Search:
         i = np.lexsort((rows, ncand, -rmin))[0]
         u = int(rows[i])
         rest = h - rmin[i]
+        rest0 = h0 - rmin0[i]
         trow = np.append(T[i], Te[i])
         m = self.p.m
         exact_row = np.append(st.C[u], st.Ce[u])
@@ -566,6 +574,8 @@ class _Search:
                 break  # sorted: the remaining candidates cannot be better
             x = int(j) if j < m else -1
             inc = float(exact_row[j])
+            if self._prunes(g + inc + rest0):
+                continue
             assign[u] = x
             if last:  # a leaf: no child state needed
                 self.nodes += 1
