@@ -494,10 +494,11 @@ class _Search:
         rows = np.flatnonzero(st.rfree)
         if not len(rows):
             return 0.0
-        T, Te = st.Cb[rows], st.Ceb[rows]
-        bound = float(np.minimum(T.min(axis=1) if T.shape[1] else np.inf, Te).sum())
-        if self.use_lsa and len(rows) > 1:
-            bound = max(bound, self._lsa_bound(st, T, Te))
+        bound = 0.0
+        for T, Te in ((st.Cb[rows], st.Ceb[rows]), (st.C[rows], st.Ce[rows])):
+            bound = max(bound, float(np.minimum(T.min(axis=1) if T.shape[1] else np.inf, Te).sum()))
+            if self.use_lsa and len(rows) > 1:
+                bound = max(bound, self._lsa_bound(st, T, Te))
         return max(self._round(bound), 0.0)
 
     def run(self):
@@ -824,7 +825,8 @@ def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
     """A cheap lower bound of the subgraph distance: the search's bound at its root.
 
     Per model vertex the cheapest of its candidates (label substitution plus half the
-    star bound of its edges), minimised jointly by a linear sum assignment. Useful to rank
+    star bound of its edges; or label substitution alone against the full deletion cost),
+    minimised jointly by a linear sum assignment; the larger of the two. Useful to rank
     candidate models before running :func:`error_correcting_subgraph_match` on them.
 
     Examples
