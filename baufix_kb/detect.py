@@ -341,7 +341,8 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
             if rid in out or rid not in adj.get(last, ()):
                 continue
             r = by_id[rid]
-            if line.off(G.center(r)) <= G.tolerance(r, by_id[bolt]) + 0.5 * G.size(r) and line.along(G.center(r)) > 0:
+            a = line.along(G.center(r))
+            if line.off(G.center(r)) <= G.tolerance(r, by_id[bolt], a) + 0.5 * G.size(r) and a > 0:
                 kind = CONCEPT_TO_KIND.get(by_id[last]["label"], by_id[last]["label"])
                 out[rid] = {"region": r["id"], "hypotheses": _narrow(r, _expected_after(kind)),
                             "reason": f"next on the line of bolt {bolt} after {kind} {last}"}

@@ -151,7 +151,7 @@ def attach_objects(ctx, part_instance, line: G.Line, kinds) -> list[str]:
         point, hole = G.reference_point(r, line)
         if str(hole) in f.get("holes", {}).get(pid, {}):
             continue  # that hole is taken
-        off = line.off(point) / max(G.tolerance(r, region(ctx, f["bolt"])), 1.0)
+        off = line.off(point) / max(G.tolerance(r, region(ctx, f["bolt"]), line.along(point)), 1.0)
         found.append((off <= 1.0, -off, line.along(point), pid))
     on_line = sorted((a, pid) for ok, _, a, pid in found if ok)
     ids = [pid for _, pid in on_line]
@@ -209,7 +209,7 @@ def _check_passed_objects(ctx, nut_part, line, bolt, chain, merged, conflicts):
         point, hole = G.reference_point(r, line)
         if str(hole) in merged["holes"].get(pid, {}):
             continue
-        if 0 < line.along(point) < limit and line.off(point) <= G.tolerance(r, bolt_region):
+        if 0 < line.along(point) < limit and line.off(point) <= G.tolerance(r, bolt_region, line.along(point)):
             conflicts.append(f"{bolt} passes {pid} of the nut part without holding it")
 
 
@@ -346,7 +346,7 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         a = line.along(point)
         if a <= last_along - 0.25 * G.size(r) or a <= 0:
             continue
-        if line.off(point) > G.tolerance(r, bolt_region):
+        if line.off(point) > G.tolerance(r, bolt_region, a):
             continue
         if load + extent(ctx, kind) > cap + 1e-9:
             continue
@@ -423,7 +423,7 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
             towards = G.unit(G.center(rn) - np.asarray(line.origin))
             if float(np.dot(towards, line.direction)) < math.cos(math.radians(35)):
                 continue  # the thread does not point at the nut
-            if line.off(G.center(rn)) > G.tolerance(rn, r):
+            if line.off(G.center(rn)) > G.tolerance(rn, r, line.along(G.center(rn))):
                 continue
             out.append(pid)
         elif kind in MISC_KINDS and not looking_for_bolt:
@@ -431,7 +431,7 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
                 d = G.unit(G.center(region(ctx, objects_of(miscs[0])[0])) - G.center(rn))
                 line = G.Line(tuple(G.center(rn)), tuple(d))
                 point, _ = G.reference_point(r, line)
-                if line.off(point) > G.tolerance(r) or line.along(point) <= 0:
+                if line.off(point) > G.tolerance(r, None, line.along(point)) or line.along(point) <= 0:
                     continue
             out.append(pid)
     if want_tree:

@@ -137,12 +137,14 @@ def side_of(region, line: "Line") -> int:
     return 1 if d[0] * v[1] - d[1] * v[0] >= 0 else -1
 
 
-def tolerance(region_on_line, bolt_region=None) -> float:
-    """How far from the line an object's reference point may lie."""
-    base = width(bolt_region) if bolt_region is not None else 8.0
+def tolerance(region_on_line, bolt_region=None, along: float = 0.0) -> float:
+    """How far from the line an object's reference point may lie: a fraction of the bolt's
+    width, growing with the distance from the head (the axis direction estimated from a
+    region is a few degrees off); a cube only has to be crossed by the line."""
     if region_on_line["label"] == "CUBE":
         return 0.55 * size(region_on_line)
-    return max(6.0, 1.2 * base, 0.35 * width(region_on_line))
+    base = width(bolt_region) if bolt_region is not None else 8.0
+    return max(4.0, 0.9 * base + 0.05 * max(along, 0.0))
 
 
 def polygon_hull(points) -> list[list[float]]:
