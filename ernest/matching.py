@@ -494,10 +494,11 @@ class _Search:
         rows = np.flatnonzero(st.rfree)
         if not len(rows):
             return 0.0
-        T, Te = st.Cb[rows], st.Ceb[rows]
-        bound = float(np.minimum(T.min(axis=1) if T.shape[1] else np.inf, Te).sum())
-        if self.use_lsa and len(rows) > 1:
-            bound = max(bound, self._lsa_bound(st, T, Te))
+        bound = 0.0
+        for T, Te in ((st.Cb[rows], st.Ceb[rows]), (st.C[rows], st.Ce[rows])):
+            bound = max(bound, float(np.minimum(T.min(axis=1) if T.shape[1] else np.inf, Te).sum()))
+            if self.use_lsa and len(rows) > 1:
+                bound = max(bound, self._lsa_bound(st, T, Te))
         return max(self._round(bound), 0.0)
 
     def run(self):
@@ -546,6 +547,13 @@ class _Search:
         h = float(rmin.sum())
         if self._prunes(g + h):
             return
+        # the plain bound (exact costs only, deletion at full price) is sometimes stronger:
+        # when most vertices must be deleted or substituted
+        C0, Ce0 = st.C[rows], st.Ce[rows]
+        rmin0 = np.minimum(C0.min(axis=1), Ce0) if C0.shape[1] else Ce0
+        h0 = float(rmin0.sum())
+        if self._prunes(g + h0):
+            return
         # the assignment bound costs a linear sum assignment: only where it may prune
         if self.use_lsa and len(rows) > 1 and \
                 g + h + self.p.step > min(self.best, self.bound, self.cap):
@@ -557,6 +565,7 @@ class _Search:
         i = np.lexsort((rows, ncand, -rmin))[0]
         u = int(rows[i])
         rest = h - rmin[i]
+        rest0 = h0 - rmin0[i]
         trow = np.append(T[i], Te[i])
         m = self.p.m
         exact_row = np.append(st.C[u], st.Ce[u])
@@ -566,6 +575,8 @@ class _Search:
                 break  # sorted: the remaining candidates cannot be better
             x = int(j) if j < m else -1
             inc = float(exact_row[j])
+            if self._prunes(g + inc + rest0):
+                continue
             assign[u] = x
             if last:  # a leaf: no child state needed
                 self.nodes += 1
@@ -814,7 +825,8 @@ def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
     """A cheap lower bound of the subgraph distance: the search's bound at its root.
 
     Per model vertex the cheapest of its candidates (label substitution plus half the
-    star bound of its edges), minimised jointly by a linear sum assignment. Useful to rank
+    star bound of its edges; or label substitution alone against the full deletion cost),
+    minimised jointly by a linear sum assignment; the larger of the two. Useful to rank
     candidate models before running :func:`error_correcting_subgraph_match` on them.
 
     Examples
