@@ -503,8 +503,10 @@ class _Analyzer:
             for role in self.roles(state, new):
                 out.append(self.hypothesise(state, new, role))
         if self.kb.is_a(new.concept, self.kb.goal):
-            out.append(self.new_state(state, rule="keep", concept=new.concept,
-                                      detail=f"{new.concept} stays a tree of its own"))
+            keep = self.new_state(state, rule="keep", concept=new.concept,
+                                  detail=f"{new.concept} stays a tree of its own")
+            # control.keep_first: try the tree as it is before hypothesising larger wholes
+            out = [keep] + out if self.control.get("keep_first") else out + [keep]
         else:
             # a part that fits nowhere is given up: its primitives stay examined, unexplained
             kept = frozenset().union(*(r.primitives for r in others)) if others else frozenset()

@@ -18,6 +18,7 @@ control:
   roles: baufix.roles
   goal_condition: ernest.all_primitives_examined
   fallback: true
+  keep_first: true               # a chain ends at its nut unless what follows is explained no other way
   unexplained_cost: 1.0
   root_cost: 0.5                 # one assembly explains a cluster better than several
   cost_resolution: 0.1           # recognition confidences rank solutions, they do not reorder the search

@@ -206,7 +206,12 @@ def test_a2_misc_nut_part_one_assembly_gives_misc_and_nut_feature(kb):
     b3 = reg(5, "BOLT", "blue", 125, 100, 30, 14, axis=[[140, 100], [110, 100]], head=[140, 100])
     b2 = reg(6, "BOLT", "yellow", 94, 50, 14, 30, axis=[[94, 35], [94, 65]], head=[94, 35])
     data = regions(b1, bar, c1, c2, b3, b2, pairs=[(1, 2), (2, 3), (3, 4), (4, 5), (6, 2), (2, 4)])
-    c = summarize(data, detect(kb, data))["clusters"][0]
+    # In 2-D, BOLT3 may as well end in CUBE2; the shipped KB tries that first (keep_first) and
+    # explains the cluster without A.2. With roles first (the thesis' order) BOLT3 passes
+    # through CUBE2, bar and CUBE2 are one found assembly, and BOLT2 makes it a MISC-NUT-PART.
+    from dataclasses import replace
+    roles_first = replace(kb, control={**kb.control, "keep_first": False})
+    c = summarize(data, detect(roles_first, data))["clusters"][0]
     assert c["alpha"] == 1.0 and len(c["assemblies"]) == 1
     a = c["assemblies"][0]
     assert "MISC-NUT-PART" in a["text_tree"]
