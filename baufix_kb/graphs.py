@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import networkx as nx
 
 from ernest.errors import InputError
+from ernest.textfiles import read_text
 
 from .mfg import graph_from_json, plan_to_graph
 from .plans import parse_plan
@@ -24,16 +24,7 @@ def read_graph(path) -> nx.DiGraph:
         Naming the file: unreadable, empty, no JSON graph, or a plan that does not parse.
     """
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=name) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a plan or graph file", file=name) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", file=name) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=name) from None
+    text = read_text(path, "plan or graph file")
     if not text.strip():
         raise InputError("empty file (expected a plan or a graph in JSON)", file=name)
     if text.lstrip().startswith("{"):

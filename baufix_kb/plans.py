@@ -37,6 +37,7 @@ from lark import Lark, Token, Transformer_NonRecursive, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from ernest.errors import InputError
+from ernest.textfiles import read_text
 
 __all__ = [
     "KINDS", "SLOT_COUNTS", "MAX_DEPTH", "NUT_KINDS", "MISC_KINDS", "FUNCTIONS", "DEFAULT_COLORS",
@@ -451,17 +452,7 @@ def read_plan(path) -> Plan:
         Naming the file when it cannot be read, is not UTF-8 text, is empty, or does not parse.
     """
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=name) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a plan file", file=name) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", file=name) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=name) from None
-    return parse_plan(text, file=name)
+    return parse_plan(read_text(path, "plan file"), file=name)
 
 
 # --------------------------------------------------------------------------- printing

@@ -10,17 +10,12 @@ from .errors import InputError, UsageError
 from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
 from .grammar import format_grammar, grammar_to_kb, knowledge_base_to_grammar, parse_grammar
 from .instances import bracketed, to_text
+from .textfiles import read_text
 from .kbload import bundled_kbs, check_kb_file, dump_kb_dict, kb_schema, resolve_kb_path
 
 
 def _read_text(path: str) -> str:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.read()
-    except FileNotFoundError:
-        raise InputError("no such file", path) from None
-    except (IsADirectoryError, UnicodeDecodeError, OSError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", path) from None
+    return read_text(path, "grammar file")
 
 
 def _write_text(path: str, text: str) -> None:

@@ -17,6 +17,7 @@ import jsonschema
 from .domains import FunctionRegistry
 from .errors import ErnestError, ExpressionError, InputError, KnowledgeBaseError
 from .expressions import compile_expression
+from .textfiles import read_text
 from .model import Computation, Concept, KnowledgeBase, Modality, PartLink, Restriction
 from .yamlmarks import Marks, load_yaml
 
@@ -258,17 +259,7 @@ def check_data(data, marks: Marks, registry: FunctionRegistry):
 
 
 def _read(path: str) -> str:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.read()
-    except FileNotFoundError:
-        raise InputError("no such file", path) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a knowledge base file", path) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not a UTF-8 text file ({exc.reason})", path) from None
-    except OSError as exc:
-        raise InputError(exc.strerror or str(exc), path) from None
+    return read_text(path, "knowledge base file")
 
 
 def loads_kb(text: str, file: str | None = None, modules: Iterable[str] = ()) -> KnowledgeBase:

@@ -24,6 +24,7 @@ from typing import Any, Mapping
 
 from ernest import Dataset, Primitive
 from ernest.errors import InputError, KnowledgeBaseError
+from ernest.textfiles import read_text
 from ernest.yamlmarks import load_yaml
 
 from .geometry import to_world
@@ -161,17 +162,7 @@ def read_scene(path: str, types: Mapping[str, Any] | None = None) -> Dataset:
         unreadable, empty or malformed files, unknown types, duplicate ids -- with file,
         line and column.
     """
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except FileNotFoundError:
-        raise InputError("no such file", path) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a scene file", path) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not a UTF-8 text file ({exc.reason})", path) from None
-    except OSError as exc:
-        raise InputError(exc.strerror or str(exc), path) from None
+    text = read_text(path, "scene file")
     if not text.strip():
         raise InputError("empty scene file", path)
     return parse_scene(text, types or {}, path)
