@@ -65,6 +65,17 @@ def capacity(ctx, bolt_id: str) -> float:
     return float(table.get(colour, table.get("default", 1e9)))
 
 
+def shaft_is_free(ctx, bolt_id) -> bool:
+    """A bolt whose whole shaft is visible (region much longer than wide) carries nothing:
+    inserted bolts show only their head and a short neck (``data.max_free_shaft_ratio``)."""
+    limit = kb_data(ctx, "max_free_shaft_ratio")
+    if not limit:
+        return False
+    f = region(ctx, bolt_id).get("features") or {}
+    length, width = f.get("length"), f.get("width")
+    return bool(length and width) and float(length) / max(float(width), 1e-6) > float(limit)
+
+
 def assembly_frame(ctx):
     """The innermost modified ASSEMBLY concept on the stack (the one being built)."""
     name = ctx.args.get("assembly", "ASSEMBLY") if ctx.args else "ASSEMBLY"
@@ -417,7 +428,7 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
         kind = label(ctx, pid)
         r, rn = region(ctx, pid), region(ctx, n)
         if kind == "BOLT":
-            if not looking_for_bolt:
+            if not looking_for_bolt or shaft_is_free(ctx, pid):
                 continue
             line = G.bolt_line(r)
             towards = G.unit(G.center(rn) - np.asarray(line.origin))
@@ -468,7 +479,7 @@ def roles(ctx):
     inst = ctx.instance
     c = inst.concept
     if c == "BOLT":
-        return [("BOLT-PART", "BOLT")]
+        return [] if shaft_is_free(ctx, inst.primitive.id) else [("BOLT-PART", "BOLT")]
     if c in NUT_KINDS:
         return [("NUT-PART", c)]
     if c in MISC_KINDS:

@@ -30,6 +30,8 @@ data:
   axial_extent_mm: {BAR: 12, CUBE: 26, RHOMBNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}
   # how much a bolt's thread carries, by bolt colour; a green bolt takes two cubes (Fig. 6.1(a))
   bolt_capacity_mm: {green: 52, default: 1000}
+  # a bolt region longer than this many times its width shows its whole shaft: a loose bolt
+  max_free_shaft_ratio: 2.2
 concepts:
   ASSEMBLY-ANCHOR:
     description: Proposes start points for (sub)cluster analysis, and a fallback (3.2.2).

@@ -79,7 +79,7 @@ def reg(rid, label, color, cx, cy, w, h, axis=None, **features):
     axis = axis or ([[cx - w / 2, cy], [cx + w / 2, cy]] if w >= h else [[cx, cy - h / 2], [cx, cy + h / 2]])
     return {"id": rid, "label": label, "color": color, "confidence": 1.0, "alternatives": [],
             "polygon": box(cx, cy, w, h), "center": [cx, cy], "area": w * h, "axis": axis,
-            "features": {"width": min(w, h), **features}}
+            "features": {"width": min(w, h), "length": max(w, h), **features}}
 
 
 def regions(*rs, pairs):
@@ -254,3 +254,19 @@ def test_cli_malformed_regions_exit_2(tmp_path, capsys, regions_json, words):
     assert main(["analyze", str(path), "--kb", "baufix"]) == 2
     err = capsys.readouterr().err.strip()
     assert words in err and "\n" not in err
+
+
+def test_a_loose_bolt_showing_its_whole_shaft_carries_nothing(kb):
+    b1 = reg(1, "BOLT", "red", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
+    bar = reg(2, "BAR", "wood", 55, 100, 12, 60, axis=[[55, 70], [55, 130]], bar_holes=3,
+              hole_positions=[[55, 80], [55, 100], [55, 120]])
+    cube = reg(3, "CUBE", "yellow", 74, 100, 26, 26)
+    # a long loose bolt lying on the line, its tip touching the cube (length/width 4.3)
+    loose = reg(4, "BOLT", "blue", 117, 100, 60, 14, axis=[[147, 100], [87, 100]], head=[147, 100])
+    data = regions(b1, bar, cube, loose, pairs=[(1, 2), (2, 3), (3, 4)])
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert [sorted(a["regions"]) for a in c["assemblies"]] == [[1, 2, 3]]
+    # the same bolt with only head and neck showing is screwed into the cube
+    loose.update(reg(4, "BOLT", "blue", 102, 100, 30, 14, axis=[[117, 100], [87, 100]], head=[117, 100]))
+    c = summarize(data, detect(kb, data))["clusters"][0]
+    assert [sorted(a["regions"]) for a in c["assemblies"]] == [[1, 2, 3, 4]]
