@@ -547,11 +547,10 @@ def _outline(img, inst: Instance, by_id, depth: int):
         hull = centre + (hull - centre) * (1 + grow / max(float(np.linalg.norm(hull - centre, axis=1).mean()), 1.0))
         colour = (255, 255, 255) if depth % 2 else (0, 0, 0)
         cv2.polylines(img, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 2 if depth == 0 else 1)
-    for node in inst.parts:
-        for _, sub in [node]:
-            c = child(sub) if sub.parts else None
-            if c is not None and c.primitive is None:
-                _outline(img, c, by_id, depth + 1)
+    for _, part in inst.parts:  # the subassemblies inside complex parts, one level deeper
+        c = child(part)
+        if c is not None and c.primitive is None:
+            _outline(img, c, by_id, depth + 1)
 
 
 def analyze_job(kb, input_path, out_dir, as_json, options) -> int:

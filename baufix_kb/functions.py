@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 
-from ernest.analysis import Candidate
 
 from . import geometry as G
 

@@ -42,7 +42,7 @@ Examples
 from __future__ import annotations
 
 import json
-from typing import Any, Iterable
+from typing import Any
 
 import networkx as nx
 
@@ -253,6 +253,20 @@ def edge_match(a: dict, b: dict) -> bool:
 def is_isomorphic(G1: nx.DiGraph, G2: nx.DiGraph) -> bool:
     """Whether two mating feature graphs describe the same assembly topology (4.3.1)."""
     return nx.is_isomorphic(G1, G2, node_match=node_match, edge_match=edge_match)
+
+
+def node_match_where_known(a: dict, b: dict) -> bool:
+    """Like :func:`node_match`, but a colour only counts where both graphs know it (a plan
+    may leave colours out; an image always has them)."""
+    if any(a.get(k) != b.get(k) for k in NODE_LABELS if k != "color"):
+        return False
+    return a.get("color") is None or b.get("color") is None or a["color"] == b["color"]
+
+
+def same_assembly(G1: nx.DiGraph, G2: nx.DiGraph) -> bool:
+    """The success criterion of detection (thesis 6.3): the graphs are isomorphic, colours
+    compared where both know them."""
+    return nx.is_isomorphic(G1, G2, node_match=node_match_where_known, edge_match=edge_match)
 
 
 # --------------------------------------------------------------------------- JSON / DOT

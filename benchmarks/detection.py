@@ -37,13 +37,12 @@ import statistics
 import sys
 import time
 
-import networkx as nx
 import numpy as np
 
 from baufix_kb.detect import detect, summarize
 from baufix_kb.functions import features
 from baufix_kb.geometry import holes_of
-from baufix_kb.mfg import plan_to_graph
+from baufix_kb.mfg import plan_to_graph, same_assembly
 from baufix_kb.planar import planar_plans, random_planar_plan
 from baufix_kb.plans import parse_plan
 from baufix_kb.vision import match, render_scene, segment_image, truth_to_regions
@@ -55,15 +54,9 @@ AIMS = {("corrected", "easy"): 1.0, ("corrected", "medium"): 1.0, ("corrected", 
         ("real", "easy"): 0.95, ("real", "medium"): 0.95}
 
 
-def _node_match(a, b):
-    same = all(a.get(k) == b.get(k) for k in ("feature", "object", "holes"))
-    return same and (a.get("color") is None or b.get("color") is None or a["color"] == b["color"])
-
-
 def isomorphic(g1, g2) -> bool:
     """Mating feature graphs equal up to colours one side does not know (test_detect.py)."""
-    return nx.is_isomorphic(g1, g2, node_match=_node_match,
-                            edge_match=lambda a, b: a.get("relation") == b.get("relation"))
+    return same_assembly(g1, g2)
 
 
 def evaluate(kb, data, truth_plan: str):

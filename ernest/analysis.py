@@ -321,10 +321,10 @@ class _Analyzer:
         if self.strategy == "top-down":
             if state.roots:
                 return []
-            return self.expand(state, self.kb.goal, waiting=None, parent_stack=())
+            return self.expand(state, self.kb.goal, waiting=None)
         return self.start(state)
 
-    def expand(self, state: State, concept: str, waiting: int | None, parent_stack) -> list[State]:
+    def expand(self, state: State, concept: str, waiting: int | None) -> list[State]:
         out = []
         now_used = len(state.used)
         now_pending = self.pending_need(state.stack)
@@ -357,7 +357,7 @@ class _Analyzer:
             out.extend(self.link(state, frame, idx, link))
             if link.expand and any(not self.kb.concepts[s].is_primitive
                                    for s in self.kb.specializations(link.concept)):
-                out.extend(self.expand(state, link.concept, waiting=idx, parent_stack=state.stack))
+                out.extend(self.expand(state, link.concept, waiting=idx))
         if have >= link.min:
             done = replace(frame, agenda=frame.agenda[1:])
             out.append(self.new_state(state, stack=state.stack[:-1] + (done,), rule="skip",

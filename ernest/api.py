@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Iterable
+from typing import Any
 
 from .analysis import AnalysisResult, Candidate, Context, Dataset, analyze
 from .errors import InputError

@@ -93,6 +93,22 @@ Env = Mapping[str, Any]
 Code = Callable[[Env], Any]
 
 
+def _short_circuit(codes, stop_when: bool) -> Code:
+    """``and`` (stop at the first false value) or ``or`` (at the first true one), returning
+    the value that decided, as Python does."""
+    if len(codes) == 1:
+        return codes[0]
+
+    def run(env):
+        value = not stop_when
+        for c in codes:
+            value = c(env)
+            if bool(value) == stop_when:
+                return value
+        return value
+    return run
+
+
 class _Compiler(lark.Transformer):
     """Turns the parse tree into nested closures (fast to evaluate repeatedly)."""
 
@@ -193,32 +209,10 @@ class _Compiler(lark.Transformer):
         return lambda env: not code(env)
 
     def and_(self, items):
-        if len(items) == 1:
-            return items[0]
-        codes = items
-
-        def and_(env):
-            value = True
-            for c in codes:
-                value = c(env)
-                if not value:
-                    return value
-            return value
-        return and_
+        return _short_circuit(items, stop_when=False)
 
     def or_(self, items):
-        if len(items) == 1:
-            return items[0]
-        codes = items
-
-        def or_(env):
-            value = False
-            for c in codes:
-                value = c(env)
-                if value:
-                    return value
-            return value
-        return or_
+        return _short_circuit(items, stop_when=True)
 
     def conditional(self, items):
         then, cond, other = items

@@ -10,7 +10,7 @@ import json
 import os
 from functools import lru_cache
 from importlib import resources
-from typing import Any, Iterable
+from typing import Iterable
 
 import jsonschema
 

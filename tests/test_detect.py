@@ -1,11 +1,10 @@
 """Baufix assembly detection through the engine (issue 6): thesis figures end to end."""
 import json
 
-import networkx as nx
 import pytest
 
 from baufix_kb.detect import analyze_cluster, clusters_of, detect, summarize
-from baufix_kb.mfg import plan_to_graph
+from baufix_kb.mfg import plan_to_graph, same_assembly
 from baufix_kb.plans import parse_plan, read_plan
 from baufix_kb.vision import render_scene, segment_image, truth_to_regions
 from ernest import load_kb
@@ -21,14 +20,7 @@ def kb():
     return load_kb("baufix")
 
 
-def _node_match(a, b):
-    same = all(a.get(k) == b.get(k) for k in ("feature", "object", "holes"))
-    return same and (a.get("color") is None or b.get("color") is None or a["color"] == b["color"])
-
-
-def isomorphic(g1, g2):
-    return nx.is_isomorphic(g1, g2, node_match=_node_match,
-                            edge_match=lambda a, b: a.get("relation") == b.get("relation"))
+isomorphic = same_assembly
 
 
 def scene(name, seed=3):
