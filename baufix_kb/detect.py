@@ -571,6 +571,8 @@ def analyze_job(kb, input_path, out_dir, as_json, options) -> int:
     if as_json:
         print(json.dumps(result, indent=2))
     else:
+        if not result["clusters"]:
+            print(f"{input_path}: no clusters of labeled regions, so no assemblies")
         for c in result["clusters"]:
             print(f"cluster {c['index']}: {len(c['assemblies'])} assemblies, alpha {c['alpha']:.4g} "
                   f"({c['assembled']}/{c['size']} objects, {c['strategy']})")
