@@ -6,6 +6,13 @@ comparisons (``== != < <= > >= in``, ``not in``, chained), ``and``/``or``/``not`
 ``x if c else y``, and calls of the whitelisted functions in :data:`FUNCTIONS`. Nothing is
 ever passed to Python's ``eval``.
 
+Evaluation is bounded, so a knowledge base cannot make an analysis hang or exhaust memory:
+integers stay within :data:`MAX_INT_BITS` bits, strings and lists (counted with their
+nested items) within :data:`MAX_SIZE` items, and expressions nest at most
+:data:`MAX_DEPTH` levels; beyond that evaluation raises :class:`ExpressionError`.
+String literals take the escapes ``\\ \\' \\" \\n \\t \\r \\0 \\xHH \\uHHHH \\UHHHHHHHH``
+and nothing else.
+
 Examples
 --------
 >>> compile_expression("max(a, 2) * 3 if a > 0 else -1").evaluate({"a": 5})
@@ -16,11 +23,17 @@ True
 Traceback (most recent call last):
 ...
 ernest.errors.ExpressionError: 1:4: unexpected end of expression
+>>> compile_expression("9 ** 9 ** 9").evaluate({})
+Traceback (most recent call last):
+...
+ernest.errors.ExpressionError: integer result too large (more than 1024 bits)
 """
 from __future__ import annotations
 
 import math
+import numbers
 import operator
+import re
 from functools import lru_cache
 from importlib import resources
 from statistics import fmean
@@ -29,6 +42,128 @@ from typing import Any, Callable, Mapping
 import lark
 
 from .errors import ExpressionError
+
+#: Largest integer an expression may compute, in bits (floats reach about 2**1024).
+MAX_INT_BITS = 1024
+#: Largest string or list an expression may build (a list counts 1 + its items' sizes).
+MAX_SIZE = 100_000
+#: Deepest nesting of an expression's syntax tree.
+MAX_DEPTH = 100
+#: Longest expression text.
+MAX_LENGTH = 100_000
+
+
+def size(value, limit: int = MAX_SIZE) -> int:
+    """How big a value is for the bounds: a string its length, a list (tuple, dict) one
+    plus its items' sizes, anything else 1; counting stops just above ``limit``.
+
+    >>> size(["ab", [1, 2]])
+    6
+    """
+    total, stack = 0, [value]
+    while stack and total <= limit:
+        v = stack.pop()
+        if isinstance(v, str):
+            total += max(len(v), 1)
+        elif isinstance(v, (list, tuple)):
+            total += 1
+            stack.extend(v)
+        elif isinstance(v, dict):
+            total += 1
+            stack.extend(v.values())
+        else:
+            total += 1
+    return total
+
+
+def _checked(value):
+    """``value`` if within the bounds, else :class:`ExpressionError`."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value.bit_length() > MAX_INT_BITS:
+            raise ExpressionError(f"integer result too large (more than {MAX_INT_BITS} bits)")
+    elif isinstance(value, complex):
+        raise ExpressionError("result is not a real number")
+    elif isinstance(value, (str, list)) and size(value) > MAX_SIZE:
+        raise ExpressionError(f"result too long (more than {MAX_SIZE} items)")
+    return value
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int)
+
+
+def _mul(a, b):
+    for seq, n in ((a, b), (b, a)):
+        if isinstance(seq, (str, list, tuple)) and _is_int(n):
+            if n > 0 and size(seq) * n > MAX_SIZE:
+                raise ExpressionError(f"result too long (more than {MAX_SIZE} items)")
+            return seq * n
+    if _is_int(a) and _is_int(b) and a.bit_length() + b.bit_length() > MAX_INT_BITS + 1:
+        raise ExpressionError(f"integer result too large (more than {MAX_INT_BITS} bits)")
+    return a * b
+
+
+def _add(a, b):
+    if isinstance(a, (str, list)) and isinstance(b, (str, list)) and size(a) + size(b) > MAX_SIZE:
+        raise ExpressionError(f"result too long (more than {MAX_SIZE} items)")
+    return a + b
+
+
+def _mod(a, b):
+    if isinstance(a, (str, bytes)):
+        raise ExpressionError("'%' of a string (formatting) is not supported")
+    return a % b
+
+
+def _pow(base, exp):
+    if _is_int(base) and _is_int(exp) and exp > 0 and abs(base) > 1:
+        if (abs(base).bit_length() - 1) * exp > MAX_INT_BITS:
+            raise ExpressionError(f"integer result too large (more than {MAX_INT_BITS} bits)")
+    elif _is_int(base) and _is_int(exp) and exp < 0 and base == 0:
+        raise ExpressionError("0 cannot be raised to a negative power")
+    elif isinstance(exp, int) and abs(exp) > 10 ** 6 and isinstance(base, float):
+        exp = float(exp)  # float ** huge int: let the float rules (overflow) apply at once
+    return _checked(base ** exp)
+
+
+def _sum(values, start=0):
+    total = start
+    for v in values:
+        total = _checked(_add(total, v))
+    return total
+
+
+def _str(value):
+    if size(value) > MAX_SIZE:
+        raise ExpressionError(f"value too long to turn into a string (more than {MAX_SIZE} items)")
+    return _checked(str(value))
+
+
+def as_judgment(value, source: str | None = None) -> float:
+    """A computed judgment as the search uses it: a finite number in [0, 1] (docs/kb-format.md).
+
+    >>> as_judgment(1), as_judgment(0.25)
+    (1.0, 0.25)
+    >>> as_judgment([1])
+    Traceback (most recent call last):
+    ...
+    ernest.errors.ExpressionError: judgment must be a number in [0, 1], not a list
+    >>> as_judgment(float("inf"), "1e999")
+    Traceback (most recent call last):
+    ...
+    ernest.errors.ExpressionError: judgment '1e999' must be a number in [0, 1], not inf
+    """
+    what = "judgment" if source is None else f"judgment {source!r}"
+    if not isinstance(value, numbers.Real):
+        raise ExpressionError(f"{what} must be a number in [0, 1], not a {type(value).__name__}")
+    try:
+        j = float(value)
+    except (OverflowError, ValueError, TypeError):
+        raise ExpressionError(f"{what} must be a number in [0, 1], not a huge number") from None
+    if not (0.0 <= j <= 1.0):
+        shown = repr(j) if math.isfinite(j) or math.isnan(j) else ("inf" if j > 0 else "-inf")
+        raise ExpressionError(f"{what} must be a number in [0, 1], not {shown}")
+    return j
 
 
 def _mean(values):
@@ -54,18 +189,18 @@ def _get(obj, key, default=None):
 
 #: Functions an expression may call; nothing else is callable.
 FUNCTIONS: dict[str, Callable] = {
-    "abs": abs, "min": min, "max": max, "sum": sum, "len": len, "round": round,
+    "abs": abs, "min": min, "max": max, "sum": _sum, "len": len, "round": round,
     "sqrt": math.sqrt, "floor": math.floor, "ceil": math.ceil, "exp": math.exp,
     "log": math.log, "cos": math.cos, "sin": math.sin, "atan2": math.atan2,
     "hypot": math.hypot, "degrees": math.degrees, "radians": math.radians,
-    "int": int, "float": float, "str": str, "bool": bool,
+    "int": int, "float": float, "str": _str, "bool": bool,
     "any": any, "all": all, "sorted": sorted, "mean": _mean, "count": _count,
     "distance": _distance, "get": _get, "exists": lambda x: x is not None,
     "unique": lambda xs: sorted(set(xs), key=repr),
 }
 
-_ARITH = {"+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv,
-          "//": operator.floordiv, "%": operator.mod}
+_ARITH = {"+": _add, "-": operator.sub, "*": _mul, "/": operator.truediv,
+          "//": operator.floordiv, "%": _mod}
 _COMPARE = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
             ">": operator.gt, ">=": operator.ge,
             "in": lambda a, b: a in b, "not in": lambda a, b: a not in b}
@@ -114,12 +249,17 @@ class _Compiler(lark.Transformer):
 
     def number(self, items):
         text = str(items[0])
-        value = float(text) if any(c in text for c in ".eE") else int(text)
+        try:
+            value = float(text) if any(c in text for c in ".eE") else int(text)
+        except ValueError:
+            raise ExpressionError(f"number {text[:20]}... has too many digits") from None
+        _checked(value)
         return lambda env: value
 
     def string(self, items):
-        raw = str(items[0])[1:-1]
-        value = raw.encode("utf-8").decode("unicode_escape") if "\\" in raw else raw
+        token = items[0]
+        value = _unescape(str(token)[1:-1], token.column)
+        _checked(value)
         return lambda env: value
 
     def true(self, _):
@@ -143,7 +283,7 @@ class _Compiler(lark.Transformer):
 
     def list_(self, items):
         codes = [c for c in items if c is not None]
-        return lambda env: [c(env) for c in codes]
+        return lambda env: _checked([c(env) for c in codes])
 
     def getattr(self, items):
         obj, key = items[0], str(items[1])
@@ -165,7 +305,7 @@ class _Compiler(lark.Transformer):
             raise ExpressionError(f"unknown function {fname!r} (allowed: {', '.join(sorted(FUNCTIONS))})")
         func = FUNCTIONS[fname]
         args = [a for a in items[1:] if a is not None]
-        return lambda env: func(*[a(env) for a in args])
+        return lambda env: _checked(func(*[a(env) for a in args]))
 
     def arith(self, items):
         if len(items) == 1:
@@ -177,7 +317,7 @@ class _Compiler(lark.Transformer):
             value = first(env)
             for op, code in ops:
                 value = op(value, code(env))
-            return value
+            return _checked(value)
         return arith
 
     def compare(self, items):
@@ -198,7 +338,7 @@ class _Compiler(lark.Transformer):
 
     def power(self, items):
         base, exp = items
-        return lambda env: base(env) ** exp(env)
+        return lambda env: _pow(base(env), exp(env))
 
     def neg(self, items):
         code = items[0]
@@ -231,8 +371,15 @@ class Expression:
             return self._code(env)
         except ExpressionError:
             raise
-        except (TypeError, ValueError, ZeroDivisionError, ArithmeticError, AttributeError) as exc:
+        except (TypeError, ValueError, ZeroDivisionError, ArithmeticError, AttributeError,
+                IndexError, KeyError) as exc:
             raise ExpressionError(f"in {self.source!r}: {exc}") from None
+        except RecursionError:
+            raise ExpressionError(f"in {self.source!r}: data nested too deeply") from None
+
+    def evaluate_judgment(self, env: Env) -> float:
+        """:meth:`evaluate`, checked to be a judgment (:func:`as_judgment`)."""
+        return as_judgment(self.evaluate(env), self.source)
 
     def __repr__(self) -> str:
         return f"Expression({self.source!r})"
@@ -243,6 +390,8 @@ def compile_expression(source: str) -> Expression:
     relative to the expression text."""
     if not isinstance(source, str):
         source = str(source).lower() if isinstance(source, bool) else str(source)
+    if len(source) > MAX_LENGTH:
+        raise ExpressionError(f"expression too long ({len(source)} characters; the limit is {MAX_LENGTH})")
     try:
         tree = _parser().parse(source)
     except lark.exceptions.UnexpectedEOF:
@@ -254,10 +403,51 @@ def compile_expression(source: str) -> Expression:
     except lark.exceptions.UnexpectedCharacters as exc:
         raise ExpressionError(f"unexpected character {source[exc.pos_in_stream]!r}",
                               None, exc.line, exc.column) from None
+    _check_depth(tree)
     try:
         code = _Compiler().transform(tree)
     except lark.exceptions.VisitError as exc:
         if isinstance(exc.orig_exc, ExpressionError):
             raise exc.orig_exc from None
-        raise
+        raise ExpressionError(f"cannot compile: {exc.orig_exc}") from None
     return Expression(source, code)
+
+
+def _check_depth(tree):
+    stack = [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise ExpressionError(f"expression nested too deeply (more than {MAX_DEPTH} levels)")
+        stack.extend((c, depth + 1) for c in getattr(node, "children", ()) if isinstance(c, lark.Tree))
+
+
+_ESCAPE = re.compile(r"\\(?:x[0-9A-Fa-f]{2}|u[0-9A-Fa-f]{4}|U[0-9A-Fa-f]{8}|.)", re.S)
+_SIMPLE = {"\\\\": "\\", "\\'": "'", '\\"': '"', "\\n": "\n", "\\t": "\t", "\\r": "\r", "\\0": "\0"}
+
+
+def _unescape(raw: str, column: int | None = None) -> str:
+    r"""The value of a string literal's body (the text between the quotes).
+
+    >>> _unescape("caf\u00e9"), _unescape(r"\u00e9\n")
+    ('café', 'é\n')
+    >>> _unescape(r"a\qb", 1)
+    Traceback (most recent call last):
+    ...
+    ernest.errors.ExpressionError: 1:3: bad escape '\\q' in a string (allowed: \\ \' \" \n \t \r \0 \xHH \uHHHH \UHHHHHHHH)
+    """
+    if "\\" not in raw:
+        return raw
+
+    def one(m):
+        esc = m.group(0)
+        if esc in _SIMPLE:
+            return _SIMPLE[esc]
+        if esc[1] in "xuU" and len(esc) > 2:
+            code = int(esc[2:], 16)
+            if code <= 0x10FFFF and not 0xD800 <= code <= 0xDFFF:
+                return chr(code)
+        col = None if column is None else column + 1 + m.start()
+        raise ExpressionError(f"bad escape {esc!r} in a string (allowed: \\\\ \\' \\\" \\n \\t \\r "
+                              f"\\0 \\xHH \\uHHHH \\UHHHHHHHH)", None, None if col is None else 1, col)
+    return _ESCAPE.sub(one, raw)

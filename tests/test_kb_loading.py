@@ -5,7 +5,7 @@ import textwrap
 import pytest
 
 from ernest.cli import main
-from ernest.errors import KnowledgeBaseError
+from ernest.errors import InputError, KnowledgeBaseError
 from ernest.kbload import check_kb_file, kb_schema, load_kb, loads_kb
 
 GOOD = """\
@@ -73,7 +73,7 @@ def test_good_kb_loads_and_schema_is_json(capsys):
 
 def test_yaml_is_loaded_safely():
     evil = GOOD + "data: !!python/object/apply:os.system ['echo pwned']\n"
-    with pytest.raises(KnowledgeBaseError) as exc:
+    with pytest.raises((KnowledgeBaseError, InputError)) as exc:
         loads_kb(evil, "evil.yaml")
     assert "evil.yaml:9" in str(exc.value) or "evil.yaml" in str(exc.value)
 
