@@ -1,13 +1,12 @@
 """Reading a mating feature graph from a plan file or from graph JSON (for match, db, stereo)."""
 from __future__ import annotations
 
-import json
-
 import networkx as nx
 
 from ernest.errors import InputError
-from ernest.textfiles import read_text
+from ernest.textfiles import loads_json, read_text
 
+from .jsonfiles import check_graph
 from .mfg import graph_from_json, plan_to_graph
 from .plans import parse_plan
 
@@ -21,18 +20,16 @@ def read_graph(path) -> nx.DiGraph:
     Raises
     ------
     ernest.errors.InputError
-        Naming the file: unreadable, empty, no JSON graph, or a plan that does not parse.
+        Naming the file: unreadable (or not a regular file, or too large), empty, a JSON
+        graph that breaks ``graph.schema.json`` (with its JSON path), or a plan that does
+        not parse.
     """
     name = str(path)
     text = read_text(path, "plan or graph file")
     if not text.strip():
         raise InputError("empty file (expected a plan or a graph in JSON)", file=name)
     if text.lstrip().startswith("{"):
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not JSON: {exc.msg}", file=name, line=exc.lineno,
-                             column=exc.colno) from None
+        data = check_graph(loads_json(text, name), name)
         try:
             return graph_from_json(data)
         except InputError as exc:

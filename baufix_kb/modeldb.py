@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sqlite3
+import stat
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -44,10 +46,12 @@ from pathlib import Path
 import networkx as nx
 
 from ernest.errors import InputError
+from ernest.textfiles import loads_json
 from ernest.matchconfig import MatchConfig
 from ernest.matching import (_hashable, _weight, error_correcting_subgraph_match, is_isomorphic,
                              subgraph_distance_lower_bound, subgraph_isomorphisms)
 
+from .jsonfiles import check_graph
 from .mfg import MATCH_WEIGHTS, graph_from_json, graph_to_json
 
 __all__ = ["ModelDB", "Model", "Recognition", "default_db_path", "default_config",
@@ -68,6 +72,14 @@ CREATE TABLE IF NOT EXISTS models (
     created  TEXT NOT NULL
 );
 """
+
+#: The columns of each table (name, declared type), as :data:`_SCHEMA` creates them.
+_COLUMNS = {"meta": [("key", "TEXT"), ("value", "TEXT")],
+            "models": [("id", "INTEGER"), ("name", "TEXT"), ("graph", "TEXT"),
+                       ("vertices", "INTEGER"), ("edges", "INTEGER"), ("source", "TEXT"),
+                       ("created", "TEXT")]}
+#: Model ids are SQLite integers: 1 .. 2**63 - 1.
+MAX_ID = 2 ** 63 - 1
 
 
 def default_db_path() -> Path:
@@ -149,6 +161,15 @@ class ModelDB:
             if p.is_dir():
                 raise InputError("is a directory, not a model database", file=self.path)
             try:
+                st = os.stat(self.path)
+            except FileNotFoundError:
+                st = None
+            except (OSError, ValueError) as exc:
+                raise InputError(f"cannot open: {getattr(exc, 'strerror', None) or exc}",
+                                 file=self.path) from None
+            if st is not None and not stat.S_ISREG(st.st_mode):
+                raise InputError("not a regular file, cannot use it as a model database", file=self.path)
+            try:
                 p.parent.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
                 raise InputError(f"cannot create the directory: {exc.strerror or exc}",
@@ -156,6 +177,7 @@ class ModelDB:
         try:
             self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30)
             self.conn.execute("PRAGMA foreign_keys = ON")
+            self._check_tables()
             with self._transaction():
                 for statement in _SCHEMA.split(";"):
                     if statement.strip():
@@ -170,25 +192,66 @@ class ModelDB:
         except sqlite3.DatabaseError as exc:
             raise InputError(f"not a model database: {exc}", file=self.path) from None
 
+    def _check_tables(self) -> None:
+        """Refuse, before writing anything, a database that is not ours: other tables, or
+        our tables with other columns (so a user's database is never changed)."""
+        tables = {name for (name,) in self.conn.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'")}
+        if not tables:
+            return
+        foreign = sorted(tables - set(_COLUMNS))
+        if foreign or tables != set(_COLUMNS):
+            shown = ", ".join(sorted(tables)[:5]) + (", ..." if len(tables) > 5 else "")
+            raise InputError(f"not an ernest model database (it has the tables {shown}); "
+                             "left unchanged", file=self.path)
+        for table, expected in _COLUMNS.items():
+            found = [(r[1], str(r[2]).upper()) for r in
+                     self.conn.execute(f"PRAGMA table_info({table})").fetchall()]
+            if found != expected:
+                want = ", ".join(f"{n} {t}" for n, t in expected)
+                raise InputError(f"not an ernest model database: table {table!r} should have the "
+                                 f"columns ({want}); left unchanged", file=self.path)
+
+    def _rows(self, sql: str, args=()) -> list:
+        try:
+            return self.conn.execute(sql, args).fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise InputError(f"cannot read the model database: {exc}", file=self.path) from None
+
+    def _check_id(self, model_id) -> int:
+        if isinstance(model_id, bool) or not isinstance(model_id, int) or not 1 <= model_id <= MAX_ID:
+            raise InputError(f"no model with id {model_id} (ids are integers from 1 to {MAX_ID})",
+                             file=self.path)
+        return model_id
+
     # ----------------------------------------------------------------- transactions
     class _Tx:
-        def __init__(self, conn):
-            self.conn = conn
+        def __init__(self, conn, path):
+            self.conn, self.path = conn, path
 
         def __enter__(self):
-            self.conn.execute("BEGIN IMMEDIATE")
+            try:
+                self.conn.execute("BEGIN IMMEDIATE")
+            except sqlite3.DatabaseError as exc:
+                raise InputError(f"cannot write the model database: {exc}", file=self.path) from None
             return self.conn
 
         def __exit__(self, exc_type, exc, tb):
-            if exc_type is None:
-                self.conn.execute("COMMIT")
-            else:
-                self.conn.execute("ROLLBACK")
+            try:
+                if exc_type is None:
+                    self.conn.execute("COMMIT")
+                else:
+                    self.conn.execute("ROLLBACK")
+            except sqlite3.DatabaseError as err:
+                if exc_type is None:
+                    raise InputError(f"cannot write the model database: {err}", file=self.path) from None
+            if exc_type is not None and issubclass(exc_type, sqlite3.DatabaseError):
+                raise InputError(f"cannot write the model database: {exc}", file=self.path) from None
             return False
 
     def _transaction(self):
         """A write transaction: committed as a whole on success, rolled back on any error."""
-        return ModelDB._Tx(self.conn)
+        return ModelDB._Tx(self.conn, self.path)
 
     def close(self) -> None:
         self.conn.close()
@@ -217,34 +280,42 @@ class ModelDB:
 
     def name(self, model_id: int, name: str) -> None:
         """Give model ``model_id`` a name (4.3.1: names are annotated to learned graphs)."""
+        self._check_id(model_id)
         with self._transaction() as conn:
             cur = conn.execute("UPDATE models SET name = ? WHERE id = ?", (name, model_id))
             if cur.rowcount == 0:
                 raise InputError(f"no model with id {model_id}", file=self.path)
 
     def _row_model(self, row) -> Model:
+        """A row as a :class:`Model`; a row that is not one (hand-edited, damaged) is an
+        :class:`InputError` naming the model."""
         mid, name, text, source, created = row
+        for what, value in (("name", name), ("source", source), ("created", created)):
+            if value is not None and not isinstance(value, str):
+                raise InputError(f"model {mid}: {what} is not text", file=self.path)
+        if not isinstance(text, str):
+            raise InputError(f"model {mid}: graph is not JSON text", file=self.path)
         try:
-            graph = graph_from_json(text)
+            graph = graph_from_json(check_graph(loads_json(text, None), None))
         except InputError as exc:
-            raise InputError(f"model {mid}: {exc.message}", file=self.path) from None
+            raise InputError(f"model {mid}: graph: {exc.message}", file=self.path) from None
         return Model(mid, name, graph, source, created)
 
     def get(self, model_id: int) -> Model:
-        row = self.conn.execute("SELECT id, name, graph, source, created FROM models WHERE id = ?",
-                                (model_id,)).fetchone()
-        if row is None:
+        self._check_id(model_id)
+        rows = self._rows("SELECT id, name, graph, source, created FROM models WHERE id = ?",
+                          (model_id,))
+        if not rows:
             raise InputError(f"no model with id {model_id}", file=self.path)
-        return self._row_model(row)
+        return self._row_model(rows[0])
 
     def models(self) -> list[Model]:
         """All models, by id."""
-        rows = self.conn.execute(
-            "SELECT id, name, graph, source, created FROM models ORDER BY id").fetchall()
+        rows = self._rows("SELECT id, name, graph, source, created FROM models ORDER BY id")
         return [self._row_model(r) for r in rows]
 
     def __len__(self) -> int:
-        return self.conn.execute("SELECT COUNT(*) FROM models").fetchone()[0]
+        return self._rows("SELECT COUNT(*) FROM models")[0][0]
 
     # ----------------------------------------------------------------- recognition
     def recognize(self, graph: nx.DiGraph, config: MatchConfig | None = None, top: int = 10,
@@ -274,7 +345,9 @@ class ModelDB:
         n, e = graph.number_of_nodes(), graph.number_of_edges()
         found: list[Recognition] = []
         rest: list[tuple[float, Model]] = []
-        for model in self.models():
+        models = self.models()
+        sizes = {m.id: m.graph.number_of_nodes() for m in models}
+        for model in models:
             mg = model.graph
             vnames = _names((mg, graph), True, config)
             enames = _names((mg, graph), False, config)
@@ -309,8 +382,8 @@ class ModelDB:
                 rest.append((bound, model))
         order = {r: i for i, r in enumerate(RELATIONS_ORDER)}
         found.sort(key=lambda r: (order[r.relation],
-                                  self._size(r.id) if r.relation == "subassembly of"
-                                  else -self._size(r.id), r.id))
+                                  sizes[r.id] if r.relation == "subassembly of"
+                                  else -sizes[r.id], r.id))
         # error-correcting search, best candidates first
         refined = []
         for bound, model in rest:
@@ -339,10 +412,6 @@ class ModelDB:
         if max_distance is not None:
             similar = [s for s in similar if s.distance <= max_distance + 1e-9]
         return (found + similar)[:top]
-
-    def _size(self, model_id: int) -> int:
-        row = self.conn.execute("SELECT vertices FROM models WHERE id = ?", (model_id,)).fetchone()
-        return row[0] if row else 0
 
     def learn(self, graph: nx.DiGraph, config: MatchConfig | None = None,
               threshold: float = 0.0, name: str | None = None, source: str | None = None,

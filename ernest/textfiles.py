@@ -29,6 +29,7 @@ ernest.errors.InputError: /dev/null: not a regular file (a character device), ca
 from __future__ import annotations
 
 import json
+import math
 import os
 import stat
 
@@ -143,11 +144,18 @@ def nesting_depth(value) -> int:
 
 def loads_json(text: str, file: str | None = None, max_depth: int = MAX_DEPTH):
     """Parse JSON text; :class:`InputError` with line and column for syntax errors, and
-    for nesting deeper than ``max_depth``. Non-standard ``NaN``/``Infinity`` are refused."""
+    for nesting deeper than ``max_depth``. Non-standard ``NaN``/``Infinity`` and numbers
+    beyond the float range (``1e999``) are refused."""
     def bad_constant(c):
         raise ValueError(f"{c} is not valid JSON")
+
+    def finite(text):
+        value = float(text)
+        if math.isinf(value):
+            raise ValueError(f"number {text[:20]} is out of range")
+        return value
     try:
-        data = json.loads(text, parse_constant=bad_constant)
+        data = json.loads(text, parse_constant=bad_constant, parse_float=finite)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg}", file, exc.lineno, exc.colno) from None
     except RecursionError:
