@@ -152,7 +152,7 @@ def _deepest(error: jsonschema.ValidationError) -> jsonschema.ValidationError:
     """For ``anyOf``/``oneOf``, the alternative's error that got furthest, when all
     alternatives agree on the type (a point with a string inside: say so)."""
     while error.context:
-        same_type = [e for e in error.context if e.validator != "type"]
+        same_type = [e for e in error.context if e.relative_path or e.validator != "type"]
         if not same_type:
             return error
         error = max(same_type, key=lambda e: len(e.absolute_path))

@@ -22,7 +22,7 @@ ernest.errors.InputError: /no/such/file.yaml: no such file
 >>> read_text("/dev/null", "plan file")
 Traceback (most recent call last):
 ...
-ernest.errors.InputError: /dev/null: not a regular file (a character device), cannot read it as a plan file
+ernest.errors.InputError: /dev/null: not a regular file (a character device); a plan file must be one
 >>> nesting_depth([1, [2, {"a": [3]}]])
 4
 """
@@ -66,7 +66,7 @@ def check_regular_file(path, kind: str = "file") -> os.stat_result:
         what = next((w for test, w in _KINDS if test(st.st_mode)), "not a regular file")
         if what == "a directory":
             raise InputError(f"is a directory, not a {kind}", str(name))
-        raise InputError(f"not a regular file ({what}), cannot read it as a {kind}", str(name))
+        raise InputError(f"not a regular file ({what}); a {kind} must be one", str(name))
     return st
 
 
@@ -82,7 +82,7 @@ def read_bytes(path, kind: str = "file", limit: int = MAX_TEXT_BYTES) -> bytes:
     name = str(os.fspath(path))
     st = check_regular_file(name, kind)
     if st.st_size > limit:
-        raise InputError(f"too large for a {kind} ({_human(st.st_size)}; the limit is {_human(limit)})", name)
+        raise InputError(f"file too large ({_human(st.st_size)}; the limit for a {kind} is {_human(limit)})", name)
     try:
         # O_NONBLOCK: should the file have been replaced by a FIFO since the stat, open
         # returns at once instead of waiting for a writer.
@@ -93,7 +93,7 @@ def read_bytes(path, kind: str = "file", limit: int = MAX_TEXT_BYTES) -> bytes:
         raise InputError(f"cannot read: {exc.strerror or exc}", name) from None
     try:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise InputError(f"not a regular file, cannot read it as a {kind}", name)
+            raise InputError(f"not a regular file; a {kind} must be one", name)
         with os.fdopen(fd, "rb", closefd=True) as fh:
             fd = None
             data = fh.read(limit + 1)
@@ -103,7 +103,7 @@ def read_bytes(path, kind: str = "file", limit: int = MAX_TEXT_BYTES) -> bytes:
         if fd is not None:
             os.close(fd)
     if len(data) > limit:
-        raise InputError(f"too large for a {kind} (more than {_human(limit)})", name)
+        raise InputError(f"file too large (the limit for a {kind} is {_human(limit)})", name)
     return data
 
 

@@ -64,9 +64,13 @@ def look_at(eye: Sequence[float], target: Sequence[float]) -> np.ndarray:
     """A 3x3 world-to-camera rotation (rows: right, up, forward) for a camera at ``eye``."""
     eye, target = np.asarray(eye, float), np.asarray(target, float)
     fwd = target - eye
-    fwd /= np.linalg.norm(fwd)
+    n = np.linalg.norm(fwd)
+    fwd = fwd / n if n > 0 and np.isfinite(n) else np.array([0.0, 1.0, 0.0])
     right = np.cross(fwd, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
+    n = np.linalg.norm(right)
+    if not (n > 1e-9):  # looking straight up or down: any horizontal 'right' will do
+        right, n = np.array([1.0, 0.0, 0.0]), 1.0
+    right = right / n
     up = np.cross(right, fwd)
     return np.vstack([right, up, fwd])
 
@@ -97,6 +101,19 @@ def _camera(items) -> tuple[np.ndarray, np.ndarray]:
     target = centre + np.array([0.0, 0.0, 0.3])
     eye[2] = max(eye[2], 2.5)
     return eye, target
+
+
+def _grid(lo: float, hi: float, most: int = 60) -> np.ndarray:
+    """Floor grid lines from ``lo`` to ``hi``: every metre, or a coarser round step so that
+    there are at most ``most`` of them.
+
+    >>> _grid(-0.5, 2.5).tolist(), len(_grid(0, 1e6)) <= 61
+    ([-1.0, 0.0, 1.0, 2.0, 3.0], True)
+    """
+    step = 1.0
+    while (hi - lo) / step > most:
+        step *= 10.0
+    return np.arange(math.floor(lo / step), math.ceil(hi / step) + 1) * step
 
 
 def _shade(colour: str, normal: np.ndarray) -> tuple:
@@ -197,10 +214,10 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
     # the floor grid
     pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
     lo, hi = pts.min(axis=0) - 0.5, pts.max(axis=0) + 0.5
-    for x in np.arange(math.floor(lo[0]), math.ceil(hi[0]) + 1):
+    for x in _grid(lo[0], hi[0]):
         uv, _ = project(np.array([[x, lo[1], 0], [x, hi[1], 0]]), eye, target)
         persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)
-    for y in np.arange(math.floor(lo[1]), math.ceil(hi[1]) + 1):
+    for y in _grid(lo[1], hi[1]):
         uv, _ = project(np.array([[lo[0], y, 0], [hi[0], y, 0]]), eye, target)
         persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)
     persp.set_aspect("equal")

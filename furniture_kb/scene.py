@@ -31,6 +31,12 @@ from .geometry import to_world
 
 ITEM_KEYS = ("id", "type", "position", "yaw", "size", "label")
 TOP_KEYS = ("scene", "description", "units", "items")
+#: Limits of a scene file (docs/formats.md): coordinates within +-MAX_COORDINATE metres,
+#: sizes from MIN_SIZE to MAX_SIZE metres, yaw within +-MAX_YAW degrees, at most MAX_ITEMS items.
+MAX_COORDINATE = 10_000.0
+MIN_SIZE, MAX_SIZE = 1e-3, 1_000.0
+MAX_YAW = 36_000.0
+MAX_ITEMS = 10_000
 
 
 def _is_number(v) -> bool:
@@ -103,6 +109,8 @@ def parse_scene(text: str, types: Mapping[str, Any], file: str | None = None) ->
     items = data.get("items")
     if not isinstance(items, list):
         raise marks.error(InputError, "a scene file needs a list 'items'", ("items",))
+    if len(items) > MAX_ITEMS:
+        raise marks.error(InputError, f"too many items ({len(items)}; the limit is {MAX_ITEMS})", ("items",))
     prims: list[Primitive] = []
     seen: set[str] = set()
     for k, item in enumerate(items):
@@ -131,16 +139,22 @@ def parse_scene(text: str, types: Mapping[str, Any], file: str | None = None) ->
         pos = _vector(item["position"], 2, 3)
         if pos is None:
             raise err("'position' must be [x, y] or [x, y, z] (numbers, metres)", ("position",))
+        if max(abs(v) for v in pos) > MAX_COORDINATE:
+            raise err(f"'position' out of range (at most {MAX_COORDINATE:g} m from the origin)", ("position",))
         if len(pos) == 2:
             pos.append(0.0)
         yaw = item.get("yaw", 0.0)
         if not _is_number(yaw):
             raise err("'yaw' must be a number (degrees)", ("yaw",))
+        if abs(yaw) > MAX_YAW:
+            raise err(f"'yaw' out of range (at most {MAX_YAW:g} degrees)", ("yaw",))
         size = spec["size"]
         if "size" in item:
             size = _vector(item["size"], 3, 3)
             if size is None or min(size) <= 0:
                 raise err("'size' must be 3 positive numbers [length, width, height]", ("size",))
+            if min(size) < MIN_SIZE or max(size) > MAX_SIZE:
+                raise err(f"'size' out of range ({MIN_SIZE:g} to {MAX_SIZE:g} m)", ("size",))
         line, _ = marks.at(path)
         prims.append(Primitive(pid, spec["concept"], {
             "type": tname, "position": pos, "yaw": float(yaw), "size": list(size),

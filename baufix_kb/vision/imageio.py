@@ -3,19 +3,61 @@
 :func:`read_image` refuses missing, unreadable, empty, truncated and non-image files and
 absurd sizes (:class:`~ernest.errors.InputError` naming the file); grayscale, 16-bit and
 RGBA images are converted to 8-bit BGR.
+
+Only regular files are read (never a FIFO or a device), at most :data:`MAX_IMAGE_BYTES`
+of them. Decoding happens on bytes we read ourselves, with the C libraries' own messages
+(libpng, libjpeg, OpenCV) kept off stderr: when decoding fails, the library's reason
+becomes part of the one error line.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import struct
+import sys
+import tempfile
 
-import cv2
-import numpy as np
+os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
 
-from ernest.errors import InputError, UsageError
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ernest.errors import InputError, UsageError  # noqa: E402
+from ernest.textfiles import read_bytes  # noqa: E402
 
 MAX_SIDE = 8192
 MIN_SIDE = 8
+#: Largest image file read, in bytes.
+MAX_IMAGE_BYTES = 256 * 1024 * 1024
+#: Largest image decoded, in pixels (OpenCV refuses bigger ones before allocating them).
+MAX_PIXELS = MAX_SIDE * MAX_SIDE
+os.environ.setdefault("OPENCV_IO_MAX_IMAGE_PIXELS", str(MAX_PIXELS))
+try:
+    cv2.setLogLevel(2)  # errors only (OpenCV's own log; libpng/libjpeg: see _quiet_stderr)
+except Exception:  # pragma: no cover - older OpenCV
+    pass
+
+
+@contextlib.contextmanager
+def _quiet_stderr(messages: list):
+    """Run the block with file descriptor 2 pointing at a temporary file; append what the
+    C libraries wrote there to ``messages`` (one string per line)."""
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no usable fd 2: nothing to protect
+        yield
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read(4096).decode("utf-8", "replace")
+            messages.extend(line.strip() for line in text.splitlines() if line.strip())
 
 
 def _header_size(data: bytes):
@@ -84,14 +126,8 @@ def read_image(path) -> np.ndarray:
     InputError
         Missing, unreadable, empty, truncated or not an image; size out of range.
     """
-    path = os.fspath(path)
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except IsADirectoryError:
-        raise InputError("is a directory, not an image", file=path) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", file=path) from None
+    path = str(os.fspath(path))
+    data = read_bytes(path, "image file", MAX_IMAGE_BYTES)
     if not data:
         raise InputError("empty file, not an image", file=path)
     size = _header_size(data)
@@ -99,9 +135,16 @@ def read_image(path) -> np.ndarray:
         check_size(*size, file=path)
     if _truncated(data):
         raise InputError("truncated image file", file=path)
-    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    messages: list[str] = []
+    try:
+        with _quiet_stderr(messages):
+            img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    except cv2.error:
+        img = None
     if img is None or img.size == 0:
-        raise InputError("not an image (or a damaged one)", file=path)
+        why = next((m for m in messages if "error" in m.lower()), messages[0] if messages else "")
+        why = f" ({why[:120]})" if why else ""
+        raise InputError(f"not an image (or a damaged one){why}", file=path)
     check_size(img.shape[1], img.shape[0], file=path)
     return to_bgr8(img, file=path)
 
@@ -113,7 +156,11 @@ def write_image(path, image: np.ndarray):
     if ext not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"):
         raise UsageError(f"{path}: cannot write images of type {ext or '(none)'!r}; use .png or .jpg")
     params = [cv2.IMWRITE_PNG_COMPRESSION, 9] if ext == ".png" else []
-    ok, buf = cv2.imencode(ext, image, params)
+    try:
+        with _quiet_stderr([]):
+            ok, buf = cv2.imencode(ext, image, params)
+    except cv2.error:
+        ok = False
     if not ok:
         raise InputError("cannot encode image", file=path)
     try:

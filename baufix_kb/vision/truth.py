@@ -25,11 +25,20 @@ import numpy as np
 
 from ernest.errors import InputError
 
+from ..jsonfiles import check_truth
 from .segment import _round, assemble_regions, region_features
 
 
 def truth_to_regions(truth: dict) -> dict:
-    """A regions.json-shaped dict from ground truth (see module docstring)."""
+    """A regions.json-shaped dict from ground truth (see module docstring).
+
+    Raises
+    ------
+    InputError
+        If ``truth`` breaks ``truth.schema.json`` (the message gives the JSON path) or
+        names a part id twice.
+    """
+    check_truth(truth)
     try:
         w, h = int(truth["image"]["width"]), int(truth["image"]["height"])
         parts = sorted(truth["parts"], key=lambda p: p.get("z", 0))
