@@ -89,7 +89,8 @@ def read_truth(path) -> dict:
 def check_graph(data, file=None) -> dict:
     """``data`` if it is a directed simple mating feature graph in node-link JSON (schema
     ``graph.schema.json``, unique vertex ids, edges between existing vertices, no edge
-    twice and none from a vertex to itself)."""
+    twice and none from a vertex to itself); returned with ``directed`` and ``multigraph``
+    filled in (networkx would otherwise read a file without them as a multigraph)."""
     validate(data, _schema("graph"), file)
     ids = _unique(data["nodes"], "id", "nodes", file, "vertex")
     pairs: dict[tuple, int] = {}
@@ -105,7 +106,7 @@ def check_graph(data, file=None) -> dict:
                              f"(first at {json_path(['edges', pairs[pair]])}; multigraphs are not "
                              "mating feature graphs)", file)
         pairs[pair] = k
-    return data
+    return {**data, "directed": True, "multigraph": False}
 
 
 def read_graph_json(path) -> dict:

@@ -132,6 +132,17 @@ def reconstruct(left: nx.DiGraph, right: nx.DiGraph, focal: float, baseline: flo
     """
     if not (focal > 0 and math.isfinite(focal)) or not (baseline > 0 and math.isfinite(baseline)):
         raise InputError("focal length and baseline must be positive numbers")
+    try:
+        cx, cy = (float(v) for v in principal_point)
+    except (TypeError, ValueError):
+        raise InputError("the principal point must be two numbers") from None
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        raise InputError("the principal point must be two finite numbers")
+    for view, g in (("left", left), ("right", right)):
+        for v, xy in g.nodes(data="xy"):
+            if xy is not None and not (len(xy) == 2 and all(
+                    isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in xy)):
+                raise InputError(f"{view} view: vertex {v}: image coordinates must be two finite numbers")
     config = config or MatchConfig(weights=dict(MATCH_WEIGHTS))
     weights = dict(config.weights)
     weights["xy"] = 0.0
@@ -148,7 +159,6 @@ def reconstruct(left: nx.DiGraph, right: nx.DiGraph, focal: float, baseline: flo
     scored = sorted(((displacement_sigma(left, right, m), k) for k, m in enumerate(candidates)))
     sigma, best = scored[0]
     mapping = candidates[best]
-    cx, cy = principal_point
     points = {}
     for u in left.nodes:
         v = mapping.get(u)

@@ -20,12 +20,11 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from .errors import InputError, UsageError
+from .textfiles import read_text
+from .yamlmarks import load_yaml
 from .matching import EditCosts
 
 __all__ = ["MatchConfig", "config_from_mapping", "load_match_config", "add_cost_options",
@@ -130,19 +129,7 @@ def load_match_config(path, base: MatchConfig | None = None) -> MatchConfig:
         Naming the file (and line/column for YAML syntax errors).
     """
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=name) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=name) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"not YAML: {getattr(exc, 'problem', None) or exc}", file=name,
-                         line=mark.line + 1 if mark else None,
-                         column=mark.column + 1 if mark else None) from None
+    data, _ = load_yaml(read_text(path, "cost file"), name)
     if data is None:
         raise InputError("empty cost file", file=name)
     return config_from_mapping(data, file=name, base=base)

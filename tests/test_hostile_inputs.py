@@ -198,6 +198,7 @@ def graph_json():
     (lambda g: g["edges"][0].__setitem__("target", g["edges"][0]["source"]), "to itself"),
     (lambda g: g["nodes"].append(dict(g["nodes"][0])), "appears twice"),
     (lambda g: g.pop("nodes"), "$: missing 'nodes'"),
+    (lambda g: g["edges"].__setitem__(0, {"source": "BOLT2"}), "$.edges[0]: missing 'target'"),
 ])
 def test_graph_json_is_validated(tmp_path, capfd, change, words):
     g = graph_json()
@@ -208,9 +209,14 @@ def test_graph_json_is_validated(tmp_path, capfd, change, words):
     assert line.startswith(f"ernest: {path}: ") and words in line, line
 
 
-def test_graph_json_round_trip(tmp_path, capfd):
+@pytest.mark.parametrize("drop", [(), ("multigraph",), ("directed", "multigraph", "graph")])
+def test_graph_json_round_trip(tmp_path, capfd, drop):
+    """Also without the keys networkx would default to a multigraph."""
+    g = graph_json()
+    for key in drop:
+        del g[key]
     path = tmp_path / "g.json"
-    path.write_text(json.dumps(graph_json()))
+    path.write_text(json.dumps(g))
     assert main(["match", str(path), str(PLAN)]) == 0
 
 

@@ -589,14 +589,33 @@ def assemble_regions(raw, shape) -> dict:
     }
 
 
+def _checked_image(image) -> np.ndarray:
+    from ernest.errors import InputError
+
+    from .imageio import MAX_SIDE, MIN_SIDE
+    if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.ndim != 3 \
+            or image.shape[2] != 3:
+        raise InputError("expected an 8-bit BGR image (H x W x 3 array of uint8)")
+    h, w = image.shape[:2]
+    if not (MIN_SIDE <= w <= MAX_SIDE and MIN_SIDE <= h <= MAX_SIDE):
+        raise InputError(f"image size {w}x{h} out of range ({MIN_SIDE}..{MAX_SIDE} pixels a side)")
+    return np.ascontiguousarray(image)
+
+
 def segment_image(image: np.ndarray) -> dict:
     """Segment a BGR image (uint8, H x W x 3) into labeled regions.
 
     Returns the ``regions.json`` dict: image size, regions (``id``, ``label``, ``color``,
     ``confidence``, ``alternatives``, ``polygon``, ``center``, ``area``, ``axis``,
     ``features``, ``adjacent``, ``cluster``), ``clusters`` and ``adjacency``.
+
+    Raises
+    ------
+    InputError
+        If ``image`` is not an 8-bit BGR array of 8..8192 pixels a side
+        (:func:`~baufix_kb.vision.imageio.read_image` gives such arrays).
     """
-    image = np.ascontiguousarray(image)
+    image = _checked_image(image)
     h, w = image.shape[:2]
     norm = normalize_illumination(image)
     cls = classify_pixels(norm)
