@@ -1,0 +1,155 @@
+"""Procedural textures made with numpy: periodic noise, wood grain, table cloths.
+
+Every texture tiles seamlessly (noise is filtered white noise in the Fourier domain, so it is
+periodic), is drawn from the ``numpy.random.Generator`` it is given, and is returned as a
+float32 array in *linear* RGB (albedo, H×W×3) or a height map (H×W, about 0…1).
+
+Examples
+--------
+>>> import numpy as np
+>>> rng = np.random.default_rng(0)
+>>> wood = wood_grain(rng, shape=(64, 256))
+>>> wood.shape, wood.dtype, bool(0 < wood.min() and wood.max() < 1)
+((64, 256, 3), dtype('float32'), True)
+>>> sorted(TABLES)[:3]
+['beige linen', 'dark felt', 'dark wood']
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def noise(rng, shape, scale_px: float = 8.0, aspect: float = 1.0, beta: float = 2.0) -> np.ndarray:
+    """Periodic smooth noise, zero mean and unit variance. ``scale_px`` is the feature size
+    along the rows (v); ``aspect`` > 1 stretches features along the columns (u)."""
+    h, w = shape
+    fy = np.fft.fftfreq(h)[:, None]
+    fx = np.fft.fftfreq(w)[None, :]
+    r2 = (fy * scale_px) ** 2 + (fx * scale_px * aspect) ** 2
+    amp = 1.0 / (1.0 + r2) ** (beta / 2.0)
+    amp[0, 0] = 0.0
+    white = rng.standard_normal((h, w)) + 1j * rng.standard_normal((h, w))
+    out = np.fft.ifft2(white * amp).real
+    return (out - out.mean()) / (out.std() + 1e-12)
+
+
+def _mix(a, b, t):
+    a = np.asarray(a, np.float32)
+    b = np.asarray(b, np.float32)
+    return a + (b - a) * t[..., None]
+
+
+def srgb_to_linear(c):
+    c = np.asarray(c, float)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def wood_grain(rng, shape=(128, 512), mm_per_px: float = 0.25, light=None, dark=None,
+               ring_mm: float | None = None) -> np.ndarray:
+    """Wood seen along the grain: growth rings as stripes along ``u`` (the columns) that
+    wander, plus fine fibres. ``light``/``dark`` are sRGB colours (0…1) of early and late
+    wood."""
+    h, w = shape
+    light = srgb_to_linear(light if light is not None else (0.90, 0.76, 0.55))
+    dark = srgb_to_linear(dark if dark is not None else (0.72, 0.52, 0.30))
+    ring = ring_mm if ring_mm is not None else float(rng.uniform(1.2, 3.0))
+    v = np.arange(h)[:, None] * mm_per_px + np.zeros((1, w))
+    wander = noise(rng, shape, scale_px=h / 4, aspect=4.0, beta=6.0) * ring * 2.5
+    wiggle = noise(rng, shape, scale_px=8, aspect=6.0, beta=4.0) * ring * 0.15
+    r = (v + wander + wiggle) / ring
+    phase = r - np.floor(r)
+    late = np.clip((phase - 0.62) / 0.3, 0, 1) ** 1.5 * (1 - np.clip((phase - 0.93) / 0.07, 0, 1))
+    fibres = noise(rng, shape, scale_px=1.5, aspect=40.0)
+    t = np.clip(0.85 * late + 0.10 * fibres + 0.06 * noise(rng, shape, scale_px=h / 4, aspect=1), 0, 1)
+    tone = 1.0 + 0.06 * noise(rng, shape, scale_px=h / 2, aspect=0.5)
+    img = _mix(light, dark, t) * tone[..., None]
+    return np.clip(img, 0.01, 0.95).astype(np.float32)
+
+
+# ---------------------------------------------------------------- tables
+def _cloth(rng, shape, base, var=0.05, grain=3.0):
+    n = noise(rng, shape, scale_px=grain) * 0.6 + noise(rng, shape, scale_px=grain * 12) * 0.4
+    col = srgb_to_linear(base)[None, None, :] * (1.0 + var * n)[..., None]
+    height = 0.5 + 0.18 * noise(rng, shape, scale_px=grain)
+    return col, height
+
+
+def _woven(rng, shape, base, period_px=10):
+    h, w = shape
+    y, x = np.mgrid[0:h, 0:w].astype(float)
+    jitter = noise(rng, shape, scale_px=40) * 2.0
+    wx = np.sin(2 * np.pi * (x + jitter) / period_px)
+    wy = np.sin(2 * np.pi * (y - jitter) / period_px)
+    weave = np.where(wx * wy > 0, np.abs(wx), np.abs(wy))
+    wave = np.sin(2 * np.pi * (x + y + 6 * noise(rng, shape, scale_px=60)) / (period_px * 3.2))
+    height = 0.5 * weave + 0.35 * (0.5 + 0.5 * wave) + 0.08 * noise(rng, shape, scale_px=2)
+    n = 0.08 * noise(rng, shape, scale_px=3) + 0.12 * (weave - 0.6)
+    col = srgb_to_linear(base)[None, None, :] * (1.0 + n)[..., None]
+    return col, height
+
+
+def _planks(rng, shape, light, dark, planks=4):
+    h, w = shape
+    img = np.zeros((h, w, 3), np.float32)
+    height = np.ones((h, w), np.float32) * 0.5
+    edges = np.linspace(0, h, planks + 1).astype(int)
+    for a, b in zip(edges[:-1], edges[1:]):
+        tint = 1.0 + rng.uniform(-0.12, 0.12)
+        g = wood_grain(rng, (b - a, w), mm_per_px=0.6, light=np.clip(np.array(light) * tint, 0, 1),
+                       dark=np.clip(np.array(dark) * tint, 0, 1), ring_mm=rng.uniform(3, 8))
+        img[a:b] = g
+        height[a:a + 2] = 0.0
+        height[b - 2:b] = 0.0
+        img[a:a + 1] *= 0.55
+    return img, height
+
+
+def _table_grey_cloth(rng, shape):
+    g = rng.uniform(0.50, 0.66)
+    return _cloth(rng, shape, (g, g * rng.uniform(0.99, 1.03), g * rng.uniform(0.97, 1.02)))
+
+
+def _table_woven(rng, shape):
+    g = rng.uniform(0.42, 0.6)
+    return _woven(rng, shape, (g, g, g * rng.uniform(1.0, 1.08)))
+
+
+def _table_wood(rng, shape):
+    return _planks(rng, shape, (0.55, 0.38, 0.24), (0.30, 0.18, 0.09))
+
+
+def _table_dark_wood(rng, shape):
+    return _planks(rng, shape, (0.38, 0.25, 0.16), (0.16, 0.09, 0.05))
+
+
+def _table_light_wood(rng, shape):
+    return _planks(rng, shape, (0.85, 0.74, 0.58), (0.68, 0.52, 0.34))
+
+
+def _table_dark_felt(rng, shape):
+    return _cloth(rng, shape, (rng.uniform(0.12, 0.2), rng.uniform(0.16, 0.22), rng.uniform(0.14, 0.2)),
+                  var=0.08, grain=2.0)
+
+
+def _table_beige_linen(rng, shape):
+    col, height = _woven(rng, shape, (0.82, 0.76, 0.64), period_px=6)
+    return col, 0.5 + 0.5 * (height - 0.5)
+
+
+#: name → (maker, tile size in mm, roughness or None for matte, bump strength, textured?)
+TABLES = {
+    "grey cloth": (_table_grey_cloth, 60.0, None, 0.6, False),
+    "woven cloth": (_table_woven, 40.0, None, 2.0, True),
+    "wood": (_table_wood, 400.0, 0.35, 0.3, True),
+    "dark wood": (_table_dark_wood, 400.0, 0.3, 0.3, True),
+    "light wood": (_table_light_wood, 400.0, 0.35, 0.3, False),
+    "dark felt": (_table_dark_felt, 50.0, None, 0.5, False),
+    "beige linen": (_table_beige_linen, 30.0, None, 1.2, True),
+}
+
+
+def table_texture(name: str, rng, size: int = 512):
+    """(albedo H×W×3 linear, height H×W) of the table material ``name``."""
+    maker = TABLES[name][0]
+    col, height = maker(rng, (size, size))
+    return np.clip(col, 0.005, 0.95).astype(np.float32), np.asarray(height, np.float32)
