@@ -6,20 +6,27 @@ linear strategy of 3.2.1, keeping the one that assembles more. Competing labelin
 uncertain regions are each analysed and ranked by the degree of assemblage
 α(C) = (a(C)/|C|) / A(C) (3.3.3). The found ASSEMBLY trees become high-level sequence plans
 (3.3.1) and mating feature graphs (App. D).
+
+The job is the engine's (:mod:`ernest.job`); this module gives it its hooks: ``reader``
+(:func:`read_scene`), ``datasets`` (:func:`cluster_datasets`), ``alternatives``
+(:func:`alternative_labelings`, lazily best first), ``rank`` (:func:`rank_result`) and
+``report`` (:func:`write_report`). The parsing strategies are the KB's control variants
+``discourse`` and ``linear``.
 """
 from __future__ import annotations
 
-import itertools
+import heapq
 import json
 import math
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ernest.analysis import AnalysisResult, Dataset, analyze
 from ernest.errors import InputError
-from ernest.export import instance_tree_dot, search_tree_dot, write_dot
+from ernest.export import search_tree_dot, write_dot
+from ernest.job import kb_for_variant, run_job
 from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase
 
@@ -133,10 +140,9 @@ def clusters_of(data: dict) -> list[list]:
     return [[by_id[x] for x in c] for c in out]
 
 
-def labelings(regions: list[dict], max_count: int = MAX_LABELINGS) -> list[dict[str, str]]:
-    """Competing labelings of a cluster (Fig. 3.25): the top label of every region, and
-    alternatives for regions whose second label scores at least half the first, most
-    likely first."""
+def _options(regions: list[dict]) -> list[list[tuple[str, str, float]]]:
+    """Per region its label choices, most likely first: the top label and an alternative
+    whose score is at least half the top one (not a neglected label)."""
     options = []
     for r in regions:
         alts = [(str(a), float(p)) for a, p in (r.get("alternatives") or [])]
@@ -144,12 +150,43 @@ def labelings(regions: list[dict], max_count: int = MAX_LABELINGS) -> list[dict[
         choices = [top] + [(a, p) for a, p in alts if a != top[0] and p >= 0.5 * top[1]
                            and a not in NEGLECTED]
         options.append([(str(r["id"]), lab, p) for lab, p in choices[:2]])
-    combos = []
-    for combo in itertools.product(*options):
-        score = math.prod(max(p, 1e-6) for _, _, p in combo)
-        combos.append((-score, [lab for _, lab, _ in combo], {rid: lab for rid, lab, _ in combo}))
-    combos.sort(key=lambda c: (c[0], c[1]))
-    return [c[2] for c in combos[:max_count]]
+    return options
+
+
+def iter_labelings(regions: list[dict]):
+    """Competing labelings of a cluster (Fig. 3.25), most likely first, made lazily: the
+    product of the regions' choices is walked best first with a heap (k-best over a
+    product), so the first k cost O(k · n log) and never 2ⁿ. Ties go to the labeling whose
+    label list sorts first."""
+    options = _options(regions)
+    logs = [[math.log(max(p, 1e-6)) for _, _, p in opt] for opt in options]
+
+    def entry(idx):
+        score = sum(logs[j][i] for j, i in enumerate(idx))
+        labels = [options[j][i][1] for j, i in enumerate(idx)]
+        return (-score, labels, idx)
+
+    start = tuple(0 for _ in options)
+    heap, seen = [entry(start)], {start}
+    while heap:
+        _, _, idx = heapq.heappop(heap)
+        yield {options[j][i][0]: options[j][i][1] for j, i in enumerate(idx)}
+        for j, i in enumerate(idx):
+            if i + 1 < len(options[j]):
+                nxt = idx[:j] + (i + 1,) + idx[j + 1:]
+                if nxt not in seen:
+                    seen.add(nxt)
+                    heapq.heappush(heap, entry(nxt))
+
+
+def labelings(regions: list[dict], max_count: int = MAX_LABELINGS) -> list[dict[str, str]]:
+    """The ``max_count`` most likely labelings (see :func:`iter_labelings`)."""
+    out = []
+    for lab in iter_labelings(regions):
+        out.append(lab)
+        if len(out) >= max_count:
+            break
+    return out
 
 
 def cluster_dataset(data: dict, cluster: list, labeling: dict[str, str] | None = None) -> Dataset:
@@ -167,27 +204,25 @@ def cluster_dataset(data: dict, cluster: list, labeling: dict[str, str] | None =
         prims.append(Primitive(str(rid), r["label"], r))
     ids = {p.id for p in prims}
     meta = {"adjacent": {k: {x for x in v if x in ids} for k, v in adj.items() if k in ids},
-            "neglected": neglected}
+            "neglected": neglected, "cluster": list(cluster),
+            "labeling": {rid: lab for rid, lab in (labeling or {}).items()
+                         if lab != by_id[str(rid)]["label"]}}
     return Dataset(prims, meta)
 
 
 # ---------------------------------------------------------------------------------------
 # strategies
 # ---------------------------------------------------------------------------------------
+STRATEGIES = ("discourse", "linear")
+
+
 def strategy_kb(kb: KnowledgeBase, strategy: str) -> KnowledgeBase:
-    """The KB with the control of one parsing strategy: ``discourse`` (3.2.2, conjoin) or
-    ``linear`` (3.2.1: no conjoin; a found assembly may become a NUT-PART)."""
-    control = dict(kb.control)
-    hooks = dict(kb.hooks)
-    if strategy == "linear":
-        control["conjoin"] = False
-        roles = hooks["roles"]
-        hooks["roles"] = replace(roles, args={**roles.args, "nut_role": True})
-    elif strategy == "discourse":
-        control["conjoin"] = True
-    else:
+    """The KB with the control of one parsing strategy, a control variant of baufix.yaml:
+    ``discourse`` (3.2.2, conjoin) or ``linear`` (3.2.1: no conjoin; a found assembly may
+    become a NUT-PART)."""
+    if strategy not in STRATEGIES:
         raise InputError(f"unknown strategy {strategy!r} (discourse, linear, best)")
-    return replace(kb, control=control, hooks=hooks)
+    return kb_for_variant(kb, kb.control, kb.control.variant(strategy))[0]
 
 
 @dataclass
@@ -359,7 +394,8 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
     return [out[k] for k in sorted(out, key=lambda s: (len(s), s))]
 
 
-def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = None) -> list[dict]:
+def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = None,
+                 deadline: float | None = None) -> list[dict]:
     """Parts the structure needs but the image does not show (Fig. 3.24).
 
     The objects no assembly explains are analysed once more without pruning structures
@@ -374,8 +410,9 @@ def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = Non
     if kb is None or len(left) < 2:
         return out
     relaxed = strategy_kb(kb, "linear")
-    relaxed = replace(relaxed, control={**relaxed.control, "prune_infeasible": False, "max_nodes": 400})
-    probe = analyze(relaxed, Dataset(left, best.result.dataset.meta), record_tree=False)
+    control = relaxed.control.with_options(prune_infeasible=False, max_nodes=400)
+    probe = analyze(relaxed, Dataset(left, best.result.dataset.meta), record_tree=False,
+                    control=control, deadline=deadline)
     for state in probe.dead_ends:
         for frame in state.stack:
             if frame.concept != "ASSEMBLY":
@@ -407,21 +444,87 @@ def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = Non
 # ---------------------------------------------------------------------------------------
 # the job: all clusters, outputs
 # ---------------------------------------------------------------------------------------
-def detect(kb: KnowledgeBase, data: dict, strategy: str = "best", **options) -> list[dict]:
-    """Analyse every cluster (each labeling); returns per cluster the ranked labelings."""
+@dataclass
+class Scene:
+    """The payload of the reader hook: regions.json data, and the image if there is one."""
+
+    data: dict
+    image: np.ndarray | None = None
+    path: str | None = None
+
+
+def read_scene(path: str) -> Scene:
+    """Reader hook: an image (segmented) or a regions.json file."""
+    data, image = read_input(path)
+    return Scene(data, image, path)
+
+
+def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Dataset:
+    ds = cluster_dataset(data, cluster, labeling)
+    ds.meta.update(index=index, scene=data)
+    return ds
+
+
+def cluster_datasets(scene: Scene) -> list[Dataset]:
+    """Datasets hook: one dataset per cluster of labeled regions (3.2)."""
+    return [_cluster_dataset(scene.data, cluster, k) for k, cluster in enumerate(clusters_of(scene.data))]
+
+
+def alternative_labelings(dataset: Dataset):
+    """Alternatives hook: the cluster under its competing labelings, most likely first
+    (:func:`iter_labelings`), one dataset each, made only when the job asks for it."""
+    data, cluster = dataset.meta["scene"], dataset.meta["cluster"]
     by_id = {str(r["id"]): r for r in data["regions"]}
+    for labeling in iter_labelings([by_id[str(rid)] for rid in cluster]):
+        changed = {rid: lab for rid, lab in labeling.items() if lab != by_id[rid]["label"]}
+        yield _cluster_dataset(data, cluster, dataset.meta["index"], changed or None)
+
+
+def _assemblies(result: AnalysisResult) -> list[Instance]:
+    best = result.best
+    return [r for r in (best.roots if best else ()) if r.concept == result.kb.goal]
+
+
+def rank_result(result: AnalysisResult) -> tuple:
+    """Rank hook: the degree of assemblage α(C) (3.3.3), then fewer changed labels, then
+    more objects assembled."""
+    roots = _assemblies(result)
+    size = len(result.dataset.primitives)
+    assembled = len(set().union(*(r.primitives for r in roots))) if roots else 0
+    return (round(degree_of_assemblage(roots, size), 9), -len(result.dataset.meta.get("labeling") or {}),
+            assembled)
+
+
+def _cluster_result(trial) -> ClusterResult:
+    res = trial.result
+    roots = _assemblies(res)
+    size = len(res.dataset.primitives)
+    assembled = len(set().union(*(r.primitives for r in roots))) if roots else 0
+    return ClusterResult(res.dataset.meta["cluster"], dict(res.dataset.meta.get("labeling") or {}),
+                         trial.variant or "", res, roots, degree_of_assemblage(roots, size), assembled, size)
+
+
+def detections_of(job) -> list[dict]:
+    """Per cluster: the ranked labelings (each with the variant that did best on it)."""
     out = []
-    for k, cluster in enumerate(clusters_of(data)):
-        regions = [by_id[str(rid)] for rid in cluster]
-        ranked = []
-        for labeling in labelings(regions):
-            changed = {rid: lab for rid, lab in labeling.items() if lab != by_id[rid]["label"]}
-            cr = analyze_cluster(kb, data, cluster, strategy, changed or None, **options)
-            cr.labeling = changed
-            ranked.append(cr)
-        ranked.sort(key=lambda c: (-c.alpha, len(c.labeling)))
-        out.append({"index": k, "cluster": cluster, "ranked": ranked})
+    for o in job.outcomes:
+        ranked, seen = [], set()
+        for t in o.trials:
+            if t.index not in seen:
+                seen.add(t.index)
+                ranked.append(_cluster_result(t))
+        out.append({"index": o.index, "cluster": o.dataset.meta["cluster"], "ranked": ranked,
+                    "partial": o.partial, "skipped": o.skipped})
     return out
+
+
+def detect(kb: KnowledgeBase, data: dict, strategy: str = "best", **options) -> list[dict]:
+    """Analyse every cluster (each labeling, each strategy) through the engine's job;
+    returns per cluster the ranked labelings."""
+    job = run_job(kb, data.get("image", {}).get("file", "<regions>") if isinstance(data.get("image"), dict)
+                  else "<regions>", payload=Scene(data), variant=None if strategy == "best" else strategy,
+                  **options)
+    return detections_of(job)
 
 
 def _assembly_record(inst: Instance, regions_by_id: dict, name: str) -> dict:
@@ -436,29 +539,50 @@ def _assembly_record(inst: Instance, regions_by_id: dict, name: str) -> dict:
             "_plan": plan, "_graph": graph}
 
 
-def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = None) -> dict:
+def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = None,
+              deadline: float | None = None) -> dict:
+    """The JSON-ready summary of the detections. An assembly whose plan the semantics
+    rejects is reported as an error of its cluster; the other clusters are not affected."""
+    import time
     by_id = {str(r["id"]): r for r in data["regions"]}
     clusters = []
     for det in detections:
+        if not det["ranked"]:  # the time budget ended before this cluster
+            clusters.append({"index": det["index"], "regions": det["cluster"], "strategy": None,
+                             "alpha": 0.0, "assembled": 0, "size": len(det["cluster"]), "partial": True,
+                             "search": {}, "assemblies": [], "labelings": [], "hypotheses": [],
+                             "expectations": [], "_best": None})
+            continue
         best: ClusterResult = det["ranked"][0]
-        records = [_assembly_record(a, by_id, f"c{det['index']}_a{j}") for j, a in enumerate(best.assemblies)]
-        clusters.append({
+        records, errors = [], []
+        for j, a in enumerate(best.assemblies):
+            try:
+                records.append(_assembly_record(a, by_id, f"c{det['index']}_a{j}"))
+            except InputError as exc:  # a tree whose plan the semantics rejects
+                errors.append(exc.message)
+        timed_out = deadline is not None and time.monotonic() >= deadline
+        entry = {
             "index": det["index"],
             "regions": det["cluster"],
             "strategy": best.strategy,
             "alpha": round(best.alpha, 6),
             "assembled": best.assembled,
             "size": best.size,
-            "partial": best.result.partial,
+            "partial": bool(best.result.partial or det.get("partial")),
             "search": best.result.stats,
             "assemblies": records,
             "labelings": [{"changed": {k: v for k, v in c.labeling.items()}, "alpha": round(c.alpha, 6),
                            "assemblies": len(c.assemblies), "assembled": c.assembled}
                           for c in det["ranked"]],
             "hypotheses": hypotheses_for_unknown(data, det["cluster"], best),
-            "expectations": expectations(data, best, kb),
+            "expectations": [] if timed_out else expectations(data, best, kb, deadline),
             "_best": best,
-        })
+        }
+        if det.get("skipped"):
+            entry["labelings_skipped"] = det["skipped"]
+        if errors:
+            entry["errors"] = errors
+        clusters.append(entry)
     return {"image": data.get("image"), "clusters": clusters,
             "assemblies": sum(len(c["assemblies"]) for c in clusters)}
 
@@ -479,24 +603,15 @@ def write_outputs(summary: dict, data: dict, image, out_dir: str) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
     files = []
     plans = []
-    biggest = None
     for c in summary["clusters"]:
-        best = c["_best"]
-        path = os.path.join(out_dir, f"search_tree_c{c['index']}.dot")
-        files += write_dot(search_tree_dot(best.result), path, svg=False)
-        if biggest is None or c["size"] > biggest["size"]:
-            biggest = c
+        if c["_best"] is None:
+            continue
         for a in c["assemblies"]:
             plans.append(f"# {a['name']} (cluster {c['index']}, alpha {c['alpha']:.4g})\n{a['plan']}")
             p = os.path.join(out_dir, f"mfg_{a['name']}.dot")
             with open(p, "w", encoding="utf-8") as fh:
                 fh.write(graph_to_dot(a["_graph"], name=f"mfg_{a['name']}"))
             files.append(p)
-    if biggest is not None:
-        files += write_dot(search_tree_dot(biggest["_best"].result), os.path.join(out_dir, "search_tree.dot"))
-        best = biggest["_best"].result.best
-        files += write_dot(instance_tree_dot(best.roots if best else ()), os.path.join(out_dir, "instances.dot"),
-                           svg=False)
     p = os.path.join(out_dir, "plans.txt")
     with open(p, "w", encoding="utf-8") as fh:
         fh.write("\n".join(plans) + ("\n" if plans else ""))
@@ -530,7 +645,7 @@ def draw_annotated(image, data: dict, summary: dict, path: str) -> None:
         cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
                     (255, 255, 255), 1, cv2.LINE_AA)
     for c in summary["clusters"]:
-        for a in c["_best"].assemblies:
+        for a in (c["_best"].assemblies if c["_best"] is not None else ()):
             _outline(out, a, by_id, depth=0)
     cv2.imwrite(path, out)
 
@@ -553,29 +668,25 @@ def _outline(img, inst: Instance, by_id, depth: int):
             _outline(img, c, by_id, depth + 1)
 
 
-def analyze_job(kb, input_path, out_dir, as_json, options) -> int:
-    """The ``job`` hook of baufix.yaml: what ``ernest analyze ... --kb baufix`` does."""
-    data, image = read_input(input_path)
-    strategy = options.pop("strategy", None) or "best"
-    options.pop("k_best", None)
-    detections = detect(kb, data, strategy, **options)
-    summary = summarize(data, detections, kb)
+def write_report(job, out_dir: str | None) -> dict:
+    """Report hook (:mod:`ernest.job`): per cluster its assemblies as plans and mating
+    feature graphs, α, the competing labelings, hypotheses and expectations; with
+    ``out_dir`` also ``annotated.png``, ``plans.txt``, ``mfg_*.dot``, per-cluster search trees."""
+    scene: Scene = job.payload
+    summary = summarize(scene.data, detections_of(job), job.kb, deadline=job.deadline)
     result = public(summary)
-    result["input"] = input_path
-    if out_dir:
-        files = write_outputs(summary, data, image, out_dir)
-        files.append(os.path.join(out_dir, "result.json"))
-        result["files"] = files
-        with open(os.path.join(out_dir, "result.json"), "w", encoding="utf-8") as fh:
-            json.dump(result, fh, indent=2)
-    if as_json:
-        print(json.dumps(result, indent=2))
-    else:
-        if not result["clusters"]:
-            print(f"{input_path}: no clusters of labeled regions, so no assemblies")
-        for c in result["clusters"]:
-            print(f"cluster {c['index']}: {len(c['assemblies'])} assemblies, alpha {c['alpha']:.4g} "
-                  f"({c['assembled']}/{c['size']} objects, {c['strategy']})")
-            for a in c["assemblies"]:
-                print(f"  {a['plan']}")
-    return 0 if result["assemblies"] else 1
+    files = write_outputs(summary, scene.data, scene.image, out_dir) if out_dir else []
+    lines = []
+    if not result["clusters"]:
+        lines.append(f"{job.input}: no clusters of labeled regions, so no assemblies")
+    for c in result["clusters"]:
+        lines.append(f"cluster {c['index']}: {len(c['assemblies'])} assemblies, alpha {c['alpha']:.4g} "
+                     f"({c['assembled']}/{c['size']} objects, {c['strategy'] or '-'}"
+                     f"{', partial' if c['partial'] else ''})")
+        for a in c["assemblies"]:
+            lines.append(f"  {a['plan']}")
+        for e in c.get("errors", []):
+            lines.append(f"  (not a plan: {e})")
+    result["files"] = files
+    result["_text"] = "\n".join(lines)
+    return result

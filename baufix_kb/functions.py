@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from ernest.analysis import Candidate, Verdict
+from ernest.model import Role
 
 from . import geometry as G
 
@@ -262,8 +264,8 @@ def features_free(ctx):
     """Restriction: no hole holds two bolts (mating feature states, 3.2.1)."""
     f = ctx.values["features"]
     if f["conflicts"]:
-        return False, f["conflicts"][0]
-    return True
+        return Verdict(False, f["conflicts"][0])
+    return Verdict(True)
 
 
 def bolt_carries(ctx):
@@ -272,8 +274,8 @@ def bolt_carries(ctx):
     for b, load in f["load"].items():
         cap = capacity(ctx, b)
         if load > cap + 1e-9:
-            return False, f"{b} carries {load:g} mm, its thread only {cap:g} mm"
-    return True
+            return Verdict(False, f"{b} carries {load:g} mm, its thread only {cap:g} mm")
+    return Verdict(True)
 
 
 def thread_direction(ctx):
@@ -281,8 +283,8 @@ def thread_direction(ctx):
     (Fig. 6.1(b))."""
     f = ctx.values["features"]
     if f["behind"]:
-        return False, f"{', '.join(f['behind'])} lies behind the head of {f['bolt']}"
-    return True
+        return Verdict(False, f"{', '.join(f['behind'])} lies behind the head of {f['bolt']}")
+    return Verdict(True)
 
 
 def assembly_judgment(ctx) -> float:
@@ -376,7 +378,7 @@ def _roots_containing(state, pids, concept):
     return out
 
 
-def next_object(ctx):
+def _next_items(ctx):
     """Candidate hook: the object(s) that come next along the current search line.
 
     Forward (bolt known): regions adjacent to the last object on the line, in front of the
@@ -452,7 +454,7 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
 # ---------------------------------------------------------------------------------------
 # start points (ASSEMBLY-ANCHOR) and roles
 # ---------------------------------------------------------------------------------------
-def anchor_start(ctx):
+def _anchor_items(ctx):
     """Start hook of ASSEMBLY-ANCHOR: unexamined bolts first; if there are none, other
     obligatory parts (nuts); failing those, whatever is left, so that every object gets
     examined (3.2.2, footnote 13). ``args.alternatives`` limits how many are proposed at
@@ -467,7 +469,7 @@ def anchor_start(ctx):
     return todo[:limit] if limit else todo
 
 
-def roles(ctx):
+def _role_pairs(ctx):
     """Role hook: which larger concept a new instance may become part of.
 
     Elementary objects fill their functional part (BOLT → BOLT-PART, ...). A found
@@ -507,14 +509,59 @@ def roles(ctx):
     return out
 
 
-def analyze_job(kb, input_path, out_dir, as_json, options):
-    """Job hook: see :func:`baufix_kb.detect.analyze_job`."""
-    from .detect import analyze_job as job
-    return job(kb, input_path, out_dir, as_json, options)
+def next_object(ctx) -> list[Candidate]:
+    """Candidate hook: the object(s) that come next along the current search line
+    (see :func:`_next_items`), each a regions id or a finished ASSEMBLY tree."""
+    return [Candidate(item) for item in _next_items(ctx)]
+
+
+def anchor_start(ctx) -> list[Candidate]:
+    """Start hook of ASSEMBLY-ANCHOR (see :func:`_anchor_items`)."""
+    return [Candidate(pid) for pid in _anchor_items(ctx)]
+
+
+def roles(ctx) -> list[Role]:
+    """Role hook (see :func:`_role_pairs`): the places of the KB that match."""
+    places = ctx.kb.roles_of(ctx.instance.concept)
+    return [r for whole, role in _role_pairs(ctx) for r in places if r.whole == whole and r.role == role]
+
+
+def _detect():
+    from . import detect
+    return detect
+
+
+def read_scene(path):
+    """Reader hook: see :func:`baufix_kb.detect.read_scene`."""
+    return _detect().read_scene(path)
+
+
+def cluster_datasets(scene):
+    """Datasets hook: see :func:`baufix_kb.detect.cluster_datasets`."""
+    return _detect().cluster_datasets(scene)
+
+
+def alternative_labelings(dataset):
+    """Alternatives hook: see :func:`baufix_kb.detect.alternative_labelings`."""
+    return _detect().alternative_labelings(dataset)
+
+
+def rank_result(result):
+    """Rank hook: see :func:`baufix_kb.detect.rank_result`."""
+    return _detect().rank_result(result)
+
+
+def write_report(job, out_dir):
+    """Report hook: see :func:`baufix_kb.detect.write_report`."""
+    return _detect().write_report(job, out_dir)
 
 
 FUNCTIONS = {
-    "analyze_job": analyze_job,
+    "read_scene": read_scene,
+    "cluster_datasets": cluster_datasets,
+    "alternative_labelings": alternative_labelings,
+    "rank_result": rank_result,
+    "write_report": write_report,
     "mating_features": mating_features,
     "features_free": features_free,
     "bolt_carries": bolt_carries,

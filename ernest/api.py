@@ -23,7 +23,8 @@ import os
 from typing import Any
 
 from .analysis import AnalysisResult, Candidate, Context, Dataset, analyze
-from .errors import InputError
+from .control import STRATEGIES
+from .errors import InputError, UsageError
 from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
 from .instances import Instance, Primitive
 from .kbload import load_kb, loads_kb
@@ -57,52 +58,108 @@ def read_primitives(path: str) -> Dataset:
     return Dataset(prims, dict(data.get("meta") or {}), source=path)
 
 
-def _call_hook(kb: KnowledgeBase, name: str, *args):
-    """Call a KB-level hook with its ``args``; a reader or report function with a ``kb``
-    parameter gets the KB as well."""
-    import inspect
-    comp = kb.hooks[name]
-    extra = dict(comp.args)
-    try:
-        if name in ("reader", "report") and "kb" in inspect.signature(comp.function).parameters:
-            extra["kb"] = kb
-    except (TypeError, ValueError):  # builtins without a signature
-        pass
-    return comp.function(*args, **extra)
+def _outcome_dict(outcome) -> dict:
+    best = outcome.best
+    out = result_to_dict(best.result) if best is not None else {
+        "accepted": False, "partial": True, "reason": "time budget", "solutions": []}
+    out["partial"] = bool(outcome.partial or out.get("partial"))
+    out["interpreted"] = bool(best is not None and best.interpreted)
+    if best is not None and best.variant is not None:
+        out["variant"] = best.variant
+    if outcome.skipped:
+        out["alternatives_skipped"] = outcome.skipped
+    return out
+
+
+def job_summary(job) -> dict:
+    """The generic JSON summary of a job: with one dataset, that dataset's result at the
+    top level (as ``result_to_dict`` gives it); with several, a list ``datasets``."""
+    if len(job.outcomes) == 1:
+        summary = _outcome_dict(job.outcomes[0])
+    else:
+        summary = {"datasets": [dict(_outcome_dict(o), index=o.index) for o in job.outcomes]}
+    summary.update({"kb": job.kb.name, "input": job.input, "partial": job.partial,
+                    "interpreted": job.interpreted, "seconds": job.seconds})
+    return summary
+
+
+def write_job_outputs(job, out_dir: str) -> list[str]:
+    """The generic outputs: the search tree (and instance trees) of the largest dataset's best
+    trial as ``search_tree.dot``/``.svg``, ``instances.dot``; with several datasets also
+    ``search_tree_c<i>.dot`` per dataset."""
+    files: list[str] = []
+    tried = [o for o in job.outcomes if o.best is not None]
+    if len(job.outcomes) > 1:
+        for o in tried:
+            files += write_dot(search_tree_dot(o.best.result),
+                               os.path.join(out_dir, f"search_tree_c{o.index}.dot"), svg=False)
+    if tried:
+        big = max(tried, key=lambda o: (len(o.dataset.primitives), -o.index))
+        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"))
+        best = big.best.result.best
+        files += write_dot(instance_tree_dot(best.roots if best else ()),
+                           os.path.join(out_dir, "instances.dot"))
+    return files
+
+
+def _write_json_atomic(path: str, data) -> None:
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(data, fh, indent=2)
+        fh.write("\n")
+    os.replace(tmp, path)
 
 
 def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
                      as_json: bool = False, options: dict[str, Any] | None = None) -> int:
-    """What ``ernest analyze`` does: read the input (the KB's ``reader`` hook, else
-    :func:`read_primitives`), analyse, write the outputs (the KB's ``report`` hook, else
-    ``result.json``, ``search_tree.dot``/``.svg``, ``instances.dot``), print a summary.
-    A KB may take the whole job over with a ``job`` hook. Returns the exit status."""
+    """What ``ernest analyze`` does for every KB (:mod:`ernest.job`): read, split into
+    datasets, analyse their alternatives under the KB's control variants within one time
+    budget, then write ``result.json``, the search tree and what the KB's ``report`` hook
+    adds, and print a summary. Returns the exit status: 0 when some dataset was
+    interpreted, 1 when none was."""
+    from .job import check_input, run_job
     options = {k: v for k, v in (options or {}).items() if v is not None}
-    if "job" in kb.hooks:
-        return int(_call_hook(kb, "job", kb, input_path, out_dir, as_json, options))
-    if not os.path.exists(input_path):
-        raise InputError("no such file", input_path)
-    dataset = _call_hook(kb, "reader", input_path) if "reader" in kb.hooks else read_primitives(input_path)
-    result = analyze(kb, dataset, **options)
-    summary = result_to_dict(result)
+    strategy = options.get("strategy")
+    if strategy is not None and strategy not in STRATEGIES:
+        # the spelling of releases before 0.2: --strategy named a KB's variant ("best": all)
+        if strategy == "best" and kb.control.variants:
+            options.pop("strategy")
+        elif any(v.name == strategy for v in kb.control.variants):
+            options["variant"] = options.pop("strategy")
+        else:
+            known = list(STRATEGIES) + [v.name for v in kb.control.variants]
+            raise UsageError(f"--strategy: unknown strategy {strategy!r} (one of {', '.join(known)})")
+    check_input(input_path)
+    job = run_job(kb, input_path, **options)
+    summary = job_summary(job)
+    report = kb.hooks.get("report")
     if out_dir:
         os.makedirs(out_dir, exist_ok=True)
-        files = write_dot(search_tree_dot(result), os.path.join(out_dir, "search_tree.dot"))
-        best = result.best
-        files += write_dot(instance_tree_dot(best.roots if best else ()),
-                           os.path.join(out_dir, "instances.dot"))
-        if "report" in kb.hooks:
-            summary.update(_call_hook(kb, "report", result, out_dir) or {})
+        files = write_job_outputs(job, out_dir)
+    else:
+        files = []
+    extra = dict(report.function(job, out_dir, **dict(report.args)) or {}) if report is not None else {}
+    text = extra.pop("_text", None)
+    files += extra.pop("files", [])
+    summary.update(extra)
+    if out_dir:
         summary["files"] = files + [os.path.join(out_dir, "result.json")]
-        with open(os.path.join(out_dir, "result.json"), "w", encoding="utf-8") as fh:
-            json.dump(summary, fh, indent=2)
+        _write_json_atomic(os.path.join(out_dir, "result.json"), summary)
     if as_json:
         print(json.dumps(summary, indent=2))
+    elif text is not None:
+        print(text)
     else:
         from .instances import to_text
-        best = result.best
-        status = "interpretation found" if result.accepted else "no interpretation"
-        print(f"{kb.name}: {status} ({result.reason}, {result.stats['expanded']} nodes expanded)")
-        for root in (best.roots if best else ()):
-            print(to_text(root))
-    return 0 if result.accepted else 1
+        for o in job.outcomes:
+            best = o.best
+            status = "interpretation found" if best is not None and best.interpreted else "no interpretation"
+            how = "time budget" if o.partial and best is None else (best.result.reason if best else "")
+            nodes = best.result.stats["expanded"] if best else 0
+            where = f" (dataset {o.index})" if len(job.outcomes) > 1 else ""
+            print(f"{kb.name}{where}: {status} ({how}, {nodes} nodes expanded"
+                  f"{', partial' if o.partial else ''})")
+            solution = best.result.best if best else None
+            for root in (solution.roots if solution else ()):
+                print(to_text(root))
+    return 0 if job.interpreted else 1

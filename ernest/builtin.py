@@ -4,6 +4,8 @@ They know rows and sets of primitives, never a domain.
 """
 from __future__ import annotations
 
+from .state import Candidate
+
 
 def sequential(ctx):
     """Candidate hook for primitives in a row (tokens): the first primitive of the row that
@@ -11,7 +13,7 @@ def sequential(ctx):
     used = ctx.state.used
     for pid in ctx.order:
         if pid not in used:
-            return [pid]
+            return [Candidate(pid)]
     return []
 
 
@@ -31,7 +33,7 @@ def all_primitives_examined(ctx):
 def unexamined_in_order(ctx):
     """Start hook: every primitive not examined yet, in input order."""
     s = ctx.state
-    return [pid for pid in ctx.order if pid not in s.examined and pid not in s.used]
+    return [Candidate(pid) for pid in ctx.order if pid not in s.examined and pid not in s.used]
 
 
 FUNCTIONS = {

@@ -120,7 +120,8 @@ def _analyze(args) -> int:
     kb = api.load_kb(args.kb, modules=args.module or ())
     return api.run_analysis_job(kb, args.input, args.out, as_json=args.json,
                                 options={"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
-                                         "k_best": args.k_best, "strategy": args.strategy})
+                                         "k_best": args.k_best, "strategy": args.strategy,
+                                         "variant": getattr(args, "variant", None)})
 
 
 def _add_budget(p, strategy: bool = False) -> None:
@@ -130,8 +131,10 @@ def _add_budget(p, strategy: bool = False) -> None:
     p.add_argument("--module", action="append", metavar="MODULE",
                    help="extra domain module (dotted name or .py file) the KB may call")
     if strategy:
-        p.add_argument("--strategy", default=None,
-                       help="analysis strategy, where the KB offers several")
+        p.add_argument("--strategy", default=None, choices=None, metavar="{top-down,bottom-up}",
+                       help="the engine's search strategy (default: the KB's)")
+        p.add_argument("--variant", default=None,
+                       help="one of the KB's control variants (default: each, best result kept)")
 
 
 def add_commands(cli) -> None:

@@ -14,6 +14,7 @@ from typing import Iterable
 
 import jsonschema
 
+from .control import HOOK_KEYS, Control, control_from_mapping
 from .domains import FunctionRegistry
 from .errors import ErnestError, ExpressionError, InputError, KnowledgeBaseError
 from .expressions import compile_expression
@@ -177,23 +178,32 @@ def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector
                 concept.hooks[hname] = comp
         concepts[cname] = concept
     _check_cycles(concepts, col)
-    anchor = (data.get("control") or {}).get("anchor")
-    if anchor is not None and anchor not in names:
-        col.add(f"anchor concept {anchor!r} is not defined", ("control", "anchor"))
+    control_spec = dict(data.get("control") or {})
+    try:
+        control = control_from_mapping(control_spec, marks)
+    except KnowledgeBaseError as exc:
+        col.errors.append(exc)
+        control = Control()
+    if control.anchor is not None and control.anchor not in names:
+        col.add(f"anchor concept {control.anchor!r} is not defined", ("control", "anchor"))
     goal = data["goal"]
     if goal not in names:
         col.add(f"goal concept {goal!r} is not defined", ("goal",))
-    control = dict(data.get("control") or {})
     hooks: dict[str, Computation] = {}
-    for key in ("candidates", "start", "roles", "goal_condition"):
-        if key in control:
-            comp = _function_ref(control[key], ("control", key), col, registry)
+    for key in HOOK_KEYS:
+        if key in control_spec:
+            comp = _function_ref(control_spec[key], ("control", key), col, registry)
             if comp is not None:
                 hooks[key] = comp
     for key, spec in (data.get("hooks") or {}).items():
         comp = _function_ref(spec, ("hooks", key), col, registry)
         if comp is not None:
             hooks[key] = comp
+    for variant in control.variants:
+        for hook_name, _ in variant.hook_args:
+            if hook_name not in hooks:
+                col.add(f"variant {variant.name!r} gives arguments to hook {hook_name!r}, which this KB "
+                        "does not have", ("control", "variants", variant.name, "hook_args", hook_name))
     if col.errors:
         return None
     _inherit(concepts)

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Literal
 
+from .control import Control, control_from_mapping
 from .expressions import Expression
 
 
@@ -122,13 +123,15 @@ class KnowledgeBase:
     name: str
     concepts: dict[str, Concept]
     goal: str
-    control: dict[str, Any] = field(default_factory=dict)
+    control: Control = field(default_factory=Control)
     hooks: dict[str, Computation] = field(default_factory=dict)
     description: str = ""
     source: str | None = None
     data: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.control, Control):  # a mapping written by hand
+            self.control = control_from_mapping(self.control)
         self._roles: dict[str, list[Role]] | None = None
         self._min: dict[str, int] | None = None
         self._generals: dict[str, set[str]] = {}

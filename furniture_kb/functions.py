@@ -47,7 +47,7 @@ from typing import Iterable, Mapping
 import numpy as np
 
 from ernest import Candidate, Instance
-from ernest.analysis import Context, Frame
+from ernest.analysis import Context, Frame, PartContext, Verdict
 from ernest.errors import KnowledgeBaseError
 
 from .geometry import feature_distance
@@ -176,12 +176,12 @@ def _start_points(ctx: Context) -> list[str]:
     return []
 
 
-def start(ctx: Context) -> list[str]:
+def start(ctx: Context) -> list[Candidate]:
     """Start hook: the next start point of a parse -- the first item (in scene order) not
     yet examined whose concept is a specialization of the first concept of
     ``args.concepts`` that still has one (thesis 3.4.2: "a table serves as the starting
     point ... parsing restarts at another table if there is any")."""
-    return _start_points(ctx)
+    return [Candidate(pid) for pid in _start_points(ctx)]
 
 
 def goal(ctx: Context) -> bool:
@@ -282,8 +282,8 @@ def roles(ctx: Context) -> list:
             continue
         frame = Frame(role.whole, role.modality, bound=((role.index, inst),), agenda=others,
                       origin="bottom-up")
-        probe = Context(ctx.kb, ctx.state, ctx.primitives, ctx.order, ctx.meta, frame=frame,
-                        part=mod.parts[others[0]], concept=role.whole, args=comp.args)
+        probe = PartContext(ctx.kb, ctx.state, ctx.primitives, ctx.order, ctx.meta, args=comp.args,
+                            frame=frame, part=mod.parts[others[0]])
         best = None
         for cand in comp.function(probe) or ():
             cand = cand if isinstance(cand, Candidate) else Candidate(cand)
@@ -338,13 +338,13 @@ def inside(ctx: Context):
     rooms = [p for i in a for p in sorted(i.primitives)
              if ctx.kb.is_a(ctx.primitives[p].concept, ctx.args.get("concept", "ROOM"))]
     if not rooms:
-        return False, "no room among the space providing part"
+        return Verdict(False, "no room among the space providing part")
     room = ctx.primitives[rooms[0]].data
     items = [p for i in b for p in sorted(i.primitives)]
     out = [p for p in items if not _inside(room, ctx.primitives[p].data["position"])]
     if out:
-        return False, "outside the room: " + ", ".join(out)
-    return True
+        return Verdict(False, "outside the room: " + ", ".join(out))
+    return Verdict(True)
 
 
 # ---------------------------------------------------------------------------------------
@@ -392,11 +392,11 @@ def in_range(ctx: Context):
     """Restriction: the link's features are at most the range apart."""
     lk = ctx.values.get("link")
     if not lk:
-        return False, "no free pair of mating features between the parts"
+        return Verdict(False, "no free pair of mating features between the parts")
     rng = _range(ctx)
     if lk["distance"] > rng + 1e-9:
-        return False, f"features {lk['distance']:.3f} apart, more than {rng:g}"
-    return True
+        return Verdict(False, f"features {lk['distance']:.3f} apart, more than {rng:g}")
+    return Verdict(True)
 
 
 from .report import write_report  # noqa: E402  (hooks of run_analysis_job)

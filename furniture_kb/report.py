@@ -146,9 +146,18 @@ def structures_text(result, summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_report(result, out_dir: str) -> dict:
-    """Report hook: write ``structures.txt``, ``structures.json``, ``scene.png`` and
-    ``scene.svg`` into ``out_dir``; return ``{"furniture": summary-with-file-names}``."""
+def write_report(job, out_dir: str | None) -> dict:
+    """Report hook (:mod:`ernest.job`): write ``structures.txt``, ``structures.json``,
+    ``scene.png`` and ``scene.svg`` into ``out_dir``; return ``{"furniture":
+    summary-with-file-names}``. Without ``out_dir`` nothing is written."""
+    best = job.outcomes[0].best if job.outcomes else None
+    if not out_dir or best is None:
+        return {}
+    return write_structures(best.result, out_dir)
+
+
+def write_structures(result, out_dir: str) -> dict:
+    """The pictures and structure files of one analysis result (see :func:`write_report`)."""
     from .drawing import draw_scene
 
     summary = summarize(result)

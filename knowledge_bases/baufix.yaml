@@ -12,7 +12,7 @@ goal: ASSEMBLY
 modules: [baufix]
 control:
   strategy: bottom-up
-  conjoin: true                  # the discourse strategy of 3.2.2 (the job also runs the linear one)
+  conjoin: true                  # the discourse strategy of 3.2.2 (variant 'linear': 3.2.1)
   anchor: ASSEMBLY-ANCHOR
   candidates: baufix.next_object
   roles: baufix.roles
@@ -23,8 +23,16 @@ control:
   root_cost: 0.5                 # one assembly explains a cluster better than several
   cost_resolution: 0.1           # recognition confidences rank solutions, they do not reorder the search
   max_nodes: 4000
+  alternatives: 8                # competing labelings tried per cluster (Fig. 3.25), best first
+  variants:                      # the two parsing strategies, tried in this order
+    discourse: {conjoin: true}                                      # 3.2.2
+    linear: {conjoin: false, hook_args: {roles: {nut_role: true}}}  # 3.2.1
 hooks:
-  job: baufix.analyze_job
+  reader: baufix.read_scene
+  datasets: baufix.cluster_datasets
+  alternatives: baufix.alternative_labelings
+  rank: baufix.rank_result
+  report: baufix.write_report
 data:
   # extent of each object along the bolt axis (docs/baufix-parts.md)
   axial_extent_mm: {BAR: 12, CUBE: 26, RHOMBNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}

@@ -94,11 +94,11 @@ def _tree(an, prims, h, m, e):
 
 
 def test_conjoin_with_several_shared_objects_unifies_and_rewraps():
-    from ernest.analysis import _Analyzer
+    from ernest.analysis import make_rules
     from ernest.instances import conjoin
     kb = loads_kb(CONJOIN_KB, "conjoin.yaml")
     prims = {p.id: p for p in [Primitive("x0", "x"), Primitive("x1", "x"), Primitive("y", "y"), Primitive("z", "z")]}
-    an = _Analyzer(kb, Dataset(list(prims.values())), None, None, None, None, True)
+    an = make_rules(kb, Dataset(list(prims.values())))
     current = _tree(an, prims, "x0", "y", "z")
     incoming = _tree(an, prims, "x1", "y", "z")
     joined = conjoin(incoming, current, lambda parent, parts: an.rebuild(None, parent, parts))
@@ -153,12 +153,12 @@ def test_instance_visitor_dispatches_on_concept_names():
 
 
 def test_conjoin_keeps_the_notes_of_rebuilt_parents():
-    from ernest.analysis import _Analyzer
+    from ernest.analysis import make_rules
     from ernest.instances import Instance, conjoin
     kb = loads_kb(CONJOIN_KB.replace("  H: {modalities:", "  H: {attributes: {k: \"notes.k\"}, modalities:"),
                   "conjoin.yaml")
     prims = {p.id: p for p in [Primitive("x0", "x"), Primitive("x1", "x"), Primitive("y", "y"), Primitive("z", "z")]}
-    an = _Analyzer(kb, Dataset(list(prims.values())), None, None, None, None, True)
+    an = make_rules(kb, Dataset(list(prims.values())))
     h_leaf = Instance.of_primitive(prims["y"])
     noted = Instance("M", parts=(("y", h_leaf),), modality=0, notes=(("k", 7),))
     current = _tree(an, prims, "x0", "y", "z")

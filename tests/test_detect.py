@@ -202,7 +202,7 @@ def test_a2_misc_nut_part_one_assembly_gives_misc_and_nut_feature(kb):
     # explains the cluster without A.2. With roles first (the thesis' order) BOLT3 passes
     # through CUBE2, bar and CUBE2 are one found assembly, and BOLT2 makes it a MISC-NUT-PART.
     from dataclasses import replace
-    roles_first = replace(kb, control={**kb.control, "keep_first": False})
+    roles_first = replace(kb, control=replace(kb.control, keep_first=False))
     c = summarize(data, detect(roles_first, data))["clusters"][0]
     assert c["alpha"] == 1.0 and len(c["assemblies"]) == 1
     a = c["assemblies"][0]

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import ernest
+import ernest.job
 from ernest.cli import main
 from ernest.errors import InputError
 from ernest.grammar import knowledge_base_to_grammar
@@ -59,7 +60,7 @@ def scene_yaml(items):
 # the thesis example (Fig. 3.28)
 # ---------------------------------------------------------------------------------------
 def test_fig3_28_structure(kb):
-    ds = ernest.api._call_hook(kb, "reader", str(EXAMPLES / "fig3-28.yaml"))
+    ds = ernest.job.read_input(kb, str(EXAMPLES / "fig3-28.yaml"))
     r = ernest.analyze(kb, ds)
     assert r.accepted
     [scene] = scenes(r)
@@ -86,7 +87,7 @@ def test_fig3_28_structure(kb):
 
 
 def test_several_tables(kb):
-    ds = ernest.api._call_hook(kb, "reader", str(EXAMPLES / "several-tables.yaml"))
+    ds = ernest.job.read_input(kb, str(EXAMPLES / "several-tables.yaml"))
     r = ernest.analyze(kb, ds)
     found = scenes(r)
     assert [sorted(s.primitives) for s in found] == [

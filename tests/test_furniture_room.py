@@ -7,6 +7,7 @@ import pathlib
 import pytest
 
 import ernest
+import ernest.job
 from ernest.cli import main
 from ernest.grammar import knowledge_base_to_grammar
 from ernest.instances import bracketed, walk
@@ -37,7 +38,7 @@ def sub(inst, concept):
 
 
 def test_room_example(kb):
-    ds = ernest.api._call_hook(kb, "reader", str(EXAMPLES / "room.yaml"))
+    ds = ernest.job.read_input(kb, str(EXAMPLES / "room.yaml"))
     r = ernest.analyze(kb, ds)
     assert r.accepted
     [room] = r.best.roots

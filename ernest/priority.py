@@ -1,0 +1,87 @@
+"""The order of the search: what a state costs, what it still needs, how it is ranked.
+
+The cost of a solution is ``g = Σ(1 − J) + u · unexplained + r · trees`` (see
+:mod:`ernest.analysis`); a state that is not a solution is ranked by ``f`` = what it has
+given up so far plus at least one tree or one unexplained primitive. Ties are broken by
+the search loop (:mod:`ernest.search`).
+
+Examples
+--------
+>>> from ernest.kbload import loads_kb
+>>> kb = loads_kb('''
+... name: ab
+... goal: S
+... concepts:
+...   S: {parts: [a, b], ordered: true}
+...   a: {primitive: true}
+...   b: {primitive: true}
+... ''')
+>>> costs = Costs(kb, kb.control, total=2)
+>>> from ernest.state import Frame, State
+>>> costs.pending_need((Frame("S", 0, agenda=(0, 1)),))
+2
+>>> costs.priority(State()), costs.goal_cost(State())
+(0.0, 2.0)
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from .control import Control
+from .model import KnowledgeBase
+from .state import Frame, State
+
+
+class Costs:
+    """Costs, estimates and feasibility of states for one analysis."""
+
+    def __init__(self, kb: KnowledgeBase, control: Control, total: int):
+        self.kb = kb
+        self.control = control
+        self.total = total
+        self.unexplained_cost = control.unexplained_cost
+        self.root_cost = control.root_cost
+        self.resolution = control.cost_resolution
+        # every solution either keeps a tree or leaves a primitive unexplained
+        self.estimate = min(self.root_cost, self.unexplained_cost) if total else 0.0
+
+    def pending_need(self, stack: Sequence[Frame]) -> int:
+        """Least number of further primitives the pending parts of ``stack`` need."""
+        need = 0
+        for frame in stack:
+            parts = self.kb.concepts[frame.concept].modalities[frame.modality].parts
+            for idx in frame.agenda:
+                if idx == frame.agenda[0] and frame is not stack[-1] and frame.count(idx) < parts[idx].min:
+                    # the frame above fills this part; its own needs count instead
+                    missing = max(parts[idx].min - frame.count(idx) - 1, 0)
+                else:
+                    missing = max(parts[idx].min - frame.count(idx), 0)
+                need += missing * self.kb.min_primitives(parts[idx].concept)
+        return need
+
+    def feasible(self, state: State) -> bool:
+        """False when the state's pending parts need more primitives than remain."""
+        if not self.control.prune_infeasible:
+            return True
+        # with conjoin, primitives of other finished trees may be shared by the current one
+        taken = len(state.tree_primitives()) if self.control.conjoin else len(state.used)
+        return taken + self.pending_need(state.stack) <= self.total
+
+    def priority(self, state: State) -> float:
+        """f of a state that is not a solution: its cost so far, the primitives it examined
+        and left unexplained (they may still be used later, so this is a guess, not a bound),
+        one tree -- at least the estimate min(r, u)."""
+        given_up = len(state.examined - state.used)
+        # trees may still be conjoined into one: count one
+        so_far = self.unexplained_cost * given_up + self.root_cost * min(1, len(state.roots))
+        return state.cost + max(so_far, self.estimate)
+
+    def goal_cost(self, state: State) -> float:
+        """g of a solution."""
+        unexplained = self.total - len(state.used)
+        return state.cost + self.unexplained_cost * unexplained + self.root_cost * len(state.roots)
+
+    def key(self, f: float) -> float:
+        """``f`` rounded down to the control's cost resolution (ties count as equal)."""
+        return math.floor(f / self.resolution + 1e-9) * self.resolution
