@@ -7,6 +7,12 @@ attributes, restrictions and judgments; domain modules supply the functions they
 >>> ernest.parse_grammar("S -> a S | a").start
 'S'
 """
+import time as _time
+
+#: when ernest was first imported: a command's time budget counts from here, so that
+#: ``--max-seconds`` holds for the whole command, start-up included
+STARTED = _time.monotonic()
+
 from .analysis import AnalysisResult, Candidate, Context, Dataset, Frame, State, analyze
 from .api import read_primitives, run_analysis_job
 from .errors import ErnestError, ExpressionError, InputError, KnowledgeBaseError, UsageError

@@ -130,7 +130,8 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
             known = list(STRATEGIES) + [v.name for v in kb.control.variants]
             raise UsageError(f"--strategy: unknown strategy {strategy!r} (one of {', '.join(known)})")
     check_input(input_path)
-    job = run_job(kb, input_path, **options)
+    import ernest
+    job = run_job(kb, input_path, since=ernest.STARTED, **options)
     summary = job_summary(job)
     report = kb.hooks.get("report")
     if out_dir:

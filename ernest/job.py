@@ -168,7 +168,7 @@ def alternatives_of(kb: KnowledgeBase, dataset: Dataset, limit: int) -> Iterable
 
 def run_job(kb: KnowledgeBase, input_path: str, *, max_nodes=None, max_seconds=None, k_best=None,
             strategy=None, variant: str | None = None, record_tree: bool = True,
-            payload=None) -> JobResult:
+            payload=None, since: float | None = None) -> JobResult:
     """Read, split, analyse every alternative under every variant, rank (module docstring).
 
     >>> from ernest.kbload import loads_kb
@@ -188,7 +188,7 @@ def run_job(kb: KnowledgeBase, input_path: str, *, max_nodes=None, max_seconds=N
     t0 = time.monotonic()
     control = kb.control.with_options(max_nodes=max_nodes, max_seconds=max_seconds, k_best=k_best,
                                       strategy=strategy)
-    deadline = None if control.max_seconds is None else t0 + control.max_seconds
+    deadline = job_deadline(control.max_seconds, since)
     if variant is not None:
         variants = [control.variant(variant)]
     else:
@@ -233,6 +233,19 @@ def run_job(kb: KnowledgeBase, input_path: str, *, max_nodes=None, max_seconds=N
             break
     return JobResult(kb, input_path, payload, outcomes, control, deadline,
                      round(time.monotonic() - t0, 6))
+
+
+#: share of a time budget kept for the report after the last search
+REPORT_SHARE = 0.05
+
+
+def job_deadline(max_seconds: float | None, since: float | None = None) -> float | None:
+    """When the searches of a job must stop: ``max_seconds`` after ``since`` (a
+    ``time.monotonic()`` instant, e.g. the command's start), less a share for the report."""
+    if max_seconds is None:
+        return None
+    start = time.monotonic() if since is None else since
+    return start + max_seconds * (1.0 - REPORT_SHARE)
 
 
 class _neg:

@@ -107,10 +107,11 @@ def _shade(colour: str, normal: np.ndarray) -> tuple:
     return tuple(min(1.0, c * k) for c in to_rgb(colour))
 
 
-def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
+def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path,
                links: Iterable[tuple[Sequence[float], Sequence[float]]] = (),
                used: Iterable[tuple[str, str]] = (), title: str = "") -> str:
-    """Draw the top view and a perspective view of a scene into ``path`` (PNG or SVG).
+    """Draw the top view and a perspective view of a scene into ``path`` (PNG or SVG), or
+    into each of a list of paths (drawn once, saved in each format); returns ``path``.
 
     Parameters
     ----------
@@ -124,6 +125,7 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.patches import Polygon
 
     used = set(map(tuple, used))
@@ -190,10 +192,13 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
                 n = np.linalg.norm(normal)
                 normal = normal / n if n else normal
                 faces.append((float(depth[list(face)].mean()), uv[list(face)], _shade(colour, normal)))
-    for _, poly, fc in sorted(faces, key=lambda t: -t[0]):
-        persp.add_patch(Polygon(poly, closed=True, facecolor=fc, edgecolor="black", linewidth=0.4))
-    for seg in wires:
-        persp.plot(seg[:, 0], seg[:, 1], "-", color="0.4", lw=0.6)
+    # one collection each: thousands of single patches make matplotlib slow (400-item scenes)
+    ordered = sorted(faces, key=lambda t: -t[0])
+    if ordered:
+        persp.add_collection(PolyCollection([f[1] for f in ordered], facecolors=[f[2] for f in ordered],
+                                            edgecolors="black", linewidths=0.4))
+    if wires:
+        persp.add_collection(LineCollection(wires, colors="0.4", linewidths=0.6))
     # the floor grid
     pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
     lo, hi = pts.min(axis=0) - 0.5, pts.max(axis=0) + 0.5
@@ -210,6 +215,7 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    for p in ([path] if isinstance(path, (str, bytes)) or hasattr(path, "__fspath__") else path):
+        fig.savefig(p, dpi=110)
     plt.close(fig)
     return path

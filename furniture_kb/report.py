@@ -181,9 +181,8 @@ def write_structures(result, out_dir: str) -> dict:
             used += [(ai, af), (bi, bf)]
     title = f"{summary['scene'] or os.path.basename(result.dataset.source or '')}: " \
             f"{len(summary['scenes'])} {result.kb.goal}(s)"
-    for ext in ("png", "svg"):
-        files.append(draw_scene(items, scene_of, os.path.join(out_dir, f"scene.{ext}"),
-                                links=links, used=used, title=title))
+    files += draw_scene(items, scene_of, [os.path.join(out_dir, f"scene.{ext}") for ext in ("png", "svg")],
+                        links=links, used=used, title=title)
     brief = {k: v for k, v in summary.items()}
     brief["scenes"] = [{k: v for k, v in s.items() if k != "tree"} for s in summary["scenes"]]
     brief["outputs"] = files
