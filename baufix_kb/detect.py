@@ -158,11 +158,12 @@ def iter_labelings(regions: list[dict]):
     product of the regions' choices is walked best first with a heap (k-best over a
     product), so the first k cost O(k · n log) and never 2ⁿ. Ties go to the labeling whose
     label list sorts first."""
-    options = _options(regions)
-    logs = [[math.log(max(p, 1e-6)) for _, _, p in opt] for opt in options]
+    # each region's choices most likely first, so that the all-first labeling is the best
+    options = [sorted(opt, key=lambda o: -max(o[2], 1e-6)) for opt in _options(regions)]
 
     def entry(idx):
-        score = sum(logs[j][i] for j, i in enumerate(idx))
+        # the product itself (not a sum of logs): equal products must tie exactly
+        score = math.prod(max(options[j][i][2], 1e-6) for j, i in enumerate(idx))
         labels = [options[j][i][1] for j, i in enumerate(idx)]
         return (-score, labels, idx)
 

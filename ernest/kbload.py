@@ -19,6 +19,7 @@ from .domains import FunctionRegistry
 from .errors import ErnestError, ExpressionError, InputError, KnowledgeBaseError
 from .expressions import compile_expression
 from .textfiles import read_text
+from .references import check_references
 from .model import Computation, Concept, KnowledgeBase, Modality, PartLink, Restriction
 from .yamlmarks import Marks, load_yaml
 
@@ -92,7 +93,8 @@ def _computation(spec, path, col: _Collector, registry: FunctionRegistry) -> Com
     if isinstance(source, bool):
         source = "true" if source else "false"
     try:
-        return Computation(expression=compile_expression(str(source)))
+        return Computation(expression=compile_expression(str(source)),
+                           where=path + (("expr",) if isinstance(spec, dict) else ()))
     except ExpressionError as exc:
         line, column = col.marks.at(path + (("expr",) if isinstance(spec, dict) else ()))
         if line is not None and exc.line == 1 and exc.column is not None:
@@ -207,6 +209,11 @@ def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector
     if col.errors:
         return None
     _inherit(concepts)
+    declared = {c: list(spec.get("fields")) if isinstance((spec or {}).get("fields"), list) else None
+                for c, spec in concepts_spec.items()}
+    check_references(concepts, declared, lambda message, where: col.add(message, where))
+    if col.errors:
+        return None
     return KnowledgeBase(name=data["name"], concepts=concepts, goal=goal, control=control,
                          hooks=hooks, description=data.get("description", ""),
                          source=marks.file, data=dict(data.get("data") or {}))

@@ -32,6 +32,7 @@ class Computation:
     function: Callable | None = None
     function_name: str | None = None
     args: dict[str, Any] = field(default_factory=dict)
+    where: tuple = ()          # the path of its definition in the KB file (for messages)
 
     @property
     def source(self) -> str:
