@@ -31,7 +31,7 @@ from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase
 
 from . import geometry as G
-from .functions import MISC_KINDS, NUT_KINDS, child, features, objects_of
+from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of
 
 #: region labels of regions.json → concepts of baufix.yaml
 LABEL_TO_CONCEPT = {"RNUT": "RHOMBNUT"}
@@ -359,7 +359,7 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
     region, the region is expected to be what may follow the last object on that line; an
     unknown region merely adjacent to labeled objects gets what may neighbour them. Colour
     and elongation narrow the choice. Hypotheses are reported, never put into structures."""
-    from .functions import _chain_so_far, assembly_frame
+    from .parsing import _chain_so_far, assembly_frame
     by_id = {str(r["id"]): r for r in data["regions"]}
     adj = adjacency_of(data)
     unknown = [str(rid) for rid in cluster if by_id[str(rid)]["label"] == "UNKNOWN"]

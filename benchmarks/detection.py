@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 from baufix_kb.detect import detect, summarize
-from baufix_kb.functions import features
+from baufix_kb.parsing import features
 from baufix_kb.geometry import holes_of
 from baufix_kb.mfg import plan_to_graph, same_assembly
 from baufix_kb.planar import planar_plans, random_planar_plan

@@ -7,7 +7,7 @@ primitives. ``role.field`` must be something an instance filling ``role`` has: a
 or role of the role's concept or one of its specializations, ``concept``, ``judgment`` or
 ``primitives`` -- or, where the role may be filled by a primitive, one of the fields the
 primitive concept declares (``fields:``; without that list, any field is allowed, since the
-input decides). So a typo such as ``RING.radius`` is an error at load time, with the
+input decides). So a typo such as ``WHEEL.raduis`` is an error at load time, with the
 expression's line and column.
 
 Examples

@@ -1,0 +1,527 @@
+"""What the search of ``knowledge_bases/baufix.yaml`` calls: candidates, roles, start points,
+mating features, restrictions and the judgment of an ASSEMBLY.
+
+They carry what the context-free grammar of 3.1.1 cannot: the search direction along the
+lines of bolted objects (3.2.1, 3.3.1), the states of mating features (which cube and bar
+holes hold which bolt), how much a bolt carries (Fig. 6.1(a)), the thread direction
+(Fig. 6.1(b)), start points of the ASSEMBLY-ANCHOR (3.2.2), and the roles a just found
+assembly may play. Each function receives its typed context (:mod:`ernest.state`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ernest.analysis import Candidate, Verdict
+from ernest.model import Role
+
+from . import geometry as G
+
+NUT_KINDS = ("CUBE", "RHOMBNUT")
+MISC_KINDS = ("BAR", "RING", "FELLY", "SOCKET")
+PART_CONCEPTS = ("BOLT-PART", "MISC-PART", "NUT-PART", "MISC-NUT-PART")
+
+
+# ---------------------------------------------------------------------------------------
+# small helpers over instances and regions
+# ---------------------------------------------------------------------------------------
+def region(ctx, pid) -> dict:
+    return ctx.primitives[pid].data
+
+
+def label(ctx, pid) -> str:
+    return ctx.primitives[pid].concept
+
+
+def child(part_instance):
+    """The one instance a BOLT-/MISC-/NUT-PART instance consists of."""
+    return part_instance.parts[0][1] if part_instance.parts else None
+
+
+def features(inst) -> dict | None:
+    return inst.attributes.get("features") if inst is not None else None
+
+
+def main_bolt(bolt_part) -> str | None:
+    c = child(bolt_part)
+    if c is None:
+        return None
+    if c.primitive is not None:
+        return c.primitive.id
+    f = features(c)
+    return f["bolt"] if f else None
+
+
+def kb_data(ctx, key, default=None):
+    return ctx.kb.data.get(key, default)
+
+
+def extent(ctx, kind: str) -> float:
+    return float(kb_data(ctx, "axial_extent_mm", {}).get(kind, 10.0))
+
+
+def capacity(ctx, bolt_id: str) -> float:
+    table = kb_data(ctx, "bolt_capacity_mm", {})
+    colour = region(ctx, bolt_id).get("color")
+    return float(table.get(colour, table.get("default", 1e9)))
+
+
+def shaft_is_free(ctx, bolt_id) -> bool:
+    """A bolt whose whole shaft is visible (region much longer than wide) carries nothing:
+    inserted bolts show only their head and a short neck (``data.max_free_shaft_ratio``)."""
+    limit = kb_data(ctx, "max_free_shaft_ratio")
+    if not limit:
+        return False
+    f = region(ctx, bolt_id).get("features") or {}
+    length, width = f.get("length"), f.get("width")
+    return bool(length and width) and float(length) / max(float(width), 1e-6) > float(limit)
+
+
+def assembly_frame(ctx):
+    """The innermost modified ASSEMBLY concept on the stack (the one being built)."""
+    name = ctx.args.get("assembly", "ASSEMBLY") if ctx.args else "ASSEMBLY"
+    for frame in reversed(ctx.state.stack):
+        if frame.concept == name:
+            return frame
+    return None
+
+
+def _part_index(ctx, frame, role):
+    mod = ctx.kb.concepts[frame.concept].modalities[frame.modality]
+    for i, p in enumerate(mod.parts):
+        if p.role == role:
+            return i
+    return None
+
+
+def _adjacent(ctx, a, b) -> bool:
+    adj = ctx.meta.get("adjacent", {})
+    return b in adj.get(a, ())
+
+
+def objects_of(inst) -> list[str]:
+    """Primitive ids of a tree, in plan (left to right) order."""
+    out, stack = [], [inst]
+    while stack:
+        node = stack.pop()
+        if node.primitive is not None:
+            out.append(node.primitive.id)
+        stack.extend(i for _, i in reversed(node.parts))
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# mating features (attribute of ASSEMBLY) and its restrictions
+# ---------------------------------------------------------------------------------------
+def _merge_features(subs: list[dict]) -> tuple[dict, list[str]]:
+    merged = {"chains": {}, "holes": {}, "first_hole": {}, "bar_ref": {}, "load": {}, "through": {}}
+    conflicts: list[str] = []
+    for f in subs:
+        for b, ch in f["chains"].items():
+            if b in merged["chains"] and merged["chains"][b] != ch:
+                longer = ch if len(ch) > len(merged["chains"][b]) else merged["chains"][b]
+                merged["chains"][b] = longer
+            else:
+                merged["chains"][b] = list(ch)
+        for obj, holes in f["holes"].items():
+            mine = merged["holes"].setdefault(obj, {})
+            for h, (bolt, side) in holes.items():
+                if h in mine and mine[h][0] != bolt:
+                    conflicts.append(f"hole {h} of {obj} holds {mine[h][0]} and {bolt}")
+                mine[h] = [bolt, side]
+        for cube, v in f.get("through", {}).items():
+            old = merged["through"].setdefault(cube, v)
+            if old != v:
+                conflicts.append(f"two bolts pass through {cube}")
+            hold = merged["holes"].get(cube, {}).get(v[1])
+            if hold and hold[0] != v[0]:
+                conflicts.append(f"hole {v[1]} of {cube} holds {hold[0]} where {v[0]} passes")
+        for k in ("first_hole", "bar_ref"):
+            for obj, v in f[k].items():
+                merged[k].setdefault(obj, v)
+        for b, v in f["load"].items():
+            merged["load"][b] = max(v, merged["load"].get(b, 0.0))
+    return merged, conflicts
+
+
+def attach_objects(ctx, part_instance, line: G.Line, kinds) -> list[str]:
+    """The objects of a (possibly complex) part that the bolt on ``line`` goes through:
+    the elementary object itself; of a found assembly, every object of a fitting kind with a
+    free hole on the line (several for parallel bars, Fig. B.6), nearest the head first --
+    for a nut part only the first."""
+    c = child(part_instance)
+    if c is None:
+        return []
+    if c.primitive is not None:
+        return [c.primitive.id]
+    f = features(c) or {}
+    found = []
+    for pid in objects_of(c):
+        if label(ctx, pid) not in kinds:
+            continue
+        r = region(ctx, pid)
+        point, hole = G.reference_point(r, line)
+        if str(hole) in f.get("holes", {}).get(pid, {}):
+            continue  # that hole is taken
+        off = line.off(point) / max(G.tolerance(r, region(ctx, f["bolt"]), line.along(point)), 1.0)
+        found.append((off <= 1.0, -off, line.along(point), pid))
+    on_line = sorted((a, pid) for ok, _, a, pid in found if ok)
+    ids = [pid for _, pid in on_line]
+    return ids[:1] if set(kinds) <= set(NUT_KINDS) else ids
+
+
+def mating_features(ctx) -> dict:
+    """Attribute ``features`` of ASSEMBLY: the chain of objects on each bolt, which holes
+    of cubes and bars hold which bolt (with the a/b side flag of bars, 3.3.1), the load of
+    every bolt, and the problems found (occupied holes, thread pointing away)."""
+    bp = ctx.parts["BOLT-PART"][0]
+    miscs = list(ctx.parts.get("MISC-PART") or [])
+    nuts = list(ctx.parts.get("NUT-PART") or [])
+    both = list(ctx.parts.get("MISC-NUT-PART") or [])
+    subs = [features(child(p)) for p in [bp] + miscs + nuts + both
+            if child(p) is not None and child(p).primitive is None and features(child(p))]
+    merged, conflicts = _merge_features(subs)
+    bolt = main_bolt(bp)
+    bolt_region = region(ctx, bolt)
+    line = G.bolt_line(bolt_region)
+    chain = list(merged["chains"].get(bolt, []))
+    behind = []
+    steps = [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]
+    for p in both:  # one found assembly gives the misc and the nut feature (A.2)
+        steps += [(p, MISC_KINDS), (p, NUT_KINDS)]
+    for part, kinds in steps:
+        objs = attach_objects(ctx, part, line, kinds)
+        if not objs:
+            conflicts.append(f"no object of {part.concept} takes {bolt}")
+        for obj in objs:
+            _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj)
+    for part in nuts:
+        _check_passed_objects(ctx, part, line, bolt, chain, merged, conflicts)
+    merged["chains"][bolt] = chain
+    merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
+    merged["bolt"] = bolt
+    merged["conflicts"] = conflicts
+    merged["behind"] = behind
+    return merged
+
+
+def _check_passed_objects(ctx, nut_part, line, bolt, chain, merged, conflicts):
+    """A bolt ending in a found assembly passes whatever of it lies on its line before the
+    nut: such an object must be in the bolt's chain (else the assembly is a MISC-NUT-PART)."""
+    c = child(nut_part)
+    if c is None or c.primitive is not None or not chain:
+        return
+    nut = chain[-1]
+    limit = line.along(G.reference_point(region(ctx, nut), line)[0])
+    bolt_region = region(ctx, bolt)
+    for pid in objects_of(c):
+        if pid in chain or label(ctx, pid) not in MISC_KINDS:
+            continue
+        r = region(ctx, pid)
+        point, hole = G.reference_point(r, line)
+        if str(hole) in merged["holes"].get(pid, {}):
+            continue
+        if 0 < line.along(point) < limit and line.off(point) <= G.tolerance(r, bolt_region, line.along(point)):
+            conflicts.append(f"{bolt} passes {pid} of the nut part without holding it")
+
+
+def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):
+    """Put ``obj`` on ``bolt``: its chain, the hole it uses, the bar side flag."""
+    r = region(ctx, obj)
+    point, hole = G.reference_point(r, line)
+    if line.along(point) <= 0:
+        behind.append(obj)
+    if obj in chain:
+        return
+    if chain and label(ctx, chain[-1]) == "CUBE":
+        # the bolt passes through the cube before: it leaves by the opposite hole
+        prev = chain[-1]
+        enter = [int(h) for h, (b, _) in merged["holes"].get(prev, {}).items() if b == bolt]
+        if enter:
+            exit_hole = str((enter[0] + 2) % 4)
+            taken = merged["holes"].get(prev, {}).get(exit_hole)
+            if taken and taken[0] != bolt:
+                conflicts.append(f"{bolt} cannot pass through {prev}: hole {exit_hole} holds {taken[0]}")
+            merged.setdefault("through", {})[prev] = [bolt, exit_hole]
+    for cube, (other, hole_through) in merged.get("through", {}).items():
+        if cube == obj and hole_through == str(hole) and other != bolt:
+            conflicts.append(f"hole {hole} of {obj} is the way {other} passes through")
+    chain.append(obj)
+    holes = merged["holes"].setdefault(obj, {})
+    side = None
+    if r["label"] == "BAR":
+        s = G.side_of(r, line)
+        ref = merged["bar_ref"].setdefault(obj, s)
+        side = "a" if s == ref else "b"
+    key = str(hole)
+    if key in holes and holes[key][0] != bolt:
+        conflicts.append(f"hole {hole} of {obj} holds {holes[key][0]} and {bolt}")
+    holes[key] = [bolt, side]
+    merged["first_hole"].setdefault(obj, hole)
+
+
+def features_free(ctx):
+    """Restriction: no hole holds two bolts (mating feature states, 3.2.1)."""
+    f = ctx.values["features"]
+    if f["conflicts"]:
+        return Verdict(False, f["conflicts"][0])
+    return Verdict(True)
+
+
+def bolt_carries(ctx):
+    """Restriction: a bolt carries no more than its thread is long (Fig. 6.1(a))."""
+    f = ctx.values["features"]
+    for b, load in f["load"].items():
+        cap = capacity(ctx, b)
+        if load > cap + 1e-9:
+            return Verdict(False, f"{b} carries {load:g} mm, its thread only {cap:g} mm")
+    return Verdict(True)
+
+
+def thread_direction(ctx):
+    """Restriction: objects lie in front of the bolt's head, where its thread points
+    (Fig. 6.1(b))."""
+    f = ctx.values["features"]
+    if f["behind"]:
+        return Verdict(False, f"{', '.join(f['behind'])} lies behind the head of {f['bolt']}")
+    return Verdict(True)
+
+
+def assembly_judgment(ctx) -> float:
+    """Judgment of an ASSEMBLY: the mean recognition confidence of its objects."""
+    f = ctx.values["features"]
+    ids = {f["bolt"], *[o for ch in f["chains"].values() for o in ch]}
+    conf = [float(region(ctx, i).get("confidence", 1.0) or 1.0) for i in ids]
+    return float(min(1.0, max(0.0, sum(conf) / len(conf)))) if conf else 1.0
+
+
+# ---------------------------------------------------------------------------------------
+# the search direction: candidates for the next part
+# ---------------------------------------------------------------------------------------
+def _chain_so_far(ctx, frame):
+    """(bolt, line, chain, mode) of the ASSEMBLY under construction.
+
+    mode ``forward``: the bolt is known, objects follow along its thread;
+    mode ``backward``: the nut part came first (a found assembly hypothesised as NUT-PART,
+    3.2.1), objects and finally the bolt are searched from the nut outwards."""
+    mod = ctx.kb.concepts[frame.concept].modalities[frame.modality]
+    roles = [(mod.parts[i].role, inst) for i, inst in frame.bound]
+    bp = [inst for role, inst in roles if role == "BOLT-PART"]
+    if bp:
+        bolt = main_bolt(bp[0])
+        line = G.bolt_line(region(ctx, bolt))
+        c = child(bp[0])
+        chain = list(features(c)["chains"].get(bolt, [])) if c.primitive is None else []
+        for role, inst in roles:
+            if role == "MISC-PART":
+                chain.extend(attach_objects(ctx, inst, line, MISC_KINDS))
+        return bolt, line, chain, "forward"
+    nut = [inst for role, inst in roles if role == "NUT-PART"]
+    if not nut:
+        return None, None, [], "none"
+    miscs = [inst for role, inst in roles if role == "MISC-PART"]
+    return None, None, [nut[0]] + miscs, "backward"
+
+
+def _free_nut_objects(ctx, nut_part) -> list[str]:
+    c = child(nut_part)
+    if c.primitive is not None:
+        return [c.primitive.id]
+    f = features(c)
+    out = []
+    for pid in objects_of(c):
+        if label(ctx, pid) in NUT_KINDS:
+            used = len(f["holes"].get(pid, {}))
+            if used < G.HOLES[label(ctx, pid)]:
+                out.append(pid)
+    return out
+
+
+def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
+    """Regions adjacent to ``last`` that lie next on the line, nearest first."""
+    tree = state.tree_primitives()
+    bolt_region = region(ctx, bolt)
+    last_along = line.along(G.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
+    load = sum(extent(ctx, label(ctx, o)) for o in chain)
+    cap = capacity(ctx, bolt)
+    found = []
+    for pid in ctx.order:
+        if pid in tree or pid == bolt or pid in chain:
+            continue
+        kind = label(ctx, pid)
+        if kind not in MISC_KINDS + NUT_KINDS or (kinds_ok and kind not in kinds_ok):
+            continue
+        if not (_adjacent(ctx, last, pid) or _adjacent(ctx, bolt, pid)):
+            continue
+        r = region(ctx, pid)
+        point, _ = G.reference_point(r, line)
+        a = line.along(point)
+        if a <= last_along - 0.25 * G.size(r) or a <= 0:
+            continue
+        if line.off(point) > G.tolerance(r, bolt_region, a):
+            continue
+        if load + extent(ctx, kind) > cap + 1e-9:
+            continue
+        found.append((a, pid))
+    found.sort()
+    if not found:
+        return []
+    nearest = found[0][0]
+    return [pid for a, pid in found if a <= nearest + 0.5 * G.size(region(ctx, pid))]
+
+
+def _roots_containing(state, pids, concept):
+    out = []
+    for root in state.roots:
+        if root.concept == concept and root.primitives & set(pids):
+            out.append(root)
+    return out
+
+
+def _next_items(ctx):
+    """Candidate hook: the object(s) that come next along the current search line.
+
+    Forward (bolt known): regions adjacent to the last object on the line, in front of the
+    bolt head, within the line's tolerance, that the bolt can still carry -- nearest first
+    (ties kept as alternatives, tried in a backtracking manner). Backward (nut part first):
+    the first object is any region adjacent to a free nut of the found assembly; the line
+    then runs from that nut through it, and the bolt must point its thread at the nut.
+    For parts that only a found ASSEMBLY may fill, the finished trees containing such
+    regions are offered instead."""
+    frame = assembly_frame(ctx)
+    if frame is None:
+        return []
+    state = ctx.state
+    part = ctx.part
+    want_tree = part.concept == (ctx.args.get("assembly", "ASSEMBLY") if ctx.args else "ASSEMBLY")
+    bolt, line, chain, mode = _chain_so_far(ctx, frame)
+    if mode == "forward":
+        last = chain[-1] if chain else bolt
+        pids = _in_front(ctx, state, bolt, line, last, chain)
+        if want_tree:
+            return _roots_containing(state, pids, part.concept)
+        return pids
+    if mode == "backward":
+        return _backward_candidates(ctx, state, chain, want_tree, part)
+    return []
+
+
+def _backward_candidates(ctx, state, chain, want_tree, part):
+    nut_part, miscs = chain[0], chain[1:]
+    tree = state.tree_primitives()
+    nuts = _free_nut_objects(ctx, nut_part)
+    out = []
+    looking_for_bolt = part.concept in ("BOLT", "BOLT-PART") or (
+        want_tree and ctx.frame.concept == "BOLT-PART")
+    if not miscs:
+        pairs = [(n, pid) for n in nuts for pid in ctx.order
+                 if pid not in tree and _adjacent(ctx, n, pid)]
+    else:
+        last = [o for o in objects_of(miscs[-1]) if label(ctx, o) in MISC_KINDS]
+        first = [o for o in objects_of(miscs[0]) if label(ctx, o) in MISC_KINDS]
+        if not last or not first:
+            return []
+        anchor = min(nuts, key=lambda n: np.linalg.norm(G.center(region(ctx, n)) - G.center(region(ctx, first[0])))) if nuts else None
+        if anchor is None:
+            return []
+        pairs = [(anchor, pid) for pid in ctx.order if pid not in tree and _adjacent(ctx, last[-1], pid)]
+    for n, pid in pairs:
+        kind = label(ctx, pid)
+        r, rn = region(ctx, pid), region(ctx, n)
+        if kind == "BOLT":
+            if not looking_for_bolt or shaft_is_free(ctx, pid):
+                continue
+            line = G.bolt_line(r)
+            towards = G.unit(G.center(rn) - np.asarray(line.origin))
+            if float(np.dot(towards, line.direction)) < math.cos(math.radians(35)):
+                continue  # the thread does not point at the nut
+            if line.off(G.center(rn)) > G.tolerance(rn, r, line.along(G.center(rn))):
+                continue
+            out.append(pid)
+        elif kind in MISC_KINDS and not looking_for_bolt:
+            if miscs:
+                d = G.unit(G.center(region(ctx, objects_of(miscs[0])[0])) - G.center(rn))
+                line = G.Line(tuple(G.center(rn)), tuple(d))
+                point, _ = G.reference_point(r, line)
+                if line.off(point) > G.tolerance(r, None, line.along(point)) or line.along(point) <= 0:
+                    continue
+            out.append(pid)
+    if want_tree:
+        return _roots_containing(state, out, part.concept)
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# start points (ASSEMBLY-ANCHOR) and roles
+# ---------------------------------------------------------------------------------------
+def _anchor_items(ctx):
+    """Start hook of ASSEMBLY-ANCHOR: unexamined bolts first; if there are none, other
+    obligatory parts (nuts); failing those, whatever is left, so that every object gets
+    examined (3.2.2, footnote 13). ``args.alternatives`` limits how many are proposed at
+    once (the fallback gives up just those; the others come next)."""
+    s = ctx.state
+    todo = [pid for pid in ctx.order if pid not in s.examined and pid not in s.used]
+    limit = int(ctx.args.get("alternatives", 0)) if ctx.args else 0
+    for group in (("BOLT",), NUT_KINDS):
+        picked = [pid for pid in todo if label(ctx, pid) in group]
+        if picked:
+            return picked[:limit] if limit else picked
+    return todo[:limit] if limit else todo
+
+
+def _role_pairs(ctx):
+    """Role hook: which larger concept a new instance may become part of.
+
+    Elementary objects fill their functional part (BOLT → BOLT-PART, ...). A found
+    ASSEMBLY may be the BOLT-PART of a larger one when its bolt can carry more and an
+    object follows on its line; with ``args.nut_role`` also the NUT-PART of a larger one
+    when one of its nuts has a free hole next to an unexamined object (the linear strategy
+    of 3.2.1)."""
+    inst = ctx.instance
+    c = inst.concept
+    if c == "BOLT":
+        return [] if shaft_is_free(ctx, inst.primitive.id) else [("BOLT-PART", "BOLT")]
+    if c in NUT_KINDS:
+        return [("NUT-PART", c)]
+    if c in MISC_KINDS:
+        return [("MISC-PART", c)]
+    if c == "BOLT-PART":
+        return [("ASSEMBLY", "BOLT-PART")]
+    if c == "NUT-PART":
+        return [("ASSEMBLY", "NUT-PART")]
+    if c != "ASSEMBLY":
+        return []
+    out = []
+    f = features(inst)
+    bolt = f["bolt"]
+    chain = f["chains"][bolt]
+    line = G.bolt_line(region(ctx, bolt))
+    if _in_front(ctx, ctx.state, bolt, line, chain[-1] if chain else bolt, chain):
+        out.append(("BOLT-PART", "ASSEMBLY"))
+    if ctx.args.get("nut_role"):
+        s = ctx.state
+        for pid in objects_of(inst):
+            if label(ctx, pid) in NUT_KINDS and len(f["holes"].get(pid, {})) < G.HOLES[label(ctx, pid)]:
+                if any(_adjacent(ctx, pid, q) and q not in s.examined and q not in inst.primitives
+                       for q in ctx.order):
+                    out.append(("NUT-PART", "ASSEMBLY"))
+                    break
+    return out
+
+
+def next_object(ctx) -> list[Candidate]:
+    """Candidate hook: the object(s) that come next along the current search line
+    (see :func:`_next_items`), each a regions id or a finished ASSEMBLY tree."""
+    return [Candidate(item) for item in _next_items(ctx)]
+
+
+def anchor_start(ctx) -> list[Candidate]:
+    """Start hook of ASSEMBLY-ANCHOR (see :func:`_anchor_items`)."""
+    return [Candidate(pid) for pid in _anchor_items(ctx)]
+
+
+def roles(ctx) -> list[Role]:
+    """Role hook (see :func:`_role_pairs`): the places of the KB that match."""
+    places = ctx.kb.roles_of(ctx.instance.concept)
+    return [r for whole, role in _role_pairs(ctx) for r in places if r.whole == whole and r.role == role]
