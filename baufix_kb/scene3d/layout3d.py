@@ -1,0 +1,491 @@
+"""Three-dimensional layout of an assembly from its plan, resting on the table.
+
+The constraints are those of the flat layout (:mod:`baufix_kb.vision.layout`, thesis
+3.3.1 and 4.2.2), now in space: the objects on a bolt follow each other along its axis in
+chain order without gaps, each crossed through its hole (bars through their thickness,
+cubes through the hole of the slot used, fellies radially); bolts through one bar are
+parallel (side flags equal) or anti-parallel (different); bolts in neighbouring holes of a
+cube enclose 90°, in opposite holes 180°. In the plane these fix everything; in space an
+object placed from a bolt may still turn about that bolt's axis. :func:`layout_plan_3d`
+walks the bolt/object incidence graph breadth first from the first bolt and searches
+(depth first, with backtracking) over the quarter turns of every such object, taking an
+object's pose from all its bolts already placed where they fix it (a cycle of bolts and
+bars closes at whatever angle it needs), and keeps a placement only if no two parts
+interpenetrate (:mod:`.collide`: no exceptions, holes are real). The first layout found is
+then put on the table in its most stable pose (:func:`rest_pose`).
+
+A plan that cannot be built in space ends in :class:`Layout3DError` naming the part.
+
+Bolt lengths here are those the chain needs: a bolt ending in a cube reaches
+:data:`~.meshes.CUBE_REACH` (8 mm) into it, short of the axis of a bolt in a neighbouring
+hole; one ending in a rhomb-nut is flush with it.
+
+Examples
+--------
+>>> parts = layout_plan_3d("ASSEMBLY(HighestLevel) BOLT1[red] BAR1 (BOLT1,a) () () "
+...                        "CUBE1[yellow] (BOLT1) () () ()")
+>>> [(p.id, p.name, p.label) for p in parts]
+[(1, 'BOLT1', 'BOLT'), (2, 'BAR1', 'BAR'), (3, 'CUBE1', 'CUBE')]
+>>> min(float(p.world_vertices()[:, 2].min()) for p in parts)
+0.0
+>>> parts[0].info["length_mm"]
+16.0
+"""
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from ernest.errors import InputError
+
+from . import meshes as M
+from .collide import penetration, samples
+from .model import Part3D
+
+__all__ = ["Layout3DError", "layout_plan_3d", "rest_pose", "to_spec", "bolt_lengths"]
+
+#: default colours by kind (the kit's first)
+DEFAULT_COLOURS = {"BOLT": "red", "CUBE": "red", "BAR": "wood", "RNUT": "orange",
+                   "RING": "purple", "FELLY": "red", "SOCKET": "ivory"}
+#: densities (g/cm³) for the centre of mass
+DENSITY = {"wood": 0.7, "plastic": 1.1}
+#: quarter turns tried for an object placed from one bolt, in order of preference
+#: (0 and 180 keep the object in the plane of the bolts placed so far)
+TURNS = {"BAR": (0, 180, 90, 270), "CUBE": (0, 180, 90, 270), "FELLY": (0, 180, 90, 270),
+         "RNUT": (0, 90), "RING": (0,), "SOCKET": (0,)}
+TOL = 0.5            # mm: how far apart two constraints on one pose may be
+BUDGET = 4000        # placements the search may try
+
+
+class Layout3DError(InputError):
+    """A plan that cannot be built in three dimensions (parts would interpenetrate, or an
+    object would have to be in two places)."""
+
+
+def to_spec(plan, file=None):
+    """An :class:`~baufix_kb.vision.layout.AssemblySpec` from a spec, a parsed plan or plan
+    text."""
+    from baufix_kb.vision.layout import AssemblySpec
+    from baufix_kb.vision.plan_adapter import spec_from_plan, spec_from_text
+    if isinstance(plan, AssemblySpec):
+        return plan
+    if isinstance(plan, str):
+        return spec_from_text(plan, file=file)
+    return spec_from_plan(plan)
+
+
+def _unit(v):
+    v = np.asarray(v, float)
+    return v / np.linalg.norm(v)
+
+
+def _ref(d):
+    """A unit vector perpendicular to ``d``: world z projected, else world x."""
+    z = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    return _unit(z - d * (z @ d))
+
+
+def _frame(a, r):
+    return np.stack([a, r, np.cross(a, r)], axis=1)
+
+
+def _pose(R, t):
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = t
+    return T
+
+
+def _kabsch(P, Q):
+    """Rotation R and translation t with R P + t ≈ Q (rows are points) and the largest
+    residual."""
+    pc, qc = P.mean(axis=0), Q.mean(axis=0)
+    H = (P - pc).T @ (Q - qc)
+    U, _, Vt = np.linalg.svd(H)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0])
+    R = Vt.T @ D @ U.T
+    t = qc - R @ pc
+    res = float(np.linalg.norm(P @ R.T + t - Q, axis=1).max())
+    return R, t, res
+
+
+def bolt_lengths(spec, neck: float = 0.0) -> tuple:
+    """Shaft length of every bolt and the offset of every object on it (from the head's
+    bearing face to the object's entry face): ``({bolt: L}, {(bolt, obj): s})``."""
+    lengths, offsets = {}, {}
+    for bolt, chain in spec.chains.items():
+        s = neck
+        for i, link in enumerate(chain):
+            kind = spec.parts[link.obj].kind
+            offsets[(bolt, link.obj)] = s
+            if kind == "CUBE" and i == len(chain) - 1:
+                s += M.CUBE_REACH
+                break
+            s += M.AXIAL_EXTENT[kind]
+        lengths[bolt] = float(max(s, 10.0))
+    return lengths, offsets
+
+
+def _mount(kind, slot, side, geom):
+    """Where a bolt crosses an object, in the object's frame: (point, the direction that
+    must coincide with the bolt's head-to-tip axis, a perpendicular reference)."""
+    z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    if kind == "BAR":
+        p = geom.features[f"hole{slot}"][0]
+        return p, (-z if side != "b" else z), y
+    if kind == "CUBE":
+        return np.zeros(3), -M.CUBE_NORMALS[slot], z
+    return np.zeros(3), z, y
+
+
+class _State:
+    def __init__(self):
+        self.pose = {}
+        self.boxes = {}
+        self.world = {}
+
+    def copy(self):
+        s = _State()
+        s.pose, s.boxes, s.world = dict(self.pose), dict(self.boxes), dict(self.world)
+        return s
+
+
+def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True,
+                   file=None) -> list:
+    """Lay out an assembly in 3-D and put it on the table.
+
+    Parameters
+    ----------
+    plan : AssemblySpec, Plan or str
+    neck : float
+        Free thread between a bolt's head and its first object (mm).
+    hex_heads : set of str, optional
+        Bolts with a hex head (the others have a domed slotted head).
+    rest : bool
+        Put the assembly in its most stable resting pose on the table (``z = 0``); else
+        leave it in the layout frame (first bolt at the origin along ``+y``, bars of a
+        planar plan in the ``xy`` plane).
+
+    Returns
+    -------
+    list of :class:`~.model.Part3D`, ids 1..n in the plan's object order.
+
+    Raises
+    ------
+    Layout3DError
+        If the plan cannot be built in space; the message names the part.
+    """
+    from baufix_kb.vision.layout import LayoutError, _check_spec, _fill_slots
+    spec = to_spec(plan, file=file)
+    file = file or getattr(plan, "file", None)
+    try:
+        _check_spec(spec, file)
+    except LayoutError as exc:
+        raise Layout3DError(exc.message, file=file) from None
+    slots = _fill_slots(spec)
+    lengths, offsets = bolt_lengths(spec, neck)
+    hex_heads = set(hex_heads or ())
+    geom = {}
+    for name, p in spec.parts.items():
+        if p.kind == "BOLT":
+            geom[name] = M.part_geometry("BOLT", length=lengths.get(name, 20.0),
+                                         hex_head=name in hex_heads)
+        else:
+            geom[name] = M.part_geometry(p.kind, holes=(p.holes or 5) if p.kind == "BAR" else None)
+    bolts_on = {}
+    for bolt, chain in spec.chains.items():
+        for link in chain:
+            bolts_on.setdefault(link.obj, []).append(bolt)
+    loose = [n for n in spec.parts if spec.parts[n].kind != "BOLT" and n not in bolts_on]
+    if loose:
+        raise Layout3DError(f"{', '.join(loose)} not on any bolt", file=file)
+    mounts = {}
+    for (bolt, obj), (slot, side) in slots.items():
+        kind = spec.parts[obj].kind
+        p, a, r = _mount(kind, slot, side, geom[obj])
+        ext = M.AXIAL_EXTENT[kind]
+        mounts[(bolt, obj)] = (p, a, r, offsets[(bolt, obj)] + ext / 2)
+    bearing = {b: geom[b].features["bearing"][0] for b in spec.chains}
+
+    # the static breadth-first order of placements
+    steps = []
+    placed = set()
+    first = next(iter(spec.chains))
+    steps.append(("root", first, None))
+    placed.add(first)
+    queue = deque([first])
+    while queue:
+        bolt = queue.popleft()
+        for link in spec.chains[bolt]:
+            if link.obj in placed:
+                continue
+            placed.add(link.obj)
+            steps.append(("obj", link.obj, bolt))
+            for other in bolts_on[link.obj]:
+                if other not in placed:
+                    placed.add(other)
+                    steps.append(("bolt", other, link.obj))
+                    queue.append(other)
+    unreached = [b for b in spec.chains if b not in placed]
+    if unreached:
+        raise Layout3DError(f"{unreached[0]} is not connected to {first}: a plan describes "
+                            "one assembly", file=file)
+    order = {n: i for i, n in enumerate(x[1] for x in steps)}
+
+    def bolt_axis(state, b):
+        T = state.pose[b]
+        return T[:3, :3] @ bearing[b] + T[:3, 3], T[:3, 2]
+
+    def mount_world(state, b, o):
+        """Where object o's mount for bolt b must be, from b's pose."""
+        p0, d = bolt_axis(state, b)
+        return p0 + mounts[(b, o)][3] * d, d
+
+    def object_candidates(state, o, b):
+        p_loc, a_loc, r_loc, _ = mounts[(b, o)]
+        c, d = mount_world(state, b, o)
+        u0 = _ref(d)
+        v0 = np.cross(d, u0)
+        L = _frame(a_loc, r_loc)
+        others = [b2 for b2 in bolts_on[o] if b2 != b and b2 in state.pose]
+        cons_loc, cons_w = [p_loc, p_loc + a_loc], [c, c + d]
+        for b2 in others:
+            p2, a2, _, _ = mounts[(b2, o)]
+            c2, d2 = mount_world(state, b2, o)
+            cons_loc += [p2, p2 + a2]
+            cons_w += [c2, c2 + d2]
+        P, Q = np.array(cons_loc), np.array(cons_w)
+        out = []
+        for deg in TURNS[spec.parts[o].kind]:
+            th = np.radians(deg)
+            u = np.cos(th) * u0 + np.sin(th) * v0
+            R = _frame(d, u) @ L.T
+            t = c - R @ p_loc
+            if not others or np.linalg.norm(P @ R.T + t - Q, axis=1).max() <= TOL:
+                out.append(_pose(R, t))
+        if others and not out:
+            R, t, res = _kabsch(P, Q)
+            if res <= TOL:
+                out.append(_pose(R, t))
+            else:
+                return [], (f"{o} would have to be in two places (on {b} and on "
+                            f"{', '.join(others)})")
+        return out, None
+
+    def bolt_candidate(state, b, o):
+        T = state.pose[o]
+        p_loc, a_loc, _, off = mounts[(b, o)]
+        c = T[:3, :3] @ p_loc + T[:3, 3]
+        d = _unit(T[:3, :3] @ a_loc)
+        R = _frame(d, _ref(d))[:, [1, 2, 0]]        # local z along d
+        p0 = c - off * d
+        t = p0 - R @ bearing[b]
+        pose = _pose(R, t)
+        # the other objects on this bolt that are already there must lie on its axis
+        for link in spec.chains[b]:
+            o2 = link.obj
+            if o2 == o or o2 not in state.pose:
+                continue
+            T2 = state.pose[o2]
+            p2, a2, _, off2 = mounts[(b, o2)]
+            want = p0 + off2 * d
+            got = T2[:3, :3] @ p2 + T2[:3, 3]
+            if np.linalg.norm(want - got) > TOL or T2[:3, :3] @ a2 @ d < 0.999:
+                return None, (f"{b} would have to lie on two different axes (through {o} "
+                              f"and through {o2})")
+        return pose, None
+
+    def collision(state, name, pose):
+        g = geom[name]
+        v = np.asarray(g.mesh.vertices, float) @ pose[:3, :3].T + pose[:3, 3]
+        box = (v.min(axis=0), v.max(axis=0))
+        for other, T in state.pose.items():
+            if penetration(g, pose, geom[other], T, box, state.boxes[other]) > 0:
+                return other, box
+        return None, box
+
+    best = {"depth": -1, "reason": None}
+    count = [0]
+
+    def fail(i, reason):
+        if i >= best["depth"]:
+            best["depth"], best["reason"] = i, reason
+
+    def search(i, state):
+        if i == len(steps):
+            return state
+        count[0] += 1
+        if count[0] > BUDGET:
+            return None
+        kind, name, src = steps[i]
+        if kind == "root":
+            d = np.array([0.0, 1.0, 0.0])
+            R = _frame(d, _ref(d))[:, [1, 2, 0]]
+            cands = [_pose(R, -R @ bearing[name])]
+        elif kind == "obj":
+            cands, why = object_candidates(state, name, src)
+            if why:
+                fail(i, why)
+        else:
+            pose, why = bolt_candidate(state, name, src)
+            cands = [pose] if pose is not None else []
+            if why:
+                fail(i, why)
+        for pose in cands:
+            other, box = collision(state, name, pose)
+            if other is not None:
+                fail(i, f"{name} would interpenetrate {other}")
+                continue
+            nxt = state.copy()
+            nxt.pose[name] = pose
+            nxt.boxes[name] = box
+            done = search(i + 1, nxt)
+            if done is not None:
+                return done
+        return None
+
+    state = search(0, _State())
+    if state is None:
+        reason = best["reason"] or "the search for a layout gave up"
+        if count[0] > BUDGET and best["reason"]:
+            reason += " (search gave up)"
+        raise Layout3DError(f"cannot be built in 3-D: {reason}", file=file)
+
+    parts = []
+    names = list(spec.parts)
+    for k, name in enumerate(names, 1):
+        p = spec.parts[name]
+        g = geom[name]
+        colour = p.colour or DEFAULT_COLOURS[p.kind]
+        info = dict(g.info)
+        if p.kind == "BOLT":
+            info["chain"] = [link.obj for link in spec.chains[name]]
+        if p.kind == "BAR":
+            info["holes"] = int(p.holes or 5)
+        parts.append(_part3d(k, name, p.kind, colour, g, state.pose[name], info))
+    if rest:
+        T = rest_pose(parts)
+        for q in parts:
+            _move(q, T)
+    return parts
+
+
+def _part3d(k, name, kind, colour, g, pose, info, assembly=None):
+    part = Part3D(k, name, kind, colour, g.mesh, np.array(pose, float), assembly,
+                  "wood" if kind == "BAR" else "plastic", {}, info)
+    part.info["_geometry"] = g
+    _refresh_features(part)
+    return part
+
+
+def _refresh_features(part):
+    g = part.info["_geometry"]
+    R, t = part.pose[:3, :3], part.pose[:3, 3]
+    part.features = {k: R @ p + t for k, (p, a) in g.features.items()}
+    part.info["axes"] = {k: R @ a for k, (p, a) in g.features.items()}
+
+
+def _move(part, T):
+    part.pose = T @ part.pose
+    _refresh_features(part)
+
+
+def geometry_of(part):
+    """The :class:`~.meshes.PartGeometry` a part was made from."""
+    return part.info["_geometry"]
+
+
+def mass_centre(parts) -> np.ndarray:
+    """Centre of mass of parts (world), wood and plastic at their densities."""
+    total, acc = 0.0, np.zeros(3)
+    for p in parts:
+        m = M.volume(p.mesh) * DENSITY.get(p.material, 1.0)
+        c = p.pose[:3, :3] @ M.centroid(p.mesh) + p.pose[:3, 3]
+        total += m
+        acc += m * c
+    return acc / total
+
+
+def _rot_to(n, target):
+    """Rotation taking unit vector n to unit vector target."""
+    n, target = _unit(n), _unit(target)
+    v = np.cross(n, target)
+    c = float(n @ target)
+    if c < -1 + 1e-9:
+        axis = _unit(np.cross(n, [1.0, 0, 0]) if abs(n[0]) < 0.9 else np.cross(n, [0, 1.0, 0]))
+        return 2 * np.outer(axis, axis) - np.eye(3)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + K + K @ K / (1 + c)
+
+
+def support(parts, T=None, tol: float = 0.05):
+    """The support polygon (convex hull of the points within ``tol`` of the table, xy) of
+    parts after the rigid motion ``T`` and the centre of mass projected (xy)."""
+    from scipy.spatial import ConvexHull
+    T = np.eye(4) if T is None else T
+    pts = np.concatenate([p.world_vertices() for p in parts]) @ T[:3, :3].T + T[:3, 3]
+    low = pts[pts[:, 2] <= pts[:, 2].min() + tol][:, :2]
+    com = T[:3, :3] @ mass_centre(parts) + T[:3, 3]
+    if len(low) >= 3:
+        try:
+            hull = ConvexHull(low)
+            return low[hull.vertices], com[:2]
+        except Exception:       # collinear points: a line, no area
+            pass
+    return low, com[:2]
+
+
+def stability_margin(polygon, point) -> float:
+    """Signed distance of ``point`` inside the convex ``polygon`` (CCW rows): positive
+    inside, negative outside; -inf for a degenerate polygon."""
+    P = np.asarray(polygon, float)
+    if len(P) < 3:
+        return -np.inf
+    q = np.asarray(point, float)
+    best = np.inf
+    for i in range(len(P)):
+        a, b = P[i], P[(i + 1) % len(P)]
+        e = b - a
+        n = np.array([e[1], -e[0]]) / np.linalg.norm(e)      # outward for CCW
+        best = min(best, -float((q - a) @ n))
+    return best
+
+
+def rest_pose(parts, margin: float = 1.0) -> np.ndarray:
+    """The rigid motion (4×4) that puts parts in their most stable resting pose: on the
+    face of their convex hull that gives the lowest centre of mass among those faces over
+    which the centre of mass lies (at least ``margin`` mm inside the support polygon); the
+    table is ``z = 0``, the centre of mass above the origin."""
+    from scipy.spatial import ConvexHull
+    pts = np.concatenate([p.world_vertices() for p in parts])
+    com = mass_centre(parts)
+    hull = ConvexHull(pts)
+    eq = hull.equations
+    keys = {}
+    for n_off in eq:
+        k = tuple(np.round(n_off, 4))
+        keys.setdefault(k, n_off)
+    cands = []
+    for k, n_off in keys.items():
+        n, off = n_off[:3], n_off[3]
+        height = -(n @ com + off)
+        cands.append((round(float(height), 4), k, n, off))
+    cands.sort(key=lambda c: (c[0], c[1]))
+    for height, _k, n, off in cands:
+        R = _rot_to(n, [0.0, 0.0, -1.0])
+        T = _pose(R, np.zeros(3))
+        z0 = (pts @ R.T)[:, 2].min()
+        c = R @ com
+        T[:3, 3] = [-c[0], -c[1], -z0]
+        poly, cxy = support(parts, T)
+        if stability_margin(poly, cxy) >= margin:
+            return T
+    # nothing stable enough (should not happen for a convex hull): the lowest face
+    height, _k, n, off = cands[0]
+    R = _rot_to(n, [0.0, 0.0, -1.0])
+    T = _pose(R, np.zeros(3))
+    z0 = (pts @ R.T)[:, 2].min()
+    c = R @ com
+    T[:3, 3] = [-c[0], -c[1], -z0]
+    return T
