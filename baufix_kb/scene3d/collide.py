@@ -73,22 +73,24 @@ def _compute_samples(geometry):
     u[flip], w[flip] = 1 - u[flip], 1 - w[flip]
     t = tri[idx]
     pts = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + w[:, None] * (t[:, 2] - t[:, 0])
-    pts = pts - INSET * nrm[idx]
     # vertices, moved inwards along the mean normal of their faces
     vn = np.zeros_like(v)
     np.add.at(vn, f.ravel(), np.repeat(nrm * area[:, None], 3, axis=0))
     vn /= np.maximum(np.linalg.norm(vn, axis=1), 1e-12)[:, None]
-    verts = v - INSET * vn
     per = area.sum() / (n + len(v))
-    return np.concatenate([pts, verts]), per
+    return np.concatenate([pts, v]), np.concatenate([nrm[idx], vn]), per
 
 
-def samples(geometry):
-    """Inset surface samples of a part (its frame) and the area (mm²) one stands for."""
+def samples(geometry, inset: float = INSET):
+    """Surface samples of a part (its frame) moved ``inset`` mm inwards, and the area
+    (mm²) one stands for."""
     hit = _CACHE.get(id(geometry))
     if hit is None or hit[0] is not geometry:
-        hit = _CACHE[id(geometry)] = (geometry, _compute_samples(geometry))
-    return hit[1]
+        hit = _CACHE[id(geometry)] = (geometry, _compute_samples(geometry), {})
+    pts, nrm, per = hit[1]
+    if inset not in hit[2]:
+        hit[2][inset] = pts - inset * nrm
+    return hit[2][inset], per
 
 
 def _aabb(geometry, pose):
@@ -97,9 +99,26 @@ def _aabb(geometry, pose):
     return w.min(axis=0), w.max(axis=0)
 
 
-def penetration(ga, pose_a, gb, pose_b, box_a=None, box_b=None) -> float:
+def _tree(geometry):
+    from scipy.spatial import cKDTree
+    hit = _CACHE.get(("tree", id(geometry)))
+    if hit is None or hit[0] is not geometry:
+        samples(geometry)
+        pts = _CACHE[id(geometry)][1][0]          # the samples on the surface
+        hit = _CACHE[("tree", id(geometry))] = (geometry, cKDTree(pts))
+    return hit[1]
+
+
+def depth(geometry, points) -> np.ndarray:
+    """Distance (mm) of points (part frame) to the part's surface, from its surface samples
+    (an overestimate by up to about a sample spacing, 1 mm)."""
+    return _tree(geometry).query(np.asarray(points, float).reshape(-1, 3))[0]
+
+
+def penetration(ga, pose_a, gb, pose_b, box_a=None, box_b=None, tol: float = 0.0) -> float:
     """Surface area (mm²) of each part that lies in the other, summed; 0.0 if they do not
-    interpenetrate."""
+    interpenetrate. With ``tol`` > 0 only samples deeper than ``tol`` mm in the other part
+    count (:func:`depth`)."""
     lo_a, hi_a = box_a if box_a is not None else _aabb(ga, pose_a)
     lo_b, hi_b = box_b if box_b is not None else _aabb(gb, pose_b)
     if (lo_a > hi_b + 1e-9).any() or (lo_b > hi_a + 1e-9).any():
@@ -113,5 +132,8 @@ def penetration(ga, pose_a, gb, pose_b, box_a=None, box_b=None) -> float:
         if not keep.any():
             continue
         rel = (w[keep] - p2[:3, 3]) @ p2[:3, :3]
-        total += float(np.count_nonzero(g2.inside(rel))) * per
+        inside = g2.inside(rel)
+        if tol > 0 and inside.any():
+            inside[inside] = depth(g2, rel[inside]) > tol
+        total += float(np.count_nonzero(inside)) * per
     return total

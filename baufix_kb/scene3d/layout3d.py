@@ -8,7 +8,8 @@ parallel (side flags equal) or anti-parallel (different); bolts in neighbouring 
 cube enclose 90°, in opposite holes 180°. In the plane these fix everything; in space an
 object placed from a bolt may still turn about that bolt's axis. :func:`layout_plan_3d`
 walks the bolt/object incidence graph breadth first from the first bolt and searches
-(depth first, with backtracking) over the quarter turns of every such object, taking an
+(depth first, jumping back to the placements a failure depends on) over the quarter turns
+of every such object, taking an
 object's pose from all its bolts already placed where they fix it (a cycle of bolts and
 bars closes at whatever angle it needs), and keeps a placement only if no two parts
 interpenetrate (:mod:`.collide`: no exceptions, holes are real). The first layout found is
@@ -16,9 +17,9 @@ then put on the table in its most stable pose (:func:`rest_pose`).
 
 A plan that cannot be built in space ends in :class:`Layout3DError` naming the part.
 
-Bolt lengths here are those the chain needs: a bolt ending in a cube reaches
-:data:`~.meshes.CUBE_REACH` (8 mm) into it, short of the axis of a bolt in a neighbouring
-hole; one ending in a rhomb-nut is flush with it.
+Bolt lengths (:func:`bolt_lengths`): a bolt ending in a cube has the shortest standard
+length that reaches 6 mm into it, unless that would reach the axis of a bolt in a
+neighbouring hole (then it reaches 8 mm); one ending in a rhomb-nut is flush with it.
 
 Examples
 --------
@@ -29,7 +30,7 @@ Examples
 >>> min(float(p.world_vertices()[:, 2].min()) for p in parts)
 0.0
 >>> parts[0].info["length_mm"]
-16.0
+20.0
 """
 from __future__ import annotations
 
@@ -110,17 +111,47 @@ def _kabsch(P, Q):
     return R, t, res
 
 
-def bolt_lengths(spec, neck: float = 0.0) -> tuple:
+def bolt_lengths(spec, slots=None, neck: float = 0.0) -> tuple:
     """Shaft length of every bolt and the offset of every object on it (from the head's
-    bearing face to the object's entry face): ``({bolt: L}, {(bolt, obj): s})``."""
+    bearing face to the object's entry face): ``({bolt: L}, {(bolt, obj): s})``.
+
+    A bolt ending in a cube takes the shortest standard length (20, 30, ... 70) that
+    reaches :data:`~.meshes.CUBE_ENGAGEMENT` into it, if that does not reach too far: past
+    the axis of a bolt in a neighbouring hole of that cube (more than
+    :data:`~.meshes.CUBE_REACH`), or, with a bolt in the opposite hole, past the middle.
+    Otherwise it reaches exactly :data:`~.meshes.CUBE_REACH`. A bolt ending in a rhomb-nut
+    is flush with it. An object before a felly touches the felly's concave side with its
+    rim (:func:`~.meshes.felly_gap`), so on the axis it stays that far from it.
+    """
+    if slots is None:
+        from baufix_kb.vision.layout import _fill_slots
+        slots = _fill_slots(spec)
+    in_cube: dict = {}
+    for bolt, chain in spec.chains.items():
+        for link in chain:
+            if spec.parts[link.obj].kind == "CUBE":
+                in_cube.setdefault(link.obj, []).append(slots[(bolt, link.obj)][0])
     lengths, offsets = {}, {}
     for bolt, chain in spec.chains.items():
         s = neck
+        prev = "BOLT"
         for i, link in enumerate(chain):
             kind = spec.parts[link.obj].kind
+            if kind == "FELLY":         # its concave side: what comes before touches its rim
+                s += M.felly_gap(M.BEFORE_FELLY[prev])
+            prev = kind
             offsets[(bolt, link.obj)] = s
             if kind == "CUBE" and i == len(chain) - 1:
-                s += M.CUBE_REACH
+                k = slots[(bolt, link.obj)][0]
+                used = [j for j in in_cube[link.obj] if j != k]
+                if any((j - k) % 2 for j in used):
+                    most = M.CUBE_REACH
+                elif used:
+                    most = M.CUBE_SIZE / 2 - 0.5
+                else:
+                    most = M.CUBE_SIZE - 1.0
+                std = next((L for L in M.BOLT_LENGTHS if L >= s + M.CUBE_ENGAGEMENT), None)
+                s = std if std is not None and std - s <= most else s + min(M.CUBE_REACH, most)
                 break
             s += M.AXIAL_EXTENT[kind]
         lengths[bolt] = float(max(s, 10.0))
@@ -152,7 +183,7 @@ class _State:
 
 
 def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True,
-                   file=None) -> list:
+                   tolerance_mm: float = 0.0, file=None) -> list:
     """Lay out an assembly in 3-D and put it on the table.
 
     Parameters
@@ -166,6 +197,10 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
         Put the assembly in its most stable resting pose on the table (``z = 0``); else
         leave it in the layout frame (first bolt at the origin along ``+y``, bars of a
         planar plan in the ``xy`` plane).
+    tolerance_mm : float
+        Let parts interpenetrate by up to about this much (0: not at all). With the kit's
+        sizes a cube next to a bolt head in the neighbouring hole of a bar overlaps it by
+        2 mm (13 + 9 > 20); 2.5 admits such plans.
 
     Returns
     -------
@@ -184,7 +219,7 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
     except LayoutError as exc:
         raise Layout3DError(exc.message, file=file) from None
     slots = _fill_slots(spec)
-    lengths, offsets = bolt_lengths(spec, neck)
+    lengths, offsets = bolt_lengths(spec, slots, neck)
     hex_heads = set(hex_heads or ())
     geom = {}
     for name, p in spec.parts.items():
@@ -301,9 +336,22 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
         v = np.asarray(g.mesh.vertices, float) @ pose[:3, :3].T + pose[:3, 3]
         box = (v.min(axis=0), v.max(axis=0))
         for other, T in state.pose.items():
-            if penetration(g, pose, geom[other], T, box, state.boxes[other]) > 0:
+            if penetration(g, pose, geom[other], T, box, state.boxes[other], tolerance_mm) > 0:
                 return other, box
         return None, box
+
+    # what each placement depends on: the placements its pose is computed from
+    deps = []
+    for i, (kind, name, src) in enumerate(steps):
+        d = {i}
+        if kind == "obj":
+            d |= deps[order[src]]
+            for b2 in bolts_on[name]:
+                if b2 != src and order[b2] < i:
+                    d |= deps[order[b2]]
+        elif kind == "bolt":
+            d |= deps[order[src]]
+        deps.append(frozenset(d))
 
     best = {"depth": -1, "reason": None}
     count = [0]
@@ -313,11 +361,13 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
             best["depth"], best["reason"] = i, reason
 
     def search(i, state):
+        """Depth-first search with conflict-directed backjumping: returns (state, None) or
+        (None, the earlier placements the failure depends on)."""
         if i == len(steps):
-            return state
+            return state, None
         count[0] += 1
         if count[0] > BUDGET:
-            return None
+            return None, frozenset()
         kind, name, src = steps[i]
         if kind == "root":
             d = np.array([0.0, 1.0, 0.0])
@@ -332,20 +382,26 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
             cands = [pose] if pose is not None else []
             if why:
                 fail(i, why)
+        conflict = set(deps[i])
         for pose in cands:
             other, box = collision(state, name, pose)
             if other is not None:
                 fail(i, f"{name} would interpenetrate {other}")
+                conflict |= deps[order[other]]
                 continue
             nxt = state.copy()
             nxt.pose[name] = pose
             nxt.boxes[name] = box
-            done = search(i + 1, nxt)
+            done, why = search(i + 1, nxt)
             if done is not None:
-                return done
-        return None
+                return done, None
+            if i not in why:          # nothing placed here can help: jump back
+                return None, why
+            conflict |= why
+        conflict.discard(i)
+        return None, frozenset(conflict)
 
-    state = search(0, _State())
+    state, _why = search(0, _State())
     if state is None:
         reason = best["reason"] or "the search for a layout gave up"
         if count[0] > BUDGET and best["reason"]:
@@ -374,26 +430,32 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
 def _part3d(k, name, kind, colour, g, pose, info, assembly=None):
     part = Part3D(k, name, kind, colour, g.mesh, np.array(pose, float), assembly,
                   "wood" if kind == "BAR" else "plastic", {}, info)
-    part.info["_geometry"] = g
-    _refresh_features(part)
+    refresh_features(part)
     return part
 
 
-def _refresh_features(part):
-    g = part.info["_geometry"]
+def refresh_features(part):
+    """Recompute a part's world features (``features``: points; ``info["axes"]``: unit
+    directions as lists) from its pose."""
+    g = geometry_of(part)
     R, t = part.pose[:3, :3], part.pose[:3, 3]
     part.features = {k: R @ p + t for k, (p, a) in g.features.items()}
-    part.info["axes"] = {k: R @ a for k, (p, a) in g.features.items()}
+    part.info["axes"] = {k: [round(float(x), 9) for x in R @ a] for k, (p, a) in g.features.items()}
 
 
-def _move(part, T):
+def move(part, T):
+    """Apply the rigid motion ``T`` (4×4, world) to a part."""
     part.pose = T @ part.pose
-    _refresh_features(part)
+    refresh_features(part)
+
+
+_move = move
 
 
 def geometry_of(part):
-    """The :class:`~.meshes.PartGeometry` a part was made from."""
-    return part.info["_geometry"]
+    """The :class:`~.meshes.PartGeometry` a part's mesh was made from (None for a mesh
+    made elsewhere)."""
+    return M.geometry_of_mesh(part.mesh)
 
 
 def mass_centre(parts) -> np.ndarray:
@@ -419,14 +481,15 @@ def _rot_to(n, target):
     return np.eye(3) + K + K @ K / (1 + c)
 
 
-def support(parts, T=None, tol: float = 0.05):
+def support(parts, T=None, tol: float = 0.05, *, points=None, com=None):
     """The support polygon (convex hull of the points within ``tol`` of the table, xy) of
     parts after the rigid motion ``T`` and the centre of mass projected (xy)."""
     from scipy.spatial import ConvexHull
     T = np.eye(4) if T is None else T
-    pts = np.concatenate([p.world_vertices() for p in parts]) @ T[:3, :3].T + T[:3, 3]
+    pts = np.concatenate([p.world_vertices() for p in parts]) if points is None else points
+    pts = pts @ T[:3, :3].T + T[:3, 3]
     low = pts[pts[:, 2] <= pts[:, 2].min() + tol][:, :2]
-    com = T[:3, :3] @ mass_centre(parts) + T[:3, 3]
+    com = T[:3, :3] @ (mass_centre(parts) if com is None else com) + T[:3, 3]
     if len(low) >= 3:
         try:
             hull = ConvexHull(low)
@@ -452,40 +515,38 @@ def stability_margin(polygon, point) -> float:
     return best
 
 
-def rest_pose(parts, margin: float = 1.0) -> np.ndarray:
-    """The rigid motion (4×4) that puts parts in their most stable resting pose: on the
-    face of their convex hull that gives the lowest centre of mass among those faces over
-    which the centre of mass lies (at least ``margin`` mm inside the support polygon); the
-    table is ``z = 0``, the centre of mass above the origin."""
+def rest_pose(parts, margin: float = 1.0, tries: int = 60) -> np.ndarray:
+    """The rigid motion (4×4) that puts parts in their most stable resting pose.
+
+    The candidates are the faces of the parts' convex hull, lowest centre of mass first;
+    the first whose support polygon holds the centre of mass at least ``margin`` mm inside
+    wins (the lowest face always holds it, if only just: then the candidate holding it
+    best among the first ``tries``). The table is ``z = 0``, the centre of mass above the
+    origin.
+    """
     from scipy.spatial import ConvexHull
     pts = np.concatenate([p.world_vertices() for p in parts])
     com = mass_centre(parts)
     hull = ConvexHull(pts)
-    eq = hull.equations
     keys = {}
-    for n_off in eq:
-        k = tuple(np.round(n_off, 4))
-        keys.setdefault(k, n_off)
+    for n_off in hull.equations:
+        keys.setdefault(tuple(np.round(n_off, 4)), n_off)
     cands = []
     for k, n_off in keys.items():
-        n, off = n_off[:3], n_off[3]
-        height = -(n @ com + off)
-        cands.append((round(float(height), 4), k, n, off))
+        height = -(n_off[:3] @ com + n_off[3])
+        cands.append((round(float(height), 4), k, n_off[:3]))
     cands.sort(key=lambda c: (c[0], c[1]))
-    for height, _k, n, off in cands:
+    best = None
+    for _h, _k, n in cands[:tries]:
         R = _rot_to(n, [0.0, 0.0, -1.0])
         T = _pose(R, np.zeros(3))
         z0 = (pts @ R.T)[:, 2].min()
         c = R @ com
         T[:3, 3] = [-c[0], -c[1], -z0]
-        poly, cxy = support(parts, T)
-        if stability_margin(poly, cxy) >= margin:
+        poly, cxy = support(parts, T, points=pts, com=com)
+        m = stability_margin(poly, cxy)
+        if m >= margin:
             return T
-    # nothing stable enough (should not happen for a convex hull): the lowest face
-    height, _k, n, off = cands[0]
-    R = _rot_to(n, [0.0, 0.0, -1.0])
-    T = _pose(R, np.zeros(3))
-    z0 = (pts @ R.T)[:, 2].min()
-    c = R @ com
-    T[:3, 3] = [-c[0], -c[1], -z0]
-    return T
+        if best is None or m > best[0]:
+            best = (m, T)
+    return best[1]

@@ -20,7 +20,8 @@ the head to the tip along ``+z``; its origin is the middle of its total length. 
 long axis is ``x``, its width ``y`` (16), its thickness ``z`` (8); hole ``k`` is at
 ``x = (k - (n-1)/2) * 20``. A cube's slots 0..3 face ``-y, +x, +y, -x`` (as in the flat
 layout), holes 4 and 5 face ``+z`` and ``-z``. A felly's wheel centre lies at
-``(0, 0, 43)``: a bolt through it points towards the wheel centre.
+``(0, 0, -43)``: a bolt through it points away from the wheel centre, its head on the
+concave side.
 
 Examples
 --------
@@ -82,6 +83,9 @@ AXIAL_EXTENT = {"BAR": BAR_THICKNESS, "CUBE": CUBE_SIZE, "RNUT": RNUT_THICKNESS,
 #: how deep a bolt reaches into the cube that ends its chain (it stops short of the axis
 #: of a bolt in a neighbouring hole: 13 - 8 = 5 > 3.5)
 CUBE_REACH = 8.0
+#: the least a bolt reaches into the cube it ends in, and the kit's shaft lengths
+CUBE_ENGAGEMENT = 6.0
+BOLT_LENGTHS = (20.0, 30.0, 40.0, 50.0, 60.0, 70.0)
 
 _N = 48                       # angular resolution of round things
 
@@ -500,7 +504,8 @@ def socket_geometry() -> PartGeometry:
 
 def felly_geometry() -> PartGeometry:
     """A felly: an annulus sector, radii 38–48 over ±28°, 12 high (``y``), with a radial
-    hole along ``z``; the wheel centre is at ``(0, 0, 43)``."""
+    hole along ``z``. The wheel centre is at ``(0, 0, -43)``: the concave side faces the
+    bolt's head, the convex side what follows on the bolt."""
     mid = (FELLY_INNER + FELLY_OUTER) / 2
     half_u = mid * np.radians(FELLY_HALF_ANGLE)
     hv = FELLY_HEIGHT / 2
@@ -512,27 +517,48 @@ def felly_geometry() -> PartGeometry:
     us = np.linspace(a, half_u, steps + 1)
     tris.append(_grid(us, vs))
     tris.append(_grid(-us[::-1], vs))
-    # the hole cell's long sides need the strip's u-values too: none (the square's top and
-    # bottom edges end at its corners, where the strips begin)
     v, f = extrude(np.concatenate(tris), -(FELLY_OUTER - FELLY_INNER) / 2,
                    (FELLY_OUTER - FELLY_INNER) / 2)
     u, hgt, w = v[:, 0], v[:, 1], v[:, 2]
-    rho = mid - w
+    rho = mid + w
     alpha = u / mid
-    verts = np.stack([rho * np.sin(alpha), hgt, mid - rho * np.cos(alpha)], axis=1)
+    verts = np.stack([rho * np.sin(alpha), hgt, rho * np.cos(alpha) - mid], axis=1)
     mesh = _outward(verts, f)
     lim = np.radians(FELLY_HALF_ANGLE)
 
     def inside(p):
         p = np.asarray(p, float).reshape(-1, 3)
-        rho = np.hypot(p[:, 0], mid - p[:, 2])
-        al = np.arctan2(p[:, 0], mid - p[:, 2])
+        rho = np.hypot(p[:, 0], p[:, 2] + mid)
+        al = np.arctan2(p[:, 0], p[:, 2] + mid)
         return (rho >= FELLY_INNER) & (rho <= FELLY_OUTER) & (np.abs(al) <= lim) & \
             (np.abs(p[:, 1]) <= hv) & (np.hypot(al * mid, p[:, 1]) >= FELLY_HOLE)
     return PartGeometry("FELLY", mesh, {"hole": (np.zeros(3), np.array([0.0, 0, 1]))}, inside)
 
 
-@lru_cache(maxsize=64)
+def felly_gap(half_width: float) -> float:
+    """How far an object ``half_width`` wide (across the felly's arc) must stay from the
+    felly's concave side, measured on the axis, so that its rim just touches it."""
+    r = FELLY_INNER
+    w = min(float(half_width), r * np.sin(np.radians(FELLY_HALF_ANGLE)))
+    return float(r - np.sqrt(r * r - w * w))
+
+
+#: half width across a felly's arc of what may come before it on a bolt (a bolt head, hex
+#: corners included; a bar turned along the felly's height; a cube face on)
+BEFORE_FELLY = {"BOLT": HEX_CORNER_RADIUS, "BAR": BAR_WIDTH / 2, "CUBE": CUBE_SIZE / 2,
+                "RNUT": RNUT_LONG / 2, "RING": RING_OUTER, "SOCKET": SOCKET_RADIUS,
+                "FELLY": FELLY_OUTER * np.sin(np.radians(FELLY_HALF_ANGLE))}
+
+
+_BY_MESH: dict = {}
+
+
+def geometry_of_mesh(mesh: Mesh):
+    """The :class:`PartGeometry` a mesh of :func:`part_geometry` belongs to, else None."""
+    return _BY_MESH.get(id(mesh))
+
+
+@lru_cache(maxsize=None)
 def part_geometry(kind: str, holes: int | None = None, length: float | None = None,
                   hex_head: bool = False) -> PartGeometry:
     """The geometry of a part of ``kind`` (cached; treat it as read-only).
@@ -540,11 +566,14 @@ def part_geometry(kind: str, holes: int | None = None, length: float | None = No
     ``holes`` for bars (default 5), ``length`` (shaft, mm) and ``hex_head`` for bolts.
     """
     if kind == "BOLT":
-        return bolt_geometry(30.0 if length is None else float(length), hex_head)
-    if kind == "BAR":
-        return bar_geometry(5 if holes is None else int(holes))
-    builders = {"CUBE": cube_geometry, "RNUT": rnut_geometry, "RING": ring_geometry,
-                "SOCKET": socket_geometry, "FELLY": felly_geometry}
-    if kind not in builders:
-        raise ValueError(f"unknown part kind {kind!r}")
-    return builders[kind]()
+        g = bolt_geometry(30.0 if length is None else float(length), hex_head)
+    elif kind == "BAR":
+        g = bar_geometry(5 if holes is None else int(holes))
+    else:
+        builders = {"CUBE": cube_geometry, "RNUT": rnut_geometry, "RING": ring_geometry,
+                    "SOCKET": socket_geometry, "FELLY": felly_geometry}
+        if kind not in builders:
+            raise ValueError(f"unknown part kind {kind!r}")
+        g = builders[kind]()
+    _BY_MESH[id(g.mesh)] = g
+    return g
