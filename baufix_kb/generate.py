@@ -69,10 +69,12 @@ def random_assembly(n_bolts: int, seed: int | random.Random | None = None, *,
     if n_bolts < 1:
         raise UsageError("the number of bolts must be at least 1")
     rng = seed if isinstance(seed, random.Random) else random.Random(seed)
-    from .andor import count_structures
+    from .andor import iter_structures
     for _ in range(1000):
         a = _attempt(n_bolts, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut)
-        if a is not None and count_structures(a.validate()) > 0:
+        # one structure is enough: depth-first to the first (counting them all is
+        # exponential in the bolts and made 30 bolts hang)
+        if a is not None and next(iter_structures(a.validate()), None) is not None:
             return a
     raise RuntimeError("could not generate an assembly")  # pragma: no cover
 

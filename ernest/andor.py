@@ -282,30 +282,44 @@ def tree_leaves(tree: Tree) -> Iterator[Hashable]:
             stack.extend(reversed(t.children))
 
 
-def _quote(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+def to_digraph(g: nx.DiGraph, name: str = "andor"):
+    """The graph as a :class:`graphviz.Digraph`: OR nodes as boxes with their labels (leaves
+    as ellipses, on the bottom rank), hyperlinks as small points joined to their successors
+    by edges labelled with the successor's position.
 
-
-def to_dot(g: nx.DiGraph, name: str = "andor") -> str:
-    """The graph in Graphviz DOT: OR nodes as boxes with their labels, hyperlinks as small
-    points joined to their successors by edges labelled with the successor's position."""
+    >>> g = build_andor_graph("ab", lambda s: [(s[:1], s[1:])] if len(s) > 1 else None)
+    >>> print(to_digraph(g).source.splitlines()[0])
+    digraph andor {
+    """
+    import graphviz
+    dot = graphviz.Digraph(name, graph_attr={"rankdir": "TB"}, node_attr={"fontname": "Helvetica"})
     ids = {}
-    lines = [f"digraph {name} {{", "  rankdir=TB;", '  node [fontname="Helvetica"];']
     for n, data in g.nodes(data=True):
         ids[n] = f"n{len(ids)}"
         if data["kind"] == "or":
             shape = "ellipse" if data.get("leaf") else "box"
-            lines.append(f"  {ids[n]} [shape={shape}, label={_quote(data.get('label', str(n)))}];")
+            dot.node(ids[n], _label(data.get("label", str(n))), shape=shape)
         else:
-            lines.append(f'  {ids[n]} [shape=point, width=0.08, label=""];')
+            dot.node(ids[n], "", shape="point", width="0.08")
     for u, v, data in g.edges(data=True):
         if "positions" in data:
-            where = ",".join(str(p + 1) for p in data["positions"])
-            lines.append(f'  {ids[u]} -> {ids[v]} [label="{where}"];')
+            dot.edge(ids[u], ids[v], label=",".join(str(p + 1) for p in data["positions"]))
         else:
-            lines.append(f"  {ids[u]} -> {ids[v]} [arrowhead=none];")
+            dot.edge(ids[u], ids[v], arrowhead="none")
     leaves = [ids[n] for n, d in g.nodes(data=True) if d["kind"] == "or" and d.get("leaf")]
     if leaves:
-        lines.append("  { rank=sink; " + " ".join(leaves) + " }")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
+        with dot.subgraph() as sink:
+            sink.attr(rank="sink")
+            for leaf in leaves:
+                sink.node(leaf)
+    return dot
+
+
+def _label(text: str) -> str:
+    """A label graphviz prints verbatim (backslashes doubled; newlines as line breaks)."""
+    return str(text).replace("\\", "\\\\").replace("\n", "\\n")
+
+
+def to_dot(g: nx.DiGraph, name: str = "andor") -> str:
+    """The DOT source of :func:`to_digraph`."""
+    return to_digraph(g, name).source

@@ -5,8 +5,16 @@ Subcommands come from modules registered under the ``ernest.commands`` entry-poi
 ``add_commands(cli)`` that calls :meth:`CommandLine.command` (or :meth:`CommandLine.group`
 for nested commands such as ``ernest kb check``) and sets ``func`` on the parser it gets.
 
-Exit status: 0 success, 1 "no interpretation / not accepted", 2 bad input (one line on
-stderr, never a traceback).
+Command modules import their heavy dependencies (numpy, networkx, scipy, OpenCV, ...) inside
+the handlers, so building the parser -- and ``ernest --help`` -- stays fast.
+
+Exit status (docs/cli.md):
+
+* 0 success (also when standard output is a closed pipe, as in ``ernest ... | head``),
+* 1 a negative result: no interpretation, not accepted, infeasible, no model matches,
+* 2 bad input or usage: one line on stderr, never a traceback,
+* 3 internal error: a bug in ernest (one line; ``ERNEST_DEBUG=1`` shows the traceback),
+* 130 interrupted (Ctrl-C), as shells report SIGINT.
 """
 from __future__ import annotations
 
@@ -16,9 +24,10 @@ import sys
 from importlib import metadata
 from typing import Callable, Sequence
 
+from .cliutil import check_required_out
 from .errors import ErnestError
 
-EXIT_OK, EXIT_REJECTED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_REJECTED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class CommandLine:
@@ -69,18 +78,18 @@ class _ArgumentError(Exception):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (also when called from Python)."""
-    parser = build_parser()
-
     def error(message: str):  # argparse would exit with a usage block; we want one line
         raise _ArgumentError(message)
-    for action in [parser] + [a for a in _all_parsers(parser)]:
-        action.error = error  # type: ignore[method-assign]
     try:
+        parser = build_parser()
+        for action in [parser] + [a for a in _all_parsers(parser)]:
+            action.error = error  # type: ignore[method-assign]
         args = parser.parse_args(argv)
         func: Callable | None = getattr(args, "func", None)
         if func is None:
             parser.print_help()
             return EXIT_BAD_INPUT
+        check_required_out(args)
         status = func(args)
         return EXIT_OK if status is None else int(status)
     except _ArgumentError as exc:
@@ -91,14 +100,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("ernest: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
+        _silence_stdout()
         return EXIT_OK
+    except RecursionError:
+        print("ernest: input nested too deeply", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        print("ernest: out of memory (input too big for the budget)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except Exception as exc:  # never a traceback for the user; ERNEST_DEBUG=1 shows it
         if os.environ.get("ERNEST_DEBUG"):
             raise
-        print(f"ernest: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 3
+        text = " ".join(str(exc).split())
+        print(f"ernest: internal error: {type(exc).__name__}: {text}", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+def _silence_stdout() -> None:
+    """After EPIPE, point stdout at /dev/null so the interpreter's final flush is quiet."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def _all_parsers(parser: argparse.ArgumentParser):

@@ -1,40 +1,30 @@
-"""The engine's own subcommands: ``kb ...``, ``parse-tokens``, ``analyze``."""
+"""The engine's own subcommands: ``kb ...``, ``parse-tokens``, ``analyze``.
+
+Only :mod:`ernest.cliutil` is imported here at start-up; every handler imports what it
+needs, so ``ernest --help`` loads no numpy, networkx, lark or jsonschema.
+"""
 from __future__ import annotations
 
-import json
 import os
 import sys
 
-from . import api
-from .errors import InputError, UsageError
-from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
-from .grammar import format_grammar, grammar_to_kb, knowledge_base_to_grammar, parse_grammar
-from .instances import bracketed, to_text
-from .textfiles import read_text
-from .kbload import bundled_kbs, check_kb_file, dump_kb_dict, kb_schema, resolve_kb_path
+from .cliutil import (add_alias, add_json, add_max_seconds, add_module, add_out, bounded_int,
+                      json_text, print_json, time_limit, write_text)
+from .errors import UsageError
 
-
-def _read_text(path: str) -> str:
-    return read_text(path, "grammar file")
-
-
-def _write_text(path: str, text: str) -> None:
-    """Write atomically: a crash never leaves a half-written file in place of a good one."""
-    tmp = f"{path}.tmp{os.getpid()}"
-    try:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except OSError as exc:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise InputError(f"cannot write: {exc.strerror or exc}", path) from None
+#: Caps of the grammar conversions (``kb from-grammar``, ``kb to-grammar``): a grammar
+#: bigger than this is refused with one line instead of being turned into a huge KB.
+MAX_GRAMMAR_BYTES = 1 << 20
+MAX_GRAMMAR_SYMBOLS = 100_000
+#: Default time budget (seconds) of the grammar conversions.
+GRAMMAR_SECONDS = 60.0
 
 
 def _kb_list(args) -> int:
+    from .kbload import bundled_kbs
     kbs = bundled_kbs()
     if args.json:
-        print(json.dumps(kbs, indent=2))
+        print_json({"kbs": dict(kbs)})
     else:
         for name, path in kbs.items():
             print(f"{name}\t{path}")
@@ -42,51 +32,109 @@ def _kb_list(args) -> int:
 
 
 def _kb_check(args) -> int:
+    from . import api
+    from .kbload import check_kb_file, resolve_kb_path
     path = resolve_kb_path(args.file)
     problems = check_kb_file(path, args.module or ())
-    if args.json:
-        print(json.dumps({"file": path, "ok": not problems,
-                          "errors": [{"message": p.message, "file": p.file, "line": p.line,
-                                      "column": p.column} for p in problems]}, indent=2))
     for p in problems:
         print(f"ernest: {p}", file=sys.stderr)
-    if not problems and not args.json:
+    summary = {"file": path, "ok": not problems,
+               "errors": [{"message": p.message, "file": p.file, "line": p.line,
+                           "column": p.column} for p in problems]}
+    if not problems:
         kb = api.load_kb(path, modules=args.module or ())
-        print(f"{path}: ok ({len(kb.concepts)} concepts, goal {kb.goal})")
+        summary.update(kb=kb.name, concepts=len(kb.concepts), goal=kb.goal)
+    if args.json:
+        print_json(summary)
+    elif not problems:
+        print(f"{path}: ok ({summary['concepts']} concepts, goal {summary['goal']})")
     return 2 if problems else 0
 
 
 def _kb_schema(args) -> int:
+    import json
+    from .kbload import kb_schema
+    # The result is a JSON Schema document itself; --json is accepted for uniformity.
     print(json.dumps(kb_schema(), indent=2))
     return 0
 
 
+def _read_grammar(path: str):
+    from .grammar import parse_grammar
+    from .textfiles import read_text
+    text = read_text(path, "grammar file")
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_GRAMMAR_BYTES:
+        from .errors import InputError
+        raise InputError(f"grammar too big (more than {MAX_GRAMMAR_BYTES} bytes)", path)
+    grammar = parse_grammar(text, path)
+    symbols = sum(len(rhs) + 1 for alts in grammar.productions.values() for rhs in alts)
+    if symbols > MAX_GRAMMAR_SYMBOLS:
+        from .errors import InputError
+        raise InputError(f"grammar too big ({symbols} symbols; at most {MAX_GRAMMAR_SYMBOLS})",
+                         path)
+    return grammar
+
+
+def _grammar_dict(grammar) -> dict:
+    return {"start": grammar.start,
+            "productions": {k: [list(r) for r in v] for k, v in grammar.productions.items()}}
+
+
 def _kb_from_grammar(args) -> int:
-    grammar = parse_grammar(_read_text(args.grammar), args.grammar)
-    name = args.name or os.path.splitext(os.path.basename(args.grammar))[0]
-    text = dump_kb_dict(grammar_to_kb(grammar, name=name))
-    if args.output:
-        _write_text(args.output, text)
-    else:
+    from .grammar import grammar_to_kb
+    from .kbload import dump_kb_dict
+    with time_limit(args.max_seconds, f"kb from-grammar {args.grammar}"):
+        grammar = _read_grammar(args.grammar)
+        name = args.name or os.path.splitext(os.path.basename(args.grammar))[0]
+        kb = grammar_to_kb(grammar, name=name)
+        text = dump_kb_dict(kb) if args.out or not args.json else None
+    if args.out:
+        write_text(args.out, text)
+    if args.json:
+        print_json({"grammar": args.grammar, "file": args.out, "name": name,
+                    "concepts": len(kb["concepts"]), "kb": kb})
+    elif not args.out:
         sys.stdout.write(text)
     return 0
 
 
 def _kb_to_grammar(args) -> int:
-    kb = api.load_kb(args.file, modules=args.module or ())
-    print(format_grammar(knowledge_base_to_grammar(kb)))
+    from . import api
+    from .grammar import format_grammar, knowledge_base_to_grammar
+    with time_limit(args.max_seconds, f"kb to-grammar {args.file}"):
+        kb = api.load_kb(args.file, modules=args.module or ())
+        grammar = knowledge_base_to_grammar(kb)
+        text = format_grammar(grammar)
+    if args.out:
+        write_text(args.out, text + "\n")
+    if args.json:
+        print_json({"kb": kb.name, "file": args.out, **_grammar_dict(grammar)})
+    elif not args.out:
+        print(text)
     return 0
 
 
 def _write_search_outputs(result, args, files: list) -> None:
+    from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
+    best = result.best
+    roots = best.roots if best else ()
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        files.extend(write_dot(search_tree_dot(result), os.path.join(args.out, "search_tree.dot")))
+        files.extend(write_dot(instance_tree_dot(roots), os.path.join(args.out, "instances.dot")))
+        path = os.path.join(args.out, "result.json")
+        files.append(path)
+        write_text(path, json_text({**result_to_dict(result), "files": files}) + "\n")
     if getattr(args, "dot", None):
         files.extend(write_dot(search_tree_dot(result), args.dot))
     if getattr(args, "instances_dot", None):
-        best = result.best
-        files.extend(write_dot(instance_tree_dot(best.roots if best else ()), args.instances_dot))
+        files.extend(write_dot(instance_tree_dot(roots), args.instances_dot))
 
 
 def _parse_tokens(args) -> int:
+    from . import api
+    from .export import result_to_dict
+    from .instances import bracketed, to_text
     kb = api.load_kb(args.kb, modules=args.module or ())
     tokens = [t for tok in args.tokens for t in tok.split()]
     if not tokens:
@@ -99,11 +147,8 @@ def _parse_tokens(args) -> int:
     accepted = any(len(s.roots) == 1 and kb.is_a(s.roots[0].concept, kb.goal)
                    and s.roots[0].primitives == everything for s in result.solutions)
     if args.json:
-        out = result_to_dict(result)
-        out["tokens"] = tokens
-        out["files"] = files
-        out["accepted"] = accepted
-        print(json.dumps(out, indent=2))
+        print_json({**result_to_dict(result), "tokens": tokens, "files": files,
+                    "accepted": accepted})
     elif accepted:
         for k, sol in enumerate(result.solutions):
             if len(result.solutions) > 1:
@@ -117,65 +162,101 @@ def _parse_tokens(args) -> int:
 
 
 def _analyze(args) -> int:
+    from . import api
     kb = api.load_kb(args.kb, modules=args.module or ())
-    return api.run_analysis_job(kb, args.input, args.out, as_json=args.json,
-                                options={"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
-                                         "k_best": args.k_best, "strategy": args.strategy})
+    options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
+               "k_best": args.k_best, "strategy": args.strategy}
+    if not args.json:
+        return api.run_analysis_job(kb, args.input, args.out, as_json=False, options=options)
+    # The KB's job prints its JSON itself; pass it through the one JSON style (version key,
+    # indentation) of every command.
+    import contextlib
+    import io
+    import json
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        status = api.run_analysis_job(kb, args.input, args.out, as_json=True, options=options)
+    text = buffer.getvalue()
+    try:
+        data = json.loads(text)
+    except ValueError:
+        data = None
+    if isinstance(data, dict):
+        print_json(data)
+    else:
+        sys.stdout.write(text)
+    return status
 
 
 def _add_budget(p, strategy: bool = False) -> None:
-    p.add_argument("--max-nodes", type=int, default=None, help="node budget of the search")
-    p.add_argument("--max-seconds", type=float, default=None, help="time budget of the search")
-    p.add_argument("--k-best", type=int, default=None, help="number of solutions to find")
-    p.add_argument("--module", action="append", metavar="MODULE",
-                   help="extra domain module (dotted name or .py file) the KB may call")
+    p.add_argument("--max-nodes", type=bounded_int(1), default=None, metavar="N",
+                   help="node budget of the search")
+    add_max_seconds(p, help="time budget of the search; the result is then flagged partial")
+    p.add_argument("--k-best", type=bounded_int(1, 10_000), default=None, metavar="K",
+                   help="number of solutions to find")
+    add_module(p)
     if strategy:
         p.add_argument("--strategy", default=None,
                        help="analysis strategy, where the KB offers several")
 
 
+def _grammar_budget(p) -> None:
+    add_max_seconds(p, default=GRAMMAR_SECONDS,
+                    help=f"time budget in seconds (default {GRAMMAR_SECONDS:g}); when it ends "
+                         "the command stops with exit 2")
+
+
 def add_commands(cli) -> None:
     cli.group("kb", "Knowledge bases: list, check, schema, grammar conversion.")
     p = cli.command("list", "List the bundled knowledge bases (usable as --kb NAME).", group="kb")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p)
     p.set_defaults(func=_kb_list)
 
     p = cli.command("check", "Validate a knowledge base file; every error as file:line:col.", group="kb")
     p.add_argument("file", help="KB file or bundled KB name")
-    p.add_argument("--module", action="append", metavar="MODULE", help="extra domain module")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_module(p)
+    add_json(p)
     p.set_defaults(func=_kb_check)
 
     p = cli.command("schema", "Print the JSON Schema of knowledge base files.", group="kb")
+    add_json(p, help="(the schema is JSON already)")
     p.set_defaults(func=_kb_schema)
 
     p = cli.command("from-grammar", "Make a knowledge base from a context-free grammar (App. C.1).",
                     group="kb")
     p.add_argument("grammar", help="grammar text file: 'LHS -> A B | C' per line")
-    p.add_argument("-o", "--output", help="write the KB here (default: stdout)")
+    add_out(p, "write the KB here (default: stdout)", metavar="KB.yaml", aliases=("--output",))
     p.add_argument("--name", help="name of the KB (default: the file's stem)")
+    add_json(p, help="print {grammar, file, name, concepts, kb} as JSON")
+    _grammar_budget(p)
     p.set_defaults(func=_kb_from_grammar)
 
     p = cli.command("to-grammar", "Print the context-free grammar of a knowledge base (App. C.1).",
                     group="kb")
     p.add_argument("file", help="KB file or bundled KB name")
-    p.add_argument("--module", action="append", metavar="MODULE", help="extra domain module")
+    add_out(p, "write the grammar here (default: stdout)", metavar="GRAMMAR.txt",
+            aliases=("--output",))
+    add_module(p)
+    add_json(p, help="print {kb, file, start, productions} as JSON")
+    _grammar_budget(p)
     p.set_defaults(func=_kb_to_grammar)
 
     p = cli.command("parse-tokens", "Interpret a row of tokens with a KB; exit 1 if not accepted.")
     p.add_argument("tokens", nargs="+", metavar="TOKEN")
     p.add_argument("--kb", required=True, help="KB file or bundled KB name")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_json(p)
     p.add_argument("--tree", action="store_true", help="print indented trees instead of brackets")
-    p.add_argument("--dot", metavar="FILE.dot", help="write the search tree (and SVG) here")
-    p.add_argument("--instances-dot", metavar="FILE.dot", help="write the instance tree here")
+    add_out(p, "output directory: result.json, search_tree.dot/.svg, instances.dot/.svg",
+            metavar="DIR")
+    add_alias(p, "--dot", "dot", metavar="FILE.dot")
+    add_alias(p, "--instances-dot", "instances_dot", metavar="FILE.dot")
     _add_budget(p)
     p.set_defaults(func=_parse_tokens)
 
     p = cli.command("analyze", "Analyse an input (image, regions, scene, primitives) with a KB.")
     p.add_argument("input", help="input file; the KB's reader decides what it may be")
     p.add_argument("--kb", required=True, help="KB file or bundled KB name")
-    p.add_argument("--out", default=None, help="output directory (results, search tree, pictures)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+    add_out(p, "output directory (results, search tree, pictures)", metavar="DIR")
+    add_json(p, help="print the result as JSON on stdout")
     _add_budget(p, strategy=True)
     p.set_defaults(func=_analyze)

@@ -33,7 +33,13 @@ def registered_domains() -> dict[str, str]:
 
 
 def _load_module(spec: str) -> tuple[str, ModuleType]:
-    """Import a module given as a dotted path or a ``.py`` file; return (name, module)."""
+    """Import a module given as a dotted path or a ``.py`` file; return (name, module).
+
+    Whatever the module's code raises while it is imported -- even ``SystemExit`` -- becomes
+    one :class:`KnowledgeBaseError` (Ctrl-C stays an interrupt).
+    """
+    if not spec or not spec.strip():
+        raise KnowledgeBaseError("empty module name (expected a dotted name or a .py file)")
     if spec.endswith(".py") or os.sep in spec:
         if not os.path.isfile(spec):
             raise KnowledgeBaseError(f"module file {spec!r} does not exist")
@@ -42,15 +48,26 @@ def _load_module(spec: str) -> tuple[str, ModuleType]:
         module = importlib.util.module_from_spec(module_spec)
         try:
             module_spec.loader.exec_module(module)
-        except Exception as exc:
-            raise KnowledgeBaseError(f"cannot load module {spec!r}: {exc}") from None
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # SystemExit too: a module must not end the program
+            raise KnowledgeBaseError(f"cannot load module {spec!r}: {_why(exc)}") from None
     else:
         try:
             module = importlib.import_module(spec)
-        except ImportError as exc:
-            raise KnowledgeBaseError(f"cannot import module {spec!r}: {exc}") from None
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # ImportError, errors in its code, SystemExit
+            raise KnowledgeBaseError(f"cannot import module {spec!r}: {_why(exc)}") from None
         name = spec.rsplit(".", 1)[-1]
     return getattr(module, "NAME", name), module
+
+
+def _why(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    if isinstance(exc, SystemExit):
+        return f"its code called exit({exc.code!r})"
+    return f"{type(exc).__name__}: {text}" if not isinstance(exc, ImportError) else text
 
 
 def module_functions(module: ModuleType) -> dict[str, Callable]:

@@ -7,12 +7,17 @@ nodes are grey, with the reason.
 from __future__ import annotations
 
 import shutil
-from typing import Iterable
+import subprocess
+import sys
+from typing import TYPE_CHECKING, Iterable
 
 import graphviz
 
-from .analysis import AnalysisResult
+from .errors import InputError
 from .instances import Instance, to_dict
+
+if TYPE_CHECKING:
+    from .analysis import AnalysisResult
 
 _STATUS_STYLE = {
     "goal": {"color": "darkgreen", "fontcolor": "darkgreen"},
@@ -96,17 +101,31 @@ def instance_tree_dot(roots: Iterable[Instance], name: str = "instances") -> gra
     return dot
 
 
-def write_dot(dot: graphviz.Digraph, path: str, svg: bool = True) -> list[str]:
-    """Write ``path`` (DOT source) and, when the ``dot`` binary exists and ``svg``, the SVG
-    next to it. Returns the files written."""
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(dot.source)
+def write_dot(dot: graphviz.Digraph | graphviz.Graph | str, path: str, svg: bool = True,
+              max_seconds: float = 60.0) -> list[str]:
+    """Write ``path`` (DOT source; ``-`` for standard output) and, when the ``dot`` binary
+    exists and ``svg``, the SVG next to it (``x.dot`` -> ``x.svg``). Returns the files written.
+
+    ``dot`` may be a graphviz graph or DOT text. Layout by Graphviz is stopped after
+    ``max_seconds`` (then no SVG is written); a file that cannot be written is an
+    :class:`~ernest.errors.InputError` naming it.
+    """
+    source = dot if isinstance(dot, str) else dot.source
+    if path == "-":
+        sys.stdout.write(source)
+        return []
+    try:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(source)
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror or exc}", path) from None
     written = [path]
     if svg and shutil.which("dot"):
         base = path[:-4] if path.endswith(".dot") else path
         try:
-            data = graphviz.Source(dot.source).pipe(format="svg")
-        except (graphviz.ExecutableNotFound, graphviz.CalledProcessError):
+            data = subprocess.run(["dot", "-Tsvg"], input=source.encode("utf-8"),
+                                  capture_output=True, timeout=max_seconds, check=True).stdout
+        except (OSError, subprocess.SubprocessError):
             return written
         with open(base + ".svg", "wb") as fh:
             fh.write(data)

@@ -21,12 +21,12 @@ import argparse
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping
-
-import yaml
+from typing import TYPE_CHECKING, Any, Mapping
 
 from .errors import InputError, UsageError
-from .matching import EditCosts
+
+if TYPE_CHECKING:  # imported lazily: the CLI adds the options without loading the matcher
+    from .matching import EditCosts
 
 __all__ = ["MatchConfig", "config_from_mapping", "load_match_config", "add_cost_options",
            "config_from_args"]
@@ -36,7 +36,7 @@ __all__ = ["MatchConfig", "config_from_mapping", "load_match_config", "add_cost_
 class MatchConfig:
     """Everything :func:`ernest.matching.error_correcting_subgraph_match` needs besides the graphs."""
 
-    costs: EditCosts = field(default_factory=EditCosts)
+    costs: EditCosts = field(default_factory=lambda: _edit_costs())
     weights: Mapping[str, float] = field(default_factory=dict)
     edge_weights: Mapping[str, float] = field(default_factory=dict)
     default_weight: float = 1.0
@@ -58,6 +58,11 @@ class MatchConfig:
                           "charge_incident_edges": c.charge_incident_edges},
                 "weights": dict(self.weights), "edge_weights": dict(self.edge_weights),
                 "default_weight": self.default_weight}
+
+
+def _edit_costs():
+    from .matching import EditCosts
+    return EditCosts()
 
 
 _COST_KEYS = ("vertex_deletion", "edge_deletion", "edge_insertion")
@@ -136,6 +141,7 @@ def load_match_config(path, base: MatchConfig | None = None) -> MatchConfig:
         raise InputError("no such file", file=name) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=name) from None
+    import yaml
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -161,8 +167,11 @@ def add_cost_options(parser: argparse.ArgumentParser) -> None:
                    help="weight of a vertex label component (repeatable)")
     g.add_argument("--edge-weight", action="append", default=[], metavar="NAME=W",
                    help="weight of an edge label component (repeatable)")
-    g.add_argument("--time-budget", type=float, metavar="SECONDS",
+    from .cliutil import positive_seconds
+    g.add_argument("--max-seconds", dest="max_seconds", type=positive_seconds, metavar="S",
                    help="stop searching after this long and report the best match found")
+    g.add_argument("--time-budget", dest="max_seconds", type=positive_seconds,
+                   help=argparse.SUPPRESS)  # the old spelling, for one release
 
 
 def _pairs(items, option) -> dict:

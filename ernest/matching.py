@@ -404,8 +404,10 @@ class _Search:
     deleted end adds ``edge_deletion / 2`` per edge.
     """
 
-    def __init__(self, p: _Problem, upper_bound, time_budget, max_alternatives, use_lsa):
+    def __init__(self, p: _Problem, upper_bound, time_budget, max_alternatives, use_lsa,
+                 max_nodes=None):
         self.p = p
+        self.max_nodes = max_nodes
         self.best = math.inf
         self.best_assign = None
         self.alternatives: list = []
@@ -505,7 +507,7 @@ class _Search:
         st = self.root()
         # 1. with a time budget, a greedy dive first: a solution to fall back on
         self.cap, self.next_cap = math.inf, math.inf
-        if self.deadline is not None:
+        if self.deadline is not None or self.max_nodes is not None:
             self.greedy = True
             self._dfs(st, 0.0, {})
         self.greedy = False
@@ -535,8 +537,10 @@ class _Search:
 
     def _dfs(self, st, g, assign):
         self.nodes += 1
-        if self.deadline is not None and not self.greedy and time.perf_counter() > self.deadline:
-            self.timed_out = True
+        if not self.greedy and (
+                (self.max_nodes is not None and self.nodes > self.max_nodes)
+                or (self.deadline is not None and time.perf_counter() > self.deadline)):
+            self.timed_out = True  # a budget ended: the best found so far is the result
             return
         rows = np.flatnonzero(st.rfree)
         if len(rows) == 0:
@@ -753,7 +757,8 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
                                     time_budget: float | None = None,
                                     upper_bound: float | None = None,
                                     max_alternatives: int = 0,
-                                    use_lsa: bool = True) -> MatchResult | None:
+                                    use_lsa: bool = True,
+                                    max_nodes: int | None = None) -> MatchResult | None:
     """Optimal error-correcting subgraph isomorphism from ``model`` to ``input`` (Sec. 4.3).
 
     The model is edited (vertex deletion, edge deletion, edge insertion, label substitution)
@@ -780,6 +785,9 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
         Also collect up to this many further mappings of the optimal distance (``alternatives``).
     use_lsa : bool
         Use the assignment bound (default); False leaves only the per-vertex minimum bound.
+    max_nodes : int, optional
+        Node budget (deterministic, unlike ``time_budget``): after this many search nodes,
+        the best mapping found so far is returned with ``partial=True``.
 
     Returns
     -------
@@ -802,7 +810,7 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
     """
     costs = costs or EditCosts()
     p = _Problem(model, input, costs, weights, edge_weights, default_weight)
-    s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa).run()
+    s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
     if s.best_assign is None:
         if upper_bound is not None:
             return None

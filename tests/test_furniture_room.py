@@ -111,7 +111,7 @@ def test_cli_room(tmp_path, capsys):
 
 def test_both_kbs_bundled_and_valid(capsys):
     assert main(["kb", "list", "--json"]) == 0
-    kbs = json.loads(capsys.readouterr().out)
+    kbs = json.loads(capsys.readouterr().out)["kbs"]
     assert {"furniture", "room"} <= set(kbs)
     for name in ("furniture", "room"):
         assert main(["kb", "check", name]) == 0

@@ -76,17 +76,26 @@ def test_upper_bound_and_alternatives():
         sorted(tuple(sorted(m.items())) for m in isomorphisms(ring, ring))
 
 
-def test_time_budget_returns_best_found_flagged():
+def test_budget_returns_best_found_flagged():
     rng = random.Random(0)
-    model = random_graph(rng, 14, p=0.3, kinds="a", colors="x", rels="r")
-    inp = random_graph(rng, 20, p=0.3, kinds="a", colors="x", rels="r")
-    r = error_correcting_subgraph_match(model, inp, weights={"pos": 0}, time_budget=0.0)
-    assert r.partial and not r.exact
-    assert edit_cost(model, inp, r.mapping, weights={"pos": 0})[0] == r.distance
-    # the greedy first dive always completes: better than deleting the whole model
-    assert r.mapping and r.distance < len(model)
-    full = error_correcting_subgraph_match(model, inp, weights={"pos": 0}, time_budget=60)
-    assert not full.partial and full.distance <= r.distance
+    model = random_graph(rng, 8, p=0.3, kinds="a", colors="x", rels="r")
+    inp = random_graph(rng, 11, p=0.3, kinds="a", colors="x", rels="r")
+    for budget in ({"time_budget": 0.0}, {"max_nodes": 1}):
+        r = error_correcting_subgraph_match(model, inp, weights={"pos": 0}, **budget)
+        assert r.partial and not r.exact
+        assert edit_cost(model, inp, r.mapping, weights={"pos": 0})[0] == r.distance
+        # the greedy first dive always completes: better than deleting the whole model
+        assert r.mapping and r.distance < len(model)
+    optimum = error_correcting_subgraph_match(model, inp, weights={"pos": 0})
+    full = error_correcting_subgraph_match(model, inp, weights={"pos": 0}, max_nodes=10**9)
+    assert not full.partial and full.distance == optimum.distance
+    # a node budget is deterministic: the nodes the search needed are enough, half are not
+    enough = error_correcting_subgraph_match(model, inp, weights={"pos": 0},
+                                             max_nodes=full.nodes)
+    assert not enough.partial and enough.distance == full.distance
+    some = error_correcting_subgraph_match(model, inp, weights={"pos": 0},
+                                           max_nodes=full.nodes // 2)
+    assert some.partial and some.distance >= full.distance
 
 
 def test_induced_subgraph_found_exactly():
@@ -209,7 +218,7 @@ def test_cli_match(capsys, tmp_path):
     from baufix_kb.plans import read_plan
     assert main(["match", str(WITHOUT_RING), str(WITH_RING), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"distance", "mapping", "operations", "exact", "partial"}
+    assert set(out) == {"version", "distance", "mapping", "operations", "exact", "partial"}
     assert out["distance"] == 1 and out["exact"] is False and out["partial"] is False
     assert out["operations"][0]["op"] == "delete_edge"
     # graph JSON input, costs from YAML and options
@@ -223,9 +232,10 @@ def test_cli_match(capsys, tmp_path):
     assert main(["match", str(WITHOUT_RING), str(gj), "--json", "--costs", str(costs),
                  "--edge-deletion", "0.5"]) == 0
     assert json.loads(capsys.readouterr().out)["distance"] == 0.5
-    assert main(["match", str(WITH_RING), str(WITH_RING), "--json", "--time-budget", "5"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["exact"] and out["distance"] == 0
+    for budget in ("--max-seconds", "--time-budget"):  # the old spelling still works
+        assert main(["match", str(WITH_RING), str(WITH_RING), "--json", budget, "5"]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["exact"] and out["distance"] == 0
     assert main(["match", str(WITHOUT_RING), str(WITH_RING)]) == 0
     assert "subgraph distance 1" in capsys.readouterr().out
     # bad input: one line naming the file, exit 2

@@ -286,6 +286,7 @@ def test_dot_has_the_thesis_look():
 def test_cli_graph_json(capsys):
     assert main(["plan", "graph", str(FIG_4_4), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
+    assert data.pop("version") == 1
     assert data == nx.node_link_data(plan_to_graph(read_plan(FIG_4_4)), edges="edges")
     assert len(data["nodes"]) == 13
 

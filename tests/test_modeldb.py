@@ -129,7 +129,7 @@ def test_cli(tmp_path, capsys):
     gjson.write_text(json.dumps(graph_to_json(graph(SUB))))
     db = str(tmp_path / "db.sqlite")
     assert main(["db", "add", str(plan), "--db", db, "--name", "fig 4.4", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out) == {"id": 1, "name": "fig 4.4"}
+    assert json.loads(capsys.readouterr().out) == {"version": 1, "id": 1, "name": "fig 4.4"}
     assert main(["db", "learn", str(gjson), "--db", db, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["learned"] and out["id"] == 2
@@ -141,7 +141,7 @@ def test_cli(tmp_path, capsys):
     assert main(["db", "name", "2", "yellow bolt part", "--db", db]) == 0
     capsys.readouterr()
     assert main(["db", "list", "--db", db, "--json"]) == 0
-    listed = json.loads(capsys.readouterr().out)
+    listed = json.loads(capsys.readouterr().out)["models"]
     assert [(m["id"], m["name"]) for m in listed] == [(1, "fig 4.4"), (2, "yellow bolt part")]
     # errors: one line, exit 2
     assert main(["db", "name", "7", "x", "--db", db]) == 2
@@ -182,5 +182,5 @@ def test_default_path_in_user_data_dir(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("HOME", str(tmp_path))
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
     assert main(["db", "list", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out) == []
+    assert json.loads(capsys.readouterr().out) == {"version": 1, "models": []}
     assert (tmp_path / "data" / "ernest" / "models.sqlite").exists()

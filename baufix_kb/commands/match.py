@@ -1,9 +1,9 @@
 """``ernest match``, ``ernest stereo`` and ``ernest db ...``: matching mating feature graphs (4.3)."""
 from __future__ import annotations
 
-import json
 import math
 
+from ernest.cliutil import add_alias, add_json, bounded_int, non_negative, print_json
 from ernest.errors import UsageError
 
 
@@ -14,10 +14,6 @@ def _config(args):
 
 
 
-def _print_json(data) -> None:
-    print(json.dumps(data, indent=1, ensure_ascii=False, default=str))
-
-
 def add_commands(cli) -> None:
     from ernest.matchconfig import add_cost_options
 
@@ -25,8 +21,7 @@ def add_commands(cli) -> None:
                              "graph (thesis 4.3).")
     p.add_argument("model", metavar="MODEL", help="plan file or graph JSON")
     p.add_argument("input", metavar="INPUT", help="plan file or graph JSON")
-    p.add_argument("--json", action="store_true",
-                   help='print {"distance", "mapping", "operations", "exact", "partial"}')
+    add_json(p, help='print {"distance", "mapping", "operations", "exact", "partial"}')
     add_cost_options(p)
     p.set_defaults(func=cmd_match)
 
@@ -40,7 +35,7 @@ def add_commands(cli) -> None:
                    help="distance of the optical centres (unit of the result)")
     p.add_argument("--principal-point", type=float, nargs=2, default=(0.0, 0.0),
                    metavar=("CX", "CY"), help="image coordinates of the optical axis (0 0)")
-    p.add_argument("--json", action="store_true", help="print the correspondences and points")
+    add_json(p, help="print the correspondences and points")
     add_cost_options(p)
     p.set_defaults(func=cmd_stereo)
 
@@ -50,7 +45,7 @@ def add_commands(cli) -> None:
         q = cli.command(name, help, group="db")
         q.add_argument("--db", metavar="PATH",
                        help="database file (default: models.sqlite in the user data directory)")
-        q.add_argument("--json", action="store_true", help="print JSON")
+        add_json(q)
         return q
 
     q = db_parser("add", "Insert a graph as a model.")
@@ -60,8 +55,10 @@ def add_commands(cli) -> None:
 
     q = db_parser("recognize", "Rank the models: identical, subassembly of, contains, similar.")
     q.add_argument("graph", metavar="PLAN|GRAPH")
-    q.add_argument("--top", type=int, default=10, metavar="K", help="at most K models (10)")
-    q.add_argument("--max-distance", type=float, metavar="D",
+    q.add_argument("--limit", type=bounded_int(1), default=10, metavar="K",
+                   help="at most K models (10)")
+    add_alias(q, "--top", "limit", type=bounded_int(1), metavar="K")
+    q.add_argument("--max-distance", type=non_negative, metavar="D",
                    help="leave out similar models farther than D")
     add_cost_options(q)
     q.set_defaults(func=cmd_db_recognize)
@@ -69,14 +66,15 @@ def add_commands(cli) -> None:
     q = db_parser("learn", "Recognise a graph, else insert it as a new model.")
     q.add_argument("graph", metavar="PLAN|GRAPH")
     q.add_argument("--name", help="name of the model if it is new")
-    q.add_argument("--threshold", type=float, default=0.0, metavar="D",
+    q.add_argument("--max-distance", type=non_negative, default=0.0, metavar="D",
                    help="a model within subgraph distance D counts as recognised (0: only "
                         "identical ones)")
+    add_alias(q, "--threshold", "max_distance", type=non_negative, metavar="D")
     add_cost_options(q)
     q.set_defaults(func=cmd_db_learn)
 
     q = db_parser("name", "Name a model.")
-    q.add_argument("id", type=int, metavar="ID")
+    q.add_argument("id", type=bounded_int(1, 2**63 - 1), metavar="ID")
     q.add_argument("name", metavar="NAME")
     q.set_defaults(func=cmd_db_name)
 
@@ -92,11 +90,10 @@ def cmd_match(args) -> int:
 
     config = _config(args)
     model, inp = read_graph(args.model), read_graph(args.input)
-    _check_budget(args)
     r = error_correcting_subgraph_match(model, inp, **config.options(),
-                                        time_budget=args.time_budget)
+                                        time_budget=args.max_seconds)
     if args.json:
-        _print_json(r.to_dict())
+        print_json(r.to_dict())
         return 0
     state = "exact" if r.exact else ("best found (time budget)" if r.partial else "optimal")
     print(f"subgraph distance {r.distance:g} ({state})")
@@ -108,11 +105,6 @@ def cmd_match(args) -> int:
     return 0
 
 
-def _check_budget(args):
-    if getattr(args, "time_budget", None) is not None and not args.time_budget > 0:
-        raise UsageError("--time-budget must be a positive number of seconds")
-
-
 # ----------------------------------------------------------------------------- stereo
 
 def cmd_stereo(args) -> int:
@@ -121,15 +113,14 @@ def cmd_stereo(args) -> int:
 
     config = _config(args)
     left, right = read_graph(args.left), read_graph(args.right)
-    _check_budget(args)
     if not (args.focal > 0 and math.isfinite(args.focal)):
         raise UsageError("--focal must be a positive number")
     if not (args.baseline > 0 and math.isfinite(args.baseline)):
         raise UsageError("--baseline must be a positive number")
     r = reconstruct(left, right, args.focal, args.baseline, config,
-                    principal_point=tuple(args.principal_point), time_budget=args.time_budget)
+                    principal_point=tuple(args.principal_point), time_budget=args.max_seconds)
     if args.json:
-        _print_json(r.to_dict())
+        print_json(r.to_dict())
         return 0
     print(f"{len(r.points)} features, sigma {r.sigma:.3f} "
           f"(best of {r.alternatives} correspondence(s)), subgraph distance {r.distance:g}")
@@ -153,7 +144,7 @@ def cmd_db_add(args) -> int:
     with _db(args) as db:
         mid = db.add(g, name=args.name, source=str(args.graph))
     if args.json:
-        _print_json({"id": mid, "name": args.name})
+        print_json({"id": mid, "name": args.name})
     else:
         print(f"model {mid} added" + (f" ({args.name})" if args.name else ""))
     return 0
@@ -161,7 +152,7 @@ def cmd_db_add(args) -> int:
 
 def _print_ranked(ranked, as_json, file):
     if as_json:
-        _print_json({"input": file, "matches": [r.to_dict() for r in ranked]})
+        print_json({"input": file, "matches": [r.to_dict() for r in ranked]})
         return
     if not ranked:
         print("no model matches")
@@ -174,30 +165,24 @@ def _print_ranked(ranked, as_json, file):
 
 def cmd_db_recognize(args) -> int:
     from baufix_kb.graphs import read_graph
-    if args.top < 1:
-        raise UsageError("--top must be at least 1")
     config = _config(args)
-    _check_budget(args)
     g = read_graph(args.graph)
     with _db(args) as db:
-        ranked = db.recognize(g, config, top=args.top, max_distance=args.max_distance,
-                              time_budget=args.time_budget)
+        ranked = db.recognize(g, config, top=args.limit, max_distance=args.max_distance,
+                              time_budget=args.max_seconds)
     _print_ranked(ranked, args.json, str(args.graph))
     return 0 if ranked else 1
 
 
 def cmd_db_learn(args) -> int:
     from baufix_kb.graphs import read_graph
-    if args.threshold < 0:
-        raise UsageError("--threshold must be >= 0")
     config = _config(args)
-    _check_budget(args)
     g = read_graph(args.graph)
     with _db(args) as db:
-        learned, r = db.learn(g, config, threshold=args.threshold, name=args.name,
-                              source=str(args.graph), time_budget=args.time_budget)
+        learned, r = db.learn(g, config, threshold=args.max_distance, name=args.name,
+                              source=str(args.graph), time_budget=args.max_seconds)
     if args.json:
-        _print_json({"learned": learned, **r.to_dict()})
+        print_json({"learned": learned, **r.to_dict()})
     elif learned:
         print(f"new model {r.id}" + (f" ({r.name})" if r.name else ""))
     else:
@@ -211,7 +196,7 @@ def cmd_db_name(args) -> int:
     with _db(args) as db:
         db.name(args.id, args.name)
     if args.json:
-        _print_json({"id": args.id, "name": args.name})
+        print_json({"id": args.id, "name": args.name})
     else:
         print(f"model {args.id} named {args.name}")
     return 0
@@ -221,7 +206,7 @@ def cmd_db_list(args) -> int:
     with _db(args) as db:
         models = db.models()
     if args.json:
-        _print_json([m.to_dict() for m in models])
+        print_json({"models": [m.to_dict() for m in models]})
     else:
         for m in models:
             print(f"{m.id}\t{m.name or '-'}\t{m.graph.number_of_nodes()} vertices\t"

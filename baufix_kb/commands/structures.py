@@ -1,14 +1,26 @@
-"""``ernest plan count|structures|andor`` and ``ernest learn-grammar`` (issue 4)."""
+"""``ernest plan count|structures|andor|random`` and ``ernest learn-grammar`` (issue 4).
+
+Counting, enumerating and learning are exponential in the number of bolts, so each of these
+commands runs under ``--max-seconds`` (default :data:`DEFAULT_SECONDS`): when it runs out the
+command stops with one line on stderr and exit 2; what was printed before stays printed.
+"""
 from __future__ import annotations
 
 import itertools
-import json
 import sys
-from pathlib import Path
 
-from ernest.errors import InputError, UsageError
+from ernest.cliutil import (MAX_COUNT, add_alias, add_json, add_max_seconds, add_out,
+                            bounded_int, json_line, print_json, time_limit, write_text)
+from ernest.errors import UsageError
 
 PLAN_GROUP_HELP = "Assembly sequence plans: parse, check, graph, count structures."
+
+#: Default time budget (seconds) of the commands here.
+DEFAULT_SECONDS = 60.0
+#: Most bolts ``plan random`` draws (the feasibility check grows fast beyond that).
+MAX_RANDOM_BOLTS = 100
+#: Most plans ``plan random`` prints in one call.
+MAX_RANDOM_COUNT = 100_000
 
 
 def _assembly(path: str):
@@ -19,29 +31,32 @@ def _assembly(path: str):
 
 def _count(args) -> int:
     from ..andor import count_structures
-    n = count_structures(_assembly(args.plan))
-    print(json.dumps({"plan": args.plan, "structures": n}) if args.json else n)
+    a = _assembly(args.plan)
+    with time_limit(args.max_seconds, f"plan count {args.plan}"):
+        n = count_structures(a)
+    if args.json:
+        print_json({"plan": args.plan, "structures": n})
+    else:
+        print(n)
     return 0
 
 
 def _structures(args) -> int:
     from ..andor import iter_structures, structure_plan, structure_word
-    if args.limit is not None and args.limit < 0:
-        raise UsageError("--limit must be at least 0")
     a = _assembly(args.plan)
-    g = a  # lazy: no AND/OR graph is built, decompositions are made as the walk needs them
-    trees = iter_structures(a)
+    trees = iter_structures(a)  # lazy: decompositions are made as the walk needs them
     if args.limit is not None:
         trees = itertools.islice(trees, args.limit)
     out = sys.stdout
     printed = 0
-    for t in trees:
-        printed += 1
-        if args.json:
-            out.write(json.dumps({"plan": structure_plan(t, g),
-                                  "word": structure_word(t, a)}) + "\n")
-        else:
-            out.write(structure_plan(t, g) + "\n")
+    with time_limit(args.max_seconds, f"plan structures {args.plan}"):
+        for t in trees:
+            printed += 1
+            if args.json:
+                out.write(json_line({"plan": structure_plan(t, a),
+                                     "word": structure_word(t, a)}) + "\n")
+            else:
+                out.write(structure_plan(t, a) + "\n")
     if not printed and args.limit != 0:
         print(f"ernest: {args.plan}: the assembly has no syntactic structure", file=sys.stderr)
         return 1
@@ -51,54 +66,62 @@ def _structures(args) -> int:
 def _andor(args) -> int:
     from ..andor import andor_dot, andor_graph, count_structures
     a = _assembly(args.plan)
-    g = andor_graph(a)
-    if args.dot:
-        try:
-            Path(args.dot).write_text(andor_dot(g), encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot write: {exc.strerror or exc}", file=args.dot) from None
+    with time_limit(args.max_seconds, f"plan andor {args.plan}"):
+        g = andor_graph(a)
+        structures = count_structures(g)
+    files = []
+    if args.out:
+        from ernest.export import write_dot
+        files = write_dot(andor_dot(g), args.out)
     nodes = sum(1 for _n, k in g.nodes(data="kind") if k == "or")
     links = g.number_of_nodes() - nodes
     summary = {"plan": args.plan, "nodes": nodes, "hyperlinks": links,
-               "structures": count_structures(g)}
+               "structures": structures, "files": files}
     if args.json:
-        print(json.dumps(summary))
+        print_json(summary)
     else:
-        print(f"{nodes} nodes, {links} hyperlinks, {summary['structures']} structures")
+        print(f"{nodes} nodes, {links} hyperlinks, {structures} structures")
     return 0
 
 
 def _random(args) -> int:
+    import random
     from ..andor import assembly_plan, count_structures
     from ..generate import random_assembly
-    if args.bolts < 1:
-        raise UsageError("--bolts must be at least 1")
-    if args.count < 0:
-        raise UsageError("--count must be at least 0")
-    import random
     rng = random.Random(args.seed)
-    for _ in range(args.count):
-        a = random_assembly(args.bolts, rng)
-        plan = assembly_plan(a)
-        if args.json:
-            print(json.dumps({"plan": plan, "structures": count_structures(a)}))
-        else:
-            print(plan)
+    with time_limit(args.max_seconds, f"plan random --bolts {args.bolts}"):
+        for _ in range(args.count):
+            a = random_assembly(args.bolts, rng)
+            plan = assembly_plan(a)
+            if args.json:
+                print(json_line({"plan": plan, "structures": count_structures(a)}))
+            else:
+                print(plan)
+            sys.stdout.flush()
     return 0
 
 
 def _learn(args) -> int:
-    from ..learning import learn_grammar_from_files, write_grammar_kb
-    grammar, text = learn_grammar_from_files(args.plans)
-    if args.output:
-        write_grammar_kb(grammar, args.output)
+    from ernest.grammar import grammar_to_kb
+    from ernest.kbload import dump_kb_dict
+    from ..learning import learn_grammar_from_files
+    with time_limit(args.max_seconds, "learn-grammar"):
+        grammar, text = learn_grammar_from_files(args.plans)
+    if args.out:
+        write_text(args.out, dump_kb_dict(grammar_to_kb(grammar, name="learned-assembly-grammar")))
     if args.json:
-        print(json.dumps({"start": grammar.start,
-                          "productions": {k: [list(r) for r in v]
-                                          for k, v in grammar.productions.items()}}))
+        print_json({"plans": list(args.plans), "file": args.out, "start": grammar.start,
+                    "productions": {k: [list(r) for r in v]
+                                    for k, v in grammar.productions.items()}})
     else:
         print(text)
     return 0
+
+
+def _budget(p) -> None:
+    add_max_seconds(p, default=DEFAULT_SECONDS,
+                    help=f"time budget in seconds (default {DEFAULT_SECONDS:g}); when it ends "
+                         "the command stops with exit 2")
 
 
 def add_commands(cli) -> None:
@@ -106,37 +129,46 @@ def add_commands(cli) -> None:
     p = cli.command("count", "Print the number of syntactic structures of a plan's assembly "
                     "(trees of its AND/OR graph, 4.1).", group="plan")
     p.add_argument("plan", metavar="PLAN.txt")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_json(p, help="print {plan, structures} as JSON")
+    _budget(p)
     p.set_defaults(func=_count)
 
     p = cli.command("structures", "Print every syntactic structure of a plan's assembly, "
                     "one plan a line; exit 1 if it has none.", group="plan")
     p.add_argument("plan", metavar="PLAN.txt")
-    p.add_argument("--limit", type=int, metavar="N", help="print at most N structures")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object a line: the plan and its word of object types")
+    p.add_argument("--limit", type=bounded_int(0), metavar="N",
+                   help=f"print at most N structures (N <= {MAX_COUNT})")
+    add_json(p, help="print one JSON object a line: the plan and its word of object types")
+    _budget(p)
     p.set_defaults(func=_structures)
 
     p = cli.command("andor", "Build the AND/OR graph of a plan's assembly (Fig. 4.2); "
-                    "write it as Graphviz DOT.", group="plan")
+                    "write it as Graphviz DOT (and SVG).", group="plan")
     p.add_argument("plan", metavar="PLAN.txt")
-    p.add_argument("--dot", metavar="OUT.dot", help="write the graph in DOT")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_out(p, "write the graph here in DOT, and an SVG next to it when Graphviz is installed",
+            metavar="OUT.dot", aliases=("--dot",))
+    add_json(p, help="print {plan, nodes, hyperlinks, structures, files} as JSON")
+    _budget(p)
     p.set_defaults(func=_andor)
 
     p = cli.command("random", "Print plans of random feasible bolted assemblies "
                     "(docs/andor.md), one a line.", group="plan")
-    p.add_argument("--bolts", type=int, required=True, metavar="N", help="number of bolts")
-    p.add_argument("--count", type=int, default=1, metavar="K", help="how many (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--json", action="store_true",
-                   help="one JSON object a line: the plan and its number of structures")
+    p.add_argument("--bolts", type=bounded_int(1, MAX_RANDOM_BOLTS), required=True, metavar="N",
+                   help=f"number of bolts (1..{MAX_RANDOM_BOLTS})")
+    p.add_argument("--count", type=bounded_int(0, MAX_RANDOM_COUNT), default=1, metavar="K",
+                   help="how many (default 1)")
+    p.add_argument("--seed", type=bounded_int(0, 2**63 - 1), default=0,
+                   help="random seed (default 0)")
+    add_json(p, help="one JSON object a line: the plan and its number of structures "
+                     "(counting is exponential: mind --max-seconds)")
+    _budget(p)
     p.set_defaults(func=_random)
 
     p = cli.command("learn-grammar", "Learn an assembly grammar from example plans (3.1.2) "
                     "and print it in the text format of `ernest kb from-grammar`.")
     p.add_argument("plans", nargs="+", metavar="PLAN.txt")
-    p.add_argument("-o", "--output", metavar="KB.yaml",
-                   help="also write the grammar as a knowledge base (App. C.1)")
-    p.add_argument("--json", action="store_true", help="print the grammar as JSON")
+    add_out(p, "also write the grammar as a knowledge base (App. C.1)", metavar="KB.yaml",
+            aliases=("--output",))
+    add_json(p, help="print {plans, file, start, productions} as JSON")
+    _budget(p)
     p.set_defaults(func=_learn)

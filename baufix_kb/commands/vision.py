@@ -7,26 +7,52 @@ import os
 import re
 import sys
 
+from ernest.cliutil import add_alias, add_json, add_out, bounded_int, json_text, write_text
 from ernest.errors import InputError, UsageError
+
+#: Largest image ``render`` draws (either side, pixels) and smallest.
+MAX_SIDE, MIN_SIDE = 8192, 16
+#: Most loose parts ``render --loose`` draws.
+MAX_LOOSE = 500
 
 
 def _size(text: str):
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    m = re.fullmatch(r"\s*(\d{1,6})\s*[xX]\s*(\d{1,6})\s*", text)
     if not m:
         raise UsageError(f"--size: expected WIDTHxHEIGHT, e.g. 640x480, not {text!r}")
-    return int(m.group(1)), int(m.group(2))
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (MIN_SIDE <= w <= MAX_SIDE and MIN_SIDE <= h <= MAX_SIDE):
+        raise UsageError(f"--size: each side {MIN_SIDE}..{MAX_SIDE} pixels, not {text!r}")
+    return w, h
+
+
+def _loose_count(spec: str) -> int:
+    """How many parts a ``--loose`` spec asks for, without making them."""
+    spec = spec.strip()
+    counts = [spec] if re.fullmatch(r"\d+", spec) else \
+        [(re.match(r"\s*(\d+)\s*[x*]", item) or [None, "1"])[1] for item in spec.split(",")]
+    if any(len(c) > 6 for c in counts):
+        return MAX_LOOSE + 1
+    return sum(int(c) for c in counts)
+
+
+def _loose(spec: str | None):
+    """``--loose`` checked and capped before the renderer sees it: a list of items or None."""
+    if spec is None:
+        return None
+    n = _loose_count(spec)
+    if n > MAX_LOOSE:
+        raise UsageError(f"--loose: at most {MAX_LOOSE} loose parts, not {spec.strip()[:40]!r}")
+    from baufix_kb.vision.render import parse_loose
+    return parse_loose(spec)
 
 
 def _write_json(path, data):
-    text = json.dumps(data, indent=1)
+    text = json_text(data) + "\n"
     if path in (None, "-"):
-        sys.stdout.write(text + "\n")
-        return
-    try:
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
+        sys.stdout.write(text)
+    else:
+        write_text(path, text)
 
 
 def _render(args) -> int:
@@ -43,21 +69,22 @@ def _render(args) -> int:
     jpeg = -1 if args.jpeg is None else (None if args.jpeg == 0 else args.jpeg)
     if args.jpeg is not None and not 0 <= args.jpeg <= 100:
         raise UsageError("--jpeg: quality 1..100 (0: none)")
-    loose = args.loose
-    image, truth = render_scene(specs, seed=args.seed, size=_size(args.size),
+    size = _size(args.size)
+    loose = _loose(args.loose)
+    image, truth = render_scene(specs, seed=args.seed, size=size,
                                 difficulty=args.difficulty, loose=loose, jpeg=jpeg)
     for a, path in zip(truth["assemblies"], args.plans):
         a["file"] = path
-    write_image(args.output, image)
+    write_image(args.out, image)
     if args.truth:
         _write_json(args.truth, truth)
-    summary = {"image": args.output, "truth": args.truth, "parts": len(truth["parts"]),
+    summary = {"image": args.out, "truth": args.truth, "parts": len(truth["parts"]),
                "assemblies": len(truth["assemblies"]), "seed": args.seed,
                "difficulty": args.difficulty}
     if args.json:
-        print(json.dumps(summary, indent=1))
+        _write_json(None, summary)
     else:
-        print(f"{args.output}: {summary['parts']} parts, {summary['assemblies']} assemblies "
+        print(f"{args.out}: {summary['parts']} parts, {summary['assemblies']} assemblies "
               f"(seed {args.seed}, {args.difficulty})")
     return 0
 
@@ -99,16 +126,16 @@ def _segment(args) -> int:
         write_image(os.path.join(args.debug, f"{stem}-regions.png"), draw_regions(image, regions))
         if not args.from_truth:
             write_image(os.path.join(args.debug, f"{stem}-classes.png"), draw_classes(image))
-    if args.output:
-        _write_json(args.output, regions)
-    if args.json or not args.output:
+    if args.out:
+        _write_json(args.out, regions)
+    if args.json or not args.out:
         _write_json(None, regions)
     else:
         labels = {}
         for r in regions["regions"]:
             labels[r["label"]] = labels.get(r["label"], 0) + 1
         counts = ", ".join(f"{n} {k}" for k, n in sorted(labels.items()))
-        print(f"{args.output}: {len(regions['regions'])} regions ({counts}), "
+        print(f"{args.out}: {len(regions['regions'])} regions ({counts}), "
               f"{len(regions['clusters'])} clusters")
     return 0
 
@@ -118,22 +145,23 @@ def add_commands(cli) -> None:
     p.add_argument("plans", nargs="*", metavar="PLAN.txt", help="plan files, one assembly each")
     p.add_argument("--loose", metavar="SPEC",
                    help="loose parts: a number, or e.g. '2xBOLT:red,BAR:5,CUBE:yellow,RNUT'")
-    p.add_argument("-o", "--output", required=True, metavar="SCENE.png", help="image to write")
+    add_out(p, "image to write", metavar="SCENE.png", required=True, aliases=("--output",))
     p.add_argument("--truth", metavar="TRUTH.json", help="ground truth to write")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=bounded_int(0, 2**63 - 1), default=0,
+                   help="random seed (default 0)")
     p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480)")
     p.add_argument("--difficulty", default="easy", choices=["easy", "medium", "hard", "very-hard"])
-    p.add_argument("--jpeg", type=int, metavar="Q",
+    p.add_argument("--jpeg", type=bounded_int(0, 100), metavar="Q",
                    help="JPEG quality to compress with (0: none; default: the difficulty's)")
-    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    add_json(p, help="print a JSON summary {image, truth, parts, assemblies, seed, difficulty}")
     p.set_defaults(func=_render)
 
     p = cli.command("segment", "Segment an image into labeled baufix regions (regions.json).")
     p.add_argument("image", nargs="?", metavar="IMAGE")
-    p.add_argument("-o", "--output", metavar="REGIONS.json", help="regions to write (default: stdout)")
+    add_out(p, "regions to write (default: stdout)", metavar="REGIONS.json", aliases=("--output",))
     p.add_argument("--debug", metavar="DIR", help="write overlay PNGs: DIR/IMAGE-regions.png (labels, axes, bar holes, "
-                        "adjacency, clusters) and DIR/IMAGE-classes.png (pixel colour classes)")
+                        "adjacency, clusters) and DIR/IMAGE-classes.png (pixel color classes)")
     p.add_argument("--from-truth", metavar="TRUTH.json",
                    help="make the regions from ground truth instead (the corrected input)")
-    p.add_argument("--json", action="store_true", help="print the regions JSON")
+    add_json(p, help="print the regions JSON")
     p.set_defaults(func=_segment)
