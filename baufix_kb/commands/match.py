@@ -74,7 +74,7 @@ def add_commands(cli) -> None:
     q.set_defaults(func=cmd_db_learn)
 
     q = db_parser("name", "Name a model.")
-    q.add_argument("id", type=bounded_int(1, 2**63 - 1), metavar="ID")
+    q.add_argument("id", type=int, metavar="ID")  # the database checks the range
     q.add_argument("name", metavar="NAME")
     q.set_defaults(func=cmd_db_name)
 
