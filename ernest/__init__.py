@@ -10,7 +10,12 @@ attributes, restrictions and judgments; domain modules supply the functions they
 from __future__ import annotations
 
 import importlib
+import time as _time
 from typing import TYPE_CHECKING
+
+#: when ernest was first imported: a command's time budget counts from here, so that
+#: ``--max-seconds`` holds for the whole command, start-up included
+STARTED = _time.monotonic()
 
 # Public names and the submodule each lives in. They are imported on first use (PEP 562),
 # so ``import ernest.cli`` and ``ernest --help`` do not pay for networkx, numpy and lark.

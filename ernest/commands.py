@@ -165,7 +165,8 @@ def _analyze(args) -> int:
     from . import api
     kb = api.load_kb(args.kb, modules=args.module or ())
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
-               "k_best": args.k_best, "strategy": args.strategy}
+               "k_best": args.k_best, "strategy": args.strategy,
+               "variant": getattr(args, "variant", None)}
     if not args.json:
         return api.run_analysis_job(kb, args.input, args.out, as_json=False, options=options)
     # The KB's job prints its JSON itself; pass it through the one JSON style (version key,
@@ -196,8 +197,10 @@ def _add_budget(p, strategy: bool = False) -> None:
                    help="number of solutions to find")
     add_module(p)
     if strategy:
-        p.add_argument("--strategy", default=None,
-                       help="analysis strategy, where the KB offers several")
+        p.add_argument("--strategy", default=None, choices=None, metavar="{top-down,bottom-up}",
+                       help="the engine's search strategy (default: the KB's)")
+        p.add_argument("--variant", default=None,
+                       help="one of the KB's control variants (default: each, best result kept)")
 
 
 def _grammar_budget(p) -> None:

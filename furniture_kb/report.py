@@ -146,9 +146,18 @@ def structures_text(result, summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_report(result, out_dir: str) -> dict:
-    """Report hook: write ``structures.txt``, ``structures.json``, ``scene.png`` and
-    ``scene.svg`` into ``out_dir``; return ``{"furniture": summary-with-file-names}``."""
+def write_report(job, out_dir: str | None) -> dict:
+    """Report hook (:mod:`ernest.job`): write ``structures.txt``, ``structures.json``,
+    ``scene.png`` and ``scene.svg`` into ``out_dir``; return ``{"furniture":
+    summary-with-file-names}``. Without ``out_dir`` nothing is written."""
+    best = job.outcomes[0].best if job.outcomes else None
+    if not out_dir or best is None:
+        return {}
+    return write_structures(best.result, out_dir)
+
+
+def write_structures(result, out_dir: str) -> dict:
+    """The pictures and structure files of one analysis result (see :func:`write_report`)."""
     from .drawing import draw_scene
 
     summary = summarize(result)
@@ -172,9 +181,8 @@ def write_report(result, out_dir: str) -> dict:
             used += [(ai, af), (bi, bf)]
     title = f"{summary['scene'] or os.path.basename(result.dataset.source or '')}: " \
             f"{len(summary['scenes'])} {result.kb.goal}(s)"
-    for ext in ("png", "svg"):
-        files.append(draw_scene(items, scene_of, os.path.join(out_dir, f"scene.{ext}"),
-                                links=links, used=used, title=title))
+    files += draw_scene(items, scene_of, [os.path.join(out_dir, f"scene.{ext}") for ext in ("png", "svg")],
+                        links=links, used=used, title=title)
     brief = {k: v for k, v in summary.items()}
     brief["scenes"] = [{k: v for k, v in s.items() if k != "tree"} for s in summary["scenes"]]
     brief["outputs"] = files
