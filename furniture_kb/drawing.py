@@ -64,9 +64,13 @@ def look_at(eye: Sequence[float], target: Sequence[float]) -> np.ndarray:
     """A 3x3 world-to-camera rotation (rows: right, up, forward) for a camera at ``eye``."""
     eye, target = np.asarray(eye, float), np.asarray(target, float)
     fwd = target - eye
-    fwd /= np.linalg.norm(fwd)
+    n = np.linalg.norm(fwd)
+    fwd = fwd / n if n > 0 and np.isfinite(n) else np.array([0.0, 1.0, 0.0])
     right = np.cross(fwd, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
+    n = np.linalg.norm(right)
+    if not (n > 1e-9):  # looking straight up or down: any horizontal 'right' will do
+        right, n = np.array([1.0, 0.0, 0.0]), 1.0
+    right = right / n
     up = np.cross(right, fwd)
     return np.vstack([right, up, fwd])
 
@@ -99,6 +103,19 @@ def _camera(items) -> tuple[np.ndarray, np.ndarray]:
     return eye, target
 
 
+def _grid(lo: float, hi: float, most: int = 60) -> np.ndarray:
+    """Floor grid lines from ``lo`` to ``hi``: every metre, or a coarser round step so that
+    there are at most ``most`` of them.
+
+    >>> _grid(-0.5, 2.5).tolist(), len(_grid(0, 1e6)) <= 61
+    ([-1.0, 0.0, 1.0, 2.0, 3.0], True)
+    """
+    step = 1.0
+    while (hi - lo) / step > most:
+        step *= 10.0
+    return np.arange(math.floor(lo / step), math.ceil(hi / step) + 1) * step
+
+
 def _shade(colour: str, normal: np.ndarray) -> tuple:
     from matplotlib.colors import to_rgb
     light = np.array([0.3, -0.5, 0.8])
@@ -107,10 +124,11 @@ def _shade(colour: str, normal: np.ndarray) -> tuple:
     return tuple(min(1.0, c * k) for c in to_rgb(colour))
 
 
-def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
+def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path,
                links: Iterable[tuple[Sequence[float], Sequence[float]]] = (),
                used: Iterable[tuple[str, str]] = (), title: str = "") -> str:
-    """Draw the top view and a perspective view of a scene into ``path`` (PNG or SVG).
+    """Draw the top view and a perspective view of a scene into ``path`` (PNG or SVG), or
+    into each of a list of paths (drawn once, saved in each format); returns ``path``.
 
     Parameters
     ----------
@@ -124,6 +142,7 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.patches import Polygon
 
     used = set(map(tuple, used))
@@ -190,17 +209,20 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
                 n = np.linalg.norm(normal)
                 normal = normal / n if n else normal
                 faces.append((float(depth[list(face)].mean()), uv[list(face)], _shade(colour, normal)))
-    for _, poly, fc in sorted(faces, key=lambda t: -t[0]):
-        persp.add_patch(Polygon(poly, closed=True, facecolor=fc, edgecolor="black", linewidth=0.4))
-    for seg in wires:
-        persp.plot(seg[:, 0], seg[:, 1], "-", color="0.4", lw=0.6)
+    # one collection each: thousands of single patches make matplotlib slow (400-item scenes)
+    ordered = sorted(faces, key=lambda t: -t[0])
+    if ordered:
+        persp.add_collection(PolyCollection([f[1] for f in ordered], facecolors=[f[2] for f in ordered],
+                                            edgecolors="black", linewidths=0.4))
+    if wires:
+        persp.add_collection(LineCollection(wires, colors="0.4", linewidths=0.6))
     # the floor grid
     pts = np.array([it["position"] for it in items], float) if items else np.zeros((1, 3))
     lo, hi = pts.min(axis=0) - 0.5, pts.max(axis=0) + 0.5
-    for x in np.arange(math.floor(lo[0]), math.ceil(hi[0]) + 1):
+    for x in _grid(lo[0], hi[0]):
         uv, _ = project(np.array([[x, lo[1], 0], [x, hi[1], 0]]), eye, target)
         persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)
-    for y in np.arange(math.floor(lo[1]), math.ceil(hi[1]) + 1):
+    for y in _grid(lo[1], hi[1]):
         uv, _ = project(np.array([[lo[0], y, 0], [hi[0], y, 0]]), eye, target)
         persp.plot(uv[:, 0], uv[:, 1], "-", color="0.85", lw=0.5, zorder=0)
     persp.set_aspect("equal")
@@ -210,6 +232,7 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path: str,
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    for p in ([path] if isinstance(path, (str, bytes)) or hasattr(path, "__fspath__") else path):
+        fig.savefig(p, dpi=110)
     plt.close(fig)
     return path

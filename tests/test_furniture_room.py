@@ -7,6 +7,7 @@ import pathlib
 import pytest
 
 import ernest
+import ernest.job
 from ernest.cli import main
 from ernest.grammar import knowledge_base_to_grammar
 from ernest.instances import bracketed, walk
@@ -37,7 +38,7 @@ def sub(inst, concept):
 
 
 def test_room_example(kb):
-    ds = ernest.api._call_hook(kb, "reader", str(EXAMPLES / "room.yaml"))
+    ds = ernest.job.read_input(kb, str(EXAMPLES / "room.yaml"))
     r = ernest.analyze(kb, ds)
     assert r.accepted
     [room] = r.best.roots
@@ -111,7 +112,7 @@ def test_cli_room(tmp_path, capsys):
 
 def test_both_kbs_bundled_and_valid(capsys):
     assert main(["kb", "list", "--json"]) == 0
-    kbs = json.loads(capsys.readouterr().out)
+    kbs = json.loads(capsys.readouterr().out)["kbs"]
     assert {"furniture", "room"} <= set(kbs)
     for name in ("furniture", "room"):
         assert main(["kb", "check", name]) == 0
