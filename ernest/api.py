@@ -103,11 +103,8 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
 
 
 def _write_json_atomic(path: str, data) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump(data, fh, indent=2)
-        fh.write("\n")
-    os.replace(tmp, path)
+    from .cliutil import write_text
+    write_text(path, json.dumps(data, indent=2) + "\n")
 
 
 def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,

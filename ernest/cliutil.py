@@ -13,8 +13,8 @@ stream of objects prints one compact object a line (JSON Lines), each with ``"ve
   "plan": "a.txt",
   "structures": 2
 }
->>> json_line({"word": "BOLT"})
-'{"version": 1, "word": "BOLT"}'
+>>> json_line({"word": "bolt"})
+'{"version": 1, "word": "bolt"}'
 >>> bounded_int(0, 10)("7")
 7
 """
@@ -66,6 +66,22 @@ def print_json(data: dict) -> None:
 def write_text(path: str, text: str) -> None:
     """Write ``text`` to ``path`` atomically (a crash never leaves half a file in place of a
     good one); ``InputError`` naming the file when it cannot be written."""
+    import stat
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        mode = None
+    if mode is not None and not stat.S_ISREG(mode):
+        # never replace a device, FIFO or directory by a file: write into a character device
+        # (/dev/null, /dev/stdout) as it is, refuse the rest
+        if not stat.S_ISCHR(mode):
+            raise InputError("cannot write: not a regular file", path)
+        try:
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise InputError(f"cannot write: {exc.strerror or exc}", path) from None
+        return
     tmp = f"{path}.tmp{os.getpid()}"
     try:
         with open(tmp, "w", encoding="utf-8") as fh:

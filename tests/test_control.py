@@ -196,3 +196,11 @@ def test_forty_uncertain_regions_do_not_enumerate_two_to_the_forty():
     kb = ernest.load_kb("baufix")
     (det,) = detect(kb, data, max_nodes=30)
     assert 1 <= len(det["ranked"]) <= kb.control.alternatives
+
+
+def test_outputs_never_replace_a_device():
+    import os
+    import stat
+    from ernest.cliutil import write_text
+    write_text(os.devnull, "discarded")
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
