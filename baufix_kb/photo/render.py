@@ -4,7 +4,7 @@ One Mitsuba scene holds the parts (``mi.Mesh`` built from numpy arrays, posed in
 the table (a large textured rectangle at ``z = 0``), a square area light (the key light, its
 size sets soft or hard shadows) and a constant environment. It has two sensors with the same
 camera: the beauty pass is path traced with ``samples`` per pixel (``path`` integrator,
-independent sampler seeded from ``seed``); the label pass traces one ray through every
+multi-jittered sampler seeded from ``seed``); the label pass traces one ray through every
 pixel centre (``aov`` integrator: shape index and depth; stratified sampler without jitter,
 box filter), which gives the instance mask and a depth map that agree with the image and
 with ``P_mm`` exactly. Then sensor noise (shot and read noise), vignetting, sRGB and
@@ -113,8 +113,8 @@ def _envmap(mi, light):
         t0, p0 = rng.uniform(0.3, 1.3), rng.uniform(0, 2 * np.pi)
         dt = theta[:, None] - t0
         dp = np.angle(np.exp(1j * (phi[None, :] - p0)))
-        sky += rng.uniform(1.5, 4.0) * np.exp(-(dt / rng.uniform(0.1, 0.25)) ** 2
-                                                - (dp / rng.uniform(0.15, 0.4)) ** 2)
+        sky += rng.uniform(0.4, 1.2) * np.exp(-(dt / rng.uniform(0.2, 0.4)) ** 2
+                                                - (dp / rng.uniform(0.3, 0.7)) ** 2)
     wm = light.get("warmth", 0.0)
     img = sky[..., None] * np.array([1.0 - wm, 1.0, 1.0 + wm])[None, None, :]
     img *= float(light["env"]) / img[: h // 2].mean()
@@ -218,7 +218,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
                  samples: int | None = None, difficulty: str = "b", table: str | None = None,
                  light: dict | None = None, jpeg: int | None | bool = True, noise: bool = True,
                  exposure: float | None = None, denoise: float | None = None,
-                 image_file: str | None = None):
+                 image_file: str | None = None, mitsuba_seed: int | None = None):
     """Render ``scene`` (a Scene3D); returns ``(image BGR uint8, mask uint8, truth dict)``.
 
     ``camera`` defaults to :func:`random_camera` for ``difficulty``; ``table`` (a name of
@@ -260,7 +260,9 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
                   "bsdf": table_bsdf(mi, table, rng, TABLE_EXTENT_MM)}
     d["key"], d["env"] = _light_dicts(mi, light, camera.target)
     mi_seed = int(rng.integers(0, 2 ** 31 - 1))
-    d["beauty"] = _sensor(mi, camera, {"type": "independent", "sample_count": samples},
+    if mitsuba_seed is not None:                 # same scene, other Monte Carlo noise
+        mi_seed = int(mitsuba_seed)
+    d["beauty"] = _sensor(mi, camera, {"type": "multijitter", "sample_count": samples},
                           {"type": "box"})
     d["labels"] = _sensor(mi, camera, {"type": "stratified", "sample_count": 1, "jitter": False},
                           {"type": "box"})
@@ -273,7 +275,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     mask, depth = _mask(ms, names, labels)
     linear = beauty * exposure
     if denoise is None:
-        denoise = float(np.clip(5.0 * (16.0 / samples) ** 0.5, 0.0, 8.0))
+        denoise = float(np.clip(2.0 * (16.0 / samples) ** 0.5, 0.0, 4.0))
     image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise)
     truth = build_truth(scene, camera, mask, depth, seed=seed, samples=samples, table=table,
                         light=light, difficulty=difficulty, jpeg=jpeg, image_file=image_file,

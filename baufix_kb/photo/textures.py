@@ -45,7 +45,7 @@ def srgb_to_linear(c):
 
 
 def wood_grain(rng, shape=(128, 512), mm_per_px: float = 0.25, light=None, dark=None,
-               ring_mm: float | None = None) -> np.ndarray:
+               ring_mm: float | None = None, wander: float = 2.5) -> np.ndarray:
     """Wood seen along the grain: growth rings as stripes along ``u`` (the columns) that
     wander, plus fine fibres. ``light``/``dark`` are sRGB colours (0…1) of early and late
     wood."""
@@ -54,7 +54,7 @@ def wood_grain(rng, shape=(128, 512), mm_per_px: float = 0.25, light=None, dark=
     dark = srgb_to_linear(dark if dark is not None else (0.72, 0.52, 0.30))
     ring = ring_mm if ring_mm is not None else float(rng.uniform(1.2, 3.0))
     v = np.arange(h)[:, None] * mm_per_px + np.zeros((1, w))
-    wander = noise(rng, shape, scale_px=h / 4, aspect=4.0, beta=6.0) * ring * 2.5
+    wander = noise(rng, shape, scale_px=h / 4, aspect=4.0, beta=6.0) * ring * wander
     wiggle = noise(rng, shape, scale_px=8, aspect=6.0, beta=4.0) * ring * 0.15
     r = (v + wander + wiggle) / ring
     phase = r - np.floor(r)
@@ -67,23 +67,26 @@ def wood_grain(rng, shape=(128, 512), mm_per_px: float = 0.25, light=None, dark=
 
 
 # ---------------------------------------------------------------- tables
-def _cloth(rng, shape, base, var=0.05, grain=3.0):
-    n = noise(rng, shape, scale_px=grain) * 0.6 + noise(rng, shape, scale_px=grain * 12) * 0.4
+# Every maker draws a 512×512 tile; TABLES gives the tile's size in mm (so features have
+# physical sizes: a cloth's grain ~1 mm, a weave's ripples ~7 mm, wood planks 150 mm).
+def _cloth(rng, shape, base, var=0.05, grain=6.0):
+    n = noise(rng, shape, scale_px=grain) * 0.6 + noise(rng, shape, scale_px=grain * 10) * 0.4
     col = srgb_to_linear(base)[None, None, :] * (1.0 + var * n)[..., None]
-    height = 0.5 + 0.18 * noise(rng, shape, scale_px=grain)
+    height = 0.5 + 0.15 * noise(rng, shape, scale_px=grain) + 0.1 * noise(rng, shape, scale_px=grain * 6)
     return col, height
 
 
-def _woven(rng, shape, base, period_px=10):
+def _woven(rng, shape, base, ripple_px=44, weave_px=6, ripple=1.0):
     h, w = shape
     y, x = np.mgrid[0:h, 0:w].astype(float)
-    jitter = noise(rng, shape, scale_px=40) * 2.0
-    wx = np.sin(2 * np.pi * (x + jitter) / period_px)
-    wy = np.sin(2 * np.pi * (y - jitter) / period_px)
+    wx = np.sin(2 * np.pi * x / weave_px)
+    wy = np.sin(2 * np.pi * y / weave_px)
     weave = np.where(wx * wy > 0, np.abs(wx), np.abs(wy))
-    wave = np.sin(2 * np.pi * (x + y + 6 * noise(rng, shape, scale_px=60)) / (period_px * 3.2))
-    height = 0.5 * weave + 0.35 * (0.5 + 0.5 * wave) + 0.08 * noise(rng, shape, scale_px=2)
-    n = 0.08 * noise(rng, shape, scale_px=3) + 0.12 * (weave - 0.6)
+    k = int(rng.integers(1, 3))                 # ripples at an angle, periodic in the tile
+    phase = 2 * np.pi * (x * k + y * (h // ripple_px)) / w + 1.5 * noise(rng, shape, scale_px=60, beta=4.0)
+    wave = 0.5 + 0.5 * np.sin(phase) ** 3
+    height = ripple * 0.6 * wave + 0.3 * weave + 0.06 * noise(rng, shape, scale_px=2)
+    n = 0.06 * noise(rng, shape, scale_px=3) + 0.10 * (weave - 0.6) + ripple * 0.12 * (wave - 0.5)
     col = srgb_to_linear(base)[None, None, :] * (1.0 + n)[..., None]
     return col, height
 
@@ -95,8 +98,8 @@ def _planks(rng, shape, light, dark, planks=4):
     edges = np.linspace(0, h, planks + 1).astype(int)
     for a, b in zip(edges[:-1], edges[1:]):
         tint = 1.0 + rng.uniform(-0.12, 0.12)
-        g = wood_grain(rng, (b - a, w), mm_per_px=0.6, light=np.clip(np.array(light) * tint, 0, 1),
-                       dark=np.clip(np.array(dark) * tint, 0, 1), ring_mm=rng.uniform(3, 8))
+        g = wood_grain(rng, (b - a, w), mm_per_px=1.0, light=np.clip(np.array(light) * tint, 0, 1),
+                       dark=np.clip(np.array(dark) * tint, 0, 1), ring_mm=rng.uniform(6, 16))
         img[a:b] = g
         height[a:a + 2] = 0.0
         height[b - 2:b] = 0.0
@@ -111,7 +114,7 @@ def _table_grey_cloth(rng, shape):
 
 def _table_woven(rng, shape):
     g = rng.uniform(0.42, 0.6)
-    return _woven(rng, shape, (g, g, g * rng.uniform(1.0, 1.08)))
+    return _woven(rng, shape, (g, g * rng.uniform(0.95, 1.0), g * rng.uniform(0.92, 1.0)))
 
 
 def _table_wood(rng, shape):
@@ -119,32 +122,31 @@ def _table_wood(rng, shape):
 
 
 def _table_dark_wood(rng, shape):
-    return _planks(rng, shape, (0.38, 0.25, 0.16), (0.16, 0.09, 0.05))
+    return _planks(rng, shape, (0.40, 0.27, 0.17), (0.17, 0.10, 0.05))
 
 
 def _table_light_wood(rng, shape):
-    return _planks(rng, shape, (0.85, 0.74, 0.58), (0.68, 0.52, 0.34))
+    return _planks(rng, shape, (0.85, 0.74, 0.58), (0.66, 0.50, 0.32))
 
 
 def _table_dark_felt(rng, shape):
     return _cloth(rng, shape, (rng.uniform(0.12, 0.2), rng.uniform(0.16, 0.22), rng.uniform(0.14, 0.2)),
-                  var=0.08, grain=2.0)
+                  var=0.08, grain=4.0)
 
 
 def _table_beige_linen(rng, shape):
-    col, height = _woven(rng, shape, (0.82, 0.76, 0.64), period_px=6)
-    return col, 0.5 + 0.5 * (height - 0.5)
+    return _woven(rng, shape, (0.82, 0.76, 0.64), ripple_px=40, weave_px=6, ripple=0.3)
 
 
-#: name → (maker, tile size in mm, roughness or None for matte, bump strength, textured?)
+#: name → (maker, tile size in mm, roughness or None for matte, bump scale, textured?)
 TABLES = {
-    "grey cloth": (_table_grey_cloth, 60.0, None, 0.6, False),
-    "woven cloth": (_table_woven, 40.0, None, 2.0, True),
-    "wood": (_table_wood, 400.0, 0.35, 0.3, True),
-    "dark wood": (_table_dark_wood, 400.0, 0.3, 0.3, True),
-    "light wood": (_table_light_wood, 400.0, 0.35, 0.3, False),
-    "dark felt": (_table_dark_felt, 50.0, None, 0.5, False),
-    "beige linen": (_table_beige_linen, 30.0, None, 1.2, True),
+    "grey cloth": (_table_grey_cloth, 200.0, None, 0.25, False),
+    "woven cloth": (_table_woven, 160.0, None, 0.35, True),
+    "wood": (_table_wood, 600.0, 0.3, 0.02, True),
+    "dark wood": (_table_dark_wood, 600.0, 0.25, 0.02, True),
+    "light wood": (_table_light_wood, 600.0, 0.3, 0.02, False),
+    "dark felt": (_table_dark_felt, 150.0, None, 0.2, False),
+    "beige linen": (_table_beige_linen, 60.0, None, 0.15, True),
 }
 
 
