@@ -139,7 +139,7 @@ def rendered():
     scene = dev_scene()
     cam = Camera(60.0, 200.0, 330.0, (10.0, 25.0, 0.0), width=SIZE[0], height=SIZE[1])
     image, mask, truth = render_photo(scene, cam, seed=3, samples=4, difficulty="b",
-                                      table="grey cloth", jpeg=None)
+                                      table="grey cloth", jpeg=None, clutter=0)
     return scene, cam, image, mask, truth
 
 
@@ -222,13 +222,31 @@ def test_same_seed_same_image(rendered):
     from baufix_kb.photo.render import render_photo
     scene, cam, image, mask, truth = rendered
     again = render_photo(dev_scene(), cam, seed=3, samples=4, difficulty="b", table="grey cloth",
-                         jpeg=None)
+                         jpeg=None, clutter=0)
     assert np.array_equal(again[0], image) and np.array_equal(again[1], mask)
     assert again[2] == truth
     other = render_photo(dev_scene(), cam, seed=4, samples=4, difficulty="b", table="grey cloth",
-                         jpeg=None)
+                         jpeg=None, clutter=0)
     assert not np.array_equal(other[0], image)
     assert np.array_equal(other[1], mask)               # same camera: same geometry
+
+
+def test_clutter_is_background_and_clear_of_parts():
+    pytest.importorskip("mitsuba")
+    from baufix_kb.photo.render import render_photo
+    scene = dev_scene()
+    cam = Camera(50.0, 20.0, 420.0, (10.0, 25.0, 0.0), width=SIZE[0], height=SIZE[1])
+    image, mask, truth = render_photo(scene, cam, seed=8, samples=2, difficulty="c", clutter=3,
+                                      table="wood", jpeg=None)
+    assert len(truth["clutter"]) == 3
+    assert set(np.unique(mask)) <= {0, 1, 2, 3, 4}
+    P = cam.P_mm()
+    for item in truth["clutter"]:
+        u, v = project(P, [item["center_mm"]])[0]
+        assert mask[int(v), int(u)] == 0                 # clutter is not a part
+        for part in scene.parts:
+            d = np.linalg.norm(part.world_vertices()[:, :2] - item["center_mm"][:2], axis=1).min()
+            assert d > 12.0
 
 
 def test_random_camera_fits_scene():
@@ -264,7 +282,7 @@ def test_bad_arguments_exit_2(tmp_path, capsys):
 def test_module_doctests():
     import doctest
     import importlib
-    for name in ("camera", "meshprep", "textures", "materials", "presets", "truth"):
+    for name in ("camera", "meshprep", "textures", "materials", "presets", "truth", "clutter"):
         mod = importlib.import_module(f"baufix_kb.photo.{name}")
         res = doctest.testmod(mod)
         assert res.failed == 0 and res.attempted > 0, name

@@ -30,6 +30,7 @@ class Preset:
     jpeg: tuple | None          # JPEG quality range, None: PNG only
     read_noise: tuple           # sensor read noise (linear units)
     full_well: tuple            # electrons at white (shot noise = sqrt(signal))
+    clutter: tuple = (0, 0)     # objects that are not parts (coins, paper, pencils, erasers)
     samples: int = 16           # default samples per pixel
 
 
@@ -45,7 +46,7 @@ PRESETS = {
     "c": Preset(elevation=(43.0, 47.0), assemblies=(1, 2), bolts=(2, 5), loose=(3, 5), spread=0.6,
                 light_elevation=(30.0, 45.0), light_size_m=(0.04, 0.08), env=(0.15, 0.25),
                 tables=("woven cloth", "wood", "dark wood", "beige linen"), jpeg=(75, 90),
-                read_noise=(0.003, 0.006), full_well=(1000.0, 3000.0)),
+                read_noise=(0.003, 0.006), full_well=(1000.0, 3000.0), clutter=(1, 3)),
 }
 
 

@@ -52,10 +52,15 @@ def mitsuba():
 
 
 # ------------------------------------------------------------------ scene assembly
-def _mi_mesh(mi, name, part, bsdf):
-    import drjit as dr
+def _part_mesh(mi, name, part, bsdf):
     grain = longest_axis(part.mesh.vertices) if (part.material == "wood" or part.color == "wood") else None
-    pos, nrm, uv, faces = prepare(part.mesh.vertices, part.mesh.faces, part.pose, grain_axis=grain)
+    return _mi_mesh(mi, name, part.mesh.vertices, part.mesh.faces, part.pose, bsdf, grain)
+
+
+def _mi_mesh(mi, name, vertices, faces, pose, bsdf, grain=None):
+    """A Mitsuba mesh from numpy arrays, posed (4×4), with crease-angle normals and box uv."""
+    import drjit as dr
+    pos, nrm, uv, faces = prepare(vertices, faces, pose, grain_axis=grain)
     props = mi.Properties()
     props["bsdf"] = mi.load_dict(bsdf)
     mesh = mi.Mesh(name, len(pos), len(faces), props=props, has_vertex_normals=True,
@@ -218,7 +223,8 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
                  samples: int | None = None, difficulty: str = "b", table: str | None = None,
                  light: dict | None = None, jpeg: int | None | bool = True, noise: bool = True,
                  exposure: float | None = None, denoise: float | None = None,
-                 image_file: str | None = None, mitsuba_seed: int | None = None):
+                 image_file: str | None = None, mitsuba_seed: int | None = None,
+                 clutter: int | None = None):
     """Render ``scene`` (a Scene3D); returns ``(image BGR uint8, mask uint8, truth dict)``.
 
     ``camera`` defaults to :func:`random_camera` for ``difficulty``; ``table`` (a name of
@@ -226,6 +232,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     ``None``/``False`` for none, ``True`` for the preset's) default to random choices of the
     preset. ``samples`` defaults to the preset's (16). ``denoise`` is the strength of the
     Monte Carlo denoiser (default: by ``samples``, 0 = off); ``noise`` adds sensor noise.
+    ``clutter`` is the number of non-part objects on the table (default: the preset's range).
     """
     from .textures import TABLES
     from .materials import part_bsdf, table_bsdf
@@ -254,7 +261,13 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     for part in scene.parts:
         name = f"part{part.id:03d}"
         names[name] = part.id
-        d[name] = _mi_mesh(mi, name, part, part_bsdf(mi, part, rng))
+        d[name] = _part_mesh(mi, name, part, part_bsdf(mi, part, rng))
+    if clutter is None:
+        clutter = int(rng.integers(pre.clutter[0], pre.clutter[1] + 1))
+    from .clutter import place_clutter
+    items = place_clutter(rng, camera, scene.parts, int(clutter)) if clutter else []
+    for k, item in enumerate(items):
+        d[f"clutter{k:02d}"] = _mi_mesh(mi, f"clutter{k:02d}", item["vertices"], item["faces"], np.eye(4), item["bsdf"])
     d["table"] = {"type": "rectangle",
                   "to_world": mi.ScalarTransform4f().scale([TABLE_EXTENT_MM / 2, TABLE_EXTENT_MM / 2, 1.0]),
                   "bsdf": table_bsdf(mi, table, rng, TABLE_EXTENT_MM)}
@@ -280,6 +293,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     truth = build_truth(scene, camera, mask, depth, seed=seed, samples=samples, table=table,
                         light=light, difficulty=difficulty, jpeg=jpeg, image_file=image_file,
                         extra={"exposure": round(exposure, 3), **sensor})
+    truth["clutter"] = [{k: it[k] for k in ("kind", "center_mm", "angle_deg", "radius_mm")} for it in items]
     return image, mask, truth
 
 

@@ -99,7 +99,8 @@ def _planks(rng, shape, light, dark, planks=4):
     for a, b in zip(edges[:-1], edges[1:]):
         tint = 1.0 + rng.uniform(-0.12, 0.12)
         g = wood_grain(rng, (b - a, w), mm_per_px=1.0, light=np.clip(np.array(light) * tint, 0, 1),
-                       dark=np.clip(np.array(dark) * tint, 0, 1), ring_mm=rng.uniform(6, 16))
+                       dark=np.clip(np.array(dark) * tint, 0, 1), ring_mm=rng.uniform(6, 16),
+                       wander=float(rng.uniform(0.4, 1.0)))
         img[a:b] = g
         height[a:a + 2] = 0.0
         height[b - 2:b] = 0.0
