@@ -19,7 +19,7 @@ def main() -> None:
     ap.add_argument("--sizes", default="160x120,640x480")
     ap.add_argument("--difficulties", default="a,b,c")
     args = ap.parse_args()
-    from baufix_kb.photo.random_scene import random_scene3d
+    from baufix_kb.photo.random_scenes import random_scene3d
     from baufix_kb.photo.render import render_photo
     print(f"cpus: {os.cpu_count()}")
     build_t = []

@@ -286,3 +286,69 @@ def test_module_doctests():
         mod = importlib.import_module(f"baufix_kb.photo.{name}")
         res = doctest.testmod(mod)
         assert res.failed == 0 and res.attempted > 0, name
+
+
+# ------------------------------------------------------------------ with the real 3-D scenes
+PLAN = ("ASSEMBLY(HighestLevel) BOLT1[red] BAR1 (BOLT1,a) () () () () CUBE1[yellow] "
+        "(BOLT1) () () ()")
+
+
+def test_real_scene_centres_land_on_their_parts():
+    pytest.importorskip("mitsuba")
+    from baufix_kb.photo.random_scenes import build
+    from baufix_kb.photo.render import render_photo
+    scene = build([PLAN, "ASSEMBLY(HighestLevel) BOLT1[green] RING1 (BOLT1) RNUT1 (BOLT1)"],
+                  loose="BAR:3,CUBE:blue", seed=2, difficulty="b")
+    image, mask, truth = render_photo(scene, seed=2, size=SIZE, samples=2, difficulty="b",
+                                      clutter=0, jpeg=None)
+    P = np.array(truth["camera"]["P_mm"])
+    checked = 0
+    for part in scene.parts:
+        uv = project(P, part.world_vertices()).astype(np.float32)
+        hull = cv2.convexHull(uv)
+        ys, xs = np.nonzero(mask == part.id)
+        assert len(xs) > 0, part.name
+        d = [cv2.pointPolygonTest(hull, (float(x) + 0.5, float(y) + 0.5), True) for x, y in zip(xs, ys)]
+        assert min(d) > -1.0, part.name                  # mask pixels inside the projection
+        if len(xs) >= 0.3 * cv2.contourArea(hull):       # mostly unoccluded
+            seen = cv2.convexHull(np.c_[xs, ys].astype(np.float32) + 0.5)
+            c = project(P, [part.center()])[0]
+            assert cv2.pointPolygonTest(seen, (float(c[0]), float(c[1])), True) > -2.0, part.name
+            checked += 1
+    assert checked >= 4
+    bars = [e for e in truth["parts"] if e["label"] == "BAR"]
+    assert {len(e["holes_px"]) for e in bars} == {e["holes"] for e in bars} == {3, 5}
+
+
+def test_render_photo_command(tmp_path):
+    pytest.importorskip("mitsuba")
+    out, mask_file, truth_file = tmp_path / "s.png", tmp_path / "m.png", tmp_path / "t.json"
+    plan_file = tmp_path / "p.txt"
+    plan_file.write_text(PLAN + "\n")
+    argv = ["render-photo", str(plan_file), "ASSEMBLY(HighestLevel) BOLT1 CUBE1 (BOLT1) () () ()",
+            "-o", str(out), "--mask", str(mask_file), "--truth", str(truth_file), "--seed", "5",
+            "--difficulty", "c", "--size", "160x120", "--samples", "2", "--loose", "2xBOLT:red"]
+    assert main(argv) == 0
+    image = cv2.imread(str(out))
+    mask = cv2.imread(str(mask_file), cv2.IMREAD_UNCHANGED)
+    truth = json.loads(truth_file.read_text())
+    assert image.shape == (120, 160, 3) and mask.shape == (120, 160) and mask.dtype == np.uint8
+    assert truth["format"] == "photoreal-baufix-truth" and truth["group"] == "c"
+    assert truth["assemblies"][0]["file"] == str(plan_file) and len(truth["assemblies"]) == 2
+    assert [p["color"] for p in truth["parts"] if p["assembly"] is None] == ["red", "red"]
+    assert set(np.unique(mask)) - {0} <= {p["id"] for p in truth["parts"]}
+    for p in truth["parts"]:
+        assert p["visible_px"] == int((mask == p["id"]).sum())
+    assert 43 <= truth["camera"]["elevation_deg"] <= 47
+
+
+def test_random_scene_is_deterministic():
+    pytest.importorskip("mitsuba")
+    from baufix_kb.photo import random_scene
+    a = random_scene(11, "b", (96, 72), samples=2)
+    b = random_scene(11, "b", (96, 72), samples=2)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and a[2] == b[2]
+    assert a[2]["group"] == "b" and a[2]["id"] == "b-11" and len(a[2]["loose"]) >= 2
+    from baufix_kb.plans import parse_plan
+    for asm in a[2]["assemblies"]:
+        parse_plan(asm["plan"])                          # the plans are plans

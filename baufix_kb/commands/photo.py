@@ -40,7 +40,7 @@ def _render_photo(args) -> int:
     from baufix_kb.photo.presets import preset
     from baufix_kb.photo.render import mitsuba
     mitsuba()                                   # MissingRenderer: one line, exit 2
-    from baufix_kb.photo.random_scene import build
+    from baufix_kb.photo.random_scenes import build
     from baufix_kb.photo.render import render_photo
     from baufix_kb.vision.imageio import write_image
     if not args.plans and not args.loose:
@@ -59,7 +59,7 @@ def _render_photo(args) -> int:
     loose = args.loose
     if loose is not None and re.fullmatch(r"\s*\d+\s*", loose):
         loose = int(loose)
-    scene = build(plans, loose=loose, seed=args.seed)
+    scene = build(plans, loose=loose, seed=args.seed, difficulty=args.difficulty)
     jpeg = True if args.jpeg is None else (args.jpeg or None)
     image, mask, truth = render_photo(scene, seed=args.seed, size=size, samples=args.samples,
                                       difficulty=args.difficulty, table=args.table, jpeg=jpeg,

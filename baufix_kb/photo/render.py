@@ -27,6 +27,7 @@ from .presets import preset as get_preset
 INSTALL_HINT = "render-photo needs Mitsuba 3: pip install 'ernest[photo]'"
 TABLE_EXTENT_MM = 6000.0
 LIGHT_DISTANCE_MM = 1500.0
+MIN_DISTANCE_MM = 200.0         # the camera comes no closer (a bolt and a cube fill a third)
 MAX_DEPTH = 3                    # path length: 2 = direct light only, 3 = one bounce
 KEY_WEIGHT = 30.0               # emitter sampling weight of the key light (environment: 1)
 
@@ -158,8 +159,7 @@ def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -
                  roll_deg=float(rng.uniform(-4, 4)))
     margin = float(rng.uniform(0.06, 0.16))
     # a single small assembly stays a sensible size in the image (not filling it)
-    cam.distance_mm = max(fit_distance(cam, pts, margin=margin), 200.0 * 640.0 / max(cam.width, 1)
-                          * cam.width / 640.0)
+    cam.distance_mm = max(fit_distance(cam, pts, margin=margin), MIN_DISTANCE_MM)
     return cam
 
 
@@ -173,15 +173,22 @@ def _from_srgb(s):
     return np.where(s <= 0.04045, s / 12.92, ((s + 0.055) / 1.055) ** 2.4)
 
 
-def remove_fireflies(linear, ratio: float = 2.5):
-    """Isolated over-bright pixels (paths that found the small key light by chance) become
-    the median of their 3×3 neighbourhood."""
-    lum = linear @ np.array([0.2126, 0.7152, 0.0722])
-    med = cv2.medianBlur(np.ascontiguousarray(linear, dtype=np.float32), 3).astype(np.float64)
-    mlum = med @ np.array([0.2126, 0.7152, 0.0722])
-    bad = lum > ratio * mlum + 0.05
+def remove_fireflies(linear, mask=None, ratio: float = 2.5, table_ratio: float = 1.35):
+    """Isolated over-bright pixels (paths that found the small key light by chance, e.g.
+    through a glossy part onto the table) become the median of their neighbourhood: on
+    parts above ``ratio`` × the 3×3 median, on the table (``mask == 0``) above
+    ``table_ratio`` × the 5×5 median (the table has no highlights of its own that small)."""
+    w = np.array([0.2126, 0.7152, 0.0722])
+    lin32 = np.ascontiguousarray(linear, dtype=np.float32)
+    lum = linear @ w
+    med3 = cv2.medianBlur(lin32, 3).astype(np.float64)
+    bad = lum > ratio * (med3 @ w) + 0.05
     out = linear.copy()
-    out[bad] = med[bad]
+    out[bad] = med3[bad]
+    if mask is not None:
+        med5 = cv2.medianBlur(lin32, 5).astype(np.float64)
+        bad = (mask == 0) & (lum > table_ratio * (med5 @ w) + 0.02)
+        out[bad] = med5[bad]
     return out
 
 
@@ -196,9 +203,9 @@ def denoise(linear, strength: float):
     return np.where(linear >= 1.0, linear, _from_srgb(out.astype(np.float64) / 255.0))
 
 
-def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True):
+def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True, mask=None):
     h, w, _ = linear.shape
-    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64)), denoise_strength)
+    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64), mask), denoise_strength)
     yy, xx = np.mgrid[0:h, 0:w]
     r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / (0.25 * (w * w + h * h))
     img *= (1.0 - float(rng.uniform(0.08, 0.2)) * r2)[..., None]
@@ -289,7 +296,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     linear = beauty * exposure
     if denoise is None:
         denoise = float(np.clip(2.0 * (16.0 / samples) ** 0.5, 0.0, 4.0))
-    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise)
+    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise, mask=mask)
     truth = build_truth(scene, camera, mask, depth, seed=seed, samples=samples, table=table,
                         light=light, difficulty=difficulty, jpeg=jpeg, image_file=image_file,
                         extra={"exposure": round(exposure, 3), **sensor})

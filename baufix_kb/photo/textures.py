@@ -139,6 +139,16 @@ def _table_beige_linen(rng, shape):
     return _woven(rng, shape, (0.82, 0.76, 0.64), ripple_px=40, weave_px=6, ripple=0.3)
 
 
+def _table_white_laminate(rng, shape):
+    g = rng.uniform(0.78, 0.88)
+    return _cloth(rng, shape, (g, g, g * rng.uniform(0.97, 1.0)), var=0.015, grain=10.0)
+
+
+def _table_green_felt(rng, shape):
+    return _cloth(rng, shape, (rng.uniform(0.12, 0.2), rng.uniform(0.35, 0.45), rng.uniform(0.18, 0.26)),
+                  var=0.08, grain=4.0)
+
+
 #: name → (maker, tile size in mm, roughness or None for matte, bump scale, textured?)
 TABLES = {
     "grey cloth": (_table_grey_cloth, 200.0, None, 0.25, False),
@@ -148,6 +158,8 @@ TABLES = {
     "light wood": (_table_light_wood, 600.0, 0.3, 0.02, False),
     "dark felt": (_table_dark_felt, 150.0, None, 0.2, False),
     "beige linen": (_table_beige_linen, 60.0, None, 0.15, True),
+    "white laminate": (_table_white_laminate, 300.0, 0.25, 0.01, False),
+    "green felt": (_table_green_felt, 150.0, None, 0.2, False),
 }
 
 

@@ -15,21 +15,14 @@ from ernest.errors import InputError, UsageError
 from .presets import preset as get_preset
 
 
-def build(specs, loose=None, seed: int = 0, spread: float = 1.0):
+def build(specs, loose=None, seed: int = 0, difficulty: str = "b"):
     """A :class:`~baufix_kb.scene3d.model.Scene3D` of ``specs`` (plan texts, parsed plans or
-    specs) and ``loose`` parts (a ``--loose`` spec string or a count), by
-    :func:`baufix_kb.scene3d.scene.build_scene`."""
-    try:
-        from baufix_kb.scene3d.scene import build_scene
-    except ImportError:                                   # pragma: no cover - until it lands
-        raise UsageError("render-photo: the 3-D scene builder (baufix_kb.scene3d.scene) "
-                         "is not installed in this version") from None
-    import inspect
-    kwargs = {"loose": loose, "seed": seed}
-    params = inspect.signature(build_scene).parameters
-    if "spread" in params:
-        kwargs["spread"] = spread
-    return build_scene(list(specs), **kwargs)
+    specs) and ``loose`` parts (a ``--loose`` spec string, a count or a list), by
+    :func:`baufix_kb.scene3d.scene.build_scene` over the preset's table area and gap."""
+    from baufix_kb.scene3d.scene import build_scene
+    pre = get_preset(difficulty)
+    return build_scene(list(specs), loose=loose, seed=int(seed), extent_mm=pre.extent_mm,
+                       gap_mm=pre.gap_mm)
 
 
 def random_plans(rng: np.random.Generator, difficulty: str = "b") -> list:
@@ -54,8 +47,8 @@ def random_scene3d(seed: int, difficulty: str = "b", tries: int = 20):
         loose = int(rng.integers(pre.loose[0], pre.loose[1] + 1))
         try:
             return build(plans, loose=loose or None, seed=int(rng.integers(0, 2 ** 31)),
-                         spread=pre.spread)
-        except InputError as exc:
+                         difficulty=difficulty)
+        except (InputError, UsageError) as exc:          # not buildable in 3-D, or no room
             last = exc
     raise last
 
