@@ -14,10 +14,12 @@ from typing import Iterable
 
 import jsonschema
 
+from .control import HOOK_KEYS, Control, control_from_mapping
 from .domains import FunctionRegistry
 from .errors import ErnestError, ExpressionError, InputError, KnowledgeBaseError
 from .expressions import compile_expression
 from .textfiles import read_text
+from .references import check_references
 from .model import Computation, Concept, KnowledgeBase, Modality, PartLink, Restriction
 from .yamlmarks import Marks, load_yaml
 
@@ -91,7 +93,8 @@ def _computation(spec, path, col: _Collector, registry: FunctionRegistry) -> Com
     if isinstance(source, bool):
         source = "true" if source else "false"
     try:
-        return Computation(expression=compile_expression(str(source)))
+        return Computation(expression=compile_expression(str(source)),
+                           where=path + (("expr",) if isinstance(spec, dict) else ()))
     except ExpressionError as exc:
         line, column = col.marks.at(path + (("expr",) if isinstance(spec, dict) else ()))
         if line is not None and exc.line == 1 and exc.column is not None:
@@ -177,26 +180,40 @@ def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector
                 concept.hooks[hname] = comp
         concepts[cname] = concept
     _check_cycles(concepts, col)
-    anchor = (data.get("control") or {}).get("anchor")
-    if anchor is not None and anchor not in names:
-        col.add(f"anchor concept {anchor!r} is not defined", ("control", "anchor"))
+    control_spec = dict(data.get("control") or {})
+    try:
+        control = control_from_mapping(control_spec, marks)
+    except KnowledgeBaseError as exc:
+        col.errors.append(exc)
+        control = Control()
+    if control.anchor is not None and control.anchor not in names:
+        col.add(f"anchor concept {control.anchor!r} is not defined", ("control", "anchor"))
     goal = data["goal"]
     if goal not in names:
         col.add(f"goal concept {goal!r} is not defined", ("goal",))
-    control = dict(data.get("control") or {})
     hooks: dict[str, Computation] = {}
-    for key in ("candidates", "start", "roles", "goal_condition"):
-        if key in control:
-            comp = _function_ref(control[key], ("control", key), col, registry)
+    for key in HOOK_KEYS:
+        if key in control_spec:
+            comp = _function_ref(control_spec[key], ("control", key), col, registry)
             if comp is not None:
                 hooks[key] = comp
     for key, spec in (data.get("hooks") or {}).items():
         comp = _function_ref(spec, ("hooks", key), col, registry)
         if comp is not None:
             hooks[key] = comp
+    for variant in control.variants:
+        for hook_name, _ in variant.hook_args:
+            if hook_name not in hooks:
+                col.add(f"variant {variant.name!r} gives arguments to hook {hook_name!r}, which this KB "
+                        "does not have", ("control", "variants", variant.name, "hook_args", hook_name))
     if col.errors:
         return None
     _inherit(concepts)
+    declared = {c: list(spec.get("fields")) if isinstance((spec or {}).get("fields"), list) else None
+                for c, spec in concepts_spec.items()}
+    check_references(concepts, declared, lambda message, where: col.add(message, where))
+    if col.errors:
+        return None
     return KnowledgeBase(name=data["name"], concepts=concepts, goal=goal, control=control,
                          hooks=hooks, description=data.get("description", ""),
                          source=marks.file, data=dict(data.get("data") or {}))
