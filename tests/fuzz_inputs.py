@@ -137,9 +137,42 @@ def _get(data, path):
     return data
 
 
-def mutate_data(data, rng: random.Random):
-    """Structural mutations of JSON-like data: replace, delete, add, duplicate, nest."""
+def _similar(value, rng: random.Random):
+    """A value of the same JSON type: gets past a schema, into the code behind it."""
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, (int, float)):
+        return type(value)(rng.choice([0, 1, -1, 2, 3, 7, 100, 10 ** 6, -10 ** 6])) if isinstance(value, int) \
+            else rng.choice([0.0, 0.5, 1.0, -1.0, 1e-9, 1e6, -1e6, value * 2, value + 0.5])
+    if isinstance(value, str):
+        return rng.choice(["", "BOLT", "BAR", "CUBE", "RNUT", "RING", "SHADOW", "red", "x", value + value, value[:1]])
+    if isinstance(value, list):
+        if value and rng.random() < 0.5:
+            return value[:rng.randrange(len(value))]
+        return value + copy.deepcopy(value[:rng.randint(1, 3)])
+    if isinstance(value, dict) and value:
+        out = dict(value)
+        del out[rng.choice(sorted(out, key=str))]
+        return out
+    return value
+
+
+def mutate_data(data, rng: random.Random, gentle: bool | None = None):
+    """Structural mutations of JSON-like data: replace, delete, add, duplicate, nest; or,
+    ``gentle``, one value replaced by another of its type (half the time when None)."""
     data = copy.deepcopy(data)
+    if gentle is None:
+        gentle = rng.random() < 0.5
+    if gentle:
+        paths = [p for p in _paths(data) if p]
+        for _ in range(rng.randint(1, 2)):
+            if not paths:
+                break
+            path = rng.choice(paths)
+            parent = _get(data, path[:-1])
+            parent[path[-1]] = _similar(parent[path[-1]], rng)
+            paths = [p for p in _paths(data) if p]
+        return data
     for _ in range(rng.randint(1, 3)):
         paths = list(_paths(data))
         path = rng.choice(paths)
