@@ -1,6 +1,6 @@
 """Safe YAML loading that remembers where every value came from.
 
-:func:`load_yaml` composes the document with PyYAML's *safe* loader and returns the plain
+:func:`load_yaml` builds the document with PyYAML's *safe* parser and returns the plain
 data together with a :class:`Marks` table mapping each path (a tuple of keys and indexes)
 to its 1-based line and column, so later checks can point at the offending spot.
 
@@ -12,6 +12,7 @@ Examples
 """
 from __future__ import annotations
 
+import copy
 import datetime
 
 import yaml
@@ -21,6 +22,8 @@ from .textfiles import MAX_DEPTH
 
 
 MAX_VALUES = 1_000_000
+#: Longest YAML text accepted, in characters (PyYAML builds about 1 MB a second).
+MAX_CHARS = 8 * 1024 * 1024
 
 
 class Marks:
@@ -65,38 +68,183 @@ def _short_tag(tag: str) -> str:
     return "!!" + tag[len("tag:yaml.org,2002:"):] if tag.startswith("tag:yaml.org,2002:") else tag
 
 
-def _check_depth(text: str, file, max_depth: int):
-    """Refuse documents nested deeper than ``max_depth`` before PyYAML's recursive
-    composer sees them (the parser itself is iterative)."""
-    depth = 0
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
-        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
-            depth += 1
-            if depth > max_depth:
-                raise InputError(f"nested too deeply (more than {max_depth} levels)", file,
-                                 *_mark(event.start_mark))
-        elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
-            depth -= 1
+_SAFE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml's parser when present
+_MAP, _SEQ, _STR = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq", "tag:yaml.org,2002:str"
+
+
+class _Frame:
+    """An open mapping or sequence while the events stream past."""
+    __slots__ = ("value", "path", "key", "key_mark", "anchor", "count0", "order0", "depth", "deepest")
+
+    def __init__(self, value, path, anchor, count0, order0, depth):
+        self.value, self.path, self.anchor = value, path, anchor
+        self.key = self.key_mark = _NO_KEY
+        self.count0, self.order0, self.depth, self.deepest = count0, order0, depth, depth
+
+
+_NO_KEY = object()
 
 
 def load_yaml(text: str, file: str | None = None, max_depth: int = MAX_DEPTH):
     """Parse YAML text safely; return ``(data, marks)``.
 
-    Every problem raises one :class:`~ernest.errors.InputError` with line and column:
-    syntax errors, characters YAML forbids, tags whose value is wrong (``!!int abc``) or
-    that are unknown, keys that are not scalars, duplicate keys, nesting deeper than
-    ``max_depth`` and documents that expand (through aliases) beyond :data:`MAX_VALUES`
-    values. Timestamps stay the strings they are written as; binary values are refused.
+    The document is built from the parser's event stream with an explicit stack (no
+    recursion, one pass, libyaml's parser when PyYAML has it). Every problem raises one
+    :class:`~ernest.errors.InputError` with line and column: syntax errors, characters YAML
+    forbids, tags whose value is wrong (``!!int abc``) or that are unknown, keys that are not
+    scalars, duplicate keys, nesting deeper than ``max_depth``, more than one document, and
+    documents that expand (through aliases) beyond :data:`MAX_VALUES` values. An alias is
+    a copy of its anchor's value. Timestamps stay the strings they are written as; binary
+    values are refused.
 
     >>> load_yaml("a: !!int abc", "x.yaml")
     Traceback (most recent call last):
     ...
     ernest.errors.InputError: x.yaml:1:4: bad !!int value 'abc'
+    >>> load_yaml("a: &x [1, {b: 2}]\\nc: *x\\n")[0]
+    {'a': [1, {'b': 2}], 'c': [1, {'b': 2}]}
     """
     marks = Marks(file)
+    if len(text) > MAX_CHARS:
+        raise InputError(f"YAML document too large ({len(text)} characters; the limit is {MAX_CHARS})", file)
+    resolver = yaml.resolver.Resolver()
+    constructor = yaml.SafeLoader("")  # only to build scalars safely
+    order: list = []          # (path, position, is_key) in document order, for aliases
+    anchors: dict = {}        # name -> (value, path, size, depth below, order slice)
+    stack: list[_Frame] = []
+    root = [_NO_KEY]
+    count = 0
+    documents = 0
+
+    def err(message, mark):
+        return InputError(message, file, *_mark(mark))
+
+    def record(path, mark, key=False):
+        pos = _mark(mark)
+        (marks._key_pos if key else marks._pos)[path] = pos
+        order.append((path, pos, key))
+
+    def child_path():
+        if not stack:
+            return ()
+        top = stack[-1]
+        if isinstance(top.value, list):
+            return top.path + (len(top.value),)
+        return top.path + (top.key,)
+
+    def scalar(event):
+        tag = event.tag
+        if tag is None or tag == "!":
+            tag = resolver.resolve(yaml.ScalarNode, event.value, event.implicit)
+        if tag == _STR:
+            return event.value
+        node = yaml.ScalarNode(tag, event.value, event.start_mark, event.end_mark, event.style)
+        try:
+            value = constructor.construct_object(node, deep=True)
+        except yaml.constructor.ConstructorError as exc:
+            if "could not determine a constructor" in str(exc.problem):
+                raise err(f"unknown YAML tag {tag!r}", event.start_mark) from None
+            raise err(f"bad {_short_tag(tag)} value: {_one_line(exc.problem)}", event.start_mark) from None
+        except (ValueError, TypeError, OverflowError, ArithmeticError, yaml.YAMLError):
+            raise err(f"bad {_short_tag(tag)} value {event.value[:40]!r}", event.start_mark) from None
+        if isinstance(value, (bytes, bytearray)):
+            raise err("binary (!!binary) values are not supported", event.start_mark)
+        if isinstance(value, (datetime.date, datetime.datetime)):
+            value = event.value  # timestamps stay text: JSON has no dates
+        return value
+
+    def add(value, mark, depth_below=0):
+        """Put a finished value (scalar, alias copy or closed collection) in its place."""
+        if not stack:
+            root[0] = value
+            return
+        top = stack[-1]
+        top.deepest = max(top.deepest, top.depth + depth_below)
+        if isinstance(top.value, list):
+            top.value.append(value)
+        elif top.key is _NO_KEY:
+            if isinstance(value, (list, dict)):
+                raise err("a mapping key must be a scalar", mark)
+            try:
+                hash(value)
+            except TypeError:
+                raise err("a mapping key must be a scalar", mark) from None
+            if value in top.value:
+                raise err(f"duplicate key {value!r}", mark)
+            top.key, top.key_mark = value, mark
+        else:
+            top.value[top.key] = value
+            top.key = _NO_KEY
+
+    def in_key_position():
+        return bool(stack) and isinstance(stack[-1].value, dict) and stack[-1].key is _NO_KEY
+
     try:
-        _check_depth(text, file, max_depth)
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        for event in yaml.parse(text, Loader=_SAFE):
+            if isinstance(event, yaml.DocumentStartEvent):
+                documents += 1
+                if documents > 1:
+                    raise err("more than one YAML document (--- separates documents)", event.start_mark)
+            elif isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+                is_map = isinstance(event, yaml.MappingStartEvent)
+                if in_key_position():
+                    tag = _short_tag(event.tag) + " " if event.tag not in (None, "!") else ""
+                    raise err(f"a mapping key must be a scalar, not a {tag}{'mapping' if is_map else 'sequence'}",
+                              event.start_mark)
+                if event.tag not in (None, "!", _MAP if is_map else _SEQ):
+                    raise err(f"YAML tag {_short_tag(event.tag)!r} is not supported here", event.start_mark)
+                depth = len(stack) + 1
+                if depth > max_depth:
+                    raise err(f"nested too deeply (more than {max_depth} levels)", event.start_mark)
+                count += 1
+                path = child_path()
+                record(path, event.start_mark)
+                stack.append(_Frame({} if is_map else [], path, event.anchor, count, len(order) - 1, depth))
+            elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+                frame = stack.pop()
+                if frame.anchor is not None:
+                    anchors[frame.anchor] = (frame.value, frame.path, count - frame.count0 + 1,
+                                             frame.deepest - frame.depth + 1, (frame.order0, len(order)))
+                add(frame.value, event.start_mark, frame.deepest - frame.depth + 1)
+            elif isinstance(event, yaml.ScalarEvent):
+                count += 1
+                if count > MAX_VALUES:
+                    raise InputError(f"document too large (more than {MAX_VALUES} values)", file)
+                value = scalar(event)
+                if in_key_position():
+                    add(value, event.start_mark)   # checks it can be a key
+                    record(stack[-1].path + (value,), event.start_mark, key=True)
+                    if event.anchor is not None:
+                        anchors[event.anchor] = (value, (), 1, 0, (0, 0))
+                    continue
+                path = child_path()
+                record(path, event.start_mark)
+                if event.anchor is not None:
+                    anchors[event.anchor] = (value, path, 1, 0, (len(order) - 1, len(order)))
+                add(value, event.start_mark)
+            elif isinstance(event, yaml.AliasEvent):
+                if event.anchor not in anchors:
+                    open_anchor = any(f.anchor == event.anchor for f in stack)
+                    raise err(f"{'recursive' if open_anchor else 'undefined'} alias *{event.anchor}",
+                              event.start_mark)
+                value, apath, size, below, (lo, hi) = anchors[event.anchor]
+                count += size
+                if count > MAX_VALUES:  # aliases can make a small file expand enormously
+                    raise InputError(f"document too large (more than {MAX_VALUES} values)", file)
+                if len(stack) + below > max_depth:
+                    raise err(f"nested too deeply (more than {max_depth} levels)", event.start_mark)
+                if in_key_position():
+                    if isinstance(value, (list, dict)):
+                        raise err("a mapping key must be a scalar", event.start_mark)
+                    add(value, event.start_mark)
+                    record(stack[-1].path + (value,), event.start_mark, key=True)
+                    continue
+                path = child_path()
+                for p, pos, is_key in order[lo:hi]:  # the copy's positions: the anchor's
+                    new = path + p[len(apath):]
+                    (marks._key_pos if is_key else marks._pos)[new] = pos
+                    order.append((new, pos, is_key))
+                add(copy.deepcopy(value), event.start_mark, below)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "malformed document"
@@ -108,55 +256,4 @@ def load_yaml(text: str, file: str | None = None, max_depth: int = MAX_DEPTH):
         raise InputError(f"character U+{char:04X} is not allowed in YAML", file, line, col) from None
     except yaml.YAMLError as exc:
         raise InputError(f"YAML error: {_one_line(exc)}", file) from None
-    if node is None:
-        return None, marks
-    constructor = yaml.SafeLoader("")  # only to build scalars safely
-    budget = [MAX_VALUES]
-
-    def scalar(n, what="value"):
-        if not isinstance(n, yaml.ScalarNode):
-            raise InputError(f"a mapping key must be a scalar, not a {_short_tag(n.tag)} "
-                             f"{'mapping' if isinstance(n, yaml.MappingNode) else 'sequence'}",
-                             file, *_mark(n.start_mark))
-        try:
-            value = constructor.construct_object(n, deep=True)
-        except yaml.constructor.ConstructorError as exc:
-            if "could not determine a constructor" in str(exc.problem):
-                message = f"unknown YAML tag {n.tag!r}"
-            else:
-                message = f"bad {what}: {_one_line(exc.problem)}"
-            raise InputError(message, file, *_mark(n.start_mark)) from None
-        except (ValueError, TypeError, OverflowError, ArithmeticError, yaml.YAMLError):
-            raise InputError(f"bad {_short_tag(n.tag)} value {n.value[:40]!r}", file,
-                             *_mark(n.start_mark)) from None
-        if isinstance(value, (bytes, bytearray)):
-            raise InputError("binary (!!binary) values are not supported", file, *_mark(n.start_mark))
-        if isinstance(value, (datetime.date, datetime.datetime)):
-            value = n.value  # timestamps stay text: JSON has no dates
-        return value
-
-    def build(n, path, depth):
-        budget[0] -= 1
-        if budget[0] < 0:  # aliases can make a small file expand enormously
-            raise InputError(f"document too large (more than {MAX_VALUES} values)", file)
-        if depth > max_depth:  # an alias can nest a deep node inside another one
-            raise InputError(f"nested too deeply (more than {max_depth} levels)", file,
-                             *_mark(n.start_mark))
-        marks._pos[path] = _mark(n.start_mark)
-        if not isinstance(n, yaml.ScalarNode) and n.tag != _STANDARD_COLLECTION_TAGS[type(n)]:
-            raise InputError(f"YAML tag {_short_tag(n.tag)!r} is not supported here", file,
-                             *_mark(n.start_mark))
-        if isinstance(n, yaml.MappingNode):
-            out = {}
-            for k, v in n.value:
-                key = scalar(k, "key")
-                if key in out:
-                    raise InputError(f"duplicate key {key!r}", file, *_mark(k.start_mark))
-                marks._key_pos[path + (key,)] = _mark(k.start_mark)
-                out[key] = build(v, path + (key,), depth + 1)
-            return out
-        if isinstance(n, yaml.SequenceNode):
-            return [build(v, path + (i,), depth + 1) for i, v in enumerate(n.value)]
-        return scalar(n)
-
-    return build(node, (), 1), marks
+    return (None if root[0] is _NO_KEY else root[0]), marks

@@ -43,15 +43,32 @@ def one_line_error(capfd, argv, status=2):
     ("a: !!binary aGVsbG8=\n", ":1:4:", "binary"),
     ("a: \x07b\n", ":1:4:", "U+0007 is not allowed"),
     ("a: " + "[" * 5000 + "]" * 5000 + "\n", ":1:", "nested too deeply"),
-    ("".join("  " * i + "k:\n" for i in range(3000)), ":65:", "nested too deeply"),
-    ("a: &x [*x]\n", ":", "nested too deeply"),       # a recursive alias
+    ("".join("  " * i + "k:\n" for i in range(300)), ":65:", "nested too deeply"),
+    ("a: &x [*x]\n", ":1:8:", "recursive alias *x"),
+    ("a: *nope\n", ":1:4:", "undefined alias *nope"),
+    ("a: 1\n---\nb: 2\n", ":2:1:", "more than one YAML document"),
     ("a: 1\na: 2\n", ":2:1:", "duplicate key 'a'"),
-])
+], ids=lambda v: v[:30] if isinstance(v, str) else None)
 def test_yaml_problems_are_one_line(tmp_path, capfd, text, where, words):
+    """(ids: the expected message)"""
     kb = tmp_path / "kb.yaml"
     kb.write_text(text, encoding="utf-8")
     line = one_line_error(capfd, ["kb", "check", kb])
     assert f"kb.yaml{where}" in line and words in line, line
+
+
+def test_yaml_aliases_are_copies_with_the_anchors_positions():
+    data, marks = load_yaml("a: &x\n  b: [1, 2]\nc: *x\n")
+    assert data == {"a": {"b": [1, 2]}, "c": {"b": [1, 2]}} and data["a"] is not data["c"]
+    assert marks.at(("c", "b", 1)) == marks.at(("a", "b", 1)) == (2, 10)
+    assert marks.at(("c",)) == (1, 4)   # the anchored node's own position
+
+
+def test_yaml_billion_laughs_is_refused():
+    text = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{c}: &{c} [{', '.join(['*' + p] * 10)}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+    with pytest.raises(InputError, match="document too large"):
+        load_yaml(text, "lol.yaml")
 
 
 def test_yaml_timestamps_stay_text():
