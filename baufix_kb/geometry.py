@@ -71,12 +71,21 @@ def bolt_head(region) -> np.ndarray:
     return np.asarray(region["axis"][0], float)
 
 
+def bolt_tip(region) -> np.ndarray | None:
+    f = region.get("features") or {}
+    return np.asarray(f["tip"], float) if f.get("tip") is not None else None
+
+
 def bolt_line(region) -> Line:
-    """The bolt's axis, from the head towards the tip (the thread direction)."""
+    """The bolt's axis, from the head towards the tip (the thread direction): head and tip
+    features where the reader gives them (photographs: the projected axis), else the end of
+    the principal axis farther from the head."""
     head = bolt_head(region)
-    a0, a1 = (np.asarray(p, float) for p in region["axis"])
-    # the axis end farther from the head is the tip
-    tip = a1 if np.linalg.norm(a1 - head) >= np.linalg.norm(a0 - head) else a0
+    tip = bolt_tip(region)
+    if tip is None or np.linalg.norm(tip - head) < 1.0:
+        a0, a1 = (np.asarray(p, float) for p in region["axis"])
+        # the axis end farther from the head is the tip
+        tip = a1 if np.linalg.norm(a1 - head) >= np.linalg.norm(a0 - head) else a0
     d = unit(tip - head)
     if np.linalg.norm(tip - head) < 1e-6:
         d = unit(center(region) - head)
@@ -108,7 +117,8 @@ def reference_point(region, line: Line) -> tuple[np.ndarray, int]:
     """Where ``line`` meets the object: (point, hole index).
 
     Bars: the hole nearest the line; cubes: the centre, with the hole on the side the line
-    enters from (0..3 counted from the region's principal axis); others: the centre."""
+    enters from (0..3, see :func:`cube_side`); others: their hole (``features.hole``, where
+    the reader knows it: a part seen from the side or partly hidden), else the centre."""
     label = region["label"]
     if label == "BAR":
         holes = bar_holes(region)
@@ -116,14 +126,30 @@ def reference_point(region, line: Line) -> tuple[np.ndarray, int]:
         return holes[k], k
     if label == "CUBE":
         return center(region), cube_side(region, line)
+    f = region.get("features") or {}
+    if f.get("hole") is not None:
+        return np.asarray(f["hole"], float), 0
     return center(region), 0
 
 
 def cube_side(region, line: Line) -> int:
-    """Which of the cube's four threaded holes faces the incoming bolt (0..3)."""
+    """Which of the cube's four threaded holes faces the incoming bolt (0..3).
+
+    With ``features.hole_positions`` (the four holes around the cube's vertical in cyclic
+    order, as projected into a photograph): the hole whose direction from the centre is
+    nearest the direction towards the bolt head -- right under perspective, where angles in
+    the image are not angles on the table. Else the direction towards the head, counted in
+    quarter turns from the region's principal axis (a top view)."""
+    f = region.get("features") or {}
+    holes = f.get("hole_positions")
+    d = np.asarray(line.direction)
+    if holes and len(holes) == 4:
+        pts = np.asarray(holes, float)
+        c = pts.mean(axis=0)
+        score = [float(np.dot(unit(p - c), -d)) for p in pts]
+        return int(max(range(4), key=lambda k: (score[k], -k)))
     a0, a1 = (np.asarray(p, float) for p in region["axis"])
     base = math.atan2(a1[1] - a0[1], a1[0] - a0[0])
-    d = np.asarray(line.direction)
     come_from = math.atan2(-d[1], -d[0])  # direction from the cube towards the bolt head
     k = round((come_from - base) / (math.pi / 2)) % 4
     return int(k)
