@@ -452,12 +452,21 @@ class Scene:
     data: dict
     image: np.ndarray | None = None
     path: str | None = None
+    camera: dict | None = None
 
 
-def read_scene(path: str) -> Scene:
-    """Reader hook: an image (segmented) or a regions.json file."""
+def read_scene(path: str, camera: str | None = None) -> Scene:
+    """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
+    (``--camera``), kept with the scene for the geometry of oblique views."""
     data, image = read_input(path)
-    return Scene(data, image, path)
+    scene = Scene(data, image, path)
+    if camera is not None:
+        from ernest.textfiles import read_text
+        try:
+            scene.camera = json.loads(read_text(camera, "camera file"))
+        except ValueError as exc:
+            raise InputError(f"not valid JSON: {exc}", camera) from None
+    return scene
 
 
 def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Dataset:

@@ -164,9 +164,17 @@ def _parse_tokens(args) -> int:
 def _analyze(args) -> int:
     from . import api
     kb = api.load_kb(args.kb, modules=args.module or ())
+    reader_options = {}
+    for item in args.reader_option or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"--reader-option: expected KEY=VALUE, not {item!r}")
+        reader_options[key.strip()] = value
+    if args.camera is not None:
+        reader_options["camera"] = args.camera
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
                "k_best": args.k_best, "strategy": args.strategy,
-               "variant": getattr(args, "variant", None)}
+               "variant": getattr(args, "variant", None), "reader_options": reader_options or None}
     if not args.json:
         return api.run_analysis_job(kb, args.input, args.out, as_json=False, options=options)
     # The KB's job prints its JSON itself; pass it through the one JSON style (version key,
@@ -262,4 +270,8 @@ def add_commands(cli) -> None:
     add_out(p, "output directory (results, search tree, pictures)", metavar="DIR")
     add_json(p, help="print the result as JSON on stdout")
     _add_budget(p, strategy=True)
+    p.add_argument("--reader-option", action="append", metavar="KEY=VALUE",
+                   help="an option of the KB's reader (repeatable)")
+    p.add_argument("--camera", metavar="FILE",
+                   help="camera calibration for image input (same as --reader-option camera=FILE)")
     p.set_defaults(func=_analyze)

@@ -136,11 +136,35 @@ def _complete(result: AnalysisResult) -> bool:
             and len(best.roots[0].primitives) == len(result.dataset.primitives))
 
 
-def read_input(kb: KnowledgeBase, path: str):
-    """The payload of ``path``: the KB's ``reader`` hook, else the generic primitives file."""
+def read_input(kb: KnowledgeBase, path: str, options: dict | None = None):
+    """The payload of ``path``: the KB's ``reader`` hook, else the generic primitives file.
+    ``options`` (``--reader-option KEY=VALUE``, ``--camera FILE``) go to the reader as keyword
+    arguments; one it does not take is a :class:`~ernest.errors.UsageError`."""
+    import inspect
     from .api import read_primitives
+    from .errors import UsageError
     comp = _hook(kb, "reader")
-    return _call(comp, path, kb=kb) if comp is not None else read_primitives(path)
+    options = dict(options or {})
+    if comp is None:
+        if options:
+            raise UsageError(f"{kb.name} has no reader hook, so no reader option "
+                             f"({', '.join(sorted(options))}) applies")
+        return read_primitives(path)
+    try:
+        params = inspect.signature(comp.function).parameters
+    except (TypeError, ValueError):
+        params = {}
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    for key in options:
+        if key not in params and not takes_any:
+            raise UsageError(f"the reader of {kb.name} ({comp.function_name}) takes no option {key!r}")
+    if not options:
+        return _call(comp, path, kb=kb)
+    extra = dict(comp.args)
+    extra.update(options)
+    if "kb" in params:
+        extra["kb"] = kb
+    return comp.function(path, **extra)
 
 
 def datasets_of(kb: KnowledgeBase, payload) -> list[Dataset]:
@@ -168,7 +192,7 @@ def alternatives_of(kb: KnowledgeBase, dataset: Dataset, limit: int) -> Iterable
 
 def run_job(kb: KnowledgeBase, input_path: str, *, max_nodes=None, max_seconds=None, k_best=None,
             strategy=None, variant: str | None = None, record_tree: bool = True,
-            payload=None, since: float | None = None) -> JobResult:
+            payload=None, since: float | None = None, reader_options: dict | None = None) -> JobResult:
     """Read, split, analyse every alternative under every variant, rank (module docstring).
 
     >>> from ernest.kbload import loads_kb
@@ -194,7 +218,7 @@ def run_job(kb: KnowledgeBase, input_path: str, *, max_nodes=None, max_seconds=N
     else:
         variants = list(control.variants) or [None]
     if payload is None:
-        payload = read_input(kb, input_path)
+        payload = read_input(kb, input_path, reader_options)
     datasets = datasets_of(kb, payload)
     outcomes = []
     for i, ds in enumerate(datasets):

@@ -204,3 +204,20 @@ def test_outputs_never_replace_a_device():
     from ernest.cliutil import write_text
     write_text(os.devnull, "discarded")
     assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+
+
+def test_reader_options_reach_the_reader_or_are_refused(tmp_path, capsys):
+    mod = tmp_path / "rdopt.py"
+    mod.write_text("from ernest import Dataset, Primitive\n"
+                   "def read(path, label='a'):\n    return Dataset([Primitive('p', label)])\n")
+    kb_file = tmp_path / "r.yaml"
+    kb_file.write_text("name: r\ngoal: S\nhooks: {reader: rdopt.read}\ncontrol: {candidates: ernest.sequential}\n"
+                       "concepts:\n  S: {parts: [b]}\n  a: {primitive: true}\n  b: {primitive: true}\n")
+    (tmp_path / "in.txt").write_text("x")
+    base = ["analyze", str(tmp_path / "in.txt"), "--kb", str(kb_file), "--module", str(mod)]
+    assert main(base) == 1                                    # default label a: no S
+    assert main(base + ["--reader-option", "label=b"]) == 0   # the option reached the reader
+    capsys.readouterr()
+    assert main(base + ["--camera", "cam.json"]) == 2
+    assert "takes no option 'camera'" in capsys.readouterr().err
+    assert main(base + ["--reader-option", "novalue"]) == 2
