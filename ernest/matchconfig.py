@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
 
 from .errors import InputError, UsageError
@@ -135,20 +134,9 @@ def load_match_config(path, base: MatchConfig | None = None) -> MatchConfig:
         Naming the file (and line/column for YAML syntax errors).
     """
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=name) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=name) from None
-    import yaml
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"not YAML: {getattr(exc, 'problem', None) or exc}", file=name,
-                         line=mark.line + 1 if mark else None,
-                         column=mark.column + 1 if mark else None) from None
+    from .textfiles import read_text
+    from .yamlmarks import load_yaml  # imported here: PyYAML is not needed for --help
+    data, _ = load_yaml(read_text(path, "cost file"), name)
     if data is None:
         raise InputError("empty cost file", file=name)
     return config_from_mapping(data, file=name, base=base)
