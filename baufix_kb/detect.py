@@ -447,26 +447,25 @@ def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = Non
 # ---------------------------------------------------------------------------------------
 @dataclass
 class Scene:
-    """The payload of the reader hook: regions.json data, and the image if there is one."""
+    """The payload of the reader hook: regions.json data, the image if there is one, and the
+    camera's 3×4 projection matrix ``P_mm`` (world mm → pixels) if a camera file was given."""
 
     data: dict
     image: np.ndarray | None = None
     path: str | None = None
-    camera: dict | None = None
+    camera: np.ndarray | None = None
 
 
 def read_scene(path: str, camera: str | None = None) -> Scene:
     """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
-    (``--camera``), kept with the scene for the geometry of oblique views."""
+    (``--camera``: JSON with ``P_mm``, :mod:`baufix_kb.viewcam`), checked before the input is
+    read. The regions get the geometry of oblique views (:func:`baufix_kb.photogeom.complete`:
+    bolt head and tip, cube holes, bar holes) wherever the reader did not give it."""
+    from . import photogeom, viewcam
+    P = viewcam.read_camera(camera) if camera is not None else None
     data, image = read_input(path)
-    scene = Scene(data, image, path)
-    if camera is not None:
-        from ernest.textfiles import read_text
-        try:
-            scene.camera = json.loads(read_text(camera, "camera file"))
-        except ValueError as exc:
-            raise InputError(f"not valid JSON: {exc}", camera) from None
-    return scene
+    photogeom.complete(data, P)
+    return Scene(data, image, path, P)
 
 
 def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Dataset:
@@ -546,7 +545,50 @@ def _assembly_record(inst: Instance, regions_by_id: dict, name: str) -> dict:
     return {"name": name, "plan": text, "regions": sorted(int(p) if p.isdigit() else p for p in inst.primitives),
             "bolts": len(features(inst)["chains"]), "tree": to_dict(inst, with_attributes=False),
             "text_tree": to_text(inst), "mating_feature_graph": graph_to_json(graph),
-            "_plan": plan, "_graph": graph}
+            "_plan": plan, "_graph": graph, "_inst": inst}
+
+
+def _records(cr: ClusterResult, by_id: dict, index) -> tuple[list, list]:
+    """The assembly records of one interpretation, and why the semantics rejects any of
+    them (one where S of :func:`baufix_kb.mfg.plan_to_graph` is undefined, or a plan
+    :func:`baufix_kb.plans.check_feasibility` faults)."""
+    from .plans import check_feasibility
+    records, errors = [], []
+    for j, a in enumerate(cr.assemblies):
+        try:
+            rec = _assembly_record(a, by_id, f"c{index}_a{j}")
+        except InputError as exc:  # a tree whose plan the semantics rejects
+            errors.append(exc.message)
+            continue
+        # a MISC-NUT-PART (A.2) is written as the nut part, so the chain order the plan
+        # shows is not the bolt's: there only S itself (plan_to_graph) judges
+        problems = [] if "MISC-NUT-PART" in rec["text_tree"] else check_feasibility(rec["_plan"])
+        if problems:
+            errors.append(problems[0])
+            continue
+        records.append(rec)
+    return records, errors
+
+
+def _feasible_interpretation(det: dict, by_id: dict):
+    """(interpretation, records, errors) of a cluster: the best-ranked labeling all of whose
+    assemblies the semantics accepts -- a detector must never report a plan it would reject
+    itself; if every labeling has a rejected assembly, the best one without those assemblies
+    (their problems as ``errors``)."""
+    first = None
+    for cr in det["ranked"]:
+        records, errors = _records(cr, by_id, det["index"])
+        if first is None:
+            first = (cr, records, errors)
+        if not errors:
+            return cr, records, errors
+    cr, records, errors = first
+    kept = {id(r["_inst"]) for r in records}
+    roots = [a for a in cr.assemblies if id(a) in kept]
+    assembled = len(set().union(*(r.primitives for r in roots))) if roots else 0
+    cr = ClusterResult(cr.cluster, cr.labeling, cr.strategy, cr.result, roots,
+                       degree_of_assemblage(roots, cr.size), assembled, cr.size)
+    return cr, records, errors
 
 
 def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = None,
@@ -563,13 +605,7 @@ def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = Non
                              "search": {}, "assemblies": [], "labelings": [], "hypotheses": [],
                              "expectations": [], "_best": None})
             continue
-        best: ClusterResult = det["ranked"][0]
-        records, errors = [], []
-        for j, a in enumerate(best.assemblies):
-            try:
-                records.append(_assembly_record(a, by_id, f"c{det['index']}_a{j}"))
-            except InputError as exc:  # a tree whose plan the semantics rejects
-                errors.append(exc.message)
+        best, records, errors = _feasible_interpretation(det, by_id)
         timed_out = deadline is not None and time.monotonic() >= deadline
         entry = {
             "index": det["index"],

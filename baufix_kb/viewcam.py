@@ -50,15 +50,14 @@ def check_camera(data, path=None) -> np.ndarray:
 
 def read_camera(path: str) -> np.ndarray:
     """Read and check a camera file (see :func:`check_camera`); errors name the file."""
+    from ernest.textfiles import read_text
+    text = read_text(path, "camera file")
     try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except FileNotFoundError:
-        raise InputError("no such camera file", path) from None
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg}", path, exc.lineno, exc.colno) from None
-    except (OSError, UnicodeDecodeError, RecursionError) as exc:
-        raise InputError(f"cannot read the camera file: {exc}", path) from None
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply", path) from None
     return check_camera(data, path)
 
 
