@@ -27,15 +27,6 @@ PENDING = {
         lambda c: c.argv[:3] == ["analyze", "--kb", "baufix"] and c.argv[3].endswith(".json"),
     "truth.json read by baufix_kb/commands/vision.py (should use baufix_kb.jsonfiles.read_truth)":
         lambda c: "--from-truth" in c.argv and not _regular(c.argv[c.argv.index("--from-truth") + 1]),
-    "judgments turned into floats by ernest/analysis.py (should use Expression.evaluate_judgment)":
-        lambda c: c.family == "expression" and c.meta.get("where") == "judgment",
-    "plan random has no budget (baufix_kb/commands)":
-        lambda c: c.argv[:2] == ["plan", "random"],
-    "--module values (ernest/domains.py, cli)":
-        lambda c: "--module" in c.argv,
-    "option values (cli): --limit beyond sys.maxsize, render --seed/--loose/--size/--jpeg":
-        lambda c: c.family == "options" and (
-            "--limit" in c.argv or c.argv[0] == "render"),
 }
 
 
