@@ -159,6 +159,7 @@ def main(argv=None) -> int:
     problems = collections.Counter()
     examples: dict[tuple, str] = {}
     peak = (0, "")
+    family_peak = collections.Counter()
     slowest = (0.0, "")
     total_seconds = 0.0
     root = Path(tempfile.mkdtemp(prefix="ernest-fuzz-"))
@@ -179,6 +180,7 @@ def main(argv=None) -> int:
                       f"signal {sig}" if sig is not None else status] += 1
             if rss > peak[0]:
                 peak = (rss, f"{family}:{seed}")
+            family_peak[family] = max(family_peak[family], rss)
             if seconds > slowest[0]:
                 slowest = (seconds, f"{family}:{seed}")
             wrong = classify(case.argv, status, stderr, sig)
@@ -210,6 +212,7 @@ def main(argv=None) -> int:
     print(f"stderr not one line:  {problems['stderr not one line'] + problems['traceback']}")
     print(f"warnings on stderr:   {problems['warning on stderr']}")
     print(f"peak RSS:             {peak[0] / 1024:.0f} MiB ({peak[1]})")
+    print("peak RSS by family:   " + ", ".join(f"{f} {family_peak[f] / 1024:.0f}" for f in families) + " MiB")
     print(f"slowest case:         {slowest[0]:.1f} s ({slowest[1]}); median-free mean {total_seconds / max(total, 1):.2f} s")
     if examples:
         print(f"\n{len(examples)} distinct failures (one reproducer each):")

@@ -416,3 +416,22 @@ def test_scene_far_from_the_origin_is_drawn(tmp_path, capfd):
 
 def test_every_error_is_an_ernest_error():
     assert issubclass(InputError, ErnestError) and issubclass(ExpressionError, ErnestError)
+
+
+# --------------------------------------------------------------------------- stereo, segment
+STEREO = ROOT / "examples" / "baufix" / "stereo"
+
+
+@pytest.mark.parametrize("point", [["nan", "0"], ["inf", "1"]])
+def test_stereo_principal_point_must_be_finite(capfd, point):
+    line = one_line_error(capfd, ["stereo", "--focal", "500", "--baseline", "0.1",
+                                  "--principal-point", *point, STEREO / "left.txt", STEREO / "right.txt"])
+    assert "principal point" in line or "finite" in line or "--principal-point" in line, line
+
+
+@pytest.mark.parametrize("image", [np.zeros((4, 4, 3), np.uint8), np.zeros((64, 64), np.uint8),
+                                   np.zeros((64, 64, 3), np.float32), "scene.png"])
+def test_segment_refuses_what_is_no_bgr_image(image):
+    from baufix_kb.vision.segment import segment_image
+    with pytest.raises(InputError):
+        segment_image(image)
