@@ -117,27 +117,20 @@ def adjacency_of(data: dict) -> dict[str, set[str]]:
 
 
 def clusters_of(data: dict) -> list[list]:
+    """The file's clusters, or else the connected components of the adjacency (regions in
+    file order, components by their first region)."""
+    import networkx as nx
     cl = data.get("clusters")
     if cl:
         return [list(c) for c in cl]
-    # connected components of the adjacency, if the file has no clusters
-    adj = adjacency_of(data)
-    seen, out = set(), []
-    for r in data["regions"]:
-        rid = str(r["id"])
-        if rid in seen:
-            continue
-        comp, todo = [], [rid]
-        while todo:
-            x = todo.pop()
-            if x in seen:
-                continue
-            seen.add(x)
-            comp.append(x)
-            todo.extend(adj.get(x, ()))
-        out.append(sorted(comp, key=lambda s: (len(s), s)))
+    graph = nx.Graph()
+    graph.add_nodes_from(str(r["id"]) for r in data["regions"])
+    graph.add_edges_from((a, b) for a, bs in adjacency_of(data).items() for b in bs)
+    order = {str(r["id"]): k for k, r in enumerate(data["regions"])}
+    comps = sorted((sorted(c, key=lambda s: (len(s), s)) for c in nx.connected_components(graph)),
+                   key=lambda c: min(order.get(x, len(order)) for x in c))
     by_id = {str(r["id"]): r["id"] for r in data["regions"]}
-    return [[by_id[x] for x in c] for c in out]
+    return [[by_id[x] for x in c if x in by_id] for c in comps]
 
 
 def _options(regions: list[dict]) -> list[list[tuple[str, str, float]]]:
