@@ -36,6 +36,10 @@ def unexamined_in_order(ctx):
     return [Candidate(pid) for pid in ctx.order if pid not in s.examined and pid not in s.used]
 
 
+# they look at nothing but the primitives a state has used: the chart may share their work
+sequential.context_free = True
+unexamined_in_order.context_free = True
+
 FUNCTIONS = {
     "sequential": sequential,
     "all_primitives_used": all_primitives_used,

@@ -65,6 +65,7 @@ class Control:
     anchor: str | None = None
     keep_first: bool = False
     merge_equivalent: bool = True
+    memoize: bool = True
     prune_infeasible: bool = True
     unexplained_cost: float = 1.0
     root_cost: float = 0.0
@@ -116,7 +117,7 @@ def _check_value(key: str, value) -> str | None:
 
     if key == "strategy":
         return None if value in STRATEGIES else f"unknown strategy {value!r} (one of {', '.join(STRATEGIES)})"
-    if key in ("conjoin", "fallback", "keep_first", "merge_equivalent", "prune_infeasible"):
+    if key in ("conjoin", "fallback", "keep_first", "merge_equivalent", "prune_infeasible", "memoize"):
         return None if isinstance(value, bool) else "must be true or false"
     if key == "anchor":
         return None if isinstance(value, str) and value else "must be a concept name"

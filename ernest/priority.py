@@ -66,7 +66,13 @@ class Costs:
             return True
         # with conjoin, primitives of other finished trees may be shared by the current one
         taken = len(state.tree_primitives()) if self.control.conjoin else len(state.used)
-        return taken + self.pending_need(state.stack) <= self.total
+        stack = state.stack
+        # a shared (chart) derivation must not depend on what the frames below it still need
+        for k in range(len(stack) - 1, -1, -1):
+            if stack[k].memo is not None:
+                stack = stack[k:]
+                break
+        return taken + self.pending_need(stack) <= self.total
 
     def priority(self, state: State) -> float:
         """f of a state that is not a solution: its cost so far, the primitives it examined

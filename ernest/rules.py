@@ -26,6 +26,63 @@ class HookContractError(KnowledgeBaseError):
     """A hook function returned something its contract does not allow."""
 
 
+class Chart:
+    """Finished derivations shared between search states (an Earley-like chart).
+
+    A top-down expansion of concept ``C`` is keyed by ``(C, primitives used, least number of
+    primitives the pending parts below still need)``. The first state that expands a key
+    derives it; every later state that reaches the same key waits instead, and is handed
+    each finished instance of the key (``done``), those found before and those found after.
+    So a sub-goal is derived once, a dead one explored once, and left recursion ends.
+
+    That is sound only where nothing but the key decides what a derivation can find: the
+    candidate hooks and functions of every concept below ``C`` must look at no more of the
+    state than what it has used. The engine knows this from the functions themselves: a
+    function marked ``context_free = True`` (as :func:`ernest.sequential` is), the default
+    candidate rule and expressions qualify; any other function makes its concept, and every
+    concept above it, fall back to the plain search. ``control.memoize: false`` turns the
+    chart off, and so does ``conjoin`` (candidates may then come from other trees).
+    """
+
+    def __init__(self, kb: KnowledgeBase, control: Control):
+        self.kb = kb
+        self.predicted: set = set()
+        self.waiters: dict = {}
+        self.done: dict = {}
+        self.seen: dict = {}
+        self._sound: dict[str, bool] = {}
+
+    def sound(self, concept: str) -> bool:
+        """Whether derivations of ``concept`` depend on nothing but their chart key."""
+        if concept not in self._sound:
+            self._sound[concept] = self._check(concept)
+        return self._sound[concept]
+
+    def _check(self, concept: str) -> bool:
+        seen, todo = set(), [concept]
+        kb_hook = self.kb.hooks.get("candidates")
+        while todo:
+            name = todo.pop()
+            for c in self.kb.specializations(name):
+                if c in seen:
+                    continue
+                seen.add(c)
+                k = self.kb.concepts[c]
+                hook = k.hooks.get("candidates", kb_hook)
+                comps = [hook] + list(k.attributes.values()) + [r.computation for r in k.restrictions]
+                comps.append(k.judgment)
+                for comp in comps:
+                    if comp is not None and comp.function is not None and \
+                            not getattr(comp.function, "context_free", False):
+                        return False
+                for mod in k.modalities:
+                    for p in mod.parts:
+                        if p.context_dependent:
+                            return False
+                        todo.append(p.concept)
+        return True
+
+
 class Rules:
     """The successor rules for one analysis (one KB, one control, one dataset)."""
 
@@ -43,6 +100,7 @@ class Rules:
         self.conjoin = control.conjoin
         self.fallback = control.falls_back
         self.total = len(self.primitives)
+        self.chart = Chart(kb, control) if control.memoize and not control.conjoin else None
 
     def ctx(self, state, kind=SearchContext, **kw):
         return kind(self.kb, state, self.primitives, self.order, self.dataset.meta, **kw)
@@ -91,6 +149,19 @@ class Rules:
         out = []
         now_used = len(state.used)
         now_pending = self.costs.pending_need(state.stack)
+        key = None
+        if self.chart is not None and self.chart.sound(concept):
+            key = (concept, state.used)
+            if key in self.chart.predicted:
+                if waiting is None:   # the goal again at the root: nothing new to find
+                    return []
+                # the derivations of this concept from here are being made elsewhere: wait
+                # for them (and take those already finished), never derive them again
+                self.chart.waiters.setdefault(key, []).append(state)
+                self.prune(state, "expand", concept, f"shares the derivation of {concept} after "
+                                                     f"{now_used} primitives (chart)")
+                return [self.deliver(state, inst, cost) for inst, cost in self.chart.done.get(key, ())]
+            self.chart.predicted.add(key)
         for frame in state.stack:
             if frame.concept == concept and frame.created_used == now_used and \
                     frame.created_pending == now_pending and frame.origin == "top-down":
@@ -100,7 +171,8 @@ class Rules:
             c = self.kb.concepts[cname]
             for m, mod in enumerate(c.modalities):
                 frame = Frame(cname, m, agenda=tuple(range(len(mod.parts))), waiting=waiting,
-                              origin="top-down", created_used=now_used, created_pending=now_pending)
+                              origin="top-down", created_used=now_used, created_pending=now_pending,
+                              created_cost=state.cost, memo=key)
                 detail = mod.name or " ".join(p.concept for p in mod.parts)
                 s = self.new_state(state, stack=state.stack + (frame,), rule="expand",
                                    concept=cname, detail=f"modality {m + 1}: {detail}")
@@ -254,6 +326,9 @@ class Rules:
             return []
         rest = state.stack[:-1]
         cost = state.cost + (1.0 - inst.judgment)
+        delivered = []
+        if frame.memo is not None:
+            delivered = self.complete(frame.memo, inst, cost - frame.created_cost)
         if rest and frame.waiting is not None:
             below = rest[-1]
             link = self.kb.concepts[below.concept].modalities[below.modality].parts[frame.waiting]
@@ -263,10 +338,37 @@ class Rules:
             new_below = replace(below, bound=below.bound + ((frame.waiting, inst),), agenda=agenda)
             return [self.new_state(state, stack=rest[:-1] + (new_below,), cost=cost,
                                    rule="instantiate", concept=inst.concept,
-                                   detail=f"{inst.concept} as {link.role} of {below.concept}")]
+                                   detail=f"{inst.concept} as {link.role} of {below.concept}")] + delivered
         return [self.new_state(state, stack=rest, roots=state.roots + (inst,), cost=cost,
                                rule="instantiate", concept=inst.concept, fresh_root=True,
-                               detail=f"{inst.concept} instance ({len(inst.primitives)} primitives)")]
+                               detail=f"{inst.concept} instance ({len(inst.primitives)} primitives)")] + delivered
+
+    # -- the chart -----------------------------------------------------------------------
+    def complete(self, key, inst: Instance, cost: float) -> list[State]:
+        """A derivation of chart entry ``key`` finished: keep it, hand it to every waiter."""
+        # packed: instances of one concept over the same primitives with the same attributes
+        # are interchangeable for every waiter; the first k (best first) are kept
+        sig = (inst.concept, inst.primitives, inst._attribute_key())
+        have = self.chart.seen.setdefault(key, {})
+        if have.get(sig, 0) >= self.control.k_best:
+            return []
+        have[sig] = have.get(sig, 0) + 1
+        self.chart.done.setdefault(key, []).append((inst, cost))
+        return [self.deliver(w, inst, cost) for w in self.chart.waiters.get(key, ())]
+
+    def deliver(self, waiter: State, inst: Instance, cost: float) -> State:
+        """``waiter`` with a finished instance of the chart in its pending part."""
+        frame = waiter.focus
+        idx = frame.agenda[0]
+        link = self.kb.concepts[frame.concept].modalities[frame.modality].parts[idx]
+        agenda = frame.agenda
+        if link.max is not None and frame.count(idx) + 1 >= link.max:
+            agenda = agenda[1:]
+        new_frame = replace(frame, bound=frame.bound + ((idx, inst),), agenda=agenda)
+        return self.new_state(waiter, stack=waiter.stack[:-1] + (new_frame,),
+                              used=waiter.used | inst.primitives, examined=waiter.examined | inst.primitives,
+                              cost=waiter.cost + cost, rule="chart", concept=inst.concept,
+                              detail=f"{inst.concept} as {link.role} of {frame.concept} (from the chart)")
 
     def bottom_up(self, state: State) -> list[State]:
         """A root was just made: conjoin it with earlier roots it shares primitives with,

@@ -41,6 +41,8 @@ class Frame:
     origin: str = "top-down"
     created_used: int = 0
     created_pending: int = 0
+    created_cost: float = 0.0
+    memo: tuple | None = None         # the chart key of the expansion this frame belongs to
 
     def count(self, index: int) -> int:
         return sum(1 for i, _ in self.bound if i == index)
