@@ -337,3 +337,92 @@ def test_geometry_of_mesh_made_elsewhere_falls_back_to_winding_numbers():
     parts = [Part3D(1, "RING1", "RING", "purple", foreign, _pose((0, 0, 2))),
              Part3D(2, "RING2", "RING", "purple", g.mesh, _pose((5, 0, 3)))]
     assert [(a, b) for a, b, _ in interpenetrations(parts)] == [("RING1", "RING2")]
+
+
+# ------------------------------------------------------------------ the flat renderer
+
+TWO_BARS = ("ASSEMBLY(HighestLevel) BOLT1 ASSEMBLY(ComplexMisc) BOLT2 BAR1 (BOLT1,a) () "
+            "(BOLT2,a) RNUT2 (BOLT2) ASSEMBLY(ComplexMisc) BOLT3 BAR2 (BOLT1,a) () (BOLT3,a) "
+            "RNUT3 (BOLT3) RNUT1 (BOLT1)")
+# bolts into two neighbouring faces of a cube, each through a bar: the bars cross at 90°
+CROSSED = ("ASSEMBLY(HighestLevel) BOLT1 ASSEMBLY(ComplexMisc) BOLT3 BAR1 (BOLT1,a) () "
+           "(BOLT3,a) () () RNUT1 (BOLT3) ASSEMBLY(ComplexNut) BOLT2 BAR2 (BOLT2,b) () () "
+           "CUBE1 (BOLT1) (BOLT2) () ()")
+
+
+def _poly_mask(polys, lo, s, size):
+    import cv2
+    m = np.zeros(size[::-1], np.uint8)
+    for q in polys:
+        cv2.fillPoly(m, [np.round((np.asarray(q) - lo) * s).astype(np.int32)], 1)
+    return m.astype(bool)
+
+
+@pytest.mark.parametrize("text", [TWO_BARS, CROSSED])
+def test_non_planar_plans_are_drawn_from_3d(text):
+    from baufix_kb.scene3d.project import placed_from_3d
+    from baufix_kb.vision.layout import DRAWING_TOLERANCE_MM, layout_drawing
+    spec = to_spec(text)
+    placed, how = layout_drawing(spec)
+    assert how == "3d"
+    assert sorted(p.name for p in placed) == sorted(spec.parts)
+    # the drawing is the 3-D layout seen from above: features are the projected 3-D ones
+    parts = {p.name: p for p in layout_plan_3d(spec, neck=4.0, tolerance_mm=DRAWING_TOLERANCE_MM)}
+    for p in placed:
+        q = parts[p.name]
+        f = p.features()
+        if p.kind == "BOLT":
+            assert f["tip"] == pytest.approx(tuple(q.features["tip"][:2]))
+            d = np.asarray(q.info["axes"]["tip"][:2])
+            if np.linalg.norm(d) > 1e-6:
+                assert p.e2 == pytest.approx(d / np.linalg.norm(d))
+        elif p.kind == "BAR":
+            assert np.asarray(f["holes"]) == pytest.approx(
+                np.array([q.features[f"hole{k}"][:2] for k in range(p.holes)]))
+        elif p.kind != "CUBE":
+            assert f["hole"] == pytest.approx(tuple(q.features["hole"][:2]))
+    # visible regions: disjoint, and together they cover the silhouette of the assembly
+    allv = np.concatenate([q.world_vertices()[:, :2] for q in parts.values()])
+    lo, s = allv.min(axis=0) - 3, 4.0
+    size = tuple(np.ceil((allv.max(axis=0) + 3 - lo) * s).astype(int))
+    masks = {p.name: _poly_mask(p.polygons(), lo, s, size) for p in placed}
+    sil = np.zeros(size[::-1], bool)
+    for q in parts.values():
+        sil |= _poly_mask(q.world_vertices()[np.asarray(q.mesh.faces)][:, :, :2], lo, s, size)
+    union = np.zeros_like(sil)
+    for m in masks.values():
+        union |= m
+    assert abs(int(union.sum()) - int(sil.sum())) < 0.06 * sil.sum()
+    names = list(masks)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            inter = np.count_nonzero(masks[a] & masks[b])
+            assert inter <= 0.05 * min(masks[a].sum(), masks[b].sum()) + 40
+
+
+def test_render_draws_non_planar_plans_with_truth():
+    from baufix_kb.vision.render import render_scene
+    flat = PLANS[0].read_text()
+    image, truth = render_scene([flat, CROSSED], seed=5, size=(320, 240))
+    assert image.shape == (240, 320, 3)
+    assert [a["layout"] for a in truth["assemblies"]] == ["plane", "3d"]
+    parts3d = [p for p in truth["parts"] if p["assembly"] == 1]
+    assert sorted(p["name"] for p in parts3d) == sorted(to_spec(CROSSED).parts)
+    assert all(p["own_area"] > 0 for p in parts3d)
+    for p in parts3d:
+        if p["label"] == "BOLT":
+            d = np.asarray(p["features"]["direction"])
+            axis = np.subtract(p["features"]["tip"], p["features"]["head"])
+            if np.linalg.norm(axis) > 10:     # (truth rounds to 0.01 px)
+                assert d @ axis / np.linalg.norm(axis) == pytest.approx(1.0, abs=0.01)
+
+
+def test_render_refuses_what_cannot_be_built(tmp_path, capsys):
+    from ernest.cli import main
+    bad = tmp_path / "bad.txt"
+    bad.write_text("ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexMisc) BOLT1 BAR1 (BOLT1,a) "
+                   "(BOLT2,a) () CUBE1 (BOLT1) () () () CUBE2 (BOLT2) () () ()\n")
+    assert main(["render", str(bad), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.txt: cannot be built in 3-D: CUBE" in err[0]
+    assert "would interpenetrate CUBE" in err[0]

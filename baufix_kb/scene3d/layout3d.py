@@ -56,7 +56,9 @@ DENSITY = {"wood": 0.7, "plastic": 1.1}
 TURNS = {"BAR": (0, 180, 90, 270), "CUBE": (0, 180, 90, 270), "FELLY": (0, 180, 90, 270),
          "RNUT": (0, 90), "RING": (0,), "SOCKET": (0,)}
 TOL = 0.5            # mm: how far apart two constraints on one pose may be
-BUDGET = 4000        # placements the search may try
+#: statistics of the last search (``placements`` tried), for benchmarks
+LAST_SEARCH: dict = {}
+BUDGET = 800         # placements the search may try (successes need < 60, see benchmarks)
 
 
 class Layout3DError(InputError):
@@ -183,7 +185,7 @@ class _State:
 
 
 def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True,
-                   tolerance_mm: float = 0.0, file=None) -> list:
+                   tolerance_mm: float = 0.0, budget: int = BUDGET, file=None) -> list:
     """Lay out an assembly in 3-D and put it on the table.
 
     Parameters
@@ -201,6 +203,8 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
         Let parts interpenetrate by up to about this much (0: not at all). With the kit's
         sizes a cube next to a bolt head in the neighbouring hole of a bar overlaps it by
         2 mm (13 + 9 > 20); 2.5 admits such plans.
+    budget : int
+        Most placements the search tries before it gives up.
 
     Returns
     -------
@@ -366,7 +370,7 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
         if i == len(steps):
             return state, None
         count[0] += 1
-        if count[0] > BUDGET:
+        if count[0] > budget:
             return None, frozenset()
         kind, name, src = steps[i]
         if kind == "root":
@@ -402,9 +406,10 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
         return None, frozenset(conflict)
 
     state, _why = search(0, _State())
+    LAST_SEARCH["placements"] = count[0]
     if state is None:
         reason = best["reason"] or "the search for a layout gave up"
-        if count[0] > BUDGET and best["reason"]:
+        if count[0] > budget and best["reason"]:
             reason += " (search gave up)"
         raise Layout3DError(f"cannot be built in 3-D: {reason}", file=file)
 

@@ -12,6 +12,9 @@ other in the plane or whose parts would overlap.
 The input is an :class:`AssemblySpec` -- objects and per-bolt chains -- which
 :func:`spec_from_plan` builds from a parsed plan.
 
+:func:`layout_drawing` is what the renderer uses: the flat layout where the plan lies flat,
+else the plan's 3-D layout seen from above (:mod:`baufix_kb.scene3d.project`).
+
 Examples
 --------
 >>> spec = AssemblySpec(
@@ -365,3 +368,35 @@ def _check_overlap(placed, spec, file):
             if inter > 0.08 * small:
                 raise LayoutError(f"cannot be laid out in the plane: {a.name} and {b.name} "
                                   "would overlap", file=file)
+
+
+#: how deep parts of a 3-D layout drawn flat may interpenetrate (mm): a cube beside a bolt
+#: head in the neighbouring bar hole overlaps it by 2 mm (13 + 9 > 20), as in the reference
+#: photographs; the flat layout likewise lets unmated parts overlap by 8 % of their area
+DRAWING_TOLERANCE_MM = 2.5
+
+
+def layout_drawing(spec: AssemblySpec, file=None) -> tuple:
+    """Placed parts to draw a plan: ``(placed, how)``, ``how`` being ``"plane"`` (the flat
+    layout of :func:`layout_assembly`) or ``"3d"`` (the 3-D layout resting on the table,
+    seen from above, where the flat one refuses the plan; parts may interpenetrate by
+    :data:`DRAWING_TOLERANCE_MM`).
+
+    Raises
+    ------
+    LayoutError
+        If the plan can be laid out neither in the plane nor in 3-D; the message names the
+        part.
+    """
+    try:
+        return layout_assembly(spec, file=file), "plane"
+    except LayoutError as flat:
+        if "cannot be laid out in the plane" not in flat.message:
+            raise
+        from baufix_kb.scene3d.layout3d import Layout3DError
+        from baufix_kb.scene3d.project import placed_from_3d
+        try:
+            return placed_from_3d(spec, file=file, tolerance_mm=DRAWING_TOLERANCE_MM), "3d"
+        except Layout3DError as exc:
+            why = flat.message.split("cannot be laid out in the plane: ", 1)[-1]
+            raise LayoutError(f"{exc.message} (flat: {why})", file=file) from None

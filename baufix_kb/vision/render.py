@@ -1,7 +1,9 @@
 """Synthetic baufix scenes with ground truth.
 
-:func:`render_scene` lays out each plan (:mod:`.layout`), poses the assemblies and a few
-loose parts at random in the image (rotation, scale, position), and draws them with simple
+:func:`render_scene` lays out each plan (:mod:`.layout`; a plan that does not lie flat is
+drawn from its 3-D layout seen from above, :func:`.layout.layout_drawing`), poses the
+assemblies and a few loose parts at random in the image (rotation, scale, position), and
+draws them with simple
 shading, cast shadows, a textured background, an illumination gradient, blur, sensor noise
 and optional JPEG compression. The truth dict records for every part its visible outline,
 its full outline, its visible fraction and its feature points (``docs/formats.md``,
@@ -32,7 +34,7 @@ import numpy as np
 from ernest.errors import InputError, UsageError
 
 from . import parts as P
-from .layout import AssemblySpec, Placed, layout_assembly
+from .layout import AssemblySpec, Placed, layout_drawing
 
 DIFFICULTIES = {
     #            loose parts  clutter  gap px  overlap  noise  blur  gradient  jpeg
@@ -249,10 +251,11 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
     for k, plan in enumerate(plans):
         spec = _as_spec(plan, k)
         colours = _fill_colours(spec, rng)
-        placed = layout_assembly(spec, file=getattr(plan, "file", None))
+        placed, how = layout_drawing(spec, file=getattr(plan, "file", None))
         for p in placed:
             p.colour = colours[p.name]
         items.append(_Item(placed, k))
+        items[-1].how = how
         specs.append(spec)
     if loose is None:
         lo_n, hi_n = cfg["loose"]
@@ -500,6 +503,7 @@ def _truth(parts, ids, full_masks, items, specs, w, h, seed, difficulty, s0, clu
             "plan": spec.text,
             "parts": [e["id"] for e in out_parts if e["assembly"] == it.assembly and e["name"] in names],
             "chains": {b: [link.obj for link in ch] for b, ch in spec.chains.items()},
+            "layout": getattr(it, "how", "plane"),
         })
     assemblies.sort(key=lambda a: a["index"])
     return {
