@@ -31,7 +31,7 @@ from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase
 
 from . import geometry as G
-from .functions import MISC_KINDS, NUT_KINDS, child, features, objects_of
+from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of
 
 #: region labels of regions.json → concepts of baufix.yaml
 LABEL_TO_CONCEPT = {"RNUT": "RHOMBNUT"}
@@ -158,11 +158,12 @@ def iter_labelings(regions: list[dict]):
     product of the regions' choices is walked best first with a heap (k-best over a
     product), so the first k cost O(k · n log) and never 2ⁿ. Ties go to the labeling whose
     label list sorts first."""
-    options = _options(regions)
-    logs = [[math.log(max(p, 1e-6)) for _, _, p in opt] for opt in options]
+    # each region's choices most likely first, so that the all-first labeling is the best
+    options = [sorted(opt, key=lambda o: -max(o[2], 1e-6)) for opt in _options(regions)]
 
     def entry(idx):
-        score = sum(logs[j][i] for j, i in enumerate(idx))
+        # the product itself (not a sum of logs): equal products must tie exactly
+        score = math.prod(max(options[j][i][2], 1e-6) for j, i in enumerate(idx))
         labels = [options[j][i][1] for j, i in enumerate(idx)]
         return (-score, labels, idx)
 
@@ -358,7 +359,7 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
     region, the region is expected to be what may follow the last object on that line; an
     unknown region merely adjacent to labeled objects gets what may neighbour them. Colour
     and elongation narrow the choice. Hypotheses are reported, never put into structures."""
-    from .functions import _chain_so_far, assembly_frame
+    from .parsing import _chain_so_far, assembly_frame
     by_id = {str(r["id"]): r for r in data["regions"]}
     adj = adjacency_of(data)
     unknown = [str(rid) for rid in cluster if by_id[str(rid)]["label"] == "UNKNOWN"]
@@ -451,12 +452,21 @@ class Scene:
     data: dict
     image: np.ndarray | None = None
     path: str | None = None
+    camera: dict | None = None
 
 
-def read_scene(path: str) -> Scene:
-    """Reader hook: an image (segmented) or a regions.json file."""
+def read_scene(path: str, camera: str | None = None) -> Scene:
+    """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
+    (``--camera``), kept with the scene for the geometry of oblique views."""
     data, image = read_input(path)
-    return Scene(data, image, path)
+    scene = Scene(data, image, path)
+    if camera is not None:
+        from ernest.textfiles import read_text
+        try:
+            scene.camera = json.loads(read_text(camera, "camera file"))
+        except ValueError as exc:
+            raise InputError(f"not valid JSON: {exc}", camera) from None
+    return scene
 
 
 def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Dataset:
