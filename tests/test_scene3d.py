@@ -405,7 +405,7 @@ def test_render_draws_non_planar_plans_with_truth():
     flat = PLANS[0].read_text()
     image, truth = render_scene([flat, CROSSED], seed=5, size=(320, 240))
     assert image.shape == (240, 320, 3)
-    assert [a["layout"] for a in truth["assemblies"]] == ["plane", "3d"]
+    assert [a.get("layout") for a in truth["assemblies"]] == [None, "3d"]
     parts3d = [p for p in truth["parts"] if p["assembly"] == 1]
     assert sorted(p["name"] for p in parts3d) == sorted(to_spec(CROSSED).parts)
     assert all(p["own_area"] > 0 for p in parts3d)

@@ -498,13 +498,15 @@ def _truth(parts, ids, full_masks, items, specs, w, h, seed, difficulty, s0, clu
             continue
         spec = specs[it.assembly]
         names = {p.name for p in it.placed}
-        assemblies.append({
+        entry = {
             "index": it.assembly,
             "plan": spec.text,
             "parts": [e["id"] for e in out_parts if e["assembly"] == it.assembly and e["name"] in names],
             "chains": {b: [link.obj for link in ch] for b, ch in spec.chains.items()},
-            "layout": getattr(it, "how", "plane"),
-        })
+        }
+        if getattr(it, "how", "plane") != "plane":
+            entry["layout"] = it.how
+        assemblies.append(entry)
     assemblies.sort(key=lambda a: a["index"])
     return {
         "format": "ernest-baufix-truth",
