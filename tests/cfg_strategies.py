@@ -82,3 +82,26 @@ def grammar_and_word(draw):
     if word is None:
         word = draw(token_strings())
     return g, word
+
+
+@st.composite
+def long_case(draw):
+    """A grammar, made ambiguous half of the time (``N0 -> N0 N0``), and a word of it of up
+    to 40 tokens or a random string of 12 to 40 tokens (issue 12: the chart's cost)."""
+    seed = draw(st.integers(0, 10 ** 9))
+    rng = random.Random(seed)
+    g = random_grammar(rng, n_nonterminals=rng.randint(2, 4))
+    if draw(st.booleans()):
+        prods = dict(g.productions)
+        prods[g.start] = tuple(dict.fromkeys(prods[g.start] + ((g.start, g.start),)))
+        g = Grammar(g.start, prods)
+    word = None
+    if draw(st.booleans()):
+        for _ in range(60):
+            w = sample_word(g, rng, 40, tries=1)
+            if w and len(w) >= 12:
+                word = w
+                break
+    if word is None:
+        word = [rng.choice(TERMINALS) for _ in range(draw(st.integers(12, 40)))]
+    return g, word

@@ -2,7 +2,7 @@
 import yaml
 from hypothesis import HealthCheck, given, settings
 
-from cfg_strategies import grammar_and_word, grammars, lark_accepts
+from cfg_strategies import grammar_and_word, grammars, lark_accepts, long_case
 from ernest.analysis import Dataset, analyze
 from ernest.grammar import format_grammar, grammar_to_kb, kb_dict_to_grammar, knowledge_base_to_grammar, parse_grammar
 from ernest.instances import leaves, walk
@@ -66,3 +66,29 @@ def test_k_best_returns_distinct_trees_of_an_ambiguous_word():
     r = analyze(kb, Dataset.from_tokens("aaa"), k_best=5)
     shapes = {repr(s.root) for s in r.solutions}
     assert len(shapes) == 2  # Catalan(2): (aa)a and a(aa)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(long_case())
+def test_long_words_and_ambiguous_grammars_agree_with_lark(case):
+    # the chart keeps the engine polynomial: no budget ends, and lark's verdict is matched
+    grammar, tokens = case
+    result = analyze(kb_of(grammar), Dataset.from_tokens(tokens), max_nodes=400000, record_tree=False)
+    assert not result.partial
+    assert result.accepted == lark_accepts(grammar, tokens)
+    if result.accepted:
+        assert is_derivation(grammar, result.best.root)
+        assert [leaf.concept for leaf in leaves(result.best.root)] == list(tokens)
+
+
+def test_chart_shares_work_and_plain_search_agrees():
+    from dataclasses import replace
+    kb = kb_of(parse_grammar("S -> S S | a"))
+    word = Dataset.from_tokens(["a"] * 8 + ["b"])
+    with_chart = analyze(kb, word, record_tree=False)
+    plain = analyze(replace(kb, control=replace(kb.control, memoize=False)), word,
+                    record_tree=False, max_nodes=10 ** 6)
+    assert not with_chart.accepted and not plain.accepted
+    assert with_chart.stats["expanded"] * 4 < plain.stats["expanded"]
+    for n in (1, 5, 9):
+        assert analyze(kb, Dataset.from_tokens(["a"] * n)).accepted
