@@ -156,7 +156,11 @@ class KnowledgeBase:
         return general in self.generalizations(name)
 
     def specializations(self, general: str) -> list[str]:
-        return [c for c in self.concepts if self.is_a(c, general)]
+        """``general`` and every concept that specializes it, in KB order."""
+        cache = self.__dict__.setdefault("_specs", {})
+        if general not in cache:
+            cache[general] = [c for c in self.concepts if self.is_a(c, general)]
+        return cache[general]
 
     # -- indexes ------------------------------------------------------------------------
     def roles_of(self, name: str) -> list[Role]:

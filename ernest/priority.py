@@ -45,20 +45,40 @@ class Costs:
         self.resolution = control.cost_resolution
         # every solution either keeps a tree or leaves a primitive unexplained
         self.estimate = min(self.root_cost, self.unexplained_cost) if total else 0.0
+        self._need_cache: dict = {}
 
     def pending_need(self, stack: Sequence[Frame]) -> int:
         """Least number of further primitives the pending parts of ``stack`` need."""
         need = 0
+        top = stack[-1] if stack else None
         for frame in stack:
-            parts = self.kb.concepts[frame.concept].modalities[frame.modality].parts
+            needs = self._needs(frame.concept, frame.modality)
+            counts = None
             for idx in frame.agenda:
-                if idx == frame.agenda[0] and frame is not stack[-1] and frame.count(idx) < parts[idx].min:
+                lo, each = needs[idx]
+                if lo == 0:
+                    continue
+                if counts is None:
+                    counts = {}
+                    for i, _ in frame.bound:
+                        counts[i] = counts.get(i, 0) + 1
+                have = counts.get(idx, 0)
+                if idx == frame.agenda[0] and frame is not top and have < lo:
                     # the frame above fills this part; its own needs count instead
-                    missing = max(parts[idx].min - frame.count(idx) - 1, 0)
-                else:
-                    missing = max(parts[idx].min - frame.count(idx), 0)
-                need += missing * self.kb.min_primitives(parts[idx].concept)
+                    have += 1
+                if have < lo:
+                    need += (lo - have) * each
         return need
+
+    def _needs(self, concept: str, modality: int) -> list[tuple[int, int]]:
+        """Per part link of a modality: its minimum count and the least primitives each needs."""
+        key = (concept, modality)
+        cached = self._need_cache.get(key)
+        if cached is None:
+            parts = self.kb.concepts[concept].modalities[modality].parts
+            cached = [(p.min, self.kb.min_primitives(p.concept)) for p in parts]
+            self._need_cache[key] = cached
+        return cached
 
     def feasible(self, state: State) -> bool:
         """False when the state's pending parts need more primitives than remain."""

@@ -26,6 +26,9 @@ class HookContractError(KnowledgeBaseError):
     """A hook function returned something its contract does not allow."""
 
 
+_EMPTY = State()
+
+
 class Chart:
     """Finished derivations shared between search states (an Earley-like chart).
 
@@ -124,10 +127,14 @@ class Rules:
         return self.kb.hooks.get(name)
 
     def new_state(self, parent: State | None, **changes) -> State:
-        base = parent if parent is not None else State()
-        changes.setdefault("depth", base.depth + 1 if parent is not None else 0)
-        changes.setdefault("fresh_root", False)
-        return replace(base, id=self.tree.next_id(), parent=parent.id if parent else None, **changes)
+        # fields written out: dataclasses.replace is the search's most expensive call
+        base = parent if parent is not None else _EMPTY
+        fields = {"roots": base.roots, "stack": base.stack, "used": base.used,
+                  "examined": base.examined, "cost": base.cost,
+                  "depth": base.depth + 1 if parent is not None else 0, "rule": base.rule,
+                  "concept": base.concept, "detail": base.detail, "fresh_root": False}
+        fields.update(changes)
+        return State(id=self.tree.next_id(), parent=parent.id if parent is not None else None, **fields)
 
     # -- rules --------------------------------------------------------------------------
     def initial(self) -> list[State]:

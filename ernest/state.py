@@ -55,7 +55,11 @@ class Frame:
 
     @property
     def primitives(self) -> frozenset[str]:
-        return frozenset().union(*(inst.primitives for _, inst in self.bound)) if self.bound else frozenset()
+        cached = self.__dict__.get("_primitives")
+        if cached is None:
+            cached = frozenset().union(*(inst.primitives for _, inst in self.bound)) if self.bound else frozenset()
+            object.__setattr__(self, "_primitives", cached)
+        return cached
 
 
 @dataclass(frozen=True, eq=False)
