@@ -92,7 +92,7 @@ def _validator(schema_text: str):
 
 
 def _short(value, n: int = 40) -> str:
-    text = json.dumps(value, default=str) if not isinstance(value, str) else json.dumps(value)
+    text = json.dumps(value, default=str) if not isinstance(value, str) else repr(value)
     return text if len(text) <= n else text[:n - 3] + "..."
 
 

@@ -172,5 +172,5 @@ def read_json(path, kind: str = "JSON file", limit: int = MAX_TEXT_BYTES, max_de
     name = str(os.fspath(path))
     text = read_text(name, kind, limit)
     if not text.strip():
-        raise InputError(f"empty file (expected a {kind})", name)
+        raise InputError(f"empty file, not valid JSON (expected a {kind})", name)
     return loads_json(text, name, max_depth)

@@ -277,7 +277,13 @@ def _grammar(rng, work, meta):
 def _plan(rng, work, meta):
     text = rng.choice(PLANS).read_text()
     plan = _write(work, "plan.txt", mutate_text(text, rng) if rng.random() < 0.9 else text)
-    sub = rng.choice(["check", "graph", "count", "andor", "match", "db", "structures"])
+    sub = rng.choice(["check", "graph", "count", "andor", "match", "db", "structures",
+                      "learn-grammar", "render"])
+    if sub == "learn-grammar":
+        return ["learn-grammar", plan, rng.choice(PLANS), "-o", work / "learned.yaml"]
+    if sub == "render":
+        return ["render", plan, "-o", work / "scene.png", "--truth", work / "truth.json",
+                "--seed", str(rng.randrange(100))]
     if sub == "match":
         return ["match", plan, rng.choice(PLANS), "--time-budget", "3"]
     if sub == "db":
