@@ -31,51 +31,132 @@ def _esc(text: str) -> str:
     return str(text).replace("\\", "\\\\").replace('"', '\\"')
 
 
+#: Search trees with more nodes than this are folded (:func:`search_tree_dot`).
+FOLD_ABOVE = 40
+#: Largest drawing (inches at 72 dpi: 1872 x 1080 px); Graphviz scales bigger ones down.
+SCREEN_SIZE = "26,15"
+
+
 def search_tree_dot(result: AnalysisResult, max_nodes: int | None = 2000,
-                    solution: int = 0) -> graphviz.Digraph:
+                    solution: int = 0, fold: bool | None = None) -> graphviz.Digraph:
     """The search tree as a :class:`graphviz.Digraph`.
 
-    ``max_nodes`` keeps big trees readable: nodes off the solution path beyond it are left
-    out (and counted in the graph label).
+    A small tree is drawn whole. A tree of more than :data:`FOLD_ABOVE` nodes is folded so that
+    it fits a screen (``fold`` forces either way). The solution path stays, double-framed and
+    bold. Each subtree hanging off the path becomes one grey note per path node that gives
+    its size, its rules and how many of its nodes were pruned. A run of path steps without
+    alternatives is one box with a line per step. ``max_nodes`` still limits an unfolded
+    drawing: nodes off the solution path beyond it are left out (and counted in the label).
     """
     tree = result.tree
-    path = set(result.solution_path(solution))
+    path = list(result.solution_path(solution))
+    if fold is None:
+        fold = tree.number_of_nodes() > FOLD_ABOVE and len(path) > 1
+    dot = graphviz.Digraph("search_tree", graph_attr={"rankdir": "TB", "fontsize": "10"},
+                           node_attr={"shape": "box", "fontsize": "9", "fontname": "Helvetica"})
+    label = f"{result.kb.name}: {result.reason}; expanded {result.stats['expanded']}"
+    if fold:
+        _folded_tree(dot, tree, path)
+        label += f"; {tree.number_of_nodes()} nodes, folded off the solution path"
+        dot.attr(label=_esc(label), labelloc="t", size=SCREEN_SIZE, ranksep="0.25",
+                 nodesep="0.2")
+        return dot
+    on_path = set(path)
     nodes = list(tree.nodes)
     if max_nodes is not None and len(nodes) > max_nodes:
-        keep = set(path)
+        keep = set(on_path)
         for n in sorted((n for n in nodes if not isinstance(n, tuple)), key=lambda n: n):
             if len(keep) >= max_nodes:
                 break
             keep.add(n)
-        keep |= {n for n in nodes if isinstance(n, tuple) and next(iter(tree.predecessors(n)), None) in path}
+        keep |= {n for n in nodes if isinstance(n, tuple)
+                 and next(iter(tree.predecessors(n)), None) in on_path}
     else:
         keep = set(nodes)
-    dot = graphviz.Digraph("search_tree", graph_attr={"rankdir": "TB", "fontsize": "10"},
-                           node_attr={"shape": "box", "fontsize": "9", "fontname": "Helvetica"})
     omitted = len(nodes) - len(keep)
-    label = f"{result.kb.name}: {result.reason}; expanded {result.stats['expanded']}"
     if omitted:
         label += f"; {omitted} nodes not drawn"
-    dot.attr(label=_esc(label), labelloc="t")
+    dot.attr(label=_esc(label), labelloc="t", size=SCREEN_SIZE)
     for n in nodes:
-        if n not in keep:
-            continue
-        a = tree.nodes[n]
-        text = f"{a['rule']}: {a['concept']}"
-        if a.get("detail"):
-            text += f"\n{a['detail']}"
-        text += f"\ncost {a['cost']:.3g}"
-        if a.get("reason"):
-            text += f"\n{a['reason']}"
-        style = dict(_STATUS_STYLE.get(a["status"], {}))
-        if n in path:
-            style["peripheries"] = "2"
-            style["penwidth"] = "1.5"
-        dot.node(_node_id(n), _esc(text), **style)
+        if n in keep:
+            dot.node(_node_id(n), _esc(_node_text(tree.nodes[n])),
+                     **_node_style(tree.nodes[n], n in on_path))
     for u, v in tree.edges:
         if u in keep and v in keep:
-            dot.edge(_node_id(u), _node_id(v), **({"penwidth": "2"} if u in path and v in path else {}))
+            dot.edge(_node_id(u), _node_id(v),
+                     **({"penwidth": "2"} if u in on_path and v in on_path else {}))
     return dot
+
+
+def _node_text(a: dict) -> str:
+    text = f"{a['rule']}: {a['concept']}"
+    if a.get("detail"):
+        text += f"\n{a['detail']}"
+    text += f"\ncost {a['cost']:.3g}"
+    if a.get("reason"):
+        text += f"\n{a['reason']}"
+    return text
+
+
+def _node_style(a: dict, on_path: bool) -> dict:
+    style = dict(_STATUS_STYLE.get(a["status"], {}))
+    if on_path:
+        style["peripheries"] = "2"
+        style["penwidth"] = "1.5"
+    return style
+
+
+def _folded_tree(dot: graphviz.Digraph, tree, path: list) -> None:
+    """The solution path, runs of steps merged, each side subtree folded into a note."""
+    import networkx as nx
+    on_path = set(path)
+    boxes: list[list] = []  # runs of path nodes drawn as one box
+    for n in path:
+        if boxes and not _side_children(tree, boxes[-1][-1], on_path) and \
+                tree.nodes[n].get("status") == tree.nodes[boxes[-1][-1]].get("status"):
+            boxes[-1].append(n)
+        else:
+            boxes.append([n])
+    previous = None
+    for run in boxes:
+        lines = [f"{tree.nodes[n]['rule']}: {tree.nodes[n]['concept']}"
+                 + (f" -- {tree.nodes[n]['detail']}" if tree.nodes[n].get("detail") else "")
+                 for n in run]
+        last = tree.nodes[run[-1]]
+        lines.append(f"cost {last['cost']:.3g}" + (f"; {last['reason']}" if last.get("reason") else ""))
+        if len(run) > 1:
+            lines[0] = f"[{len(run)} steps] " + lines[0]
+        box = _node_id(run[0])
+        dot.node(box, _esc("\n".join(lines)) if len(run) == 1 else
+                 "\\l".join(_esc(x) for x in lines) + "\\l",
+                 **_node_style(last, True))
+        if previous is not None:
+            dot.edge(previous, box, penwidth="2", weight="10")
+        previous = box
+        side = _side_children(tree, run[-1], on_path)
+        if side:
+            sub = set()
+            for c in side:
+                sub |= {c} | nx.descendants(tree, c)
+            rules: dict[str, int] = {}
+            for m in sub:
+                rules[tree.nodes[m]["rule"]] = rules.get(tree.nodes[m]["rule"], 0) + 1
+            pruned = sum(1 for m in sub if tree.nodes[m].get("status") == "pruned")
+            best = min(tree.nodes[m]["cost"] for m in sub)
+            text = (f"{len(side)} alternative(s), {len(sub)} node(s)\n"
+                    + ", ".join(f"{r} x{k}" for r, k in sorted(rules.items(), key=lambda x: (-x[1], x[0])))
+                    + f"\n{pruned} pruned; lowest cost {best:.3g}")
+            note = f"fold_{box}"
+            with dot.subgraph() as row:  # the note beside its box, not below it
+                row.attr(rank="same")
+                row.node(box)
+                row.node(note, _esc(text), shape="note", color="grey60", fontcolor="grey30",
+                         fontsize="8")
+            dot.edge(box, note, style="dashed", color="grey60", arrowhead="none")
+
+
+def _side_children(tree, n, on_path) -> list:
+    return [c for c in tree.successors(n) if c not in on_path]
 
 
 def _node_id(n) -> str:

@@ -204,7 +204,24 @@ def test_fast_counter_agrees_with_plain_recursion():
 def test_twelve_bolts_count_exactly():
     a = random_assembly(12, seed=12)
     n = count_structures(a)
-    assert n > 10 ** 5 and isinstance(n, int)
+    # oracle: the plain recursion over decompositions, memoised per subassembly (not the
+    # fast counter's bit masks); the number is pinned so a change of generator shows too
+    from functools import lru_cache
+
+    from baufix_kb.chains import decompositions
+
+    @lru_cache(maxsize=None)
+    def plain(sub):
+        if sub.elementary:
+            return 1
+        total = 0
+        for d in decompositions(sub, a):
+            prod = 1
+            for p in d.parts:
+                prod *= plain(p)
+            total += prod
+        return total
+    assert n == plain(a.whole()) == 24_248_664
 
 
 def test_every_enumerated_plan_gives_an_isomorphic_mating_feature_graph():

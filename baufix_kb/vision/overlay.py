@@ -60,3 +60,115 @@ def draw_classes(image: np.ndarray) -> np.ndarray:
     for name, bgr in P.PALETTE.items():
         table[CLASS_NAMES.index(name)] = bgr
     return table[cls]
+
+
+# ----------------------------------------------------------------------------- annotated.png
+
+#: Outline colours of the detected assemblies (BGR), in the order of their names.
+ASSEMBLY_COLOURS = [(0, 0, 230), (230, 90, 0), (0, 170, 0), (200, 0, 200), (0, 150, 230),
+                    (140, 70, 20), (90, 0, 160), (20, 130, 130)]
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+def _text(img, text, org, scale, colour=(255, 255, 255), back=(0, 0, 0), thickness=1):
+    """Text with a dark halo, readable on any background."""
+    cv2.putText(img, text, org, _FONT, scale, back, thickness + 2, cv2.LINE_AA)
+    cv2.putText(img, text, org, _FONT, scale, colour, thickness, cv2.LINE_AA)
+
+
+def _leaves(tree: dict) -> list:
+    if "primitive" in tree:
+        return [str(tree["primitive"])]
+    return [leaf for p in tree.get("parts", ()) for leaf in _leaves(p)]
+
+
+def _subassemblies(tree: dict, depth: int = 1):
+    """(depth, leaves) of every nested subassembly: a composite node of the root's concept."""
+    for part in tree.get("parts", ()):
+        if "primitive" not in part and part.get("concept") == tree.get("concept"):
+            yield depth, _leaves(part)
+            yield from _subassemblies(part, depth + 1)
+        elif "primitive" not in part:
+            yield from _subassemblies(dict(part, concept=tree.get("concept")), depth)
+
+
+def _hull(regions_by_id: dict, ids, grow: float):
+    pts = []
+    for i in ids:
+        r = regions_by_id.get(str(i))
+        if r is not None:
+            pts += list(r.get("polygon") or [r["center"]])
+    if len(pts) < 3:
+        return None
+    hull = cv2.convexHull(np.asarray(pts, np.float32).reshape(-1, 1, 2)).reshape(-1, 2)
+    centre = hull.mean(axis=0)
+    radius = max(float(np.linalg.norm(hull - centre, axis=1).mean()), 1.0)
+    return centre + (hull - centre) * (1 + grow / radius)
+
+
+def draw_annotated(image, regions: dict, result: dict, neglected=("SHADOW",)) -> np.ndarray:
+    """``annotated.png`` of ``ernest analyze --kb baufix``: readable on its own.
+
+    Each region shows ``id:LABEL`` with its full label and its id from regions.json. Each
+    detected assembly gets an outline in its own colour, its name at the outline (``c2_a0``,
+    the name used in ``plans.txt``, ``result.json`` and ``mfg_c2_a0.dot``) and thinner
+    outlines around its subassemblies. A legend below the image lists every assembly with
+    its cluster, bolts, degree of assemblage and regions.
+
+    ``regions`` is the regions.json document, ``result`` the JSON result of the analysis
+    (``clusters`` → ``assemblies`` with ``name``, ``regions``, ``tree``). ``image`` may be
+    None, and then the region outlines are drawn on grey.
+    """
+    if image is None:
+        w = int((regions.get("image") or {}).get("width", 640))
+        h = int((regions.get("image") or {}).get("height", 480))
+        image = np.full((h, w, 3), 235, np.uint8)
+        for r in regions["regions"]:
+            poly = np.asarray(r.get("polygon") or [], np.int32).reshape(-1, 1, 2)
+            if len(poly) >= 3:
+                cv2.polylines(image, [poly], True, (120, 120, 120), 1)
+    h, w = image.shape[:2]
+    scale = max(0.35, min(1.2, w / 1600))
+    out = image.copy()
+    by_id = {str(r["id"]): r for r in regions["regions"]}
+    assemblies = [(c, a) for c in result.get("clusters", ()) for a in c.get("assemblies", ())]
+    for k, (_c, a) in enumerate(assemblies):
+        colour = ASSEMBLY_COLOURS[k % len(ASSEMBLY_COLOURS)]
+        for depth, leaves in _subassemblies(a.get("tree") or {}):
+            hull = _hull(by_id, leaves, max(2.0, 8.0 - 3 * depth))
+            if hull is not None:
+                cv2.polylines(out, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 1,
+                              cv2.LINE_AA)
+        hull = _hull(by_id, a.get("regions", ()), 12.0)
+        if hull is not None:
+            cv2.polylines(out, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 2,
+                          cv2.LINE_AA)
+            x, y = hull.min(axis=0)
+            _text(out, a["name"], (int(max(2, x)), int(max(14, y - 4))), scale * 1.3, colour,
+                  (255, 255, 255), 2)
+    for r in regions["regions"]:
+        if r["label"] in neglected:
+            continue
+        text = f"{r['id']}:{r['label']}"
+        (tw, _th), _ = cv2.getTextSize(text, _FONT, scale, 1)
+        cx, cy = (int(v) for v in r["center"])
+        _text(out, text, (cx - tw // 2, cy + 4), scale)
+    return _with_legend(out, assemblies, scale)
+
+
+def _with_legend(img: np.ndarray, assemblies, scale) -> np.ndarray:
+    """``img`` with a white strip below: one line per assembly, in its colour."""
+    line = int(22 * scale / 0.45)
+    rows = [("assemblies (names as in plans.txt and result.json):", (0, 0, 0))]
+    for k, (c, a) in enumerate(assemblies):
+        regs = ",".join(str(i) for i in a.get("regions", ()))
+        rows.append((f"{a['name']}: cluster {c.get('index')}, {a.get('bolts', '?')} bolts, "
+                     f"alpha {c.get('alpha', 0):.3g}, regions {regs}",
+                     ASSEMBLY_COLOURS[k % len(ASSEMBLY_COLOURS)]))
+    if not assemblies:
+        rows = [("no assembly detected", (0, 0, 0))]
+    strip = np.full((line * len(rows) + line // 2, img.shape[1], 3), 255, np.uint8)
+    for i, (text, colour) in enumerate(rows):
+        cv2.putText(strip, text, (6, line * (i + 1) - line // 4), _FONT, scale, colour, 1,
+                    cv2.LINE_AA)
+    return np.vstack([img, strip])
