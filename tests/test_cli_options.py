@@ -129,3 +129,11 @@ def test_required_out_accepts_the_old_spelling(capsys, tmp_path):
     png = tmp_path / "x.png"
     assert main(["render", "--loose", "BOLT", "--output", str(png), "--size", "64x48"]) == 0
     assert png.stat().st_size > 0
+
+
+def test_stereo_principal_point_must_be_finite(capsys):
+    left = str(ROOT / "examples" / "baufix" / "stereo" / "left.txt")
+    right = str(ROOT / "examples" / "baufix" / "stereo" / "right.txt")
+    err = one_line(capsys, ["stereo", left, right, "--focal", "800", "--baseline", "0.1",
+                            "--principal-point", "nan", "0"])
+    assert err == "ernest: --principal-point must be two finite numbers"

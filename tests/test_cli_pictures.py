@@ -86,7 +86,7 @@ def test_andor_dot_comes_from_the_graphviz_package():
 def test_annotated_picture_names_regions_and_assemblies():
     cv2 = pytest.importorskip("cv2")
     import numpy as np
-    from baufix_kb.vision.overlay import ASSEMBLY_COLOURS, draw_annotated
+    from baufix_kb.vision.overlay import ASSEMBLY_COLORS, draw_annotated
     square = lambda x, y: [[x, y], [x + 40, y], [x + 40, y + 40], [x, y + 40]]
     regions = {"image": {"width": 320, "height": 200}, "regions": [
         {"id": 1, "label": "BOLT", "center": [40, 40], "polygon": square(20, 20)},
@@ -100,9 +100,9 @@ def test_annotated_picture_names_regions_and_assemblies():
         {"name": "c0_a0", "regions": [1, 2], "bolts": 1, "tree": tree}]}]}
     out = draw_annotated(None, regions, result)
     assert out.shape[1] == 320 and out.shape[0] > 200           # a legend strip below
-    red = np.all(out[:200] == ASSEMBLY_COLOURS[0], axis=2)       # the outline, in its colour
+    red = np.all(out[:200] == ASSEMBLY_COLORS[0], axis=2)       # the outline, in its color
     ys, xs = np.nonzero(red)
     assert len(xs) > 50 and xs.min() < 25 and xs.max() > 115 and xs.max() < 200
-    assert np.any(np.all(out[200:] == ASSEMBLY_COLOURS[0], axis=2))  # its legend line
+    assert np.any(np.all(out[200:] == ASSEMBLY_COLORS[0], axis=2))  # its legend line
     empty = draw_annotated(None, regions, {"clusters": []})
-    assert not np.any(np.all(empty[:200] == ASSEMBLY_COLOURS[0], axis=2))
+    assert not np.any(np.all(empty[:200] == ASSEMBLY_COLORS[0], axis=2))

@@ -117,6 +117,8 @@ def cmd_stereo(args) -> int:
         raise UsageError("--focal must be a positive number")
     if not (args.baseline > 0 and math.isfinite(args.baseline)):
         raise UsageError("--baseline must be a positive number")
+    if not all(math.isfinite(c) for c in args.principal_point):
+        raise UsageError("--principal-point must be two finite numbers")
     r = reconstruct(left, right, args.focal, args.baseline, config,
                     principal_point=tuple(args.principal_point), time_budget=args.max_seconds)
     if args.json:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-LABEL_COLOURS = {"BOLT": (0, 0, 255), "CUBE": (255, 0, 0), "BAR": (0, 200, 255),
+LABEL_COLORS = {"BOLT": (0, 0, 255), "CUBE": (255, 0, 0), "BAR": (0, 200, 255),
                  "RNUT": (0, 128, 255), "RING": (255, 0, 200), "FELLY": (0, 0, 128),
                  "SOCKET": (255, 255, 255), "UNKNOWN": (128, 128, 128), "SHADOW": (0, 0, 0)}
 
@@ -27,7 +27,7 @@ def draw_regions(image: np.ndarray, regions: dict) -> np.ndarray:
         pa, pb = by_id[a]["center"], by_id[b]["center"]
         cv2.line(out, tuple(map(int, pa)), tuple(map(int, pb)), (200, 200, 200), 1, cv2.LINE_AA)
     for r in regions["regions"]:
-        col = LABEL_COLOURS.get(r["label"], (128, 128, 128))
+        col = LABEL_COLORS.get(r["label"], (128, 128, 128))
         poly = np.asarray(r["polygon"], np.int32).reshape(-1, 1, 2)
         if len(poly) >= 2:
             cv2.polylines(out, [poly], True, col, 2 if r["label"] != "SHADOW" else 1, cv2.LINE_AA)
@@ -48,8 +48,8 @@ def draw_regions(image: np.ndarray, regions: dict) -> np.ndarray:
 
 def draw_classes(image: np.ndarray) -> np.ndarray:
     """The pixel classes of :func:`~baufix_kb.vision.segment.classify_pixels` in false
-    colours: kit colours as themselves, background grey, shadow dark blue, separators black,
-    foreign colours magenta."""
+    colors: kit colors as themselves, background grey, shadow dark blue, separators black,
+    foreign colors magenta."""
     from . import parts as P
     from .segment import CLASS_NAMES, classify_pixels, normalize_illumination
     cls = classify_pixels(normalize_illumination(image))
@@ -64,16 +64,16 @@ def draw_classes(image: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- annotated.png
 
-#: Outline colours of the detected assemblies (BGR), in the order of their names.
-ASSEMBLY_COLOURS = [(0, 0, 230), (230, 90, 0), (0, 170, 0), (200, 0, 200), (0, 150, 230),
+#: Outline colors of the detected assemblies (BGR), in the order of their names.
+ASSEMBLY_COLORS = [(0, 0, 230), (230, 90, 0), (0, 170, 0), (200, 0, 200), (0, 150, 230),
                     (140, 70, 20), (90, 0, 160), (20, 130, 130)]
 _FONT = cv2.FONT_HERSHEY_SIMPLEX
 
 
-def _text(img, text, org, scale, colour=(255, 255, 255), back=(0, 0, 0), thickness=1):
+def _text(img, text, org, scale, color=(255, 255, 255), back=(0, 0, 0), thickness=1):
     """Text with a dark halo, readable on any background."""
     cv2.putText(img, text, org, _FONT, scale, back, thickness + 2, cv2.LINE_AA)
-    cv2.putText(img, text, org, _FONT, scale, colour, thickness, cv2.LINE_AA)
+    cv2.putText(img, text, org, _FONT, scale, color, thickness, cv2.LINE_AA)
 
 
 def _leaves(tree: dict) -> list:
@@ -110,7 +110,7 @@ def draw_annotated(image, regions: dict, result: dict, neglected=("SHADOW",)) ->
     """``annotated.png`` of ``ernest analyze --kb baufix``: readable on its own.
 
     Each region shows ``id:LABEL`` with its full label and its id from regions.json. Each
-    detected assembly gets an outline in its own colour, its name at the outline (``c2_a0``,
+    detected assembly gets an outline in its own color, its name at the outline (``c2_a0``,
     the name used in ``plans.txt``, ``result.json`` and ``mfg_c2_a0.dot``) and thinner
     outlines around its subassemblies. A legend below the image lists every assembly with
     its cluster, bolts, degree of assemblage and regions.
@@ -133,18 +133,18 @@ def draw_annotated(image, regions: dict, result: dict, neglected=("SHADOW",)) ->
     by_id = {str(r["id"]): r for r in regions["regions"]}
     assemblies = [(c, a) for c in result.get("clusters", ()) for a in c.get("assemblies", ())]
     for k, (_c, a) in enumerate(assemblies):
-        colour = ASSEMBLY_COLOURS[k % len(ASSEMBLY_COLOURS)]
+        color = ASSEMBLY_COLORS[k % len(ASSEMBLY_COLORS)]
         for depth, leaves in _subassemblies(a.get("tree") or {}):
             hull = _hull(by_id, leaves, max(2.0, 8.0 - 3 * depth))
             if hull is not None:
-                cv2.polylines(out, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 1,
+                cv2.polylines(out, [hull.astype(np.int32).reshape(-1, 1, 2)], True, color, 1,
                               cv2.LINE_AA)
         hull = _hull(by_id, a.get("regions", ()), 12.0)
         if hull is not None:
-            cv2.polylines(out, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 2,
+            cv2.polylines(out, [hull.astype(np.int32).reshape(-1, 1, 2)], True, color, 2,
                           cv2.LINE_AA)
             x, y = hull.min(axis=0)
-            _text(out, a["name"], (int(max(2, x)), int(max(14, y - 4))), scale * 1.3, colour,
+            _text(out, a["name"], (int(max(2, x)), int(max(14, y - 4))), scale * 1.3, color,
                   (255, 255, 255), 2)
     for r in regions["regions"]:
         if r["label"] in neglected:
@@ -157,18 +157,18 @@ def draw_annotated(image, regions: dict, result: dict, neglected=("SHADOW",)) ->
 
 
 def _with_legend(img: np.ndarray, assemblies, scale) -> np.ndarray:
-    """``img`` with a white strip below: one line per assembly, in its colour."""
+    """``img`` with a white strip below: one line per assembly, in its color."""
     line = int(22 * scale / 0.45)
     rows = [("assemblies (names as in plans.txt and result.json):", (0, 0, 0))]
     for k, (c, a) in enumerate(assemblies):
         regs = ",".join(str(i) for i in a.get("regions", ()))
         rows.append((f"{a['name']}: cluster {c.get('index')}, {a.get('bolts', '?')} bolts, "
                      f"alpha {c.get('alpha', 0):.3g}, regions {regs}",
-                     ASSEMBLY_COLOURS[k % len(ASSEMBLY_COLOURS)]))
+                     ASSEMBLY_COLORS[k % len(ASSEMBLY_COLORS)]))
     if not assemblies:
         rows = [("no assembly detected", (0, 0, 0))]
     strip = np.full((line * len(rows) + line // 2, img.shape[1], 3), 255, np.uint8)
-    for i, (text, colour) in enumerate(rows):
-        cv2.putText(strip, text, (6, line * (i + 1) - line // 4), _FONT, scale, colour, 1,
+    for i, (text, color) in enumerate(rows):
+        cv2.putText(strip, text, (6, line * (i + 1) - line // 4), _FONT, scale, color, 1,
                     cv2.LINE_AA)
     return np.vstack([img, strip])
