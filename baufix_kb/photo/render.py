@@ -4,7 +4,7 @@ One Mitsuba scene holds the parts (``mi.Mesh`` built from numpy arrays, posed in
 the table (a large textured rectangle at ``z = 0``), a square area light (the key light, its
 size sets soft or hard shadows) and a constant environment. It has two sensors with the same
 camera: the beauty pass is path traced with ``samples`` per pixel (``path`` integrator,
-independent sampler seeded from ``seed``); the label pass traces one ray through every
+multi-jittered sampler seeded from ``seed``); the label pass traces one ray through every
 pixel centre (``aov`` integrator: shape index and depth; stratified sampler without jitter,
 box filter), which gives the instance mask and a depth map that agree with the image and
 with ``P_mm`` exactly. Then sensor noise (shot and read noise), vignetting, sRGB and
@@ -27,6 +27,7 @@ from .presets import preset as get_preset
 INSTALL_HINT = "render-photo needs Mitsuba 3: pip install 'ernest[photo]'"
 TABLE_EXTENT_MM = 6000.0
 LIGHT_DISTANCE_MM = 1500.0
+MIN_DISTANCE_MM = 200.0         # the camera comes no closer (a bolt and a cube fill a third)
 MAX_DEPTH = 3                    # path length: 2 = direct light only, 3 = one bounce
 KEY_WEIGHT = 30.0               # emitter sampling weight of the key light (environment: 1)
 
@@ -52,10 +53,15 @@ def mitsuba():
 
 
 # ------------------------------------------------------------------ scene assembly
-def _mi_mesh(mi, name, part, bsdf):
-    import drjit as dr
+def _part_mesh(mi, name, part, bsdf):
     grain = longest_axis(part.mesh.vertices) if (part.material == "wood" or part.color == "wood") else None
-    pos, nrm, uv, faces = prepare(part.mesh.vertices, part.mesh.faces, part.pose, grain_axis=grain)
+    return _mi_mesh(mi, name, part.mesh.vertices, part.mesh.faces, part.pose, bsdf, grain)
+
+
+def _mi_mesh(mi, name, vertices, faces, pose, bsdf, grain=None):
+    """A Mitsuba mesh from numpy arrays, posed (4×4), with crease-angle normals and box uv."""
+    import drjit as dr
+    pos, nrm, uv, faces = prepare(vertices, faces, pose, grain_axis=grain)
     props = mi.Properties()
     props["bsdf"] = mi.load_dict(bsdf)
     mesh = mi.Mesh(name, len(pos), len(faces), props=props, has_vertex_normals=True,
@@ -113,8 +119,8 @@ def _envmap(mi, light):
         t0, p0 = rng.uniform(0.3, 1.3), rng.uniform(0, 2 * np.pi)
         dt = theta[:, None] - t0
         dp = np.angle(np.exp(1j * (phi[None, :] - p0)))
-        sky += rng.uniform(1.5, 4.0) * np.exp(-(dt / rng.uniform(0.1, 0.25)) ** 2
-                                                - (dp / rng.uniform(0.15, 0.4)) ** 2)
+        sky += rng.uniform(0.4, 1.2) * np.exp(-(dt / rng.uniform(0.2, 0.4)) ** 2
+                                                - (dp / rng.uniform(0.3, 0.7)) ** 2)
     wm = light.get("warmth", 0.0)
     img = sky[..., None] * np.array([1.0 - wm, 1.0, 1.0 + wm])[None, None, :]
     img *= float(light["env"]) / img[: h // 2].mean()
@@ -153,8 +159,7 @@ def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -
                  roll_deg=float(rng.uniform(-4, 4)))
     margin = float(rng.uniform(0.06, 0.16))
     # a single small assembly stays a sensible size in the image (not filling it)
-    cam.distance_mm = max(fit_distance(cam, pts, margin=margin), 200.0 * 640.0 / max(cam.width, 1)
-                          * cam.width / 640.0)
+    cam.distance_mm = max(fit_distance(cam, pts, margin=margin), MIN_DISTANCE_MM)
     return cam
 
 
@@ -168,15 +173,22 @@ def _from_srgb(s):
     return np.where(s <= 0.04045, s / 12.92, ((s + 0.055) / 1.055) ** 2.4)
 
 
-def remove_fireflies(linear, ratio: float = 2.5):
-    """Isolated over-bright pixels (paths that found the small key light by chance) become
-    the median of their 3×3 neighbourhood."""
-    lum = linear @ np.array([0.2126, 0.7152, 0.0722])
-    med = cv2.medianBlur(np.ascontiguousarray(linear, dtype=np.float32), 3).astype(np.float64)
-    mlum = med @ np.array([0.2126, 0.7152, 0.0722])
-    bad = lum > ratio * mlum + 0.05
+def remove_fireflies(linear, mask=None, ratio: float = 2.5, table_ratio: float = 1.35):
+    """Isolated over-bright pixels (paths that found the small key light by chance, e.g.
+    through a glossy part onto the table) become the median of their neighbourhood: on
+    parts above ``ratio`` × the 3×3 median, on the table (``mask == 0``) above
+    ``table_ratio`` × the 5×5 median (the table has no highlights of its own that small)."""
+    w = np.array([0.2126, 0.7152, 0.0722])
+    lin32 = np.ascontiguousarray(linear, dtype=np.float32)
+    lum = linear @ w
+    med3 = cv2.medianBlur(lin32, 3).astype(np.float64)
+    bad = lum > ratio * (med3 @ w) + 0.05
     out = linear.copy()
-    out[bad] = med[bad]
+    out[bad] = med3[bad]
+    if mask is not None:
+        med5 = cv2.medianBlur(lin32, 5).astype(np.float64)
+        bad = (mask == 0) & (lum > table_ratio * (med5 @ w) + 0.02)
+        out[bad] = med5[bad]
     return out
 
 
@@ -191,9 +203,9 @@ def denoise(linear, strength: float):
     return np.where(linear >= 1.0, linear, _from_srgb(out.astype(np.float64) / 255.0))
 
 
-def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True):
+def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True, mask=None):
     h, w, _ = linear.shape
-    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64)), denoise_strength)
+    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64), mask), denoise_strength)
     yy, xx = np.mgrid[0:h, 0:w]
     r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / (0.25 * (w * w + h * h))
     img *= (1.0 - float(rng.uniform(0.08, 0.2)) * r2)[..., None]
@@ -218,7 +230,8 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
                  samples: int | None = None, difficulty: str = "b", table: str | None = None,
                  light: dict | None = None, jpeg: int | None | bool = True, noise: bool = True,
                  exposure: float | None = None, denoise: float | None = None,
-                 image_file: str | None = None):
+                 image_file: str | None = None, mitsuba_seed: int | None = None,
+                 clutter: int | None = None):
     """Render ``scene`` (a Scene3D); returns ``(image BGR uint8, mask uint8, truth dict)``.
 
     ``camera`` defaults to :func:`random_camera` for ``difficulty``; ``table`` (a name of
@@ -226,6 +239,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     ``None``/``False`` for none, ``True`` for the preset's) default to random choices of the
     preset. ``samples`` defaults to the preset's (16). ``denoise`` is the strength of the
     Monte Carlo denoiser (default: by ``samples``, 0 = off); ``noise`` adds sensor noise.
+    ``clutter`` is the number of non-part objects on the table (default: the preset's range).
     """
     from .textures import TABLES
     from .materials import part_bsdf, table_bsdf
@@ -254,13 +268,21 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     for part in scene.parts:
         name = f"part{part.id:03d}"
         names[name] = part.id
-        d[name] = _mi_mesh(mi, name, part, part_bsdf(mi, part, rng))
+        d[name] = _part_mesh(mi, name, part, part_bsdf(mi, part, rng))
+    if clutter is None:
+        clutter = int(rng.integers(pre.clutter[0], pre.clutter[1] + 1))
+    from .clutter import place_clutter
+    items = place_clutter(rng, camera, scene.parts, int(clutter)) if clutter else []
+    for k, item in enumerate(items):
+        d[f"clutter{k:02d}"] = _mi_mesh(mi, f"clutter{k:02d}", item["vertices"], item["faces"], np.eye(4), item["bsdf"])
     d["table"] = {"type": "rectangle",
                   "to_world": mi.ScalarTransform4f().scale([TABLE_EXTENT_MM / 2, TABLE_EXTENT_MM / 2, 1.0]),
                   "bsdf": table_bsdf(mi, table, rng, TABLE_EXTENT_MM)}
     d["key"], d["env"] = _light_dicts(mi, light, camera.target)
     mi_seed = int(rng.integers(0, 2 ** 31 - 1))
-    d["beauty"] = _sensor(mi, camera, {"type": "independent", "sample_count": samples},
+    if mitsuba_seed is not None:                 # same scene, other Monte Carlo noise
+        mi_seed = int(mitsuba_seed)
+    d["beauty"] = _sensor(mi, camera, {"type": "multijitter", "sample_count": samples},
                           {"type": "box"})
     d["labels"] = _sensor(mi, camera, {"type": "stratified", "sample_count": 1, "jitter": False},
                           {"type": "box"})
@@ -273,11 +295,12 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     mask, depth = _mask(ms, names, labels)
     linear = beauty * exposure
     if denoise is None:
-        denoise = float(np.clip(5.0 * (16.0 / samples) ** 0.5, 0.0, 8.0))
-    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise)
+        denoise = float(np.clip(2.0 * (16.0 / samples) ** 0.5, 0.0, 4.0))
+    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise, mask=mask)
     truth = build_truth(scene, camera, mask, depth, seed=seed, samples=samples, table=table,
                         light=light, difficulty=difficulty, jpeg=jpeg, image_file=image_file,
                         extra={"exposure": round(exposure, 3), **sensor})
+    truth["clutter"] = [{k: it[k] for k in ("kind", "center_mm", "angle_deg", "radius_mm")} for it in items]
     return image, mask, truth
 
 
