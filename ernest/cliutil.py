@@ -95,6 +95,27 @@ def write_text(path: str, text: str) -> None:
         raise InputError(f"cannot write: {exc.strerror or exc}", path) from None
 
 
+def out_dir(path: str) -> str:
+    """Make the output directory ``path`` (with parents); :class:`InputError` naming it when
+    it is an existing file, a device, or cannot be made (permissions, a name too long)."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise InputError("cannot write results here: not a directory", path)
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot make the directory: {exc.strerror or exc}", path) from None
+    return path
+
+
+def is_regular_output(path: str) -> bool:
+    """True if ``path`` does not exist or is a regular file (a picture may go next to it)."""
+    import stat
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except OSError:
+        return True
+
+
 # ----------------------------------------------------------------------------- option types
 
 def bounded_int(low: int, high: int = MAX_COUNT) -> Callable[[str], int]:

@@ -9,7 +9,7 @@ import os
 import sys
 
 from .cliutil import (add_alias, add_json, add_max_seconds, add_module, add_out, bounded_int,
-                      json_text, print_json, time_limit, write_text)
+                      json_text, out_dir, print_json, time_limit, write_text)
 from .errors import UsageError
 
 #: Caps of the grammar conversions (``kb from-grammar``, ``kb to-grammar``): a grammar
@@ -119,7 +119,7 @@ def _write_search_outputs(result, args, files: list) -> None:
     best = result.best
     roots = best.roots if best else ()
     if args.out:
-        os.makedirs(args.out, exist_ok=True)
+        out_dir(args.out)
         files.extend(write_dot(search_tree_dot(result), os.path.join(args.out, "search_tree.dot")))
         files.extend(write_dot(instance_tree_dot(roots), os.path.join(args.out, "instances.dot")))
         path = os.path.join(args.out, "result.json")
@@ -175,6 +175,8 @@ def _analyze(args) -> int:
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
                "k_best": args.k_best, "strategy": args.strategy,
                "variant": getattr(args, "variant", None), "reader_options": reader_options or None}
+    if args.out:
+        out_dir(args.out)
     if not args.json:
         return api.run_analysis_job(kb, args.input, args.out, as_json=False, options=options)
     # The KB's job prints its JSON itself; pass it through the one JSON style (version key,

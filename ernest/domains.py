@@ -42,9 +42,13 @@ def _load_module(spec: str) -> tuple[str, ModuleType]:
         raise KnowledgeBaseError("empty module name (expected a dotted name or a .py file)")
     if spec.endswith(".py") or os.sep in spec:
         if not os.path.isfile(spec):
-            raise KnowledgeBaseError(f"module file {spec!r} does not exist")
+            raise KnowledgeBaseError(f"module file {spec!r} does not exist or is not a regular file")
         name = os.path.splitext(os.path.basename(spec))[0]
+        if not spec.endswith(".py"):
+            raise KnowledgeBaseError(f"module file {spec!r} is not a .py file")
         module_spec = importlib.util.spec_from_file_location(f"ernest_user_{name}", spec)
+        if module_spec is None or module_spec.loader is None:
+            raise KnowledgeBaseError(f"cannot load module {spec!r}")
         module = importlib.util.module_from_spec(module_spec)
         try:
             module_spec.loader.exec_module(module)

@@ -191,15 +191,15 @@ def write_dot(dot: graphviz.Digraph | graphviz.Graph | str, path: str, svg: bool
     ``max_seconds`` (then no SVG is written); a file that cannot be written is an
     :class:`~ernest.errors.InputError` naming it.
     """
+    from .cliutil import is_regular_output, write_text
     source = dot if isinstance(dot, str) else dot.source
     if path == "-":
         sys.stdout.write(source)
         return []
-    try:
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(source)
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror or exc}", path) from None
+    regular = is_regular_output(path)
+    write_text(path, source)  # atomic; never replaces a device or a FIFO
+    if not regular:
+        return [path]
     written = [path]
     if svg and shutil.which("dot"):
         base = path[:-4] if path.endswith(".dot") else path
@@ -208,8 +208,13 @@ def write_dot(dot: graphviz.Digraph | graphviz.Graph | str, path: str, svg: bool
                                   capture_output=True, timeout=max_seconds, check=True).stdout
         except (OSError, subprocess.SubprocessError):
             return written
-        with open(base + ".svg", "wb") as fh:
-            fh.write(data)
+        if not is_regular_output(base + ".svg"):
+            return written
+        try:
+            with open(base + ".svg", "wb") as fh:
+                fh.write(data)
+        except OSError:
+            return written
         written.append(base + ".svg")
     return written
 

@@ -1,6 +1,7 @@
 """Hostile option values end in one line on stderr and exit 2, never a hang; old option
 spellings still work (hidden) for one release."""
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -137,3 +138,30 @@ def test_stereo_principal_point_must_be_finite(capsys):
     err = one_line(capsys, ["stereo", left, right, "--focal", "800", "--baseline", "0.1",
                             "--principal-point", "nan", "0"])
     assert err == "ernest: --principal-point must be two finite numbers"
+
+
+def test_outputs_that_are_not_directories_or_files(capsys, tmp_path):
+    afile = tmp_path / "a.txt"
+    afile.write_text("keep me\n")
+    err = one_line(capsys, ["parse-tokens", "--kb", "furniture", "-o", str(afile), "x"])
+    assert err == f"ernest: {afile}: cannot write results here: not a directory"
+    err = one_line(capsys, ["analyze", str(ROOT / "examples" / "furniture" / "two-tables.yaml"),
+                            "--kb", "furniture", "-o", str(tmp_path / ("x" * 300))])
+    assert err.endswith("cannot make the directory: File name too long")
+    assert afile.read_text() == "keep me\n"
+
+
+def test_a_dot_output_into_a_device_writes_no_picture_next_to_it(capsys, tmp_path):
+    from ernest.export import write_dot
+    assert write_dot("digraph g { a -> b }\n", os.devnull) == [os.devnull]
+    assert not os.path.exists(os.devnull + ".svg")
+    assert main(["plan", "andor", FIG44, "-o", os.devnull]) == 0
+
+
+@pytest.mark.parametrize("argv", [
+    ["segment", "--from-truth", os.devnull],
+    ["match", FIG44, FIG44, "--costs", os.devnull],
+    ["kb", "check", "furniture", "--module", os.devnull],
+])
+def test_special_files_as_option_values(capsys, argv):
+    assert "ernest: " in one_line(capsys, argv)

@@ -96,12 +96,11 @@ def _segment(args) -> int:
     from baufix_kb.vision.truth import truth_to_regions
     image = None
     if args.from_truth:
+        from ernest.textfiles import read_text
+        text = read_text(args.from_truth, "truth file")  # regular files only, size capped
         try:
-            with open(args.from_truth, encoding="utf-8") as fh:
-                truth = json.load(fh)
-        except OSError as exc:
-            raise InputError(f"cannot read: {exc.strerror or exc}", file=args.from_truth) from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            truth = json.loads(text)
+        except (json.JSONDecodeError, RecursionError) as exc:
             line = getattr(exc, "lineno", None)
             col = getattr(exc, "colno", None)
             raise InputError(f"not JSON: {getattr(exc, 'msg', exc)}", file=args.from_truth,
