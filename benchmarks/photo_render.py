@@ -21,7 +21,7 @@ def main() -> None:
     args = ap.parse_args()
     from baufix_kb.photo.random_scenes import random_scene3d
     from baufix_kb.photo.render import render_photo
-    print(f"cpus: {os.cpu_count()}")
+    print(f"cpus: {os.cpu_count()}, load average {os.getloadavg()[0]:.1f} (other work slows renders)")
     build_t = []
     scenes = {}
     for d in args.difficulties.split(","):
@@ -30,6 +30,8 @@ def main() -> None:
             scenes[d, k] = random_scene3d(100 + k, d)
             build_t.append(time.perf_counter() - t)
     print(f"scene building: median {statistics.median(build_t):.2f} s over {len(build_t)} scenes")
+    from baufix_kb.photo.render import sampler_count
+    print(f"(spp as given; the sampler takes {', '.join(f'{n}→{sampler_count(n)}' for n in (32, 48) )})")
     print(f"{'size':>8} {'spp':>4} {'difficulty':>10} {'median s':>9} {'max s':>7}")
     for size in args.sizes.split(","):
         w, h = (int(x) for x in size.split("x"))
@@ -42,6 +44,7 @@ def main() -> None:
                     times.append(time.perf_counter() - t)
                 print(f"{size:>8} {spp:>4} {d:>10} {statistics.median(times):9.2f} {max(times):7.2f}",
                       flush=True)
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

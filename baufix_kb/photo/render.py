@@ -48,6 +48,7 @@ def mitsuba():
         except ImportError:
             raise MissingRenderer(INSTALL_HINT) from None
         mi.set_variant("scalar_rgb")
+        mi.set_log_level(mi.LogLevel.Error)     # Mitsuba logs to stdout; keep it clean
         _MI = mi
     return _MI
 
@@ -73,6 +74,14 @@ def _mi_mesh(mi, name, vertices, faces, pose, bsdf, grain=None):
     p["faces"] = dr.scalar.ArrayXu(faces.astype(np.uint32).ravel())
     p.update()
     return mesh
+
+
+def sampler_count(n: int) -> int:
+    """The sample count the multi-jittered sampler takes for ``n`` (an a × b grid with
+    a = ⌊√n⌋, b = ⌈n / a⌉; 16 stays 16, 32 becomes 35)."""
+    n = max(1, int(n))
+    a = max(1, int(np.floor(np.sqrt(n))))
+    return a * int(np.ceil(n / a))
 
 
 def random_light(rng, pre, target) -> dict:
@@ -251,7 +260,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
         raise UsageError("render-photo: at most 255 parts fit an 8-bit mask")
     if camera is None:
         camera = random_camera(scene, rng, difficulty, size)
-    samples = int(samples or pre.samples)
+    samples = sampler_count(int(samples or pre.samples))
     if table is None:
         table = pre.tables[int(rng.integers(len(pre.tables)))]
     if table not in TABLES:

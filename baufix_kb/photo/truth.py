@@ -24,6 +24,7 @@ from .camera import project
 
 FORMAT = "photoreal-baufix-truth"
 FEATURE_TOLERANCE_MM = 2.5
+OWN_SURFACE_MM = 10.0
 THIN_MM = 12.0
 
 
@@ -57,27 +58,34 @@ def anchor(mask, pid, centre_px):
     return [float(i) + 0.5, float(j) + 0.5], "interior"
 
 
-def point_seen(P, eye, point, depth, tol=FEATURE_TOLERANCE_MM) -> bool:
+def point_seen(P, eye, point, depth, mask=None, pid=None, tol=FEATURE_TOLERANCE_MM) -> bool:
     """Inside the image, and no surface more than ``tol`` mm in front of ``point`` on the
-    line of sight through its pixel (``depth``: distance to the first surface per pixel)."""
+    line of sight through its pixel (``depth``: distance to the first surface per pixel),
+    or the surface seen there is the part's own (``mask == pid``) within ``OWN_SURFACE_MM``
+    of it (a domed head's apex seen from the side)."""
     uv = project(P, [point])[0]
     h, w = depth.shape
     if not (0 <= uv[0] < w and 0 <= uv[1] < h):
         return False
+    j, i = int(uv[1]), int(uv[0])
     dist = float(np.linalg.norm(np.asarray(point, float) - eye))
-    return bool(depth[int(uv[1]), int(uv[0])] >= dist - tol)
+    hit = float(depth[j, i])
+    if hit >= dist - tol:
+        return True
+    return bool(mask is not None and mask[j, i] == pid and dist - hit <= OWN_SURFACE_MM)
 
 
-def feature_visible(P, eye, point, depth, thin=None):
-    """Pixel of a feature point and whether it is seen. In a thin part (``thin``: axis and
-    half thickness, see :func:`thin_axis`) a hole is seen when one of its mouths is."""
+def feature_visible(P, eye, point, depth, thin=None, mask=None, pid=None):
+    """Pixel of a feature point and whether it is seen (:func:`point_seen`). In a thin part
+    (``thin``: axis and half thickness, see :func:`thin_axis`) a hole is seen when one of
+    its mouths is."""
     point = np.asarray(point, float)
     uv = project(P, [point])[0]
     pts = [point]
     if thin is not None:
         axis, half = thin
         pts += [point + half * axis, point - half * axis]
-    return uv, any(point_seen(P, eye, p, depth) for p in pts)
+    return uv, any(point_seen(P, eye, p, depth, mask, pid) for p in pts)
 
 
 def build_truth(scene, camera, mask, depth, *, seed, samples, table, light, difficulty,
@@ -111,7 +119,7 @@ def build_truth(scene, camera, mask, depth, *, seed, samples, table, light, diff
         fpx = {}
         thin = thin_axis(part)
         for name in sorted(feats):
-            uv, seen = feature_visible(P, eye, feats[name], depth, thin)
+            uv, seen = feature_visible(P, eye, feats[name], depth, thin, mask, part.id)
             fpx[name] = _r(uv) if seen else None
         e["features_px"] = fpx
         e["pose"] = [[round(float(x), 4) for x in row] for row in np.asarray(part.pose)]
