@@ -91,7 +91,7 @@ def _woven(rng, shape, base, ripple_px=44, weave_px=6, ripple=1.0):
     return col, height
 
 
-def _planks(rng, shape, light, dark, planks=4):
+def _planks(rng, shape, light, dark, planks=4, wander=(0.4, 1.0)):
     h, w = shape
     img = np.zeros((h, w, 3), np.float32)
     height = np.ones((h, w), np.float32) * 0.5
@@ -100,7 +100,7 @@ def _planks(rng, shape, light, dark, planks=4):
         tint = 1.0 + rng.uniform(-0.12, 0.12)
         g = wood_grain(rng, (b - a, w), mm_per_px=1.0, light=np.clip(np.array(light) * tint, 0, 1),
                        dark=np.clip(np.array(dark) * tint, 0, 1), ring_mm=rng.uniform(6, 16),
-                       wander=float(rng.uniform(0.4, 1.0)))
+                       wander=float(rng.uniform(*wander)))
         img[a:b] = g
         height[a:a + 2] = 0.0
         height[b - 2:b] = 0.0
@@ -119,7 +119,7 @@ def _table_woven(rng, shape):
 
 
 def _table_wood(rng, shape):
-    return _planks(rng, shape, (0.55, 0.38, 0.24), (0.30, 0.18, 0.09))
+    return _planks(rng, shape, (0.55, 0.38, 0.24), (0.30, 0.18, 0.09), wander=(0.1, 0.4))
 
 
 def _table_dark_wood(rng, shape):
@@ -145,7 +145,7 @@ def _table_white_laminate(rng, shape):
 
 
 def _table_green_felt(rng, shape):
-    return _cloth(rng, shape, (rng.uniform(0.12, 0.2), rng.uniform(0.35, 0.45), rng.uniform(0.18, 0.26)),
+    return _cloth(rng, shape, (rng.uniform(0.14, 0.2), rng.uniform(0.26, 0.33), rng.uniform(0.17, 0.23)),
                   var=0.08, grain=4.0)
 
 
