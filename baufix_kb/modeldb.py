@@ -55,9 +55,13 @@ from .jsonfiles import check_graph
 from .mfg import MATCH_WEIGHTS, graph_from_json, graph_to_json
 
 __all__ = ["ModelDB", "Model", "Recognition", "default_db_path", "default_config",
-           "RELATIONS_ORDER"]
+           "RELATIONS_ORDER", "DEFAULT_MAX_NODES"]
 
 SCHEMA_VERSION = 1
+#: Search nodes per model that ``ernest db recognize`` and ``db learn`` allow by default
+#: (``--max-nodes``): enough for every related model, a fraction of a second for an
+#: unrelated one, whose exact distance can take minutes.
+DEFAULT_MAX_NODES = 200
 RELATIONS_ORDER = ("identical", "subassembly of", "contains", "similar")
 
 _SCHEMA = """
@@ -119,10 +123,21 @@ class Recognition:
     distance: float
     mapping: dict = field(default_factory=dict)
     partial: bool = False
+    lower_bound: float | None = None
+
+    def __post_init__(self):
+        if self.lower_bound is None:
+            self.lower_bound = self.distance
+
+    @property
+    def exact(self) -> bool:
+        """True if ``distance`` is proven (no budget cut the search short)."""
+        return not self.partial
 
     def to_dict(self) -> dict:
         return {"id": self.id, "name": self.name, "relation": self.relation,
-                "distance": self.distance, "mapping": self.mapping, "partial": self.partial}
+                "distance": self.distance, "lower_bound": self.lower_bound,
+                "exact": self.exact, "mapping": self.mapping, "partial": self.partial}
 
 
 def _names(graphs, vertices: bool, config: MatchConfig) -> list:
@@ -143,6 +158,97 @@ def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
 
 def _within(a: Counter, b: Counter) -> bool:
     return all(b[k] >= v for k, v in a.items())
+
+
+def _excess_cost(model_sig: Counter, input_sig: Counter, names, weights, default_weight,
+                 ceiling: float) -> float:
+    """Lower bound of what the model's labels without an equal partner in the input cost:
+    each at least the cheapest substitution towards an input label (or ``ceiling``, the
+    price of getting rid of it otherwise)."""
+    excess = model_sig - input_sig
+    if not excess:
+        return 0.0
+    total = 0.0
+    for label, count in excess.items():
+        cheapest = ceiling
+        for other in input_sig:
+            c = sum(_weight(weights, a, default_weight) for a, p, q in zip(names, label, other)
+                    if p != q)
+            if c < cheapest:
+                cheapest = c
+        total += count * cheapest
+    return total
+
+
+def _multiset_bound(mg, mv, me, vsig, esig, vnames, enames, graph, config) -> float:
+    """A lower bound of the subgraph distance from label multisets alone (no matrices):
+    model vertices whose label the input lacks cost at least a substitution or a deletion;
+    likewise model edges, at least an edge deletion or substitution, or their share of a
+    deleted end's price (vertex deletion / the model's largest degree)."""
+    costs = config.costs
+    vb = _excess_cost(mv, vsig, vnames, config.weights, config.default_weight,
+                      costs.vertex_deletion)
+    degree = max((d for _, d in mg.degree()), default=1) or 1
+    per_edge = costs.edge_deletion
+    if not costs.charge_incident_edges:
+        per_edge = min(per_edge, costs.vertex_deletion / degree)
+    eb = _excess_cost(me, esig, enames, config.edge_weights, config.default_weight, per_edge)
+    return max(vb, eb)
+
+
+def _is_id(v) -> bool:
+    return (isinstance(v, str) and 1 <= len(v) <= 200) or \
+        (isinstance(v, int) and not isinstance(v, bool))
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and -1e7 <= v <= 1e7
+
+
+_NODE_CHECKS = {
+    "id": _is_id,
+    "object": lambda v: isinstance(v, str),
+    "feature": lambda v: isinstance(v, str),
+    "holes": lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool)
+                                     and 0 <= v <= 1000),
+    "color": lambda v: v is None or isinstance(v, str),
+    "xy": lambda v: v is None or (isinstance(v, list) and len(v) == 2
+                                  and all(_is_num(c) for c in v)),
+}
+
+
+def _plain_graph(data) -> bool:
+    """True if ``data`` certainly passes :func:`~baufix_kb.jsonfiles.check_graph` (what
+    the database writes does): the same checks as the graph schema, by hand, ~100x faster
+    than the generic validator. Anything else goes through ``check_graph`` for its message."""
+    if not isinstance(data, dict) or data.get("directed", True) is not True \
+            or data.get("multigraph", False) is not False \
+            or not isinstance(data.get("graph", {}), dict):
+        return False
+    nodes, edges = data.get("nodes"), data.get("edges")
+    if not isinstance(nodes, list) or not isinstance(edges, list) or len(nodes) > 100000 \
+            or len(edges) > 1000000:
+        return False
+    ids = set()
+    for v in nodes:
+        if not isinstance(v, dict) or "id" not in v:
+            return False
+        for key, check in _NODE_CHECKS.items():
+            if key in v and not check(v[key]):
+                return False
+        ids.add(str(v["id"]))
+    if len(ids) != len(nodes):
+        return False
+    pairs = set()
+    for e in edges:
+        if not isinstance(e, dict) or not _is_id(e.get("source")) or not _is_id(e.get("target")) \
+                or ("relation" in e and not isinstance(e["relation"], str)):
+            return False
+        pair = (str(e["source"]), str(e["target"]))
+        if pair[0] not in ids or pair[1] not in ids or pair[0] == pair[1] or pair in pairs:
+            return False
+        pairs.add(pair)
+    return True
 
 
 class ModelDB:
@@ -296,7 +402,10 @@ class ModelDB:
         if not isinstance(text, str):
             raise InputError(f"model {mid}: graph is not JSON text", file=self.path)
         try:
-            graph = graph_from_json(check_graph(loads_json(text, None), None))
+            data = loads_json(text, None)
+            if not _plain_graph(data):  # the schema's checks, for the message
+                data = check_graph(data, None)
+            graph = graph_from_json({**data, "directed": True, "multigraph": False})
         except InputError as exc:
             raise InputError(f"model {mid}: graph: {exc.message}", file=self.path) from None
         return Model(mid, name, graph, source, created)
@@ -320,13 +429,18 @@ class ModelDB:
     # ----------------------------------------------------------------- recognition
     def recognize(self, graph: nx.DiGraph, config: MatchConfig | None = None, top: int = 10,
                   max_distance: float | None = None,
-                  time_budget: float | None = None) -> list[Recognition]:
+                  time_budget: float | None = None,
+                  max_nodes: int | None = None) -> list[Recognition]:
         """Rank the models by their relation to ``graph`` (see the module docstring).
 
-        Exact relations are tested only where the label multisets allow them; the
-        error-correcting search runs on the remaining models in the order of a cheap lower
-        bound (label multisets, an assignment bound), each with the ``top``-th best distance
-        so far as its upper bound, so that hopeless models are dismissed without search.
+        Exact relations are tested only where the label multisets allow them. The other
+        models are ranked best-first by lower bounds of their subgraph distance: first a
+        cheap one from the label multisets (:func:`multiset_lower_bound`), refined when a
+        model comes up by the matcher's assignment bound at its root
+        (:func:`~ernest.matching.subgraph_distance_lower_bound`); a model is searched when
+        its refined bound is the smallest left, with the ``top``-th best distance so far
+        as its upper bound, and the ranking stops once no model left can enter the top
+        ``top``. Without budgets the result is that of matching every model exhaustively.
 
         Parameters
         ----------
@@ -338,21 +452,29 @@ class ModelDB:
         max_distance : float, optional
             Leave out similar models farther than this.
         time_budget : float, optional
-            Seconds per error-correcting search; a result cut short is flagged ``partial``.
+            Seconds per error-correcting search.
+        max_nodes : int, optional
+            Search nodes per model (deterministic). A search cut short by either budget
+            gives the best match it found, flagged ``partial`` (``exact`` False), with the
+            proven ``lower_bound``.
         """
         config = config or default_config()
         labels = config.label_options()
         n, e = graph.number_of_nodes(), graph.number_of_edges()
         found: list[Recognition] = []
-        rest: list[tuple[float, Model]] = []
+        rest: list[tuple[float, int, Model]] = []
         models = self.models()
         sizes = {m.id: m.graph.number_of_nodes() for m in models}
+        input_sigs: dict = {}
         for model in models:
             mg = model.graph
             vnames = _names((mg, graph), True, config)
             enames = _names((mg, graph), False, config)
             mv, me = _signatures(mg, vnames, enames)
-            vsig, esig = _signatures(graph, vnames, enames)
+            key = (tuple(vnames), tuple(enames))
+            if key not in input_sigs:
+                input_sigs[key] = _signatures(graph, vnames, enames)
+            vsig, esig = input_sigs[key]
             relation, mapping = None, None
             if mv == vsig and me == esig and len(mg) == n and mg.number_of_edges() == e:
                 if is_isomorphic(mg, graph, **labels):
@@ -369,53 +491,56 @@ class ModelDB:
                     mapping = {m: i for i, m in inverse.items()}
             if relation is not None:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
-            else:
-                # label multiset bound: model vertices without an equally labelled partner
-                # are deleted or substituted
-                unmatched = sum((mv - vsig).values())
-                unit = min([config.costs.vertex_deletion] +
-                           [w for w in list(config.weights.values()) + [config.default_weight]
-                            if w > 0])
-                bound = unmatched * unit
-                if max_distance is not None and bound > max_distance:
-                    continue
-                rest.append((bound, model))
+                continue
+            bound = _multiset_bound(mg, mv, me, vsig, esig, vnames, enames, graph, config)
+            if max_distance is not None and bound > max_distance + 1e-9:
+                continue
+            rest.append((bound, model.id, model))
         order = {r: i for i, r in enumerate(RELATIONS_ORDER)}
         found.sort(key=lambda r: (order[r.relation],
                                   sizes[r.id] if r.relation == "subassembly of"
                                   else -sizes[r.id], r.id))
-        # error-correcting search, best candidates first
-        refined = []
-        for bound, model in rest:
-            refined.append((max(bound, subgraph_distance_lower_bound(model.graph, graph,
-                                                                     **config.options())),
-                            model.id, model))
-        refined.sort(key=lambda t: (t[0], t[1]))
+        similar = self._rank_similar(graph, config, rest, max(0, top - len(found)),
+                                     max_distance, time_budget, max_nodes)
+        return (found + similar)[:top]
+
+    @staticmethod
+    def _rank_similar(graph, config, rest, need, max_distance, time_budget, max_nodes):
+        """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
+        assignment bound; a stage-1 model at the top of the heap is searched."""
+        import heapq
+        heap = [(bound, 0, mid, model) for bound, mid, model in rest]
+        heapq.heapify(heap)
         similar: list[Recognition] = []
-        need = max(0, top - len(found))
-        for bound, _, model in refined:
-            if need == 0:
-                break
+        options = config.options()
+        while heap and need:
             limit = math.inf if max_distance is None else max_distance + 1e-6
             if len(similar) >= need:
                 limit = min(limit, similar[need - 1].distance)
-            if bound >= limit - 1e-9 and limit != math.inf:
-                break  # sorted by bound: no later model can do better
+            bound, stage, mid, model = heapq.heappop(heap)
+            if limit != math.inf and bound >= limit - 1e-9:
+                break  # every model left has a bound at least this: none can enter
+            if stage == 0:
+                refined = max(bound, subgraph_distance_lower_bound(model.graph, graph, **options))
+                heapq.heappush(heap, (refined, 1, mid, model))
+                continue
             r = error_correcting_subgraph_match(
-                model.graph, graph, **config.options(), time_budget=time_budget,
+                model.graph, graph, **options, time_budget=time_budget, max_nodes=max_nodes,
                 upper_bound=None if limit == math.inf else limit)
             if r is None:
-                continue
+                continue  # proven: not below the current top
             similar.append(Recognition(model.id, model.name, "similar", r.distance,
-                                       dict(r.mapping), r.partial))
+                                       dict(r.mapping), r.partial,
+                                       max(bound, r.lower_bound) if r.partial else r.distance))
             similar.sort(key=lambda s: (s.distance, s.id))
         if max_distance is not None:
             similar = [s for s in similar if s.distance <= max_distance + 1e-9]
-        return (found + similar)[:top]
+        return similar
 
     def learn(self, graph: nx.DiGraph, config: MatchConfig | None = None,
               threshold: float = 0.0, name: str | None = None, source: str | None = None,
-              time_budget: float | None = None) -> tuple[bool, Recognition]:
+              time_budget: float | None = None,
+              max_nodes: int | None = None) -> tuple[bool, Recognition]:
         """Recognise ``graph``, else insert it as a new model (4.3.1, the learning vision system).
 
         The input counts as recognised if a model is identical to it or, with
@@ -425,7 +550,8 @@ class ModelDB:
         """
         with self._transaction() as conn:
             ranked = self.recognize(graph, config, top=max(1, len(self)),
-                                    max_distance=threshold, time_budget=time_budget)
+                                    max_distance=threshold, time_budget=time_budget,
+                                    max_nodes=max_nodes)
             for r in ranked:
                 if r.relation == "identical" or (r.relation == "similar"
                                                  and r.distance <= threshold + 1e-9):

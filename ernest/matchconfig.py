@@ -142,8 +142,9 @@ def load_match_config(path, base: MatchConfig | None = None) -> MatchConfig:
     return config_from_mapping(data, file=name, base=base)
 
 
-def add_cost_options(parser: argparse.ArgumentParser) -> None:
-    """Add ``--costs FILE``, ``--vertex-deletion`` ... ``--weight NAME=W`` to a parser."""
+def add_cost_options(parser: argparse.ArgumentParser, max_nodes: bool = False) -> None:
+    """Add ``--costs FILE``, ``--vertex-deletion`` ... ``--weight NAME=W``, ``--max-seconds``
+    (and with ``max_nodes``, ``--max-nodes N``) to a parser."""
     g = parser.add_argument_group("costs and weights (defaults: thesis 4.3.1)")
     g.add_argument("--costs", metavar="FILE.yaml", help="costs and weights (docs/matching.md)")
     g.add_argument("--vertex-deletion", type=float, metavar="C", help="cost of deleting a vertex (1)")
@@ -160,6 +161,12 @@ def add_cost_options(parser: argparse.ArgumentParser) -> None:
                    help="stop searching after this long and report the best match found")
     g.add_argument("--time-budget", dest="max_seconds", type=positive_seconds,
                    help=argparse.SUPPRESS)  # the old spelling, for one release
+    if not max_nodes:
+        return
+    from .cliutil import bounded_int
+    g.add_argument("--max-nodes", dest="max_nodes", type=bounded_int(1), metavar="N",
+                   help="search nodes per matched pair; then the best match found is reported "
+                        "(flagged partial, with its proven lower bound)")
 
 
 def _pairs(items, option) -> dict:

@@ -90,6 +90,11 @@ class MatchResult:
         Further mappings of the same distance (only when asked for with ``max_alternatives``).
     nodes : int
         Search nodes expanded (for benchmarks).
+    lower_bound : float
+        A proven lower bound of the subgraph distance: ``distance`` itself when the search
+        completed; when a budget ended it, the best bound the search had proven (the root
+        bound, or what the finished rounds of iterative deepening excluded), so the true
+        distance lies in ``[lower_bound, distance]``.
     """
 
     distance: float
@@ -99,10 +104,12 @@ class MatchResult:
     partial: bool = False
     alternatives: list = field(default_factory=list)
     nodes: int = 0
+    lower_bound: float = 0.0
 
     def to_dict(self) -> dict:
-        """A JSON-ready dict ``{"distance", "mapping", "operations", "exact", "partial"}``."""
-        return {"distance": self.distance,
+        """A JSON-ready dict ``{"distance", "lower_bound", "mapping", "operations", "exact",
+        "partial"}``."""
+        return {"distance": self.distance, "lower_bound": self.lower_bound,
                 "mapping": {_json_key(k): v for k, v in self.mapping.items()},
                 "operations": self.operations, "exact": self.exact, "partial": self.partial}
 
@@ -414,6 +421,10 @@ class _Search:
         self.max_alternatives = max_alternatives
         self.deadline = None if time_budget is None else time.perf_counter() + time_budget
         self.timed_out = False
+        self.complete = False
+        self.proven = 0.0
+        self.greedy_assign = None
+        self.fallback = False
         self.nodes = 0
         self.use_lsa = use_lsa
         self.greedy = False
@@ -448,6 +459,8 @@ class _Search:
         """True if a partial assignment with lower bound ``lb`` cannot improve the result
         (or exceeds the cap of the current iterative-deepening round)."""
         lb = self._round(lb)
+        if self.greedy and self.fallback:
+            return False  # the fallback dive ignores every bound
         if self.max_alternatives and self.best_assign is not None:
             if lb > self.best + _EPS:  # equal costs are kept as alternatives
                 return True
@@ -505,25 +518,42 @@ class _Search:
 
     def run(self):
         st = self.root()
-        # 1. with a time budget, a greedy dive first: a solution to fall back on
+        # 1. a greedy dive first (cheapest candidate at every level, pruned by the
+        # caller's bound only): an incumbent to prune with
         self.cap, self.next_cap = math.inf, math.inf
-        if self.deadline is not None or self.max_nodes is not None:
-            self.greedy = True
-            self._dfs(st, 0.0, {})
+        self.greedy = True
+        self._dfs(st, 0.0, {})
         self.greedy = False
         # 2. iterative deepening on the bound: round k explores the nodes whose lower bound
         # is at most cap_k; a solution found within a round (with branch and bound on the
-        # best so far) is optimal, since the previous round excluded every cheaper one
+        # best so far) is optimal, since the previous round excluded every cheaper one.
+        # When the incumbent is within two cost steps of the bound, rounds below it would
+        # only repeat the branch and bound's work: go straight to it.
         cap = self.root_bound(st)
+        self.proven = cap
+        if self.best < math.inf and self.best - cap <= 2 * self.p.step + _EPS:
+            cap = math.inf
         while not self.timed_out:
             if cap >= min(self.best, self.bound) - _EPS:
                 cap = math.inf  # last round: plain branch and bound
             self.cap, self.next_cap = cap, math.inf
             self._dfs(st, 0.0, {})
+            if self.timed_out:
+                break
             if cap == math.inf or self.next_cap == math.inf or \
                     (self.best_assign is not None and self.best <= cap + _EPS):
+                self.complete = True
                 break
+            # the round excluded every solution cheaper than next_cap
+            self.proven = max(self.proven, self._round(self.next_cap))
             cap = max(self.next_cap, cap + self.p.step)
+        if self.timed_out and self.best_assign is None:
+            # a budget ended the search before it found anything below the caller's bound:
+            # one more dive, ignoring every bound, gives a match to report (not counted)
+            self.cap, self.next_cap = math.inf, math.inf
+            self.greedy = self.fallback = True
+            self._dfs(st, 0.0, {})
+            self.greedy = self.fallback = False
         return self
 
     def _lsa_bound(self, st, T, Te):
@@ -655,6 +685,8 @@ class _Search:
         return st
 
     def _solution(self, g, assign):
+        if self.greedy and self.greedy_assign is None:
+            self.greedy_assign = (g, dict(assign))
         if g < min(self.best, self.bound) - _EPS:
             self.best = g
             self.best_assign = dict(assign)
@@ -780,14 +812,18 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
     time_budget : float, optional
         Seconds; when exceeded, the best mapping found so far is returned with ``partial=True``.
     upper_bound : float, optional
-        Only look for matches cheaper than this; returns None if there is none.
+        Only look for matches cheaper than this; returns None if the search proved there
+        is none. If a budget ends the search first, the best match found is returned
+        (``partial=True``, possibly not below ``upper_bound``).
     max_alternatives : int
         Also collect up to this many further mappings of the optimal distance (``alternatives``).
     use_lsa : bool
         Use the assignment bound (default); False leaves only the per-vertex minimum bound.
     max_nodes : int, optional
         Node budget (deterministic, unlike ``time_budget``): after this many search nodes,
-        the best mapping found so far is returned with ``partial=True``.
+        the best mapping found so far is returned with ``partial=True``, ``exact=False``
+        and the proven ``lower_bound``. A greedy first dive (not counted against the
+        budget) guarantees a mapping.
 
     Returns
     -------
@@ -812,9 +848,11 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
     p = _Problem(model, input, costs, weights, edge_weights, default_weight)
     s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
     if s.best_assign is None:
-        if upper_bound is not None:
-            return None
-        s.best_assign = {}  # out of time before the first leaf: delete the whole model
+        if not s.timed_out:
+            return None  # proven: nothing cheaper than upper_bound
+        # a budget ended the search before it found a match below upper_bound: the
+        # fallback dive's match (the distance is unknown, not proven >= upper_bound)
+        s.best_assign = s.greedy_assign[1] if s.greedy_assign else {}
     best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
     mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
     distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
@@ -822,7 +860,8 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
                     for a in s.alternatives]
     return MatchResult(distance=distance, mapping=mapping, operations=ops,
                        exact=distance == 0 and not s.timed_out, partial=s.timed_out,
-                       alternatives=alternatives, nodes=s.nodes)
+                       alternatives=alternatives, nodes=s.nodes,
+                       lower_bound=min(distance, s.proven) if s.timed_out else distance)
 
 
 def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,

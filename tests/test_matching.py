@@ -218,7 +218,8 @@ def test_cli_match(capsys, tmp_path):
     from baufix_kb.plans import read_plan
     assert main(["match", str(WITHOUT_RING), str(WITH_RING), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"version", "distance", "mapping", "operations", "exact", "partial"}
+    assert set(out) == {"version", "distance", "mapping", "operations", "exact", "partial",
+                        "lower_bound"}
     assert out["distance"] == 1 and out["exact"] is False and out["partial"] is False
     assert out["operations"][0]["op"] == "delete_edge"
     # graph JSON input, costs from YAML and options
@@ -273,3 +274,43 @@ def test_config_file_errors(tmp_path):
     c = load_match_config(good)
     assert c.costs == EditCosts(2, 1, 10, True)
     assert (c.weights, c.edge_weights, c.default_weight) == ({"color": 0.5}, {"relation": 3}, 2)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_budgeted_results_bracket_the_distance(seed):
+    """Cut by a node budget, a search reports a match (its true cost) and a proven lower
+    bound: lower_bound <= brute-force distance <= distance, also under an upper bound."""
+    rng = random.Random(100 + seed)
+    model = random_graph(rng, rng.randint(2, 5), p=0.5)
+    inp = random_graph(rng, rng.randint(2, 5), p=0.5)
+    opts = dict(weights={"pos": 0})
+    want = brute_force_subgraph_match(model, inp, **opts)
+    full = error_correcting_subgraph_match(model, inp, **opts)
+    assert full.distance == want and full.lower_bound == want and not full.partial
+    for nodes in (1, 2, 3, max(1, full.nodes // 2)):
+        for upper in (None, want + 0.5, max(want - 0.5, 0.1)):
+            r = error_correcting_subgraph_match(model, inp, **opts, max_nodes=nodes,
+                                                upper_bound=upper)
+            if r is None:  # only when the search proved there is nothing below upper
+                assert upper is not None and want >= upper
+                continue
+            assert edit_cost(model, inp, r.mapping, **opts)[0] == r.distance
+            assert r.lower_bound <= want + 1e-9 <= r.distance + 2e-9
+            if not r.partial:
+                assert r.distance == want == r.lower_bound
+            else:
+                assert not r.exact
+
+
+def test_iterative_deepening_lower_bound_grows():
+    """A search cut after some rounds has proven more than the root bound."""
+    from ernest.matching import subgraph_distance_lower_bound
+    rng = random.Random(3)
+    model = random_graph(rng, 8, p=0.35)
+    inp = random_graph(rng, 9, p=0.35)
+    opts = dict(weights={"pos": 0})
+    full = error_correcting_subgraph_match(model, inp, **opts)
+    root = subgraph_distance_lower_bound(model, inp, **opts)
+    bounds = [error_correcting_subgraph_match(model, inp, **opts, max_nodes=k).lower_bound
+              for k in (1, full.nodes // 4, full.nodes // 2, full.nodes - 1, full.nodes)]
+    assert bounds == sorted(bounds) and bounds[0] >= root - 1e-9 and bounds[-1] == full.distance

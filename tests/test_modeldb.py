@@ -11,7 +11,7 @@ from ernest.cli import main
 from ernest.errors import InputError
 from ernest.matching import error_correcting_subgraph_match
 from baufix_kb.mfg import MATCH_WEIGHTS, graph_to_json, plan_to_graph
-from baufix_kb.modeldb import ModelDB
+from baufix_kb.modeldb import ModelDB, default_config
 from baufix_kb.plans import parse_plan
 
 FULL = ("ASSEMBLY(HighestLevel) BOLT3[red] ASSEMBLY(ComplexNut) BOLT2[red] ASSEMBLY(ComplexMisc) "
@@ -184,3 +184,69 @@ def test_default_path_in_user_data_dir(tmp_path, monkeypatch, capsys):
     assert main(["db", "list", "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == {"version": 1, "models": []}
     assert (tmp_path / "data" / "ernest" / "models.sqlite").exists()
+
+
+def _random_graph(rng, n):
+    g = nx.DiGraph()
+    for i in range(n):
+        g.add_node(f"v{i}", feature=rng.choice("HB"), object=rng.choice("XY"),
+                   color=rng.choice("rg"))
+    for i in range(n):
+        for j in range(n):
+            if i != j and rng.random() < 0.35:
+                g.add_edge(f"v{i}", f"v{j}", relation=rng.choice("ab"))
+    return g
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_ranking_equals_brute_force(seed):
+    """Bounds first, exact distances only where a model can still enter the top k: the
+    ranking equals brute force (every partial injection) over small random databases;
+    with a node budget every reported interval still holds the true distance."""
+    import random
+    from ernest.matching import brute_force_subgraph_match
+    rng = random.Random(seed)
+    db = ModelDB(":memory:")
+    for _ in range(8):
+        db.add(_random_graph(rng, rng.randint(1, 4)))
+    probe = _random_graph(rng, rng.randint(2, 5))
+    config = default_config()
+    truth = {m.id: brute_force_subgraph_match(m.graph, probe, **config.options())
+             for m in db.models()}
+    for top in (1, 3, 8):
+        ranked = db.recognize(probe, config, top=top)
+        assert len(ranked) == min(top, len(truth))
+        for r in ranked:
+            assert r.exact and r.lower_bound == r.distance
+            assert r.distance == (0.0 if r.relation != "similar" else truth[r.id])
+        # the same distances as brute force (models tied at the cut may be others)
+        similar = [r.distance for r in ranked if r.relation == "similar"]
+        others = sorted(d for i, d in truth.items()
+                        if i not in {r.id for r in ranked if r.relation != "similar"})
+        assert similar == others[:len(similar)]
+        for r in db.recognize(probe, config, top=top, max_nodes=2):
+            if r.relation == "similar":
+                assert r.lower_bound - 1e-9 <= truth[r.id] <= r.distance + 1e-9
+                assert r.exact == (not r.partial)
+    limited = db.recognize(probe, config, top=8, max_distance=2)
+    assert all(r.distance <= 2 for r in limited)
+    assert {r.id for r in limited if r.relation == "similar"} == \
+        {i for i, d in truth.items() if d <= 2} - {r.id for r in limited if r.relation != "similar"}
+
+
+def test_cli_recognize_reports_budget(tmp_path, capsys):
+    """``--max-nodes`` reaches the search: with one node an unrelated model is cut short
+    and reported with a lower bound and ``exact: false``."""
+    db = str(tmp_path / "m.sqlite")
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    a.write_text(FULL)
+    b.write_text(OTHER)
+    assert main(["db", "add", str(b), "--db", db]) == 0
+    capsys.readouterr()
+    assert main(["db", "recognize", str(a), "--db", db, "--json", "--max-nodes", "1"]) == 0
+    (m,) = json.loads(capsys.readouterr().out)["matches"]
+    assert m["relation"] == "similar" and m["lower_bound"] <= m["distance"]
+    assert m["exact"] is (not m["partial"])
+    assert main(["db", "recognize", str(a), "--db", db, "--json"]) == 0
+    (full,) = json.loads(capsys.readouterr().out)["matches"]
+    assert full["exact"] and full["lower_bound"] == full["distance"] <= m["distance"]

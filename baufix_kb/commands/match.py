@@ -21,8 +21,9 @@ def add_commands(cli) -> None:
                              "graph (thesis 4.3).")
     p.add_argument("model", metavar="MODEL", help="plan file or graph JSON")
     p.add_argument("input", metavar="INPUT", help="plan file or graph JSON")
-    add_json(p, help='print {"distance", "mapping", "operations", "exact", "partial"}')
-    add_cost_options(p)
+    add_json(p, help='print {"distance", "lower_bound", "mapping", "operations", "exact", '
+                     '"partial"}')
+    add_cost_options(p, max_nodes=True)
     p.set_defaults(func=cmd_match)
 
     p = cli.command("stereo", "3-D feature positions from the graphs of a left and a right "
@@ -60,7 +61,7 @@ def add_commands(cli) -> None:
     add_alias(q, "--top", "limit", type=bounded_int(1), metavar="K")
     q.add_argument("--max-distance", type=non_negative, metavar="D",
                    help="leave out similar models farther than D")
-    add_cost_options(q)
+    add_cost_options(q, max_nodes=True)
     q.set_defaults(func=cmd_db_recognize)
 
     q = db_parser("learn", "Recognise a graph, else insert it as a new model.")
@@ -70,7 +71,7 @@ def add_commands(cli) -> None:
                    help="a model within subgraph distance D counts as recognised (0: only "
                         "identical ones)")
     add_alias(q, "--threshold", "max_distance", type=non_negative, metavar="D")
-    add_cost_options(q)
+    add_cost_options(q, max_nodes=True)
     q.set_defaults(func=cmd_db_learn)
 
     q = db_parser("name", "Name a model.")
@@ -91,11 +92,12 @@ def cmd_match(args) -> int:
     config = _config(args)
     model, inp = read_graph(args.model), read_graph(args.input)
     r = error_correcting_subgraph_match(model, inp, **config.options(),
-                                        time_budget=args.max_seconds)
+                                        time_budget=args.max_seconds, max_nodes=args.max_nodes)
     if args.json:
         print_json(r.to_dict())
         return 0
-    state = "exact" if r.exact else ("best found (time budget)" if r.partial else "optimal")
+    state = "exact" if r.exact else (f"best found within the budget, at least {r.lower_bound:g}"
+                                     if r.partial else "optimal")
     print(f"subgraph distance {r.distance:g} ({state})")
     for u, x in r.mapping.items():
         print(f"  {u} -> {x}")
@@ -161,8 +163,14 @@ def _print_ranked(ranked, as_json, file):
     for r in ranked:
         name = f" ({r.name})" if r.name else ""
         dist = f"  distance {r.distance:g}" if r.relation == "similar" else ""
-        flag = "  (best found, time budget)" if r.partial else ""
+        flag = f"  (best found within the budget, at least {r.lower_bound:g})" if r.partial else ""
         print(f"{r.id}{name}: {r.relation}{dist}{flag}")
+
+
+def _max_nodes(args):
+    """``--max-nodes``, else the database's default per-model budget."""
+    from baufix_kb.modeldb import DEFAULT_MAX_NODES
+    return args.max_nodes if args.max_nodes is not None else DEFAULT_MAX_NODES
 
 
 def cmd_db_recognize(args) -> int:
@@ -171,7 +179,7 @@ def cmd_db_recognize(args) -> int:
     g = read_graph(args.graph)
     with _db(args) as db:
         ranked = db.recognize(g, config, top=args.limit, max_distance=args.max_distance,
-                              time_budget=args.max_seconds)
+                              time_budget=args.max_seconds, max_nodes=_max_nodes(args))
     _print_ranked(ranked, args.json, str(args.graph))
     return 0 if ranked else 1
 
@@ -182,7 +190,8 @@ def cmd_db_learn(args) -> int:
     g = read_graph(args.graph)
     with _db(args) as db:
         learned, r = db.learn(g, config, threshold=args.max_distance, name=args.name,
-                              source=str(args.graph), time_budget=args.max_seconds)
+                              source=str(args.graph), time_budget=args.max_seconds,
+                              max_nodes=_max_nodes(args))
     if args.json:
         print_json({"learned": learned, **r.to_dict()})
     elif learned:
