@@ -277,6 +277,13 @@ def test_bad_arguments_exit_2(tmp_path, capsys):
     plan = "ASSEMBLY(HighestLevel) BOLT1 CUBE1 (BOLT1) () () ()"
     assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--size", "big"]) == 2
     assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--samples", "0"]) == 2
+    capsys.readouterr()
+    assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--mask", str(tmp_path / "m.jpg")]) == 2
+    assert main(["render-photo", plan, "-o", str(tmp_path / "no" / "x.png")]) == 2
+    assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--loose", "FOO"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and "m.jpg" in err[0] and "no" in err[1] and "FOO" in err[2]
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_module_doctests():

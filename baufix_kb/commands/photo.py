@@ -36,6 +36,23 @@ def _write_json(path, data):
         raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
 
 
+def _check_outputs(args):
+    """Refuse unwritable or wrong-typed outputs before rendering (which takes a while)."""
+    exts = {"output": (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"), "mask": (".png",),
+            "truth": None}
+    for key, allowed in exts.items():
+        path = getattr(args, key)
+        if not path:
+            continue
+        ext = os.path.splitext(path)[1].lower()
+        if allowed and ext not in allowed:
+            what = "a lossless .png" if key == "mask" else ".png or .jpg"
+            raise UsageError(f"{path}: cannot write {key} images of type {ext or '(none)'!r}; use {what}")
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            raise InputError(f"cannot write: no such directory {folder}", file=path)
+
+
 def _render_photo(args) -> int:
     from baufix_kb.photo.presets import preset
     from baufix_kb.photo.render import mitsuba
@@ -51,6 +68,7 @@ def _render_photo(args) -> int:
     if args.jpeg is not None and not 0 <= args.jpeg <= 100:
         raise UsageError("--jpeg: quality 1..100 (0: none)")
     size = _size(args.size)
+    _check_outputs(args)
     plans, files = [], []
     for i, arg in enumerate(args.plans):
         plan, file = _plan(arg, i)

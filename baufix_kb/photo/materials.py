@@ -66,10 +66,10 @@ WOOD_TILE_MM = (240.0, 60.0)     # the grain bitmap covers this many mm along u 
 def wood_bsdf(mi, rng) -> dict:
     """Lacquered beech with a grain bitmap of its own (uv in mm, see ``meshprep``)."""
     shade = rng.uniform(0.9, 1.05)
-    light = np.clip(np.array([0.96, 0.85, 0.66]) * shade + rng.uniform(-0.03, 0.03, 3), 0, 1)
-    dark = np.clip(np.array([0.84, 0.66, 0.44]) * shade + rng.uniform(-0.03, 0.03, 3), 0, 1)
+    light = np.clip(np.array([0.97, 0.86, 0.66]) * shade + rng.uniform(-0.03, 0.03, 3), 0, 1)
+    dark = np.clip(np.array([0.74, 0.50, 0.26]) * shade + rng.uniform(-0.03, 0.03, 3), 0, 1)
     tex = wood_grain(rng, shape=(160, 640), mm_per_px=WOOD_TILE_MM[1] / 160, light=light, dark=dark,
-                     wander=float(rng.uniform(0.8, 2.0)))
+                     wander=float(rng.uniform(0.3, 1.2)), ring_mm=float(rng.uniform(2.5, 5.0)))
     to_uv = mi.ScalarTransform4f().scale([1.0 / WOOD_TILE_MM[0], 1.0 / WOOD_TILE_MM[1], 1.0]) \
         .translate([float(rng.uniform(0, 500)), float(rng.uniform(0, 500)), 0.0])
     return {"type": "roughplastic", "distribution": "ggx",

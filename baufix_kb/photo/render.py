@@ -201,20 +201,35 @@ def remove_fireflies(linear, mask=None, ratio: float = 2.5, table_ratio: float =
     return out
 
 
-def denoise(linear, strength: float):
+PLASTIC_DENOISE = 2.5            # plain plastic takes this many times the denoising
+
+
+def denoise(linear, strength: float, smooth=None):
     """Monte Carlo noise off (non-local means on the tone-mapped image), before the sensor
-    noise goes on; 0 leaves the image as rendered."""
+    noise goes on; 0 leaves the image as rendered. Where ``smooth`` (a boolean mask: the
+    pixels of plain plastic, which has no texture to lose) is set, ``PLASTIC_DENOISE`` times
+    stronger."""
     if strength <= 0:
         return linear
     srgb8 = np.clip(np.round(_to_srgb(linear) * 255), 0, 255).astype(np.uint8)
     out = cv2.fastNlMeansDenoisingColored(srgb8, None, strength, strength, 5, 13)
+    if smooth is not None and smooth.any():
+        ys, xs = np.nonzero(smooth)
+        y0, y1 = max(ys.min() - 8, 0), ys.max() + 9
+        x0, x1 = max(xs.min() - 8, 0), xs.max() + 9
+        k = strength * PLASTIC_DENOISE
+        strong = cv2.fastNlMeansDenoisingColored(np.ascontiguousarray(srgb8[y0:y1, x0:x1]), None,
+                                                 k, k, 5, 13)
+        sub = smooth[y0:y1, x0:x1]
+        out[y0:y1, x0:x1][sub] = strong[sub]
     # keep what clipped at white (highlights) as it was
     return np.where(linear >= 1.0, linear, _from_srgb(out.astype(np.float64) / 255.0))
 
 
-def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True, mask=None):
+def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True, mask=None, smooth=None):
     h, w, _ = linear.shape
-    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64), mask), denoise_strength)
+    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64), mask),
+                  denoise_strength, smooth)
     yy, xx = np.mgrid[0:h, 0:w]
     r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / (0.25 * (w * w + h * h))
     img *= (1.0 - float(rng.uniform(0.08, 0.2)) * r2)[..., None]
@@ -305,7 +320,9 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     linear = beauty * exposure
     if denoise is None:
         denoise = float(np.clip(2.0 * (16.0 / samples) ** 0.5, 0.0, 4.0))
-    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise, mask=mask)
+    plastic = [p.id for p in scene.parts if not (p.material == "wood" or p.color == "wood")]
+    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise, mask=mask,
+                          smooth=np.isin(mask, plastic) if plastic else None)
     truth = build_truth(scene, camera, mask, depth, seed=seed, samples=samples, table=table,
                         light=light, difficulty=difficulty, jpeg=jpeg, image_file=image_file,
                         extra={"exposure": round(exposure, 3), **sensor})
