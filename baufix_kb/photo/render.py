@@ -167,7 +167,16 @@ def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -
     cam = Camera(el, float(rng.uniform(0, 360)), 500.0, target, width=int(size[0]), height=int(size[1]),
                  roll_deg=float(rng.uniform(-4, 4)))
     margin = float(rng.uniform(0.06, 0.16))
-    # a single small assembly stays a sensible size in the image (not filling it)
+    offset = rng.uniform(-0.04, 0.04, 2) * [cam.width, cam.height]    # composition, pixels
+    for _ in range(4):     # fit, then move the target so that the parts sit centred, refit
+        cam.distance_mm = max(fit_distance(cam, pts, margin=margin), MIN_DISTANCE_MM)
+        uv = project(cam.P_mm(), pts)
+        want = (uv.min(axis=0) + uv.max(axis=0)) / 2 - offset
+        H = np.linalg.inv(cam.P_mm()[:, [0, 1, 3]] + cam.P_mm()[:, [2]] @ [[0, 0, cam.target[2]]])
+        a = H @ [want[0], want[1], 1.0]
+        b = H @ [cam.width / 2, cam.height / 2, 1.0]
+        shift = a[:2] / a[2] - b[:2] / b[2]
+        cam.target = (cam.target[0] + float(shift[0]), cam.target[1] + float(shift[1]), cam.target[2])
     cam.distance_mm = max(fit_distance(cam, pts, margin=margin), MIN_DISTANCE_MM)
     return cam
 
