@@ -69,7 +69,12 @@ def capacity(ctx, bolt_id: str) -> float:
 
 def shaft_is_free(ctx, bolt_id) -> bool:
     """A bolt whose whole shaft is visible (region much longer than wide) carries nothing:
-    inserted bolts show only their head and a short neck (``data.max_free_shaft_ratio``)."""
+    inserted bolts show only their head and a short neck (``data.max_free_shaft_ratio``).
+    A reader that can tell better -- in a photograph the ratio depends on the view and on
+    what hides the bolt -- says so in ``features.free_shaft``."""
+    f = region(ctx, bolt_id).get("features") or {}
+    if f.get("free_shaft") is not None:
+        return bool(f["free_shaft"])
     limit = kb_data(ctx, "max_free_shaft_ratio")
     if not limit:
         return False

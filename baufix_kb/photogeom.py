@@ -8,6 +8,8 @@ bolts, cubes and bars in a photograph (docs/vision.md, *Photographs*).
   to it (every bolt of a cube enters by a face, so the cube is square to its bolts); with a
   camera they are projected from the table plane at the cube's centre height, so that
   angles are right under perspective; without one they are laid out in the image;
+- with a camera, whether a bolt shows its whole shaft (``free_shaft``: a loose bolt, its
+  visible length in millimetres);
 - with a camera, a bar's ``bar_holes`` and ``hole_positions``: its length in millimetres
   on the table (the 20 mm pitch) and holes equally spaced in the world, projected.
 
@@ -38,6 +40,10 @@ CUBE_HALF_MM = 13.0
 BAR_PITCH_MM = 20.0
 BAR_AXIS_Z_MM = 6.0          # between a bar on edge (8) and a flat one (4)
 BAR_HOLES = (3, 5, 7)
+BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
+#: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
+#: an inserted one shows its 8 mm head and perhaps a tip beyond its nut)
+FREE_SHAFT_MM = 21.0
 
 
 def _feats(r) -> dict:
@@ -71,6 +77,14 @@ def bolt_ends(region) -> tuple[list, list]:
         if w1 > w0:
             head, tip = a1, a0
     return [round(float(v), 2) for v in head], [round(float(v), 2) for v in tip]
+
+
+def visible_length_mm(head, tip, P) -> float:
+    """How long the visible bolt is from its head to its tip, in millimetres on a plane
+    at the height of a bolt lying on the table (the axis horizontal)."""
+    A = viewcam.backproject(P, head, BOLT_AXIS_Z_MM)
+    B = viewcam.backproject(P, tip, BOLT_AXIS_Z_MM)
+    return float(np.linalg.norm(B - A))
 
 
 def _bolt_direction(r) -> np.ndarray:
@@ -116,6 +130,7 @@ def bar_holes_mm(bar, P) -> tuple[int, list[list[float]]]:
 def complete(data: dict, P=None) -> dict:
     """Fill in the geometry of oblique views (module docstring); returns ``data``."""
     regions = data.get("regions") or []
+    measured = data.get("source") in ("truth", "photo truth")   # corrected input: keep its holes
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}
@@ -124,7 +139,9 @@ def complete(data: dict, P=None) -> dict:
             head, tip = bolt_ends(r)
             f.setdefault("head", head)
             f.setdefault("tip", tip)
-        if "BAR" in labels and P is not None:
+        if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:
+            f["free_shaft"] = visible_length_mm(f["head"], f["tip"], P) >= FREE_SHAFT_MM
+        if "BAR" in labels and P is not None and not measured:
             try:
                 f["bar_holes"], f["hole_positions"] = bar_holes_mm(r, P)
             except (ValueError, np.linalg.LinAlgError, FloatingPointError):

@@ -42,6 +42,8 @@ CUBE_HALF = 13.0
 #: the cube's hole normals in its own frame (baufix_kb.scene3d.meshes.CUBE_NORMALS)
 CUBE_NORMALS = np.array([[0, -1, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1]], float)
 MIN_PIXELS = 12
+#: a bolt is loose (carries nothing) when its shaft shows this much (:func:`shaft_visible`)
+FREE_SHAFT = 0.8
 
 
 def _r(v, nd=2):
@@ -70,6 +72,22 @@ def pixel_features(sel: np.ndarray) -> dict:
     poly = cv2.approxPolyDP(big, 1.0, True).reshape(-1, 2)
     return {"center": c, "axis": [c + e * t.min(), c + e * t.max()], "length": length,
             "width": width, "area": int(len(pts)), "polygon": poly}
+
+
+def shaft_visible(sel: np.ndarray, head, tip) -> float:
+    """The fraction of the shaft's outer half (40–95 % of the way from head to tip) that
+    the bolt's own visible pixels cover: a loose bolt shows its whole shaft, an inserted one
+    at most the end sticking out of its nut."""
+    h, w = sel.shape
+    head, tip = np.asarray(head, float), np.asarray(tip, float)
+    ts = np.linspace(0.4, 0.95, 23)
+    pts = head + (tip - head) * ts[:, None]
+    hits = 0
+    for x, y in pts:
+        i, j = int(np.floor(x)), int(np.floor(y))
+        win = sel[max(j - 1, 0):min(j + 2, h), max(i - 1, 0):min(i + 2, w)]
+        hits += bool(win.size and win.any())
+    return hits / len(ts)
 
 
 def _P(truth):
@@ -196,6 +214,7 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
                 head = np.asarray(fpx.get("head") or p.get("center_px") or f["center"], float)
                 tip = np.asarray(p.get("tip_px") or f["axis"][1], float)
             feats["head"], feats["tip"] = _r(head), _r(tip)
+            feats["free_shaft"] = shaft_visible(sel, head, tip) >= FREE_SHAFT
         elif label == "BAR":
             holes = p.get("holes_px") or []
             feats["bar_holes"] = int(p.get("holes") or len(holes) or 3)
