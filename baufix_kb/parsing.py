@@ -203,12 +203,29 @@ def mating_features(ctx) -> dict:
             _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj)
     for part in nuts:
         _check_passed_objects(ctx, part, line, bolt, chain, merged, conflicts)
+    _check_beyond_nut(ctx, line, chain, conflicts)
     merged["chains"][bolt] = chain
     merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
     merged["bolt"] = bolt
     merged["conflicts"] = conflicts
     merged["behind"] = behind
     return merged
+
+
+def _check_beyond_nut(ctx, line, chain, conflicts):
+    """Nothing on a bolt lies beyond its nut: projection keeps the order of points on a
+    line, so in any view a misc object whose reference point lies farther along the bolt's
+    line than the nut's (by more than half its size) is not on this bolt -- a hole of a
+    found assembly that only looks aligned (a bar behind or in front of the nut)."""
+    if not chain or label(ctx, chain[-1]) not in NUT_KINDS:
+        return
+    nut = region(ctx, chain[-1])
+    limit = line.along(G.reference_point(nut, line)[0]) + 0.5 * G.size(nut)
+    for obj in chain[:-1]:
+        if label(ctx, obj) not in MISC_KINDS:
+            continue
+        if line.along(G.reference_point(region(ctx, obj), line)[0]) > limit:
+            conflicts.append(f"{obj} lies beyond {chain[-1]}, the nut of the bolt")
 
 
 def _check_passed_objects(ctx, nut_part, line, bolt, chain, merged, conflicts):

@@ -22,7 +22,8 @@ Series:
 
 Measures: *parts labelled* -- a visible part (at least ``--min-visible`` pixels) counts when
 the region covering most of its pixels has its label (instance mask; flat: the truth's
-visible polygons); *assemblies recovered* -- a truth assembly counts when one detected
+visible polygons); *assemblies recovered* (in brackets: all; and those whose every part
+shows at least ``--min-visible`` pixels -- a part one view cannot see cannot be recovered) -- a truth assembly counts when one detected
 assembly's mating feature graph is isomorphic to its plan's (:func:`baufix_kb.mfg.same_assembly`:
 colours compared where both know them); time per image (median seconds: reading or
 segmenting, and detection). Failures are listed with the truth and the found plans
@@ -141,15 +142,24 @@ def assemblies_recovered(kb, data, truth, camera=None):
     s = summarize(data, detect(kb, data), kb)
     dt = time.perf_counter() - t0
     found = [a for c in s["clusters"] for a in c["assemblies"]]
-    ok, failed = 0, []
+    ok, failed = [], []
     for a in truth["assemblies"]:
         g = plan_to_graph(parse_plan(a["plan"]))
         if any(same_assembly(f["_graph"], g) for f in found):
-            ok += 1
+            ok.append(a)
         else:
-            failed.append(a["plan"])
+            failed.append(a)
     errors = [e for c in s["clusters"] for e in c.get("errors", [])]
-    return ok, len(truth["assemblies"]), [f["plan"] for f in found], failed, dt, errors
+    return ok, failed, [f["plan"] for f in found], dt, errors
+
+
+def hidden_parts(truth, mask, assembly, min_visible: int) -> list[str]:
+    """The parts of a truth assembly that show fewer than ``min_visible`` pixels."""
+    names = set(assembly.get("parts") or ())
+    idx = assembly.get("index")
+    return [p["name"] for p in truth["parts"]
+            if (p["name"] in names and (idx is None or p.get("assembly") in (idx, None)))
+            and int(np.count_nonzero(mask == int(p["id"]))) < min_visible]
 
 
 def corrected_input(group, truth, mask):
@@ -187,7 +197,8 @@ def run(kb, groups, series, args):
             scenes = six_scenes(args.photos)
         else:
             scenes = flat_scenes(args.scenes, args.flat_difficulty, args.seed0 + 5000)
-        acc = {s: {"parts_ok": 0, "parts": 0, "asm_ok": 0, "asm": 0, "read_s": [], "detect_s": []}
+        acc = {s: {"parts_ok": 0, "parts": 0, "asm_ok": 0, "asm": 0, "vis": 0, "vis_ok": 0,
+                  "read_s": [], "detect_s": []}
                for s in series}
         count = 0
         for name, image, mask, truth in scenes:
@@ -204,16 +215,21 @@ def run(kb, groups, series, args):
                     continue
                 read_s = time.perf_counter() - t0
                 pl, pt = parts_labelled(data, truth, mask, args.min_visible)
-                ok, total, found, failed, det_s, errors = assemblies_recovered(kb, data, truth)
+                ok, failed, found, det_s, errors = assemblies_recovered(kb, data, truth)
                 a = acc[s]
                 a["parts_ok"] += pl
                 a["parts"] += pt
-                a["asm_ok"] += ok
-                a["asm"] += total
+                a["asm_ok"] += len(ok)
+                a["asm"] += len(ok) + len(failed)
+                seen = [x for x in ok + failed if not hidden_parts(truth, mask, x, args.min_visible)]
+                a["vis"] += len(seen)
+                a["vis_ok"] += sum(1 for x in seen if x in ok)
                 a["read_s"].append(read_s)
                 a["detect_s"].append(det_s)
                 if failed:
-                    failures.append({"group": group, "series": s, "image": name, "truth": failed,
+                    failures.append({"group": group, "series": s, "image": name,
+                                     "truth": [x["plan"] for x in failed],
+                                     "hidden": [hidden_parts(truth, mask, x, args.min_visible) for x in failed],
                                      "found": found, "errors": errors,
                                      "regions": len(data["regions"]),
                                      "clusters": [len(c) for c in data.get("clusters") or []]})
@@ -223,6 +239,7 @@ def run(kb, groups, series, args):
                            "parts": acc[s]["parts"],
                            "assemblies_recovered": acc[s]["asm_ok"] / max(acc[s]["asm"], 1),
                            "assemblies": acc[s]["asm"], "recovered": acc[s]["asm_ok"],
+                           "fully_visible": acc[s]["vis"], "fully_visible_recovered": acc[s]["vis_ok"],
                            "median_read_s": statistics.median(acc[s]["read_s"]) if acc[s]["read_s"] else None,
                            "median_detect_s": statistics.median(acc[s]["detect_s"]) if acc[s]["detect_s"] else None}
                        for s in series}
@@ -233,7 +250,7 @@ def run(kb, groups, series, args):
 def print_table(rows, series):
     head = f"{'group':6s} {'imgs':>4s}"
     for s in series:
-        head += f" | {s + ' parts':>16s} {s + ' assemblies':>22s} {'read s':>7s} {'detect s':>8s}"
+        head += f" | {s + ' parts':>16s} {s + ' assemblies':>24s} {'read s':>7s} {'detect s':>8s}"
     print(head)
     for g, r in rows.items():
         line = f"{g:6s} {r[series[0]]['images']:4d}"
@@ -242,7 +259,8 @@ def print_table(rows, series):
             rs = f"{x['median_read_s']:.2f}" if x["median_read_s"] is not None else "-"
             ds = f"{x['median_detect_s']:.2f}" if x["median_detect_s"] is not None else "-"
             line += (f" | {100 * x['parts_labelled']:9.1f}% ({x['parts']:3d})"
-                     f" {100 * x['assemblies_recovered']:11.1f}% ({x['recovered']:2d}/{x['assemblies']:2d})"
+                     f" {100 * x['assemblies_recovered']:5.1f}% ({x['recovered']:2d}/{x['assemblies']:2d},"
+                     f" {x['fully_visible_recovered']:2d}/{x['fully_visible']:2d})"
                      f" {rs:>7s} {ds:>8s}")
         print(line)
 
@@ -289,8 +307,8 @@ def main(argv=None) -> int:
             print(f"- {f['group']} {f['series']} {f['image']}: "
                   + (f["error"] if "error" in f else
                      f"{len(f['truth'])} missed; {f['regions']} regions, clusters {f['clusters']}"))
-            for t in f.get("truth", []):
-                print(f"    truth: {t}")
+            for t, h in zip(f.get("truth", []), f.get("hidden", [])):
+                print(f"    truth: {t}" + (f"   [not visible: {', '.join(h)}]" if h else ""))
             for p in f.get("found", []):
                 print(f"    found: {p}")
             for e in f.get("errors", []):

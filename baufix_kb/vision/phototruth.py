@@ -38,6 +38,7 @@ from .. import viewcam
 
 #: bolt head height (mm): the head point is the middle of the head (baufix_kb.scene3d.meshes)
 HEAD_HEIGHT = 8.0
+HEAD_RADIUS = 9.0
 CUBE_HALF = 13.0
 #: the cube's hole normals in its own frame (baufix_kb.scene3d.meshes.CUBE_NORMALS)
 CUBE_NORMALS = np.array([[0, -1, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1]], float)
@@ -74,20 +75,30 @@ def pixel_features(sel: np.ndarray) -> dict:
             "width": width, "area": int(len(pts)), "polygon": poly}
 
 
-def shaft_visible(sel: np.ndarray, head, tip) -> float:
-    """The fraction of the shaft's outer half (40–95 % of the way from head to tip) that
-    the bolt's own visible pixels cover: a loose bolt shows its whole shaft, an inserted one
-    at most the end sticking out of its nut."""
+def shaft_visible(sel: np.ndarray, head, tip, head_radius: float = 0.0) -> float | None:
+    """The fraction of the shaft's outer part (40–95 % of the way from head to tip) that
+    the piece of the bolt's visible pixels that holds its head covers, counting only points
+    farther than ``head_radius`` pixels from the head (nearer ones the head itself may cover): a loose bolt shows its
+    whole shaft, an inserted one at most the end sticking out of its nut. None when no
+    point is that far (the bolt points at the camera, or is short)."""
     h, w = sel.shape
     head, tip = np.asarray(head, float), np.asarray(tip, float)
+    # only the piece of the bolt that holds its head: a tip sticking out of a nut is not shaft
+    n, lab = cv2.connectedComponents(sel.astype(np.uint8), connectivity=8)
+    if n > 2:
+        ys, xs = np.nonzero(lab)
+        k = int(np.argmin((xs + 0.5 - head[0]) ** 2 + (ys + 0.5 - head[1]) ** 2))
+        sel = lab == lab[ys[k], xs[k]]
     ts = np.linspace(0.4, 0.95, 23)
-    pts = head + (tip - head) * ts[:, None]
+    pts = [q for q in head + (tip - head) * ts[:, None] if np.linalg.norm(q - head) > head_radius]
+    if len(pts) < 4:
+        return None
     hits = 0
     for x, y in pts:
         i, j = int(np.floor(x)), int(np.floor(y))
         win = sel[max(j - 1, 0):min(j + 2, h), max(i - 1, 0):min(i + 2, w)]
         hits += bool(win.size and win.any())
-    return hits / len(ts)
+    return hits / len(pts)
 
 
 def _P(truth):
@@ -214,7 +225,11 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
                 head = np.asarray(fpx.get("head") or p.get("center_px") or f["center"], float)
                 tip = np.asarray(p.get("tip_px") or f["axis"][1], float)
             feats["head"], feats["tip"] = _r(head), _r(tip)
-            feats["free_shaft"] = shaft_visible(sel, head, tip) >= FREE_SHAFT
+            head_px = 0.0
+            if ax is not None:
+                head_px = (HEAD_RADIUS + HEAD_HEIGHT / 2) * viewcam.px_per_mm(P, head, float(ax[0][2]))
+            seen = shaft_visible(sel, head, tip, head_px)
+            feats["free_shaft"] = seen is not None and seen >= FREE_SHAFT
         elif label == "BAR":
             holes = p.get("holes_px") or []
             feats["bar_holes"] = int(p.get("holes") or len(holes) or 3)
