@@ -361,7 +361,8 @@ def _free_nut_objects(ctx, nut_part) -> list[str]:
 
 
 def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
-    """Regions adjacent to ``last`` that lie next on the line, nearest first."""
+    """Regions that lie next on the line, nearest first: adjacent to ``last`` or the bolt,
+    or to such a region on the line."""
     tree = state.tree_primitives()
     bolt_region = region(ctx, bolt)
     last_along = line.along(G.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
@@ -374,8 +375,6 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         kind = label(ctx, pid)
         if kind not in MISC_KINDS + NUT_KINDS or (kinds_ok and kind not in kinds_ok):
             continue
-        if not (_adjacent(ctx, last, pid) or _adjacent(ctx, bolt, pid)):
-            continue
         r = region(ctx, pid)
         point, _ = G.reference_point(r, line)
         a = line.along(point)
@@ -386,11 +385,27 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         if load + extent(ctx, kind) > cap + 1e-9:
             continue
         found.append((a, pid))
-    found.sort()
+    # reachable: touching the last object or the bolt, or touching a reachable object on
+    # the line (in an oblique view the bolt's visible head may touch only what lies
+    # beyond the next object, which hides the bolt's neck)
+    on_line = {pid for _, pid in found}
+    touching = {pid for pid in on_line if _adjacent(ctx, last, pid) or _adjacent(ctx, bolt, pid)}
+    reach = set(touching)
+    todo = list(reach)
+    while todo:
+        q = todo.pop()
+        for pid in on_line - reach:
+            if _adjacent(ctx, q, pid):
+                reach.add(pid)
+                todo.append(pid)
+    found = sorted((a, pid) for a, pid in found if pid in reach)
     if not found:
         return []
     nearest = found[0][0]
-    return [pid for a, pid in found if a <= nearest + 0.5 * G.size(region(ctx, pid))]
+    # ties (kept as alternatives) only among the objects that touch: one reached through
+    # another comes after it
+    return [found[0][1]] + [pid for a, pid in found[1:] if pid in touching
+                            and a <= nearest + 0.5 * G.size(region(ctx, pid))]
 
 
 def _roots_containing(state, pids, concept):
