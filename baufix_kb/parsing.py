@@ -69,7 +69,12 @@ def capacity(ctx, bolt_id: str) -> float:
 
 def shaft_is_free(ctx, bolt_id) -> bool:
     """A bolt whose whole shaft is visible (region much longer than wide) carries nothing:
-    inserted bolts show only their head and a short neck (``data.max_free_shaft_ratio``)."""
+    inserted bolts show only their head and a short neck (``data.max_free_shaft_ratio``).
+    A reader that can tell better -- in a photograph the ratio depends on the view and on
+    what hides the bolt -- says so in ``features.free_shaft``."""
+    f = region(ctx, bolt_id).get("features") or {}
+    if f.get("free_shaft") is not None:
+        return bool(f["free_shaft"])
     limit = kb_data(ctx, "max_free_shaft_ratio")
     if not limit:
         return False
@@ -198,12 +203,29 @@ def mating_features(ctx) -> dict:
             _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj)
     for part in nuts:
         _check_passed_objects(ctx, part, line, bolt, chain, merged, conflicts)
+    _check_beyond_nut(ctx, line, chain, conflicts)
     merged["chains"][bolt] = chain
     merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
     merged["bolt"] = bolt
     merged["conflicts"] = conflicts
     merged["behind"] = behind
     return merged
+
+
+def _check_beyond_nut(ctx, line, chain, conflicts):
+    """Nothing on a bolt lies beyond its nut: projection keeps the order of points on a
+    line, so in any view a misc object whose reference point lies farther along the bolt's
+    line than the nut's (by more than half its size) is not on this bolt -- a hole of a
+    found assembly that only looks aligned (a bar behind or in front of the nut)."""
+    if not chain or label(ctx, chain[-1]) not in NUT_KINDS:
+        return
+    nut = region(ctx, chain[-1])
+    limit = line.along(G.reference_point(nut, line)[0]) + 0.5 * G.size(nut)
+    for obj in chain[:-1]:
+        if label(ctx, obj) not in MISC_KINDS:
+            continue
+        if line.along(G.reference_point(region(ctx, obj), line)[0]) > limit:
+            conflicts.append(f"{obj} lies beyond {chain[-1]}, the nut of the bolt")
 
 
 def _check_passed_objects(ctx, nut_part, line, bolt, chain, merged, conflicts):
@@ -339,7 +361,8 @@ def _free_nut_objects(ctx, nut_part) -> list[str]:
 
 
 def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
-    """Regions adjacent to ``last`` that lie next on the line, nearest first."""
+    """Regions that lie next on the line, nearest first: adjacent to ``last`` or the bolt,
+    or to such a region on the line."""
     tree = state.tree_primitives()
     bolt_region = region(ctx, bolt)
     last_along = line.along(G.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
@@ -352,8 +375,6 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         kind = label(ctx, pid)
         if kind not in MISC_KINDS + NUT_KINDS or (kinds_ok and kind not in kinds_ok):
             continue
-        if not (_adjacent(ctx, last, pid) or _adjacent(ctx, bolt, pid)):
-            continue
         r = region(ctx, pid)
         point, _ = G.reference_point(r, line)
         a = line.along(point)
@@ -364,11 +385,27 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         if load + extent(ctx, kind) > cap + 1e-9:
             continue
         found.append((a, pid))
-    found.sort()
+    # reachable: touching the last object or the bolt, or touching a reachable object on
+    # the line (in an oblique view the bolt's visible head may touch only what lies
+    # beyond the next object, which hides the bolt's neck)
+    on_line = {pid for _, pid in found}
+    touching = {pid for pid in on_line if _adjacent(ctx, last, pid) or _adjacent(ctx, bolt, pid)}
+    reach = set(touching)
+    todo = list(reach)
+    while todo:
+        q = todo.pop()
+        for pid in on_line - reach:
+            if _adjacent(ctx, q, pid):
+                reach.add(pid)
+                todo.append(pid)
+    found = sorted((a, pid) for a, pid in found if pid in reach)
     if not found:
         return []
     nearest = found[0][0]
-    return [pid for a, pid in found if a <= nearest + 0.5 * G.size(region(ctx, pid))]
+    # ties (kept as alternatives) only among the objects that touch: one reached through
+    # another comes after it
+    return [found[0][1]] + [pid for a, pid in found[1:] if pid in touching
+                            and a <= nearest + 0.5 * G.size(region(ctx, pid))]
 
 
 def _roots_containing(state, pids, concept):
