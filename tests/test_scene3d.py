@@ -266,21 +266,28 @@ def test_impossible_plans_name_the_part():
         layout_plan_3d(cubes, file="p.txt")
 
 
-def test_resting_pose_is_the_lowest_stable_one():
-    # one bar with a bolt and a cube: lies on the bar's flat side? no -- on the cube face
-    # and the bar's edge, centre of mass as low as the hull allows
-    text = "ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () CUBE1 (BOLT1) () () ()"
-    parts = layout_plan_3d(text)
-    free = layout_plan_3d(text, rest=False)
-    com = mass_centre(parts)
-    from scipy.spatial import ConvexHull
-    pts = np.concatenate([p.world_vertices() for p in free])
-    hull = ConvexHull(pts)
-    c0 = mass_centre(free)
-    heights = sorted(-(e[:3] @ c0 + e[3]) for e in hull.equations)
-    assert com[2] == pytest.approx(heights[0], abs=1e-6)
-    poly, cxy = support(parts)
-    assert stability_margin(poly, cxy) >= 1.0
+def test_resting_pose_is_stable_and_low():
+    from baufix_kb.scene3d.layout3d import AXES, _table_pose
+    for text in ("ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () CUBE1 (BOLT1) () () ()",
+                 PLANS[-1].read_text()):
+        free = layout_plan_3d(text, rest=False)
+        parts = layout_plan_3d(text)
+        poly, cxy = support(parts)
+        assert stability_margin(poly, cxy) >= 1.0
+        # no other stable axis-aligned pose has a lower centre of mass
+        pts = np.concatenate([p.world_vertices() for p in free])
+        c0 = mass_centre(free)
+        for n in AXES:
+            T = _table_pose(pts, c0, np.asarray(n))
+            poly, cxy = support(free, T)
+            if stability_margin(poly, cxy) >= 1.0:
+                assert mass_centre(parts)[2] <= (T[:3, :3] @ c0 + T[:3, 3])[2] + 1e-9
+    # a loose cube rests on a face, a felly on its side, a ring flat
+    from baufix_kb.scene3d.scene import loose_part
+    rng = np.random.default_rng(0)
+    assert loose_part("CUBE", rng, 1).center()[2] == pytest.approx(13.0)
+    assert loose_part("FELLY", rng, 2).center()[2] == pytest.approx(6.0)
+    assert loose_part("RING", rng, 3).center()[2] == pytest.approx(2.0)
 
 
 # ------------------------------------------------------------------ scenes
@@ -381,23 +388,21 @@ def test_non_planar_plans_are_drawn_from_3d(text):
                 np.array([q.features[f"hole{k}"][:2] for k in range(p.holes)]))
         elif p.kind != "CUBE":
             assert f["hole"] == pytest.approx(tuple(q.features["hole"][:2]))
-    # visible regions: disjoint, and together they cover the silhouette of the assembly
-    allv = np.concatenate([q.world_vertices()[:, :2] for q in parts.values()])
+    # drawn in order, the polygons give what is seen from above (per-pixel highest surface)
+    from baufix_kb.scene3d.project import _visible_ids
+    plist = list(parts.values())
+    allv = np.concatenate([q.world_vertices()[:, :2] for q in plist])
     lo, s = allv.min(axis=0) - 3, 4.0
     size = tuple(np.ceil((allv.max(axis=0) + 3 - lo) * s).astype(int))
-    masks = {p.name: _poly_mask(p.polygons(), lo, s, size) for p in placed}
-    sil = np.zeros(size[::-1], bool)
-    for q in parts.values():
-        sil |= _poly_mask(q.world_vertices()[np.asarray(q.mesh.faces)][:, :, :2], lo, s, size)
-    union = np.zeros_like(sil)
-    for m in masks.values():
-        union |= m
-    assert abs(int(union.sum()) - int(sil.sum())) < 0.06 * sil.sum()
-    names = list(masks)
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            inter = np.count_nonzero(masks[a] & masks[b])
-            assert inter <= 0.05 * min(masks[a].sum(), masks[b].sum()) + 40
+    seen = _visible_ids(plist, lo - 0.5 / s, size, s)
+    index = {q.name: k + 1 for k, q in enumerate(plist)}
+    drawn = np.zeros(size[::-1], np.int32)
+    for p in placed:
+        drawn[_poly_mask(p.polygons(), lo, s, size)] = index[p.name]
+        if p.insets():
+            drawn[_poly_mask(p.insets(), lo, s, size) & (drawn == index[p.name])] = 0
+    fg = (seen > 0) | (drawn > 0)
+    assert np.count_nonzero(seen[fg] == drawn[fg]) >= 0.9 * fg.sum()
 
 
 def test_render_draws_non_planar_plans_with_truth():

@@ -13,7 +13,9 @@ of every such object, taking an
 object's pose from all its bolts already placed where they fix it (a cycle of bolts and
 bars closes at whatever angle it needs), and keeps a placement only if no two parts
 interpenetrate (:mod:`.collide`: no exceptions, holes are real). The first layout found is
-then put on the table in its most stable pose (:func:`rest_pose`).
+then put on the table in a stable pose (:func:`rest_pose`): lying on one of the layout
+frame's axis directions where that is stable (cube faces level, bolts flat or upright),
+else on the face of its convex hull that gives the lowest centre of mass.
 
 A plan that cannot be built in space ends in :class:`Layout3DError` naming the part.
 
@@ -196,7 +198,7 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
     hex_heads : set of str, optional
         Bolts with a hex head (the others have a domed slotted head).
     rest : bool
-        Put the assembly in its most stable resting pose on the table (``z = 0``); else
+        Put the assembly in a stable resting pose on the table (``z = 0``); else
         leave it in the layout frame (first bolt at the origin along ``+y``, bars of a
         planar plan in the ``xy`` plane).
     tolerance_mm : float
@@ -515,23 +517,55 @@ def stability_margin(polygon, point) -> float:
     for i in range(len(P)):
         a, b = P[i], P[(i + 1) % len(P)]
         e = b - a
+        if np.linalg.norm(e) < 1e-12:
+            continue
         n = np.array([e[1], -e[0]]) / np.linalg.norm(e)      # outward for CCW
         best = min(best, -float((q - a) @ n))
     return best
 
 
-def rest_pose(parts, margin: float = 1.0, tries: int = 60) -> np.ndarray:
-    """The rigid motion (4×4) that puts parts in their most stable resting pose.
+def _table_pose(pts, com, n):
+    """The rigid motion putting the supporting plane with outward normal ``n`` on the
+    table (z = 0), the centre of mass above the origin."""
+    R = _rot_to(n, [0.0, 0.0, -1.0])
+    T = _pose(R, np.zeros(3))
+    z0 = (pts @ R.T)[:, 2].min()
+    c = R @ com
+    T[:3, 3] = [-c[0], -c[1], -z0]
+    return T
 
-    The candidates are the faces of the parts' convex hull, lowest centre of mass first;
-    the first whose support polygon holds the centre of mass at least ``margin`` mm inside
-    wins (the lowest face always holds it, if only just: then the candidate holding it
+
+#: the directions tried first: the layout frame's axes (parts there are turned by quarter
+#: turns, so resting on one of these keeps cube faces level and bolts flat or upright)
+AXES = ((0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0), (0.0, 1.0, 0.0),
+        (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+
+
+def rest_pose(parts, margin: float = 1.0, tries: int = 60, aligned: bool = True) -> np.ndarray:
+    """The rigid motion (4×4) that puts parts in a stable resting pose on the table.
+
+    With ``aligned``, the six axis directions of the parts' current frame come first: of
+    those whose supporting plane holds the centre of mass at least ``margin`` mm inside its
+    support polygon, the one with the lowest centre of mass wins. Otherwise the faces of the
+    convex hull are tried, lowest centre of mass first; the first that holds it ``margin``
+    mm inside wins (the lowest face always holds it, if only just: then the one holding it
     best among the first ``tries``). The table is ``z = 0``, the centre of mass above the
     origin.
     """
     from scipy.spatial import ConvexHull
     pts = np.concatenate([p.world_vertices() for p in parts])
     com = mass_centre(parts)
+    if aligned:
+        best = None
+        for n in AXES:
+            n = np.asarray(n)
+            height = float((pts @ n).max() - com @ n)
+            T = _table_pose(pts, com, n)
+            poly, cxy = support(parts, T, points=pts, com=com)
+            if stability_margin(poly, cxy) >= margin and (best is None or height < best[0] - 1e-9):
+                best = (height, T)
+        if best is not None:
+            return best[1]
     hull = ConvexHull(pts)
     keys = {}
     for n_off in hull.equations:
@@ -543,11 +577,7 @@ def rest_pose(parts, margin: float = 1.0, tries: int = 60) -> np.ndarray:
     cands.sort(key=lambda c: (c[0], c[1]))
     best = None
     for _h, _k, n in cands[:tries]:
-        R = _rot_to(n, [0.0, 0.0, -1.0])
-        T = _pose(R, np.zeros(3))
-        z0 = (pts @ R.T)[:, 2].min()
-        c = R @ com
-        T[:3, 3] = [-c[0], -c[1], -z0]
+        T = _table_pose(pts, com, n)
         poly, cxy = support(parts, T, points=pts, com=com)
         m = stability_margin(poly, cxy)
         if m >= margin:

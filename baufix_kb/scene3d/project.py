@@ -125,11 +125,23 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
     size = (np.ceil((_proj(allv).max(axis=0) + 2.0 - lo) * s)).astype(int) + 1
     ids = _visible_ids(parts, lo, size, s)
     shapes, after = {}, {}
+    hidden = []
     for k, p in enumerate(parts):
         mine = ids == k + 1
-        if not mine.any():                      # hidden: its full outline, drawn first
-            mine = _full_mask(p, lo, size, s).astype(bool)
         outer, holes = _contours(mine, lo, s)
+        hidden.append(not outer)
+        if not outer:              # hidden (or a sliver): its full outline, drawn first
+            mine = _full_mask(p, lo, size, s).astype(bool)
+            outer, holes = _contours(mine, lo, s)
+        if not outer:              # seen edge on: the hull of its vertices
+            from scipy.spatial import ConvexHull, QhullError
+            v = _proj(p.world_vertices())
+            try:
+                outer = [(v[ConvexHull(v).vertices], None)]
+            except QhullError:
+                c = v.mean(axis=0)
+                outer = [(c + np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]), None)]
+            holes = []
         insets = []
         for pts, c in holes:
             m = np.zeros_like(ids, np.uint8)
@@ -143,7 +155,6 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
         shapes[k] = ([q for q, _ in outer], insets)
     # drawing order: low parts first, but a part seen through another's hole after it
     top = [float(p.world_vertices()[:, 2].max()) for p in parts]
-    hidden = [not (ids == k + 1).any() for k in range(len(parts))]
     rank = sorted(range(len(parts)), key=lambda k: (not hidden[k], top[k], k))
     order, done = [], set()
 
