@@ -60,7 +60,7 @@ TURNS = {"BAR": (0, 180, 90, 270), "CUBE": (0, 180, 90, 270), "FELLY": (0, 180, 
 TOL = 0.5            # mm: how far apart two constraints on one pose may be
 #: statistics of the last search (``placements`` tried), for benchmarks
 LAST_SEARCH: dict = {}
-BUDGET = 800         # placements the search may try (successes need < 60, see benchmarks)
+BUDGET = 300         # placements the search may try (successes need < 60, see benchmarks)
 
 
 class Layout3DError(InputError):

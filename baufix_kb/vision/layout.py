@@ -396,7 +396,11 @@ def layout_drawing(spec: AssemblySpec, file=None) -> tuple:
         from baufix_kb.scene3d.layout3d import Layout3DError
         from baufix_kb.scene3d.project import placed_from_3d
         try:
-            return placed_from_3d(spec, file=file, tolerance_mm=DRAWING_TOLERANCE_MM), "3d"
+            try:       # with the flat drawing's neck (4 mm of thread under the head) ...
+                return placed_from_3d(spec, file=file, tolerance_mm=DRAWING_TOLERANCE_MM), "3d"
+            except Layout3DError:       # ... or, where that does not fit, without
+                return placed_from_3d(spec, file=file, neck=0.0,
+                                      tolerance_mm=DRAWING_TOLERANCE_MM), "3d"
         except Layout3DError as exc:
             why = flat.message.split("cannot be laid out in the plane: ", 1)[-1]
             raise LayoutError(f"{exc.message} (flat: {why})", file=file) from None
