@@ -41,6 +41,8 @@ class Frame:
     origin: str = "top-down"
     created_used: int = 0
     created_pending: int = 0
+    created_cost: float = 0.0
+    memo: tuple | None = None         # the chart key of the expansion this frame belongs to
 
     def count(self, index: int) -> int:
         return sum(1 for i, _ in self.bound if i == index)
@@ -53,7 +55,11 @@ class Frame:
 
     @property
     def primitives(self) -> frozenset[str]:
-        return frozenset().union(*(inst.primitives for _, inst in self.bound)) if self.bound else frozenset()
+        cached = self.__dict__.get("_primitives")
+        if cached is None:
+            cached = frozenset().union(*(inst.primitives for _, inst in self.bound)) if self.bound else frozenset()
+            object.__setattr__(self, "_primitives", cached)
+        return cached
 
 
 @dataclass(frozen=True, eq=False)
