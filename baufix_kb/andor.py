@@ -19,7 +19,8 @@ from ernest.errors import InputError
 from .chains import (BOLT_TYPES, NUT_TYPES, Assembly, Decomposition, Subassembly, decompositions,
                      format_subassembly)
 
-__all__ = ["andor_graph", "count_structures", "iter_structures", "structure_plan",
+__all__ = ["andor_graph", "count_structures", "count_structures_within", "canonical_subassembly",
+           "iter_structures", "structure_plan",
            "structure_word", "structure_decompositions", "structure_to_plan", "assembly_plan", "andor_dot", "ROLE_NAMES"]
 
 #: The ``fnct`` of a complex part in a plan (4.2.3), by the functions it contributes.
@@ -69,8 +70,12 @@ def count_structures(assembly: Assembly | nx.DiGraph) -> int:
 
     Given an assembly, this counts by memoised recursion over its subassemblies encoded as
     bit masks and integer chains -- the same decompositions as
-    :func:`~baufix_kb.chains.disassemble`, without building the graph (twelve bolts in well
-    under a second). Given an AND/OR graph, it counts that graph's trees.
+    :func:`~baufix_kb.chains.disassemble`, without building the graph. Subassemblies whose
+    chains and order constraints are equal up to renaming the objects (nuts to nuts) share
+    one memo entry (:func:`canonical_subassembly`). Given an AND/OR graph, it counts that
+    graph's trees.
+
+    For a budget (a lower bound when it ends) see :func:`count_structures_within`.
 
     Examples
     --------
@@ -86,18 +91,76 @@ def count_structures(assembly: Assembly | nx.DiGraph) -> int:
     return _FastCounter(assembly).count()
 
 
+def count_structures_within(assembly: Assembly, max_subassemblies: int | None = None
+                            ) -> tuple[int, bool]:
+    """``(count, exact)``: the number of structures, or, when counting would need more
+    than ``max_subassemblies`` distinct subassemblies (a deterministic budget), a lower
+    bound of it with ``exact`` False -- subassemblies not reached by then count as having
+    no structure, so the sum is at most the true count.
+
+    >>> from baufix_kb.generate import random_assembly
+    >>> a = random_assembly(8, seed=3)
+    >>> count_structures_within(a)[1], count_structures_within(a, 5)[1]
+    (True, False)
+    >>> count_structures_within(a, 5)[0] <= count_structures_within(a)[0]
+    True
+    """
+    counter = _FastCounter(assembly, max_subassemblies)
+    count = counter.count()
+    return count, not counter.exhausted
+
+
+def canonical_subassembly(chains, orders, is_nut) -> tuple:
+    """A key of an integer-coded subassembly (chains and order constraints as tuples of
+    object numbers, ``is_nut[o]``) that is equal for subassemblies equal up to renaming.
+
+    Chains are sorted by a renaming-invariant signature (length, and per position whether
+    the object is a nut and on how many chains it lies), ties by the chains themselves, and
+    the objects renumbered by first occurrence. The key encodes the subassembly exactly, so
+    equal keys always mean equal structure counts (sound); isomorphic subassemblies whose
+    tied chains are ordered differently may get two keys, which costs only a memo entry.
+
+    >>> nut = [False, True, False, True, False, False]
+    >>> canonical_subassembly(((0, 1),), (), nut) == canonical_subassembly(((2, 3),), (), nut)
+    True
+    >>> canonical_subassembly(((0, 1),), (), nut) == canonical_subassembly(((4, 5),), (), nut)
+    False
+    """
+    occ: dict = {}
+    for c in chains:
+        for o in c:
+            occ[o] = occ.get(o, 0) + 1
+    ordered = sorted(((len(c), tuple((is_nut[o], occ[o]) for o in c)), c) for c in chains)
+    ren: dict = {}
+    for _sig, c in ordered:
+        for o in c:
+            if o not in ren:
+                ren[o] = len(ren)
+    for seq in orders:  # (order constraints lie within the chains' objects)
+        for o in seq:
+            if o not in ren:
+                ren[o] = len(ren)
+    return (tuple(tuple(ren[o] for o in c) for _sig, c in ordered),
+            tuple(sorted(tuple(ren[o] for o in seq) for seq in orders)),
+            tuple(sorted(ren[o] for o in ren if is_nut[o])))
+
+
 class _FastCounter:
     """Counting on integer-coded subassemblies: objects are bit positions, a subassembly is
-    the sorted tuple of its chains (tuples of ints) plus its sorted order constraints."""
+    the sorted tuple of its chains (tuples of ints) plus its sorted order constraints; the
+    memo is keyed by :func:`canonical_subassembly`."""
 
-    def __init__(self, assembly: Assembly):
+    def __init__(self, assembly: Assembly, max_subassemblies: int | None = None):
         names = assembly.objects
         index = {o: i for i, o in enumerate(names)}
         self.is_nut = [assembly.types[o] in NUT_TYPES for o in names]
         self.root = (tuple(sorted(tuple(index[o] for o in c)
                                   for c in assembly.chains.values() if len(c) > 1)), ())
         self.memo: dict = {}
+        self.keys: dict = {}
         self.masks: dict = {}
+        self.budget = max_subassemblies
+        self.exhausted = False
 
     def mask(self, chain):
         m = self.masks.get(chain)
@@ -113,20 +176,32 @@ class _FastCounter:
             return 1
         return self._count(self.root)
 
-    def _count(self, key) -> int:
+    def _key(self, sub):
+        k = self.keys.get(sub)
+        if k is None:
+            k = self.keys[sub] = canonical_subassembly(sub[0], sub[1], self.is_nut)
+        return k
+
+    def _count(self, sub) -> int:
         memo = self.memo
-        if key in memo:
-            return memo[key]
+        key = self._key(sub)
+        value = memo.get(key)
+        if value is not None:
+            return value
+        if self.exhausted or (self.budget is not None and len(memo) >= self.budget):
+            self.exhausted = True
+            return 0  # beyond the budget: counted as nothing (a lower bound)
         total = 0
-        for parts in self._decompositions(*key):
+        for parts in self._decompositions(*sub):
             prod = 1
             for p in parts:
                 if p is not None:
-                    prod *= memo[p] if p in memo else self._count(p)
+                    prod *= self._count(p)
                     if not prod:
                         break
             total += prod
-        memo[key] = total
+        if not self.exhausted:  # a total cut by the budget is no exact memo entry
+            memo[key] = total
         return total
 
     def _decompositions(self, chains, orders):

@@ -1,6 +1,7 @@
 """AND/OR graphs, counting and enumerating syntactic structures (thesis 2.3, 4.1, Fig. 4.2)."""
 import doctest
 import itertools
+import math
 from pathlib import Path
 
 import networkx as nx
@@ -485,3 +486,73 @@ def test_cli_structures_exit_1_when_there_is_none(tmp_path, capsys):
     assert main(["plan", "structures", str(f)]) == 1
     captured = capsys.readouterr()
     assert captured.out == "" and "no syntactic structure" in captured.err
+
+
+def _plain_memo_count(a):
+    """The counter without canonical forms: memoised per subassembly as it is (oracle)."""
+    from baufix_kb.chains import decompositions
+    memo = {}
+
+    def count(sub):
+        if sub.elementary:
+            return 1
+        if sub not in memo:
+            memo[sub] = sum(math.prod(count(p) for p in d.parts)
+                            for d in decompositions(sub, a))
+        return memo[sub]
+    return count(a.whole())
+
+
+def test_canonical_memo_keeps_counts_and_shares_work():
+    from baufix_kb.andor import _FastCounter
+    shared = 0
+    for n in (4, 6, 8, 9):
+        for a in random_assemblies(n, 6, seed=11):
+            fc = _FastCounter(a)
+            assert fc.count() == _plain_memo_count(a)
+            shared += len(fc.keys) - len(fc.memo)  # raw subassemblies sharing a key
+    assert shared > 0
+
+
+def test_canonical_key_is_invariant_under_renaming():
+    """Renumbering the objects (nuts to nuts) of a subassembly keeps its key; the key
+    determines the subassembly up to renaming (a different nut pattern differs)."""
+    import random
+    from baufix_kb.andor import _FastCounter, canonical_subassembly
+    rng = random.Random(5)
+    for a in random_assemblies(6, 8, seed=2):
+        fc = _FastCounter(a)
+        chains, orders = fc.root
+        objs = sorted({o for c in chains for o in c})
+        nuts = [o for o in objs if fc.is_nut[o]]
+        others = [o for o in objs if not fc.is_nut[o]]
+        perm = dict(zip(nuts, rng.sample(nuts, len(nuts))))
+        perm.update(zip(others, rng.sample(others, len(others))))
+        renamed = tuple(sorted(tuple(perm[o] for o in c) for c in chains))
+        key = canonical_subassembly(chains, orders, fc.is_nut)
+        again = canonical_subassembly(renamed, orders, fc.is_nut)
+        occ = {}
+        for c in chains:
+            for o in c:
+                occ[o] = occ.get(o, 0) + 1
+        sigs = [(len(c), tuple((fc.is_nut[o], occ[o]) for o in c)) for c in chains]
+        if len(set(sigs)) == len(sigs):  # no ties: the key is canonical
+            assert again == key
+        assert len(again[0]) == len(key[0]) and len(again[2]) == len(key[2])
+        flipped = [not x for x in fc.is_nut]
+        assert canonical_subassembly(chains, orders, flipped) != key
+
+
+def test_counting_budget_gives_a_lower_bound():
+    from baufix_kb.andor import count_structures_within
+    a = random_assembly(10, seed=4)
+    exact, done = count_structures_within(a)
+    assert done and exact == count_structures(a)
+    previous = 0
+    for budget in (1, 10, 50, 200, 10 ** 6):
+        n, ok = count_structures_within(a, budget)
+        assert n <= exact and n >= previous  # more budget, no smaller bound
+        previous = n
+        assert ok == (n == exact) or (ok is False and n <= exact)
+    assert count_structures_within(a, 1) == (0, False)
+    assert count_structures_within(a, 10 ** 6) == (exact, True)
