@@ -48,11 +48,11 @@ import networkx as nx
 from ernest.errors import InputError
 from ernest.textfiles import loads_json
 from ernest.matchconfig import MatchConfig
-from ernest.matching import (_hashable, _weight, error_correcting_subgraph_match, is_isomorphic,
-                             subgraph_distance_lower_bound, subgraph_isomorphisms)
 
-from .jsonfiles import check_graph
 from .mfg import MATCH_WEIGHTS, graph_from_json, graph_to_json
+
+# ernest.matching (numpy, scipy.optimize) and the JSON Schema checks are imported where they
+# are needed: ``ernest db add``, ``name`` and ``list`` do without them (start-up cost).
 
 __all__ = ["ModelDB", "Model", "Recognition", "default_db_path", "default_config",
            "RELATIONS_ORDER", "DEFAULT_MAX_NODES"]
@@ -141,6 +141,7 @@ class Recognition:
 
 
 def _names(graphs, vertices: bool, config: MatchConfig) -> list:
+    from ernest.matching import _weight
     weights = config.weights if vertices else config.edge_weights
     names = set()
     for g in graphs:
@@ -151,6 +152,7 @@ def _names(graphs, vertices: bool, config: MatchConfig) -> list:
 
 def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
     """Multisets of the vertex and edge labels (weighted components only)."""
+    from ernest.matching import _hashable
     v = Counter(tuple(_hashable(d.get(a)) for a in vnames) for _, d in g.nodes(data=True))
     e = Counter(tuple(_hashable(d.get(a)) for a in enames) for *_, d in g.edges(data=True))
     return v, e
@@ -165,6 +167,7 @@ def _excess_cost(model_sig: Counter, input_sig: Counter, names, weights, default
     """Lower bound of what the model's labels without an equal partner in the input cost:
     each at least the cheapest substitution towards an input label (or ``ceiling``, the
     price of getting rid of it otherwise)."""
+    from ernest.matching import _weight
     excess = model_sig - input_sig
     if not excess:
         return 0.0
@@ -404,6 +407,7 @@ class ModelDB:
         try:
             data = loads_json(text, None)
             if not _plain_graph(data):  # the schema's checks, for the message
+                from .jsonfiles import check_graph
                 data = check_graph(data, None)
             graph = graph_from_json({**data, "directed": True, "multigraph": False})
         except InputError as exc:
@@ -458,6 +462,7 @@ class ModelDB:
             gives the best match it found, flagged ``partial`` (``exact`` False), with the
             proven ``lower_bound``.
         """
+        from ernest.matching import is_isomorphic, subgraph_isomorphisms
         config = config or default_config()
         labels = config.label_options()
         n, e = graph.number_of_nodes(), graph.number_of_edges()
@@ -509,6 +514,7 @@ class ModelDB:
         """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
         assignment bound; a stage-1 model at the top of the heap is searched."""
         import heapq
+        from ernest.matching import error_correcting_subgraph_match, subgraph_distance_lower_bound
         heap = [(bound, 0, mid, model) for bound, mid, model in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
