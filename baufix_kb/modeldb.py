@@ -61,7 +61,7 @@ SCHEMA_VERSION = 1
 #: Search nodes per model that ``ernest db recognize`` and ``db learn`` allow by default
 #: (``--max-nodes``): enough for every related model, a fraction of a second for an
 #: unrelated one, whose exact distance can take minutes.
-DEFAULT_MAX_NODES = 200
+DEFAULT_MAX_NODES = 100
 RELATIONS_ORDER = ("identical", "subassembly of", "contains", "similar")
 
 _SCHEMA = """
@@ -254,6 +254,22 @@ def _plain_graph(data) -> bool:
     return True
 
 
+def _plain_to_graph(data) -> nx.DiGraph:
+    """The graph of node-link data that passed :func:`_plain_graph` (as
+    :func:`~baufix_kb.mfg.graph_from_json` builds it: ``xy`` as a tuple)."""
+    g = nx.DiGraph()
+    g.graph.update(data.get("graph", {}))
+    for v in data["nodes"]:
+        attrs = {k: x for k, x in v.items() if k != "id"}
+        if attrs.get("xy") is not None:
+            attrs["xy"] = tuple(attrs["xy"])
+        g.add_node(v["id"], **attrs)
+    g.add_edges_from((e["source"], e["target"], {k: x for k, x in e.items()
+                                                 if k not in ("source", "target")})
+                     for e in data["edges"])
+    return g
+
+
 class ModelDB:
     """A SQLite database of model graphs.
 
@@ -405,11 +421,15 @@ class ModelDB:
         if not isinstance(text, str):
             raise InputError(f"model {mid}: graph is not JSON text", file=self.path)
         try:
-            data = loads_json(text, None)
-            if not _plain_graph(data):  # the schema's checks, for the message
+            try:
+                data = json.loads(text)
+            except (ValueError, RecursionError):
+                data = loads_json(text, None)  # its message (or its nesting limit)
+            if _plain_graph(data):  # what the database writes: built directly
+                graph = _plain_to_graph(data)
+            else:  # the schema's checks, for the message
                 from .jsonfiles import check_graph
-                data = check_graph(data, None)
-            graph = graph_from_json({**data, "directed": True, "multigraph": False})
+                graph = graph_from_json(check_graph(loads_json(text, None), None))
         except InputError as exc:
             raise InputError(f"model {mid}: graph: {exc.message}", file=self.path) from None
         return Model(mid, name, graph, source, created)

@@ -11,6 +11,18 @@ distance. Our matcher with the thesis costs (1, 1, 10) and the exact induced sub
 isomorphism (VF2 and our search with ``upper_bound``) are timed too.
 
 Run: ``python benchmarks/matching.py [--sizes 10 20 40 60] [--reps 5] [--nx-timeout 2]``
+
+Issue 12 sections (``--issue12``; the earlier table is skipped with ``--sizes``
+left empty, ``--sizes``):
+
+- ``db recognize`` with the thesis costs, top 10, for baufix mating feature graphs (random
+  assemblies of 3-10 bolts) in databases of 10, 100 and 1000 models (``--db-sizes``); the
+  probes are a model of the database (identical), a fresh 6-bolt and a fresh 10-bolt
+  assembly (the 10-bolt probes have about 45 vertices). Each ranking with the default node
+  budget is compared with one under ``--check-nodes`` (20x) per model: where every
+  distance of both is proven the rankings must be equal ("same").
+- matching 160 -> 240 vertices with the thesis costs, against the previous implementation
+  of ``ernest/matching.py`` (``--previous REV``, loaded from git into this process).
 """
 from __future__ import annotations
 
@@ -162,15 +174,120 @@ def run_db(n_models, reps, seed=0):
     return statistics.median(t_db), statistics.median(t_all), cut
 
 
+def baufix_graph(bolts: int, seed: int):
+    from baufix_kb.andor import assembly_plan
+    from baufix_kb.generate import random_assembly
+    from baufix_kb.mfg import plan_to_graph
+    from baufix_kb.plans import parse_plan
+    return plan_to_graph(parse_plan(assembly_plan(random_assembly(bolts, seed=seed))))
+
+
+def run_recognition(db_sizes, reps, check_nodes, seed=0):
+    """Median seconds of ``ModelDB.recognize`` (thesis costs, top 10, default node budget)
+    per database size and probe kind; agreement with a 20x budget where both are proven."""
+    from baufix_kb.modeldb import DEFAULT_MAX_NODES, ModelDB, default_config
+    config = default_config()
+    graphs = [baufix_graph(3 + k % 8, seed * 100000 + 1000 + k) for k in range(max(db_sizes))]
+    rows = []
+    for size in db_sizes:
+        db = ModelDB(":memory:")
+        for g in graphs[:size]:
+            db.add(g)
+        probes = {"identical": graphs[min(7, size - 1)],
+                  "fresh 6 bolts": baufix_graph(6, seed * 100000 + 99),
+                  "fresh 10 bolts": baufix_graph(10, seed * 100000 + 98)}
+        for kind, probe in probes.items():
+            times, ranked = [], None
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                ranked = db.recognize(probe, config, top=10, max_nodes=DEFAULT_MAX_NODES)
+                times.append(time.perf_counter() - t0)
+            proven = sum(r.exact for r in ranked)
+            same = "-"
+            if check_nodes:
+                t0 = time.perf_counter()
+                check = db.recognize(probe, config, top=10, max_nodes=check_nodes)
+                t_check = time.perf_counter() - t0
+                if all(r.exact for r in ranked) and all(r.exact for r in check):
+                    same = "yes" if [(r.distance, r.relation) for r in ranked] == \
+                        [(r.distance, r.relation) for r in check] else "NO"
+                else:
+                    same = f"n/a ({sum(r.exact for r in check)}/10 proven at {check_nodes})"
+            else:
+                t_check = float("nan")
+            rows.append((size, kind, len(probe), statistics.median(times), proven, len(ranked),
+                         same, t_check, [r.distance for r in ranked]))
+    return rows
+
+
+def _previous_matching(rev: str):
+    """``ernest/matching.py`` at git revision ``rev``, as a module of this process."""
+    import subprocess
+    import types
+    import os
+    here = os.path.dirname(os.path.abspath(__file__))
+    text = subprocess.run(["git", "show", f"{rev}:ernest/matching.py"], cwd=here, check=True,
+                          capture_output=True, text=True).stdout
+    mod = types.ModuleType("matching_previous")
+    mod.__dict__["__name__"] = "matching_previous"
+    import sys
+    sys.modules["matching_previous"] = mod
+    exec(compile(text, f"{rev}:ernest/matching.py", "exec"), mod.__dict__)
+    return mod
+
+
+def run_large(reps, previous, seed=0, n=160, m=240):
+    """Thesis costs, 160 -> 240 vertices: ours against the previous implementation."""
+    rng = random.Random(seed)
+    prev = _previous_matching(previous) if previous else None
+    t_new, t_old, same, nodes = [], [], 0, []
+    for _ in range(reps):
+        inp = random_input(rng, m)
+        model = distorted_model(rng, inp, n)
+        t0 = time.perf_counter()
+        r = error_correcting_subgraph_match(model, inp, weights={"pos": 0})
+        t_new.append(time.perf_counter() - t0)
+        nodes.append(r.nodes)
+        if prev is not None:
+            t0 = time.perf_counter()
+            q = prev.error_correcting_subgraph_match(model, inp, weights={"pos": 0})
+            t_old.append(time.perf_counter() - t0)
+            same += abs(q.distance - r.distance) < 1e-9
+    return (statistics.median(t_new), statistics.median(t_old) if t_old else float("nan"),
+            same, reps, statistics.median(nodes), max(t_new))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[10, 20, 30, 40, 50, 60])
+    ap.add_argument("--sizes", type=int, nargs="*", default=[10, 20, 30, 40, 50, 60])
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--nx-timeout", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--db-models", type=int, default=60,
                     help="models in the recognition benchmark (0: skip it)")
+    ap.add_argument("--issue12", action="store_true",
+                    help="also the recognition (10/100/1000 models) and 160->240 sections")
+    ap.add_argument("--db-sizes", type=int, nargs="+", default=[10, 100, 1000])
+    ap.add_argument("--check-nodes", type=int, default=4000,
+                    help="node budget of the comparison ranking (0: none)")
+    ap.add_argument("--previous", default="18619b1",
+                    help="git revision of the previous ernest/matching.py ('' to skip)")
+    ap.add_argument("--large-reps", type=int, default=5)
     args = ap.parse_args(argv)
+    if args.issue12:
+        print("| models | probe | vertices | recognize (ms) | proven | returned | same as 20x budget | 20x budget (ms) | distances |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for size, kind, nv, t, proven, k, same, tc, ds in run_recognition(
+                args.db_sizes, max(1, args.reps), args.check_nodes, args.seed):
+            print(f"| {size} | {kind} | {nv} | {t * 1e3:.0f} | {proven}/{k} | {k} | {same} | "
+                  f"{tc * 1e3:.0f} | {' '.join(f'{d:g}' for d in ds)} |")
+        tn, to, same, reps, nodes, worst = run_large(args.large_reps, args.previous, args.seed)
+        print(f"\n160 -> 240 vertices, thesis costs, median of {reps}: {tn * 1e3:.0f} ms "
+              f"(max {worst * 1e3:.0f} ms, median {nodes:.0f} nodes); previous "
+              f"({args.previous}) {to * 1e3:.0f} ms, ratio {to / tn:.2f}x, same distance "
+              f"{same}/{reps}")
+        if not args.sizes:
+            return
     rows = run(args.sizes, args.reps, args.nx_timeout, args.seed)
     print("| model | input | ours (ms) | networkx (ms) | nx optimal | same distance | ratio "
           "| ours, thesis costs (ms) | median distance | VF2 subgraph iso (ms) | ours, iso (ms) |")

@@ -389,11 +389,12 @@ class _State:
 
     __slots__ = ("C", "Ce", "Cb", "Ceb", "MOo", "MOi", "IOoT", "IOiT", "rfree", "cfree")
 
-    def copy(self):
+    def copy(self, skip=()):
+        """A copy; the arrays named in ``skip`` are shared (the caller replaces them)."""
         new = _State.__new__(_State)
         for name in self.__slots__:
             value = getattr(self, name)
-            setattr(new, name, None if value is None else value.copy())
+            setattr(new, name, value if value is None or name in skip else value.copy())
         return new
 
 
@@ -518,12 +519,15 @@ class _Search:
 
     def run(self):
         st = self.root()
-        # 1. a greedy dive first (cheapest candidate at every level, pruned by the
-        # caller's bound only): an incumbent to prune with
+        # 1. with a budget, a greedy dive first (cheapest candidate at every level, pruned
+        # by the caller's bound only): an incumbent to prune with and to fall back on.
+        # (Without one it does not pay: the rounds below find the optimum in about as
+        # many nodes as the dive takes.)
         self.cap, self.next_cap = math.inf, math.inf
-        self.greedy = True
-        self._dfs(st, 0.0, {})
-        self.greedy = False
+        if self.deadline is not None or self.max_nodes is not None:
+            self.greedy = True
+            self._dfs(st, 0.0, {})
+            self.greedy = False
         # 2. iterative deepening on the bound: round k explores the nodes whose lower bound
         # is at most cap_k; a solution found within a round (with branch and bound on the
         # best so far) is optimal, since the previous round excluded every cheaper one.
@@ -623,17 +627,21 @@ class _Search:
 
     def _assign(self, st, v, y):
         p = self.p
-        st = st.copy()
-        st.rfree[v] = False
         col_v = p.am[:, v]
         row_v = p.am[v, :]
-        C, Cb = st.C, st.Cb
         if y >= 0:
-            st.cfree[y] = False
             idx = col_v * (p.L + 1) + row_v if p.directed else col_v
             d = p.pair[y].take(idx, axis=0)
-            np.add(C, d, out=C)
-            np.add(Cb, d, out=Cb)
+            parent = st
+            st = st.copy(skip=("C", "Cb"))
+            st.C = C = parent.C + d  # one pass instead of a copy and an addition
+            st.Cb = Cb = parent.Cb + d
+        else:
+            st = st.copy()
+            C, Cb = st.C, st.Cb
+        st.rfree[v] = False
+        if y >= 0:
+            st.cfree[y] = False
             C[:, y] = _BIG
             Cb[:, y] = _BIG
             if p.c_inc:
