@@ -10,6 +10,12 @@ of ``--big`` bolts (12). Writes ``benchmarks/results/structures.png`` (log plot,
 Fig. 4.3) and ``structures.md`` (the table), and prints the table.
 
     python benchmarks/structures.py [--max-bolts 8] [--per 10] [--big 12] [--seed 0]
+
+Issue 12: ``--growth 12 16 20 24`` counts ``--per`` assemblies of each size with the
+canonical-form counter under a budget of ``--max-subassemblies`` distinct subassemblies
+(a lower bound when it ends), against the previous counter (``--previous REV``, loaded from
+git into this process; run only up to ``--previous-up-to`` bolts, it has no budget): median
+seconds, memo entries, and whether the counts agree.
 """
 from __future__ import annotations
 
@@ -43,6 +49,48 @@ def graph_count(a):
     return count_trees(andor_graph(a))
 
 
+def _previous_andor(rev: str):
+    """``baufix_kb/andor.py`` at git revision ``rev``, as a module of this process."""
+    import subprocess
+    import sys
+    import types
+    text = subprocess.run(["git", "show", f"{rev}:baufix_kb/andor.py"],
+                          cwd=os.path.dirname(os.path.abspath(__file__)), check=True,
+                          capture_output=True, text=True).stdout
+    mod = types.ModuleType("baufix_kb.andor_previous")
+    mod.__package__ = "baufix_kb"
+    sys.modules[mod.__name__] = mod
+    exec(compile(text, f"{rev}:baufix_kb/andor.py", "exec"), mod.__dict__)
+    return mod
+
+
+def growth(sizes, per, seed, budget, previous, previous_up_to):
+    from baufix_kb.andor import _FastCounter
+    prev = _previous_andor(previous) if previous else None
+    rows = []
+    for n in sizes:
+        t_new, t_old, memo, exact, agree, compared, counts = [], [], [], 0, 0, 0, []
+        for a in random_assemblies(n, per, seed=seed):
+            t = time.perf_counter()
+            fc = _FastCounter(a, budget)
+            c = fc.count()
+            t_new.append(time.perf_counter() - t)
+            memo.append(len(fc.memo))
+            exact += not fc.exhausted
+            counts.append(c)
+            if prev is not None and n <= previous_up_to:
+                t = time.perf_counter()
+                old = prev._FastCounter(a)
+                co = old.count()
+                t_old.append(time.perf_counter() - t)
+                compared += 1
+                agree += (co == c) if not fc.exhausted else (c <= co)
+        rows.append((n, statistics.median(t_new), max(t_new),
+                     statistics.median(t_old) if t_old else float("nan"), statistics.median(memo),
+                     exact, per, agree, compared, statistics.median(counts)))
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-bolts", type=int, default=8)
@@ -51,8 +99,24 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=RESULTS)
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--growth", type=int, nargs="*", default=None,
+                    help="issue 12: bolts of the growth table (e.g. 12 16 20 24)")
+    ap.add_argument("--max-subassemblies", type=int, default=200000)
+    ap.add_argument("--previous", default="18619b1")
+    ap.add_argument("--previous-up-to", type=int, default=16)
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
+    if args.growth:
+        print("| bolts | count, median (s) | max (s) | previous (s) | ratio | memo entries | "
+              "exact | agree with previous | median count |")
+        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for n, tn, tmax, to, memo, exact, per, agree, compared, c in growth(
+                args.growth, args.per, args.seed, args.max_subassemblies, args.previous,
+                args.previous_up_to):
+            ratio = f"{to / tn:.2f}x" if compared else "-"
+            print(f"| {n} | {tn:.2f} | {tmax:.2f} | {to:.2f} | {ratio} | {memo:.0f} | {exact}/{per} | "
+                  f"{agree}/{compared} | {c:.3g} |")
+        return
 
     rows = []
     for n in range(1, args.max_bolts + 1):
