@@ -92,7 +92,9 @@ def check_regions(data, path=None) -> dict:
 
 def read_input(path: str) -> tuple[dict, np.ndarray | None]:
     """Regions (and the image, if the input is one): ``.json`` is read as regions, anything
-    else is segmented as an image."""
+    else is segmented as an image by :func:`~baufix_kb.vision.segment.segment_image`
+    (``method="auto"``: the learned photo segmenter for camera images, the colour
+    segmenter for flat drawings, as the model's domain head decides)."""
     if not os.path.exists(path):
         raise InputError("no such file", path)
     if path.lower().endswith(".json"):
@@ -100,7 +102,7 @@ def read_input(path: str) -> tuple[dict, np.ndarray | None]:
     from .vision.imageio import read_image
     from .vision.segment import segment_image
     image = read_image(path)
-    return segment_image(image), image
+    return segment_image(image, method="auto"), image
 
 
 def adjacency_of(data: dict) -> dict[str, set[str]]:

@@ -28,6 +28,8 @@ Examples
 """
 from __future__ import annotations
 
+import os
+
 import cv2
 import numpy as np
 
@@ -589,13 +591,34 @@ def assemble_regions(raw, shape) -> dict:
     }
 
 
-def segment_image(image: np.ndarray) -> dict:
+def segment_image(image: np.ndarray, method: str = "auto") -> dict:
     """Segment a BGR image (uint8, H x W x 3) into labeled regions.
+
+    ``method`` is ``"colour"`` (the colour classes of this module, made for the flat
+    drawings of :func:`~.render.render_scene`), ``"photo"`` (the learned pixel classifier
+    of :mod:`.photoseg`, for camera images) or ``"auto"``: the network's domain head says
+    whether the image is a flat drawing (then ``"colour"``) or a photograph. Without the
+    model file ``"auto"`` falls back to ``"colour"``.
 
     Returns the ``regions.json`` dict: image size, regions (``id``, ``label``, ``color``,
     ``confidence``, ``alternatives``, ``polygon``, ``center``, ``area``, ``axis``,
     ``features``, ``adjacent``, ``cluster``), ``clusters`` and ``adjacency``.
     """
+    image = np.ascontiguousarray(image)
+    if method not in ("auto", "colour", "photo"):
+        raise ValueError(f"unknown segmentation method {method!r}")
+    if method != "colour":
+        from . import photoseg
+        if method == "photo" or os.path.exists(photoseg.MODEL_PATH):
+            seg = photoseg.default_segmenter()
+            cp, kp, flat = seg.probabilities(image)
+            if method == "photo" or flat < 0.5:
+                return photoseg.regions_from_probabilities(cp, kp, image.shape[:2])
+    return segment_colour(image)
+
+
+def segment_colour(image: np.ndarray) -> dict:
+    """The colour segmentation (steps 1–5 of the module docstring) of a BGR image."""
     image = np.ascontiguousarray(image)
     h, w = image.shape[:2]
     norm = normalize_illumination(image)
@@ -612,40 +635,57 @@ def segment_image(image: np.ndarray) -> dict:
                         "features": {"area": f["area"], "elongation": round(f["elongation"], 3)},
                         "_bbox": bbox, "_mask": mask})
             continue
+        colour = CLASS_NAMES[c] if c >= 4 else None
         f = region_features(bridged[0] if bridged else mask, bbox[:2])
         if f["width"] < 3.5:          # a sliver along an edge, not an object
             continue
-        colour = CLASS_NAMES[c] if c >= 4 else None
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
-        feats = {k: _round(f[k], 3) for k in ("area", "filled_area", "perimeter", "length", "width",
-                                              "elongation", "aspect", "solidity", "extent",
-                                              "compactness", "hu", "holes", "end_widths", "taper", "skew_minor")}
-        feats["hole_points"] = _round(f["hole_points"])
-        if label == "BAR":
-            n = alts_holes(f)
-            feats["bar_holes"] = n
-            feats["hole_positions"] = bar_holes(f["axis"], n)
-        if label == "BOLT":
-            feats.update(bolt_geometry(f))
-            f["axis"] = [feats["head"], feats["tip"]]
-        raw.append({
-            "id": 0,
-            "label": label,
-            "color": colour,
-            "confidence": round(float(conf), 3),
-            "alternatives": [[a, round(float(p), 3)] for a, p in alts],
-            "polygon": f["polygon"],
-            "center": _round(f["center"]),
-            "area": int(f["area"]),
-            "axis": _round(f["axis"]),
-            "features": feats,
-            "_bbox": bbox,
-            "_mask": mask,
-        })
+        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f))
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
     return assemble_regions(raw, (h, w))
+
+
+FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongation", "aspect",
+                "solidity", "extent", "compactness", "hu", "holes", "end_widths", "taper",
+                "skew_minor")
+
+
+def region_entry(label, colour, conf, alts, mask, bbox, features=None):
+    """One region of the output (with the private ``_bbox`` and ``_mask`` that
+    :func:`assemble_regions` needs) from its label, colour, confidence, ranked
+    ``alternatives`` [(label, p)], pixel mask (bbox crop) and bbox (x, y, w, h); bars get
+    their number of holes and hole positions, bolts head, tip and direction. ``features``
+    are the shape features if already measured. None for a sliver (narrower than 3.5 px).
+    """
+    f = features if features is not None else region_features(mask, bbox[:2])
+    if f["width"] < 3.5:
+        return None
+    feats = {k: _round(f[k], 3) for k in FEATURE_KEYS}
+    feats["hole_points"] = _round(f["hole_points"])
+    axis = f["axis"]
+    if label == "BAR":
+        n = alts_holes(f)
+        feats["bar_holes"] = n
+        feats["hole_positions"] = bar_holes(f["axis"], n)
+    if label == "BOLT":
+        feats.update(bolt_geometry(f))
+        axis = [feats["head"], feats["tip"]]
+    return {
+        "id": 0,
+        "label": label,
+        "color": colour,
+        "confidence": round(float(conf), 3),
+        "alternatives": [[a, round(float(p), 3)] for a, p in alts],
+        "polygon": f["polygon"],
+        "center": _round(f["center"]),
+        "area": int(f["area"]),
+        "axis": _round(axis),
+        "features": feats,
+        "_bbox": tuple(int(v) for v in bbox),
+        "_mask": mask,
+    }
 
 
 def bolt_geometry(f) -> dict:

@@ -1,0 +1,282 @@
+"""Learned segmentation of camera images: a pixel classifier and regions from it.
+
+A small fully convolutional network (``baufix_kb/models/photoseg.onnx``, trained by
+``tools/train_photoseg.py`` on physically based renders of our own, run through OpenCV's
+``cv2.dnn``) gives every pixel of the image, scaled to :data:`INPUT_SIZE`, two softmax
+distributions: one over :data:`CLASSES` (the table, the seven kinds of part, and ``EDGE``,
+the thin boundary where two parts meet) and one over the kit's :data:`COLOURS`.
+
+:func:`regions_from_probabilities` turns them into instance regions: the connected
+components of every part class (a cube's two or three faces are one class, so one region;
+a bar's grain does not change its class), parts touching kept apart by the edge class and
+by a watershed on the distance transform where one component holds two or more blobs of
+the same class. Every region's label is the class of largest mean probability over its
+pixels, its ``confidence`` that mean, and its ``alternatives`` the runners-up; its colour
+is the mean colour distribution, restricted to the colours the label's kind comes in
+(:data:`parts.KIND_COLOURS`). Shape features, bar holes, bolt heads, adjacency and
+clusters are those of :mod:`.segment` (``region_features`` and ``assemble_regions``).
+
+Examples
+--------
+>>> CLASSES[:3], len(COLOURS)
+(('table', 'BOLT', 'CUBE'), 8)
+>>> import numpy as np
+>>> m = np.zeros((6, 6), np.uint8); m[1:5, 1:3] = 1; m[1:5, 3:5] = 2
+>>> cls, col = label_targets(m, [{"id": 1, "label": "CUBE", "color": "red"},
+...                              {"id": 2, "label": "BAR", "color": "wood"}])
+>>> cls[2].tolist()
+[0, 2, 8, 8, 3, 0]
+>>> col[2].tolist()
+[255, 0, 0, 7, 7, 255]
+"""
+from __future__ import annotations
+
+import os
+
+import cv2
+import numpy as np
+
+from . import parts as P
+
+#: pixel classes of the network's first head
+CLASSES = ("table", "BOLT", "CUBE", "BAR", "RNUT", "RING", "FELLY", "SOCKET", "EDGE")
+EDGE = CLASSES.index("EDGE")
+PART_CLASSES = CLASSES[1:EDGE]
+#: colours of the second head (the kit's colours, wood and ivory)
+COLOURS = ("red", "orange", "yellow", "green", "blue", "purple", "ivory", "wood")
+#: (width, height) the network sees: images are scaled to this size (a 640×480 image by one
+#: half), trained on renders of this size
+INPUT_SIZE = (320, 240)
+MODEL_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                          "models", "photoseg.onnx")
+IGNORE = 255
+
+
+def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
+    """Training targets from an instance mask: (class map, colour map), uint8.
+
+    ``parts`` are truth entries (``id``, ``label``, ``color``). Pixels of a part next to a
+    pixel of another part (4-neighbourhood) are ``EDGE`` when ``edges``; the colour map is
+    :data:`IGNORE` on the table.
+    """
+    lut_c = np.zeros(256, np.uint8)
+    lut_k = np.full(256, IGNORE, np.uint8)
+    for p in parts:
+        pid = int(p["id"])
+        if 0 < pid < 256:
+            lut_c[pid] = CLASSES.index(p["label"]) if p["label"] in CLASSES else 0
+            lut_k[pid] = COLOURS.index(p["color"]) if p.get("color") in COLOURS else IGNORE
+    m = np.asarray(mask, np.uint8)
+    cls = lut_c[m]
+    col = lut_k[m]
+    col[cls == 0] = IGNORE
+    if edges:
+        e = np.zeros(m.shape, bool)
+        for a, b in ((m[:, :-1], m[:, 1:]), (m[:-1, :], m[1:, :])):
+            d = (a != b) & (a > 0) & (b > 0)
+            if a.shape[1] != m.shape[1]:
+                e[:, :-1] |= d
+                e[:, 1:] |= d
+            else:
+                e[:-1, :] |= d
+                e[1:, :] |= d
+        cls = cls.copy()
+        cls[e & (cls > 0)] = EDGE
+    return cls, col
+
+
+class PhotoSegmenter:
+    """The network (ONNX, OpenCV ``cv2.dnn``) and the regions built from its output.
+
+    ``PhotoSegmenter(path)`` loads the model once; :meth:`probabilities` gives the class,
+    colour and domain distributions, :meth:`segment` the ``regions.json`` dict.
+    """
+
+    def __init__(self, path: str = MODEL_PATH):
+        from ernest.errors import UsageError
+        if not os.path.exists(path):
+            raise UsageError(f"{path}: no photo segmentation model (train it with "
+                             "tools/train_photoseg.py)")
+        self.path = path
+        self.net = cv2.dnn.readNetFromONNX(path)
+
+    def probabilities(self, image: np.ndarray):
+        """(class probabilities K×h×w, colour probabilities C×h×w, P(flat drawing)) on
+        the network's output grid (half the size of the scaled input)."""
+        h, w = image.shape[:2]
+        s = np.sqrt(INPUT_SIZE[0] * INPUT_SIZE[1] / float(w * h))
+        nw = max(32, int(round(w * s / 16)) * 16)
+        nh = max(32, int(round(h * s / 16)) * 16)
+        small = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA if s < 1
+                           else cv2.INTER_LINEAR)
+        self.net.setInput(cv2.dnn.blobFromImage(small))
+        out = self.net.forward()[0]
+        nk, nc = len(CLASSES), len(COLOURS)
+        return _softmax(out[:nk]), _softmax(out[nk:nk + nc]), float(_softmax(out[nk + nc:])[1].mean())
+
+    def segment(self, image: np.ndarray, return_classes: bool = False):
+        """The ``regions.json`` dict of a camera image (and, with ``return_classes``, the
+        class index of every pixel by the label of its region, 0 outside regions)."""
+        cp, kp, _ = self.probabilities(image)
+        return regions_from_probabilities(cp, kp, image.shape[:2], return_classes)
+
+
+def _softmax(z: np.ndarray) -> np.ndarray:
+    z = z - z.max(axis=0, keepdims=True)
+    e = np.exp(z)
+    return e / e.sum(axis=0, keepdims=True)
+
+
+_DEFAULT = None
+
+
+def default_segmenter() -> PhotoSegmenter:
+    """The packaged model, loaded once per process."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = PhotoSegmenter(MODEL_PATH)
+    return _DEFAULT
+
+
+def _upsample(p: np.ndarray, shape) -> np.ndarray:
+    """K×h×w probabilities resized (bilinear) to K×H×W."""
+    h, w = shape
+    chans = [cv2.resize(np.ascontiguousarray(c), (w, h), interpolation=cv2.INTER_LINEAR) for c in p]
+    return np.stack(chans)
+
+
+def _absorb_fragments(lab: np.ndarray, n: int, min_keep: int, enclosed: float = 0.6) -> np.ndarray:
+    """Merge fragments into the part they belong to: a component smaller than
+    ``min_keep`` pixels, or one at most half the size of a neighbour it shares more than
+    ``enclosed`` of its outline with (an island of one class inside a part of another, with
+    no edge or table between: a highlight, a shaded face), goes to the neighbour it shares
+    the longest border with. Small components with no neighbour are dropped."""
+    if n <= 1:
+        return lab
+    areas = np.bincount(lab.ravel(), minlength=n)
+    pairs, outline = [], np.zeros(n, np.int64)
+    for a, b in ((lab[:, :-1], lab[:, 1:]), (lab[:-1, :], lab[1:, :])):
+        diff = a != b
+        outline += np.bincount(a[diff], minlength=n) + np.bincount(b[diff], minlength=n)
+        sel = diff & (a > 0) & (b > 0)
+        pairs.append(np.stack([a[sel], b[sel]], axis=1))
+    pairs = np.concatenate(pairs).astype(np.int64)
+    pairs = np.concatenate([pairs, pairs[:, ::-1]])
+    code = pairs[:, 0] * n + pairs[:, 1]
+    uniq, cnt = np.unique(code, return_counts=True)
+    border = {}
+    for c, k in zip(uniq, cnt):
+        border.setdefault(int(c // n), []).append((int(k), -int(c % n)))
+    target = np.arange(n)
+    for i in sorted(range(1, n), key=lambda i: (areas[i], i)):
+        cands = [(k, -j) for k, j in border.get(i, []) if areas[-j] >= areas[i]]
+        if areas[i] < min_keep:
+            target[i] = max(cands)[1] if cands else 0
+            continue
+        cands = [(k, j) for k, j in cands if areas[j] >= 2 * areas[i]]
+        if cands:
+            k, j = max(cands)
+            if k >= enclosed * outline[i]:
+                target[i] = j
+    for _ in range(6):                     # resolve chains (a fragment given to a fragment)
+        target = target[target]
+    return target[lab]
+
+
+def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False):
+    """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
+    probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W).
+
+    Examples
+    --------
+    >>> cp = np.zeros((len(CLASSES), 30, 40), np.float32); cp[0] = 1
+    >>> cp[:, 10:20, 10:20] = 0; cp[CLASSES.index("CUBE"), 10:20, 10:20] = 1
+    >>> kp = np.zeros((len(COLOURS), 30, 40), np.float32); kp[COLOURS.index("red")] = 1
+    >>> r = regions_from_probabilities(cp, kp, (60, 80))
+    >>> [(x["label"], x["color"], x["area"]) for x in r["regions"]]
+    [('CUBE', 'red', 400)]
+    """
+    from .segment import assemble_regions, region_entry
+    H, W = shape[:2]
+    sy, sx = cp.shape[1] / H, cp.shape[2] / W
+    up = _upsample(cp, (H, W))
+    cls = np.zeros((H, W), np.uint8)
+    best = up[0].copy()
+    for k in range(1, len(up)):                        # argmax, channel by channel (fast)
+        better = up[k] > best
+        cls[better] = k
+        np.maximum(best, up[k], out=best)
+    del up, best
+    scale = (W * H) / float(640 * 480)
+    min_area = max(12, int(round(60 * scale)))
+    # instances: components of every part class (EDGE and table separate them)
+    inst = np.zeros((H, W), np.int32)
+    info = []                                          # per instance: its class
+    n = 1
+    kernel = np.ones((3, 3), np.uint8)
+    for k in range(1, EDGE):
+        m = (cls == k).astype(np.uint8)
+        if not m.any():
+            continue
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kernel)
+        cnt, lab = cv2.connectedComponents(m, connectivity=4)
+        if cnt <= 1:
+            continue
+        sel = lab > 0
+        inst[sel] = lab[sel] + (n - 1)
+        info.extend([k] * (cnt - 1))
+        n += cnt - 1
+    inst = _absorb_fragments(inst, n, max(min_area, int(round(250 * scale))))
+    # edge (and opened-away) pixels of a part go to the nearest instance within a few pixels
+    part_px = (cls > 0)
+    free = part_px & (inst == 0)
+    if free.any() and inst.any():
+        dist, near = cv2.distanceTransformWithLabels((inst == 0).astype(np.uint8), cv2.DIST_L2, 3,
+                                                     labelType=cv2.DIST_LABEL_PIXEL)
+        ids = np.concatenate([[0], inst[inst > 0]]).astype(np.int32)
+        owner = ids[near]
+        grow = free & (dist <= max(2.0, 3.0 * np.sqrt(scale)))
+        inst[grow] = owner[grow]
+    raw = []
+    ids, areas = np.unique(inst, return_counts=True)
+    pk = list(range(1, EDGE))
+    small_inst = cv2.resize(inst.astype(np.float32), (cp.shape[2], cp.shape[1]),
+                            interpolation=cv2.INTER_NEAREST).astype(np.int32)
+    for rid, area in zip(ids, areas):
+        if rid == 0 or area < min_area:
+            continue
+        ys, xs = np.nonzero(inst == rid)
+        y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
+        mask = inst[y0:y1, x0:x1] == rid
+        sel = small_inst == rid
+        if sel.sum() < 2:
+            yy = np.clip((ys * sy).astype(int), 0, cp.shape[1] - 1)
+            xx = np.clip((xs * sx).astype(int), 0, cp.shape[2] - 1)
+            pc, pcol = cp[:, yy, xx].mean(axis=1), kp[:, yy, xx].mean(axis=1)
+        else:
+            pc, pcol = cp[:, sel].mean(axis=1), kp[:, sel].mean(axis=1)
+        pp = pc[pk] / max(float(pc[pk].sum()), 1e-9)
+        order = np.argsort(-pp, kind="stable")
+        label = CLASSES[pk[order[0]]]
+        conf = float(pp[order[0]])
+        # the runner-up always, a third label when it has some weight
+        alts = [(CLASSES[pk[j]], float(pp[j])) for k, j in enumerate(order[1:3])
+                if k == 0 or pp[j] >= 0.05]
+        kinds = P.KIND_COLOURS.get(label, COLOURS)
+        colour = max(kinds, key=lambda c: (float(pcol[COLOURS.index(c)]) if c in COLOURS else -1.0))
+        e = region_entry(label, colour, conf, alts, mask, (int(x0), int(y0), int(x1 - x0), int(y1 - y0)))
+        if e is not None:
+            e["features"]["color_confidence"] = round(float(pcol[COLOURS.index(colour)] /
+                                                           max(float(pcol.sum()), 1e-9)), 3)
+            raw.append(e)
+    raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
+    for i, r in enumerate(raw):
+        r["id"] = i + 1
+    out = assemble_regions(raw, (H, W))
+    if return_classes:              # the class of every pixel as the regions label it
+        labmap = np.zeros((H, W), np.uint8)
+        for r in raw:
+            x, y, w, h = r["_bbox"]
+            labmap[y:y + h, x:x + w][r["_mask"]] = CLASSES.index(r["label"])
+        return out, labmap
+    return out

@@ -1,0 +1,133 @@
+"""The learned photo segmenter: model file, regions from pixel probabilities, the switch
+between flat drawings and photographs, accuracy on fresh renders, schema, determinism."""
+import json
+import os
+import random
+
+import numpy as np
+import pytest
+
+from baufix_kb.jsonfiles import check_regions
+from baufix_kb.vision import photoseg
+from baufix_kb.vision.photoseg import CLASSES, COLOURS, EDGE, regions_from_probabilities
+from baufix_kb.vision.segment import segment_image
+
+HAVE_MODEL = os.path.exists(photoseg.MODEL_PATH)
+needs_model = pytest.mark.skipif(not HAVE_MODEL, reason="no model file")
+
+
+def _probs(h, w):
+    cp = np.zeros((len(CLASSES), h, w), np.float32)
+    cp[0] = 1.0
+    kp = np.full((len(COLOURS), h, w), 0.01, np.float32)
+    return cp, kp
+
+
+def _paint(cp, kp, sl, label, colour, p=0.9):
+    cp[:, sl[0], sl[1]] = (1 - p) / (len(CLASSES) - 1)
+    cp[CLASSES.index(label), sl[0], sl[1]] = p
+    if colour:
+        kp[:, sl[0], sl[1]] = 0.01
+        kp[COLOURS.index(colour), sl[0], sl[1]] = 1.0
+
+
+def test_touching_parts_are_split_by_the_edge_class():
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 30), slice(10, 30)), "CUBE", "red")
+    _paint(cp, kp, (slice(10, 30), slice(31, 51)), "CUBE", "blue")
+    _paint(cp, kp, (slice(10, 30), slice(30, 31)), "EDGE", None)
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    got = sorted((x["label"], x["color"]) for x in r["regions"])
+    assert got == [("CUBE", "blue"), ("CUBE", "red")]
+    assert r["adjacency"] == [[1, 2]] and r["clusters"] == [[1, 2]]
+    check_regions(r)
+
+
+def test_an_island_of_another_class_joins_its_part_and_becomes_an_alternative():
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 40), slice(10, 40)), "CUBE", "green")
+    _paint(cp, kp, (slice(20, 24), slice(20, 24)), "BOLT", "green", p=0.6)
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    assert [(x["label"], x["color"]) for x in r["regions"]] == [("CUBE", "green")]
+    reg = r["regions"][0]
+    assert reg["area"] == 60 * 60
+    assert reg["alternatives"] and reg["alternatives"][0][0] == "BOLT"
+    assert 0.5 < reg["confidence"] < 1.0
+
+
+def test_colour_is_restricted_to_the_kinds_colours():
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 20), slice(5, 60)), "BAR", "ivory")   # a lit bar: ivory-ish
+    kp[COLOURS.index("wood"), 10:20, 5:60] = 0.3
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    assert [(x["label"], x["color"]) for x in r["regions"]] == [("BAR", "wood")]
+    assert r["regions"][0]["features"]["bar_holes"] in (3, 5, 7)
+
+
+def test_no_model_file_is_a_usage_error(tmp_path):
+    from ernest.errors import UsageError
+    with pytest.raises(UsageError, match="no photo segmentation model"):
+        photoseg.PhotoSegmenter(str(tmp_path / "none.onnx"))
+
+
+@needs_model
+def test_model_loads_small_and_gives_distributions():
+    assert os.path.getsize(photoseg.MODEL_PATH) <= 20 * 2 ** 20
+    seg = photoseg.default_segmenter()
+    img = np.full((240, 320, 3), 120, np.uint8)
+    cp, kp, flat = seg.probabilities(img)
+    assert cp.shape == (len(CLASSES), 120, 160) and kp.shape == (len(COLOURS), 120, 160)
+    assert np.allclose(cp.sum(axis=0), 1, atol=1e-4) and 0 <= flat <= 1
+
+
+def _flat(seed, diff):
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision import render_scene
+    plan = random_planar_plan(1 + seed % 4, random.Random(seed))
+    return render_scene([plan], seed=seed, difficulty=diff)
+
+
+@needs_model
+@pytest.mark.parametrize("seed,diff", [(810001, "easy"), (810002, "medium"), (810003, "hard")])
+def test_flat_drawings_go_to_the_colour_segmenter(seed, diff):
+    from baufix_kb.vision import score
+    img, truth = _flat(seed, diff)
+    _, _, flat = photoseg.default_segmenter().probabilities(img)
+    assert flat > 0.5
+    r = segment_image(img)
+    assert "photoseg" not in json.dumps(r.get("source"))
+    assert score(r, truth)["label_accuracy"] >= 0.9
+
+
+@pytest.fixture(scope="module")
+def photo_renders():
+    pytest.importorskip("mitsuba")
+    from baufix_kb.photo import random_scene
+    # held-out seeds (training uses 10000 + i), small images, few samples
+    return [random_scene(seed, d, size=(320, 240), samples=4)
+            for seed, d in ((990001, "a"), (990002, "b"))]
+
+
+def _labelled(regions, mask, parts):
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tools"))
+    from train_photoseg import part_scores
+    return part_scores(regions, mask, parts)
+
+
+@needs_model
+def test_photo_renders_are_labelled_validate_and_are_deterministic(photo_renders):
+    ok = n = 0
+    for image, mask, truth in photo_renders:
+        _, _, flat = photoseg.default_segmenter().probabilities(image)
+        assert flat < 0.5
+        r = segment_image(image)
+        check_regions(r)
+        assert r == segment_image(image)
+        for label, good in _labelled(r, mask, truth["parts"]):
+            n += 1
+            ok += good
+        for reg in r["regions"]:
+            assert 0 < reg["confidence"] <= 1 and reg["label"] in CLASSES[1:EDGE]
+    assert n >= 4
+    assert ok / n >= 0.6, f"{ok}/{n} parts labelled"

@@ -1,0 +1,485 @@
+"""Train the photo segmenter (``baufix_kb/models/photoseg.onnx``) on renders of our own.
+
+Three stages, each reproducible (seeded) and runnable on its own::
+
+    python tools/train_photoseg.py render [--train 300] [--cache DIR]
+    python tools/train_photoseg.py train  [--minutes 25] [--cache DIR] [--out baufix_kb/models/photoseg.onnx]
+    python tools/train_photoseg.py eval   [--cache DIR] [--model FILE] [--photos ../shared/photos]
+
+``render`` draws random photo scenes (:func:`baufix_kb.photo.random_scene`, presets a/b/c,
+320×240, 8 samples) into the cache directory (default ``~/.cache/ernest/photoseg``, never the
+repository): training seeds ``TRAIN_SEED + i`` on every table but :data:`HELD_OUT_TABLE`, and
+two evaluation sets, held-out seeds (``TEST_SEED + i``, the training tables) and the held-out
+table (``TEST_SEED + 500 + i``). ``train`` fits the small fully convolutional net of
+:mod:`baufix_kb.vision.photoseg` (PyTorch, CPU, 2 threads, seeded) and exports it to ONNX.
+``eval`` prints pixel accuracy and parts labelled per class on the two held-out sets, on
+the reference photos (by their instance masks) and on flat renders.
+
+Needs the ``train`` extra (``pip install '.[train]'``: torch, onnx) and the ``photo`` extra
+(Mitsuba) for ``render``.
+"""
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import sys
+import time
+
+import cv2
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from baufix_kb.vision.photoseg import (CLASSES, COLOURS, INPUT_SIZE, label_targets)  # noqa: E402
+
+TRAIN_SEED = 10000
+TEST_SEED = 900000
+HELD_OUT_TABLE = "beige linen"
+PRESET_CYCLE = "abcbc"
+DEFAULT_CACHE = os.path.join(os.path.expanduser("~"), ".cache", "ernest", "photoseg")
+DEFAULT_MODEL = os.path.join(os.path.dirname(HERE), "baufix_kb", "models", "photoseg.onnx")
+
+
+# ------------------------------------------------------------------ render
+def _job_list(n_train: int, n_test: int, n_table: int):
+    """(split, preset, seed, table or None) in the order they are rendered: the evaluation
+    sets interleaved with the first training images, so a stopped run has some of each."""
+    from baufix_kb.photo.presets import PRESETS
+    jobs = []
+    train = []
+    for i in range(n_train):
+        d = PRESET_CYCLE[i % len(PRESET_CYCLE)]
+        train.append(("train", d, TRAIN_SEED + i, None))
+    test = [("test", "abc"[i % 3], TEST_SEED + i, None) for i in range(n_test)]
+    table = [("table", "abc"[i % 3], TEST_SEED + 500 + i, HELD_OUT_TABLE) for i in range(n_table)]
+    evals = [j for pair in zip(test, table) for j in pair] + test[len(table):] + table[len(test):]
+    k = 0
+    while train or evals:
+        if train:
+            jobs.append(train.pop(0))
+        if evals and k % 4 == 3:
+            jobs.append(evals.pop(0))
+        elif not train and evals:
+            jobs.append(evals.pop(0))
+        k += 1
+    del PRESETS
+    return jobs
+
+
+def _table_for(preset_name: str, seed: int) -> str:
+    """A training table for ``seed``: the preset's tables without the held-out one."""
+    from baufix_kb.photo.presets import PRESETS
+    tables = [t for t in PRESETS[preset_name].tables if t != HELD_OUT_TABLE]
+    rng = np.random.default_rng([seed, 11])
+    return tables[int(rng.integers(len(tables)))]
+
+
+def render(cache: str, n_train: int, n_test: int, n_table: int, samples: int = 8) -> None:
+    from baufix_kb.photo import random_scene
+    for split, d, seed, table in _job_list(n_train, n_test, n_table):
+        out = os.path.join(cache, split)
+        os.makedirs(out, exist_ok=True)
+        stem = os.path.join(out, f"{d}-{seed}")
+        if os.path.exists(stem + ".json"):
+            continue
+        t = table or _table_for(d, seed)
+        t0 = time.time()
+        try:
+            image, mask, truth = random_scene(seed, d, size=INPUT_SIZE, samples=samples, table=t)
+        except Exception as exc:                       # a scene that cannot be built: skip
+            print(f"{split} {d}-{seed}: skipped ({exc})", flush=True)
+            continue
+        cv2.imwrite(stem + ".png", image)
+        cv2.imwrite(stem + "-mask.png", mask)
+        meta = {"table": truth["table"], "parts": [{"id": p["id"], "label": p["label"],
+                                                   "color": p["color"]} for p in truth["parts"]]}
+        with open(stem + ".json.tmp", "w") as f:
+            json.dump(meta, f)
+        os.replace(stem + ".json.tmp", stem + ".json")
+        print(f"{split} {d}-{seed} {t} {time.time() - t0:.1f}s", flush=True)
+
+
+FLAT_SEED = 600000
+FLAT_DIFFICULTIES = ("easy", "medium", "hard", "very-hard")
+
+
+def render_flat(cache: str, n: int) -> None:
+    """Flat renders (:func:`baufix_kb.vision.render_scene`, 640×480 scaled to the network's
+    input size) with instance masks rasterised from the truth outlines: they teach the
+    network's domain head what a flat drawing looks like."""
+    import random as _random
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision import render_scene
+    out = os.path.join(cache, "flat")
+    os.makedirs(out, exist_ok=True)
+    for i in range(n):
+        d = FLAT_DIFFICULTIES[i % len(FLAT_DIFFICULTIES)]
+        seed = FLAT_SEED + i
+        stem = os.path.join(out, f"{d}-{seed}")
+        if os.path.exists(stem + ".json"):
+            continue
+        plans = [random_planar_plan(int(1 + (i * 7 + k) % 6), _random.Random(seed * 10 + k))
+                 for k in range(1 + i % 2)]
+        image, truth = render_scene(plans, seed=seed, difficulty=d)
+        h, w = image.shape[:2]
+        mask = np.zeros((h, w), np.uint8)
+        for p in sorted(truth["parts"], key=lambda p: p.get("z", 0)):
+            if len(p["polygon"]) >= 3 and p["id"] < 256:
+                cv2.fillPoly(mask, [np.asarray(p["polygon"], np.int32)], int(p["id"]))
+        image = cv2.resize(image, INPUT_SIZE, interpolation=cv2.INTER_AREA)
+        mask = cv2.resize(mask, INPUT_SIZE, interpolation=cv2.INTER_NEAREST)
+        cv2.imwrite(stem + ".png", image)
+        cv2.imwrite(stem + "-mask.png", mask)
+        with open(stem + ".json", "w") as f:
+            json.dump({"table": None, "parts": [{"id": p["id"], "label": p["label"],
+                                                 "color": p["color"]} for p in truth["parts"]]}, f)
+
+
+def load_split(cache: str, split: str):
+    """[(stem, image, instance mask, parts meta)] of a cached split, sorted by name."""
+    out = []
+    for js in sorted(glob.glob(os.path.join(cache, split, "*.json"))):
+        stem = js[:-5]
+        image = cv2.imread(stem + ".png", cv2.IMREAD_COLOR)
+        mask = cv2.imread(stem + "-mask.png", cv2.IMREAD_GRAYSCALE)
+        with open(js) as f:
+            meta = json.load(f)
+        out.append((os.path.basename(stem), image, mask, meta["parts"]))
+    return out
+
+
+
+# ------------------------------------------------------------------ network
+def build_net(width: int = 16):
+    """A small U-Net working at a quarter of the input resolution: a 5×5 stride-2 stem,
+    three more downsamplings (to 1/16), dilated convolutions at the bottom, skip
+    connections; a 1×1 head with len(CLASSES) + len(COLOURS) + 2 logits per pixel of the
+    half-resolution grid (the last two: photograph or flat drawing). Input: BGR 0…255 (N, 3, H, W), H and W multiples of 16."""
+    import torch
+    from torch import nn
+
+    def cbr(i, o, s=1, d=1, k=3):
+        return nn.Sequential(nn.Conv2d(i, o, k, s, padding=d * (k // 2), dilation=d, bias=False),
+                             nn.BatchNorm2d(o), nn.ReLU(inplace=True))
+    w = width
+
+    class Net(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.e1 = cbr(3, w, 2, k=5)
+            self.e2 = nn.Sequential(cbr(w, 2 * w, 2), cbr(2 * w, 2 * w))
+            self.e3 = nn.Sequential(cbr(2 * w, 3 * w, 2), cbr(3 * w, 3 * w))
+            self.e4 = nn.Sequential(cbr(3 * w, 4 * w, 2), cbr(4 * w, 4 * w, d=2), cbr(4 * w, 4 * w, d=4))
+            self.d3 = cbr(7 * w, 3 * w)
+            self.d2 = cbr(5 * w, 2 * w)
+            self.d1 = cbr(3 * w, w)
+            self.head = nn.Conv2d(w, len(CLASSES) + len(COLOURS) + 2, 1)
+            self.up = nn.Upsample(scale_factor=2, mode="nearest")
+
+        def forward(self, x):
+            x = x * (1.0 / 255.0) - 0.5
+            a = self.e1(x)
+            b = self.e2(a)
+            c = self.e3(b)
+            d = self.e4(c)
+            c = self.d3(torch.cat([self.up(d), c], 1))
+            b = self.d2(torch.cat([self.up(c), b], 1))
+            a = self.d1(torch.cat([self.up(b), a], 1))
+            return self.head(a)
+    return Net()
+
+
+def export_onnx(net, out: str) -> None:
+    import torch
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    dummy = torch.zeros(1, 3, INPUT_SIZE[1], INPUT_SIZE[0])
+    torch.onnx.export(net, dummy, out, input_names=["image"], output_names=["logits"],
+                      opset_version=13, dynamo=False,
+                      dynamic_axes={"image": {2: "h", 3: "w"}, "logits": {2: "h", 3: "w"}})
+
+
+# ------------------------------------------------------------------ train
+CROP = (160, 128)          # training crops (input pixels; multiples of 16)
+FLAT_SHARE = 0.125         # share of flat drawings in a batch (40 % of them synthetic)
+
+
+def _augment(rng, image, mask):
+    """A random crop of a randomly scaled, flipped image (and its instance mask), with
+    brightness, contrast, white-balance and gamma jitter, blur and noise: the network must
+    not key on the renderer's exact colours, sizes or sharpness."""
+    if rng.random() < 0.5:
+        image, mask = image[:, ::-1], mask[:, ::-1]
+    if rng.random() < 0.3:
+        image, mask = image[::-1], mask[::-1]
+    h, w = mask.shape
+    s = float(rng.uniform(0.75, 1.35))
+    nw, nh = max(CROP[0], int(round(w * s))), max(CROP[1], int(round(h * s)))
+    image = cv2.resize(np.ascontiguousarray(image), (nw, nh), interpolation=cv2.INTER_AREA if s < 1 else cv2.INTER_LINEAR)
+    mask = cv2.resize(np.ascontiguousarray(mask), (nw, nh), interpolation=cv2.INTER_NEAREST)
+    y = 2 * int(rng.integers(0, (nh - CROP[1]) // 2 + 1))
+    x = 2 * int(rng.integers(0, (nw - CROP[0]) // 2 + 1))
+    image, mask = image[y:y + CROP[1], x:x + CROP[0]], mask[y:y + CROP[1], x:x + CROP[0]]
+    img = image.astype(np.float32)
+    gain = rng.uniform(0.7, 1.3) * rng.uniform(0.9, 1.1, 3)
+    img = img * gain[None, None, :]
+    gamma = rng.uniform(0.8, 1.2)
+    img = 255.0 * np.clip(img / 255.0, 0, 1) ** gamma
+    if rng.random() < 0.3:
+        img = cv2.GaussianBlur(img, (0, 0), rng.uniform(0.4, 1.0))
+    img = img + rng.normal(0, rng.uniform(0, 4), img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8), np.ascontiguousarray(mask)
+
+
+def synthetic_drawing(rng, size=INPUT_SIZE):
+    """A flat drawing of another kind: the flat renderer's background colour (jittered,
+    maybe a gradient and noise) with a few rectangles, discs and bars in the kit's display
+    colours (``parts.PALETTE``), some with dark rims -- what hand-made test images look
+    like. For the domain head only (no part targets)."""
+    from baufix_kb.vision.parts import PALETTE
+    w, h = size
+    bg = np.array((122, 110, 98), np.float32) * rng.uniform(0.8, 1.2) + rng.uniform(-8, 8, 3)
+    img = np.empty((h, w, 3), np.float32)
+    img[:] = bg
+    if rng.random() < 0.5:
+        yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+        g = 1 + rng.uniform(-0.2, 0.2) * (xx / w - 0.5) + rng.uniform(-0.2, 0.2) * (yy / h - 0.5)
+        img *= g[..., None]
+    cols = list(PALETTE.values())
+    for _ in range(int(rng.integers(0, 7))):
+        c = tuple(float(v) for v in np.array(cols[int(rng.integers(len(cols)))]) * rng.uniform(0.85, 1.1))
+        x, y = int(rng.integers(0, w)), int(rng.integers(0, h))
+        a, b = int(rng.integers(4, w // 3)), int(rng.integers(4, h // 3))
+        kind = rng.integers(3)
+        if rng.random() < 0.4:
+            dark = (10.0, 10.0, 45.0) if rng.random() < 0.5 else (40.0, 40.0, 40.0)
+            if kind == 1:
+                cv2.circle(img, (x, y), min(a, b) // 2 + 2, dark, -1)
+            else:
+                cv2.rectangle(img, (x - 2, y - 2), (x + a + 2, y + b + 2), dark, -1)
+        if kind == 0:
+            cv2.rectangle(img, (x, y), (x + a, y + b), c, -1)
+        elif kind == 1:
+            cv2.circle(img, (x, y), min(a, b) // 2, c, -1)
+        else:
+            cv2.line(img, (x, y), (x + a, y + b), c, int(rng.integers(3, 14)))
+    if rng.random() < 0.5:
+        img = cv2.GaussianBlur(img, (0, 0), rng.uniform(0.3, 1.2))
+    if rng.random() < 0.6:
+        img += rng.normal(0, rng.uniform(0.5, 8), img.shape).astype(np.float32)
+    return np.clip(img, 0, 255).astype(np.uint8), np.zeros((h, w), np.uint8)
+
+
+def targets_at_output(mask, parts):
+    """Targets on the network's output grid (half the input resolution)."""
+    small = np.ascontiguousarray(mask[::2, ::2])
+    return label_targets(small, parts)
+
+
+def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: int = 0,
+          threads: int = 1, batch: int = 8) -> dict:
+    """Fit the network for ``steps`` steps of ``batch`` crops on the first ``n_images``
+    training renders (by name), export it to ONNX at ``out``; deterministic for the same
+    cache, arguments and thread count."""
+    import torch
+    torch.manual_seed(seed)
+    torch.set_num_threads(threads)
+    rng = np.random.default_rng(seed)
+    data = load_split(cache, "train")
+    data.sort(key=lambda d: int(d[0].split("-")[1]))
+    if n_images:
+        data = data[:n_images]
+    if not data:
+        raise SystemExit(f"no training renders in {cache}/train: run the render stage first")
+    flat = load_split(cache, "flat")
+    counts = np.zeros(len(CLASSES))
+    for _, _, mask, parts in data:
+        cls, _ = targets_at_output(mask, parts)
+        counts += np.bincount(cls.ravel(), minlength=256)[:len(CLASSES)]
+    # class weights: inverse square root of frequency (the table dominates)
+    wts = 1.0 / np.sqrt(np.maximum(counts / counts.sum(), 1e-4))
+    wts = wts / wts.mean()
+    net = build_net()
+    lr0 = 4e-3
+    opt = torch.optim.AdamW(net.parameters(), lr=lr0, weight_decay=1e-4)
+    lossf = torch.nn.CrossEntropyLoss(weight=torch.tensor(wts, dtype=torch.float32), ignore_index=255)
+    lossc = torch.nn.CrossEntropyLoss(ignore_index=255)
+    lossd = torch.nn.CrossEntropyLoss()
+    t0 = time.time()
+    hist = []
+    for step in range(1, steps + 1):
+        frac = step / steps
+        for g in opt.param_groups:
+            g["lr"] = lr0 * min(1.0, step / 30) * 0.5 * (1 + np.cos(np.pi * frac)) + 2e-5
+        xs, ys, cs, ds = [], [], [], []
+        for k in range(batch):
+            is_flat = bool(flat) and k < round(FLAT_SHARE * batch)
+            src = flat if is_flat else data
+            _, image, mask, parts = src[int(rng.integers(0, len(src)))]
+            if is_flat and rng.random() < 0.4:
+                image, mask = synthetic_drawing(rng)
+                parts = []
+            im, m = _augment(rng, image, mask)
+            cl, co = targets_at_output(m, parts)
+            if is_flat:                 # flat drawings teach the domain head only
+                cl[:] = 255
+                co[:] = 255
+            xs.append(im)
+            ys.append(cl)
+            cs.append(co)
+            ds.append(np.full(cl.shape, int(is_flat), np.int64))
+        x = torch.from_numpy(np.stack(xs)).permute(0, 3, 1, 2).float()
+        y = torch.from_numpy(np.stack(ys).astype(np.int64))
+        c = torch.from_numpy(np.stack(cs).astype(np.int64))
+        dom = torch.from_numpy(np.stack(ds))
+        net.train()
+        logits = net(x)
+        nk, nc = len(CLASSES), len(COLOURS)
+        loss = lossf(logits[:, :nk], y) + 0.5 * lossc(logits[:, nk:nk + nc], c) \
+            + 0.2 * lossd(logits[:, nk + nc:], dom)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        hist.append(float(loss))
+        if step % 25 == 0:
+            print(f"step {step} loss {np.mean(hist[-25:]):.4f} {time.time() - t0:.0f}s", flush=True)
+    net.eval()
+    export_onnx(net, out)
+    info = {"steps": steps, "batch": batch, "seconds": round(time.time() - t0, 1),
+            "images": len(data), "loss": round(float(np.mean(hist[-50:])), 4),
+            "bytes": os.path.getsize(out)}
+    print(json.dumps(info), flush=True)
+    return info
+
+
+# ------------------------------------------------------------------ eval
+def part_scores(regions: dict, mask: np.ndarray, parts: list, min_px: int = 30):
+    """Per truth part (label, labelled?): a part is labelled when the region covering most
+    of its mask pixels carries its label."""
+    h, w = mask.shape
+    lab = np.zeros((h, w), np.int32)
+    by_id = {}
+    for r in regions["regions"]:
+        if r["label"] == "SHADOW" or len(r["polygon"]) < 3:
+            continue
+        by_id[r["id"]] = r
+    # rasterise regions by their pixel masks when present, else polygons (small first wins)
+    for r in sorted(by_id.values(), key=lambda r: -r["area"]):
+        cv2.fillPoly(lab, [np.asarray(r["polygon"], np.int32)], int(r["id"]))
+    out = []
+    for p in parts:
+        sel = mask == p["id"]
+        if sel.sum() < min_px:
+            continue
+        ids, cnt = np.unique(lab[sel], return_counts=True)
+        k = ids[np.argmax(cnt)]
+        ok = bool(k != 0 and by_id[int(k)]["label"] == p["label"])
+        out.append((p["label"], ok))
+    return out
+
+
+def pixel_scores(pred_cls: np.ndarray, mask: np.ndarray, parts: list):
+    cls, _ = label_targets(mask, parts, edges=False)
+    sel = cls < 255
+    return pred_cls[sel], cls[sel]
+
+
+def _report(name, part_list, pix_pred, pix_true):
+    from collections import Counter
+    tot, ok = Counter(), Counter()
+    for lab, good in part_list:
+        tot[lab] += 1
+        ok[lab] += good
+    n = sum(tot.values())
+    line = {"set": name, "parts": n, "labelled": round(sum(ok.values()) / max(n, 1), 3),
+            "per_class": {k: f"{ok[k]}/{tot[k]}" for k in sorted(tot)}}
+    if pix_pred is not None and len(pix_true):
+        pp, pt = np.concatenate(pix_pred), np.concatenate(pix_true)
+        line["pixel_accuracy"] = round(float((pp == pt).mean()), 3)
+        fg = pt > 0
+        line["pixel_accuracy_parts"] = round(float((pp[fg] == pt[fg]).mean()), 3)
+    print(json.dumps(line), flush=True)
+    return line
+
+
+def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
+    from baufix_kb.vision import photoseg
+    from baufix_kb.vision.segment import segment_image
+    seg = photoseg.PhotoSegmenter(model)
+    lines = []
+    times = []
+    sets = [(s, load_split(cache, s)) for s in ("test", "table")]
+    ref = []
+    for js in sorted(glob.glob(os.path.join(photos, "truth", "*.json"))):
+        stem = os.path.splitext(os.path.basename(js))[0]
+        with open(js) as f:
+            t = json.load(f)
+        image = cv2.imread(os.path.join(photos, "images", stem + ".png"), cv2.IMREAD_COLOR)
+        mask = cv2.imread(os.path.join(photos, "masks", stem + ".png"), cv2.IMREAD_GRAYSCALE)
+        ref.append((stem, image, mask, t["parts"]))
+    sets.append(("reference", ref))
+    for name, data in sets:
+        parts, pp, pt = [], [], []
+        for stem, image, mask, meta in data:
+            t0 = time.perf_counter()
+            regions, pred = seg.segment(image, return_classes=True)
+            times.append((image.shape[1], time.perf_counter() - t0))
+            parts += part_scores(regions, mask, meta)
+            a, b = pixel_scores(pred, mask, meta)
+            pp.append(a)
+            pt.append(b)
+        lines.append(_report(name, parts, pp, pt))
+    # flat renders through segment_image (the switch must send them to the colour segmenter)
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision import render_scene, score
+    import random as _random
+    lab = n = 0
+    for i in range(n_flat):
+        diff = ("easy", "medium", "hard")[i % 3]
+        plan = random_planar_plan(int(1 + i % 5), _random.Random(700000 + i))
+        img, truth = render_scene([plan], seed=700000 + i, difficulty=diff)
+        s = score(segment_image(img), truth)
+        lab += s["label_correct"]
+        n += s["parts"]
+    line = {"set": "flat", "parts": n, "labelled": round(lab / max(n, 1), 3)}
+    print(json.dumps(line), flush=True)
+    lines.append(line)
+    big = [t for w, t in times if w >= 600]
+    if big:
+        print(json.dumps({"median_ms_640x480": round(1000 * float(np.median(big)), 1)}))
+    return lines
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("render")
+    r.add_argument("--train", type=int, default=300)
+    r.add_argument("--test", type=int, default=12)
+    r.add_argument("--table", type=int, default=9)
+    r.add_argument("--samples", type=int, default=8)
+    r.add_argument("--flat", type=int, default=120)
+    t = sub.add_parser("train")
+    t.add_argument("--steps", type=int, default=1500)
+    t.add_argument("--images", type=int, default=None, help="use the first N training renders")
+    t.add_argument("--out", default=DEFAULT_MODEL)
+    t.add_argument("--seed", type=int, default=0)
+    e = sub.add_parser("eval")
+    e.add_argument("--model", default=DEFAULT_MODEL)
+    e.add_argument("--photos", default=os.path.join(os.path.dirname(HERE), "..", "shared", "photos"))
+    for p in (r, t, e):
+        p.add_argument("--cache", default=DEFAULT_CACHE)
+    a = ap.parse_args(argv)
+    if a.cmd == "render":
+        render_flat(a.cache, a.flat)
+        render(a.cache, a.train, a.test, a.table, a.samples)
+    elif a.cmd == "train":
+        train(a.cache, a.out, a.steps, a.images, a.seed)
+    else:
+        evaluate(a.cache, a.model, os.path.abspath(a.photos))
+
+
+if __name__ == "__main__":
+    main()
