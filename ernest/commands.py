@@ -9,7 +9,7 @@ import os
 import sys
 
 from .cliutil import (add_alias, add_json, add_max_seconds, add_module, add_out, bounded_int,
-                      json_text, print_json, time_limit, write_text)
+                      json_text, out_dir, print_json, time_limit, write_text)
 from .errors import UsageError
 
 #: Caps of the grammar conversions (``kb from-grammar``, ``kb to-grammar``): a grammar
@@ -119,7 +119,7 @@ def _write_search_outputs(result, args, files: list) -> None:
     best = result.best
     roots = best.roots if best else ()
     if args.out:
-        os.makedirs(args.out, exist_ok=True)
+        out_dir(args.out)
         files.extend(write_dot(search_tree_dot(result), os.path.join(args.out, "search_tree.dot")))
         files.extend(write_dot(instance_tree_dot(roots), os.path.join(args.out, "instances.dot")))
         path = os.path.join(args.out, "result.json")
@@ -164,9 +164,19 @@ def _parse_tokens(args) -> int:
 def _analyze(args) -> int:
     from . import api
     kb = api.load_kb(args.kb, modules=args.module or ())
+    reader_options = {}
+    for item in args.reader_option or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"--reader-option: expected KEY=VALUE, not {item!r}")
+        reader_options[key.strip()] = value
+    if args.camera is not None:
+        reader_options["camera"] = args.camera
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
                "k_best": args.k_best, "strategy": args.strategy,
-               "variant": getattr(args, "variant", None)}
+               "variant": getattr(args, "variant", None), "reader_options": reader_options or None}
+    if args.out:
+        out_dir(args.out)
     if not args.json:
         return api.run_analysis_job(kb, args.input, args.out, as_json=False, options=options)
     # The KB's job prints its JSON itself; pass it through the one JSON style (version key,
@@ -262,4 +272,8 @@ def add_commands(cli) -> None:
     add_out(p, "output directory (results, search tree, pictures)", metavar="DIR")
     add_json(p, help="print the result as JSON on stdout")
     _add_budget(p, strategy=True)
+    p.add_argument("--reader-option", action="append", metavar="KEY=VALUE",
+                   help="an option of the KB's reader (repeatable)")
+    p.add_argument("--camera", metavar="FILE",
+                   help="camera calibration for image input (same as --reader-option camera=FILE)")
     p.set_defaults(func=_analyze)

@@ -266,21 +266,28 @@ def test_impossible_plans_name_the_part():
         layout_plan_3d(cubes, file="p.txt")
 
 
-def test_resting_pose_is_the_lowest_stable_one():
-    # one bar with a bolt and a cube: lies on the bar's flat side? no -- on the cube face
-    # and the bar's edge, centre of mass as low as the hull allows
-    text = "ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () CUBE1 (BOLT1) () () ()"
-    parts = layout_plan_3d(text)
-    free = layout_plan_3d(text, rest=False)
-    com = mass_centre(parts)
-    from scipy.spatial import ConvexHull
-    pts = np.concatenate([p.world_vertices() for p in free])
-    hull = ConvexHull(pts)
-    c0 = mass_centre(free)
-    heights = sorted(-(e[:3] @ c0 + e[3]) for e in hull.equations)
-    assert com[2] == pytest.approx(heights[0], abs=1e-6)
-    poly, cxy = support(parts)
-    assert stability_margin(poly, cxy) >= 1.0
+def test_resting_pose_is_stable_and_low():
+    from baufix_kb.scene3d.layout3d import AXES, _table_pose
+    for text in ("ASSEMBLY(HighestLevel) BOLT1 BAR1 (BOLT1,a) () () CUBE1 (BOLT1) () () ()",
+                 PLANS[-1].read_text()):
+        free = layout_plan_3d(text, rest=False)
+        parts = layout_plan_3d(text)
+        poly, cxy = support(parts)
+        assert stability_margin(poly, cxy) >= 1.0
+        # no other stable axis-aligned pose has a lower centre of mass
+        pts = np.concatenate([p.world_vertices() for p in free])
+        c0 = mass_centre(free)
+        for n in AXES:
+            T = _table_pose(pts, c0, np.asarray(n))
+            poly, cxy = support(free, T)
+            if stability_margin(poly, cxy) >= 1.0:
+                assert mass_centre(parts)[2] <= (T[:3, :3] @ c0 + T[:3, 3])[2] + 1e-9
+    # a loose cube rests on a face, a felly on its side, a ring flat
+    from baufix_kb.scene3d.scene import loose_part
+    rng = np.random.default_rng(0)
+    assert loose_part("CUBE", rng, 1).center()[2] == pytest.approx(13.0)
+    assert loose_part("FELLY", rng, 2).center()[2] == pytest.approx(6.0)
+    assert loose_part("RING", rng, 3).center()[2] == pytest.approx(2.0)
 
 
 # ------------------------------------------------------------------ scenes
@@ -337,3 +344,90 @@ def test_geometry_of_mesh_made_elsewhere_falls_back_to_winding_numbers():
     parts = [Part3D(1, "RING1", "RING", "purple", foreign, _pose((0, 0, 2))),
              Part3D(2, "RING2", "RING", "purple", g.mesh, _pose((5, 0, 3)))]
     assert [(a, b) for a, b, _ in interpenetrations(parts)] == [("RING1", "RING2")]
+
+
+# ------------------------------------------------------------------ the flat renderer
+
+TWO_BARS = ("ASSEMBLY(HighestLevel) BOLT1 ASSEMBLY(ComplexMisc) BOLT2 BAR1 (BOLT1,a) () "
+            "(BOLT2,a) RNUT2 (BOLT2) ASSEMBLY(ComplexMisc) BOLT3 BAR2 (BOLT1,a) () (BOLT3,a) "
+            "RNUT3 (BOLT3) RNUT1 (BOLT1)")
+# bolts into two neighbouring faces of a cube, each through a bar: the bars cross at 90°
+CROSSED = ("ASSEMBLY(HighestLevel) BOLT1 ASSEMBLY(ComplexMisc) BOLT3 BAR1 (BOLT1,a) () "
+           "(BOLT3,a) () () RNUT1 (BOLT3) ASSEMBLY(ComplexNut) BOLT2 BAR2 (BOLT2,b) () () "
+           "CUBE1 (BOLT1) (BOLT2) () ()")
+
+
+def _poly_mask(polys, lo, s, size):
+    import cv2
+    m = np.zeros(size[::-1], np.uint8)
+    for q in polys:
+        cv2.fillPoly(m, [np.round((np.asarray(q) - lo) * s).astype(np.int32)], 1)
+    return m.astype(bool)
+
+
+@pytest.mark.parametrize("text", [TWO_BARS, CROSSED])
+def test_non_planar_plans_are_drawn_from_3d(text):
+    from baufix_kb.scene3d.project import placed_from_3d
+    from baufix_kb.vision.layout import DRAWING_TOLERANCE_MM, layout_drawing
+    spec = to_spec(text)
+    placed, how = layout_drawing(spec)
+    assert how == "3d"
+    assert sorted(p.name for p in placed) == sorted(spec.parts)
+    # the drawing is the 3-D layout seen from above: features are the projected 3-D ones
+    parts = {p.name: p for p in layout_plan_3d(spec, neck=4.0, tolerance_mm=DRAWING_TOLERANCE_MM)}
+    for p in placed:
+        q = parts[p.name]
+        f = p.features()
+        if p.kind == "BOLT":
+            assert f["tip"] == pytest.approx(tuple(q.features["tip"][:2]))
+            d = np.asarray(q.info["axes"]["tip"][:2])
+            if np.linalg.norm(d) > 1e-6:
+                assert p.e2 == pytest.approx(d / np.linalg.norm(d))
+        elif p.kind == "BAR":
+            assert np.asarray(f["holes"]) == pytest.approx(
+                np.array([q.features[f"hole{k}"][:2] for k in range(p.holes)]))
+        elif p.kind != "CUBE":
+            assert f["hole"] == pytest.approx(tuple(q.features["hole"][:2]))
+    # drawn in order, the polygons give what is seen from above (per-pixel highest surface)
+    from baufix_kb.scene3d.project import _visible_ids
+    plist = list(parts.values())
+    allv = np.concatenate([q.world_vertices()[:, :2] for q in plist])
+    lo, s = allv.min(axis=0) - 3, 4.0
+    size = tuple(np.ceil((allv.max(axis=0) + 3 - lo) * s).astype(int))
+    seen = _visible_ids(plist, lo - 0.5 / s, size, s)
+    index = {q.name: k + 1 for k, q in enumerate(plist)}
+    drawn = np.zeros(size[::-1], np.int32)
+    for p in placed:
+        drawn[_poly_mask(p.polygons(), lo, s, size)] = index[p.name]
+        if p.insets():
+            drawn[_poly_mask(p.insets(), lo, s, size) & (drawn == index[p.name])] = 0
+    fg = (seen > 0) | (drawn > 0)
+    assert np.count_nonzero(seen[fg] == drawn[fg]) >= 0.9 * fg.sum()
+
+
+def test_render_draws_non_planar_plans_with_truth():
+    from baufix_kb.vision.render import render_scene
+    flat = PLANS[0].read_text()
+    image, truth = render_scene([flat, CROSSED], seed=5, size=(320, 240))
+    assert image.shape == (240, 320, 3)
+    assert [a.get("layout") for a in truth["assemblies"]] == [None, "3d"]
+    parts3d = [p for p in truth["parts"] if p["assembly"] == 1]
+    assert sorted(p["name"] for p in parts3d) == sorted(to_spec(CROSSED).parts)
+    assert all(p["own_area"] > 0 for p in parts3d)
+    for p in parts3d:
+        if p["label"] == "BOLT":
+            d = np.asarray(p["features"]["direction"])
+            axis = np.subtract(p["features"]["tip"], p["features"]["head"])
+            if np.linalg.norm(axis) > 10:     # (truth rounds to 0.01 px)
+                assert d @ axis / np.linalg.norm(axis) == pytest.approx(1.0, abs=0.01)
+
+
+def test_render_refuses_what_cannot_be_built(tmp_path, capsys):
+    from ernest.cli import main
+    bad = tmp_path / "bad.txt"
+    bad.write_text("ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexMisc) BOLT1 BAR1 (BOLT1,a) "
+                   "(BOLT2,a) () CUBE1 (BOLT1) () () () CUBE2 (BOLT2) () () ()\n")
+    assert main(["render", str(bad), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.txt: cannot be built in 3-D: CUBE" in err[0]
+    assert "would interpenetrate CUBE" in err[0]
