@@ -93,7 +93,7 @@ def test_flat_drawings_go_to_the_colour_segmenter(seed, diff):
     from baufix_kb.vision import score
     img, truth = _flat(seed, diff)
     _, _, flat = photoseg.default_segmenter().probabilities(img)
-    assert flat > 0.5
+    assert flat > photoseg.FLAT_THRESHOLD
     r = segment_image(img)
     assert "photoseg" not in json.dumps(r.get("source"))
     assert score(r, truth)["label_accuracy"] >= 0.9
@@ -127,7 +127,7 @@ def test_a_photo_render_is_labelled_validates_and_is_deterministic(photo_render)
     image, mask, truth = photo_render
     seg = photoseg.default_segmenter()
     _, _, flat = seg.probabilities(image)
-    assert flat < 0.5
+    assert flat <= photoseg.FLAT_THRESHOLD
     r = segment_image(image)
     check_regions(r)
     again, labmap = seg.segment(image, return_classes=True)

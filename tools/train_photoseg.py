@@ -223,8 +223,14 @@ def _augment(rng, image, mask):
     x = 2 * int(rng.integers(0, (nw - CROP[0]) // 2 + 1))
     image, mask = image[y:y + CROP[1], x:x + CROP[0]], mask[y:y + CROP[1], x:x + CROP[0]]
     img = image.astype(np.float32)
-    gain = rng.uniform(0.7, 1.3) * rng.uniform(0.9, 1.1, 3)
+    gain = rng.uniform(0.7, 1.3) * rng.uniform(0.85, 1.15, 3)
     img = img * gain[None, None, :]
+    if rng.random() < 0.3:                 # an illumination ramp in a random direction
+        hh, ww = img.shape[:2]
+        a = rng.uniform(0, 2 * np.pi)
+        yy, xx = np.mgrid[0:hh, 0:ww].astype(np.float32)
+        t = ((xx / ww - 0.5) * np.cos(a) + (yy / hh - 0.5) * np.sin(a)) * 2
+        img = img * (1 + rng.uniform(0.1, 0.4) * t)[..., None]
     gamma = rng.uniform(0.8, 1.2)
     img = 255.0 * np.clip(img / 255.0, 0, 1) ** gamma
     if rng.random() < 0.3:

@@ -50,6 +50,9 @@ INPUT_SIZE = (320, 240)
 MODEL_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                           "models", "photoseg.onnx")
 IGNORE = 255
+#: an image whose mean probability of "flat drawing" exceeds this goes to the colour
+#: segmenter (low: a flat drawing read as a photo loses more than the other way round)
+FLAT_THRESHOLD = 0.15
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):

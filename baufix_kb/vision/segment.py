@@ -610,7 +610,8 @@ def segment_image(image: np.ndarray, method: str = "auto") -> dict:
     ``method`` is ``"colour"`` (the colour classes of this module, made for the flat
     drawings of :func:`~.render.render_scene`), ``"photo"`` (the learned pixel classifier
     of :mod:`.photoseg`, for camera images) or ``"auto"``: the network's domain head says
-    whether the image is a flat drawing (then ``"colour"``) or a photograph. Without the
+    whether the image is a flat drawing (mean probability above
+    :data:`.photoseg.FLAT_THRESHOLD`; then ``"colour"``) or a photograph. Without the
     model file ``"auto"`` falls back to ``"colour"``.
 
     Returns the ``regions.json`` dict: image size, regions (``id``, ``label``, ``color``,
@@ -631,7 +632,7 @@ def segment_image(image: np.ndarray, method: str = "auto") -> dict:
         if method == "photo" or os.path.exists(photoseg.MODEL_PATH):
             seg = photoseg.default_segmenter()
             cp, kp, flat = seg.probabilities(image)
-            if method == "photo" or flat < 0.5:
+            if method == "photo" or flat <= photoseg.FLAT_THRESHOLD:
                 return photoseg.regions_from_probabilities(cp, kp, image.shape[:2])
     return segment_colour(image)
 
