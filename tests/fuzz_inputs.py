@@ -268,6 +268,17 @@ def _expression(rng, work, meta):
     return ["parse-tokens", "--kb", kb, "--max-nodes", "500", *tokens]
 
 
+def _primitives(rng, work, meta):
+    """The engine's generic input (a primitives file) for the det/n/v KB."""
+    kb = _write(work, "kb.yaml", _tiny_kb("judgment", rng.choice(["1", "0.5", "0.9 if true else 0"])))
+    prims = {"primitives": [{"id": str(i), "concept": rng.choice(TOKENS), "size": i}
+                            for i in range(rng.randint(1, 5))], "meta": {"source": "fuzz"}}
+    data = mutate_data(prims, rng) if rng.random() < 0.8 else prims
+    text = dump_json(data, rng) if rng.random() < 0.5 else mutate_text(dump_json(data, rng), rng)
+    path = _write(work, "primitives" + rng.choice([".json", ".yaml"]), text)
+    return ["analyze", "--kb", kb, path, "--max-nodes", "500"]
+
+
 def _grammar(rng, work, meta):
     text = GRAMMAR if rng.random() < 0.2 else mutate_text(GRAMMAR * rng.randint(1, 3), rng)
     g = _write(work, "g.txt", text)
@@ -425,6 +436,7 @@ def _special(rng, work, meta):
         ["segment", "--from-truth", path], ["db", "list", "--db", path],
         ["db", "add", "--db", work / "m.sqlite", path], ["match", "--costs", path, plan, plan],
         ["parse-tokens", "--kb", path, "n", "v"], ["render", path, "-o", work / "x.png"],
+        ["analyze", "--kb", _write(work, "tiny.yaml", _tiny_kb("judgment", "1")), path],
         ["analyze", "--kb", good_kb, SCENES[0], "--module", path],
     ])
     return argv
@@ -455,7 +467,8 @@ def _options(rng, work, meta):
     ])
 
 
-FAMILIES = {"kb": _kb, "expression": _expression, "grammar": _grammar, "plan": _plan,
+FAMILIES = {"kb": _kb, "expression": _expression, "primitives": _primitives,
+            "grammar": _grammar, "plan": _plan,
             "regions": _regions_json, "graph": _graph_json, "truth": _truth, "scene": _scene,
             "image": _image, "database": _database, "special": _special, "options": _options}
 

@@ -25,6 +25,10 @@ from fuzz_inputs import FAMILIES, make_case  # noqa: E402
 PENDING = {
     "regions.json read by baufix_kb/detect.py (should use baufix_kb.jsonfiles.read_regions)":
         lambda c: c.argv[:3] == ["analyze", "--kb", "baufix"] and c.argv[3].endswith(".json"),
+    "primitives files read by ernest/api.py read_primitives (should use ernest.textfiles.read_text; "
+    "a 'meta' that is no mapping is an internal error)":
+        lambda c: c.family == "primitives" or (
+            c.argv[0] == "analyze" and c.argv[2].endswith("tiny.yaml") and not _regular(c.argv[3])),
     "truth.json read by baufix_kb/commands/vision.py (should use baufix_kb.jsonfiles.read_truth)":
         lambda c: "--from-truth" in c.argv and not _regular(c.argv[c.argv.index("--from-truth") + 1]),
 }
