@@ -431,3 +431,20 @@ def test_render_refuses_what_cannot_be_built(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad.txt: cannot be built in 3-D: CUBE" in err[0]
     assert "would interpenetrate CUBE" in err[0]
+
+
+def test_layout_has_no_interpenetration_by_the_meshes_alone():
+    """An oracle independent of the inside tests: winding numbers of every part's (inset)
+    surface samples with respect to the other parts' meshes."""
+    from baufix_kb.scene3d.collide import samples
+    parts = layout_plan_3d(next(p for p in PLANS if p.stem == "fig3-19b").read_text())
+    for a in parts:
+        pts = samples(geometry_of(a))[0][::12]
+        w = pts @ a.pose[:3, :3].T + a.pose[:3, 3]
+        for b in parts:
+            vb = b.world_vertices()
+            keep = ((w >= vb.min(axis=0)) & (w <= vb.max(axis=0))).all(axis=1)
+            if b is a or not keep.any():
+                continue
+            rel = (w[keep] - b.pose[:3, 3]) @ b.pose[:3, :3]
+            assert (winding_number(b.mesh, rel) < 0.5).all(), (a.name, b.name)
