@@ -121,65 +121,71 @@ def _part(spec, path) -> PartLink:
                     expand=bool(spec.get("expand", True)))
 
 
-def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector) -> KnowledgeBase | None:
-    concepts_spec: dict = data["concepts"]
-    names = set(concepts_spec)
-    concepts: dict[str, Concept] = {}
-    for cname, spec in concepts_spec.items():
-        spec = spec or {}
-        cpath = ("concepts", cname)
-        concept = Concept(cname, description=spec.get("description", ""),
-                          abstract=bool(spec.get("abstract", False)))
-        gen = spec.get("specializes", [])
-        concept.specializes = [gen] if isinstance(gen, str) else list(gen)
-        for i, g in enumerate(concept.specializes):
-            if g not in names:
-                col.add(f"concept {cname!r} specializes undefined concept {g!r}",
-                        cpath + ("specializes",) + ((i,) if not isinstance(spec["specializes"], str) else ()))
-        mod_specs = list(spec.get("modalities") or [])
-        if "parts" in spec:
-            if mod_specs:
-                col.add(f"concept {cname!r} has both 'parts' and 'modalities'", cpath + ("parts",), key=True)
-            mod_specs = [{"parts": spec["parts"], "ordered": spec.get("ordered", False)}]
-            mod_paths = [cpath]
-        else:
-            mod_paths = [cpath + ("modalities", m) for m in range(len(mod_specs))]
-        if spec.get("primitive") and mod_specs:
-            col.add(f"primitive concept {cname!r} cannot have parts", cpath + ("primitive",), key=True)
-        for mspec, mpath in zip(mod_specs, mod_paths):
-            parts = []
-            roles = set()
-            for k, pspec in enumerate(mspec["parts"]):
-                ppath = mpath + ("parts", k)
-                part = _part(pspec, ppath)
-                if part.concept not in names:
-                    col.add(f"undefined concept {part.concept!r} (part of {cname!r})",
-                            ppath + (("concept",) if isinstance(pspec, dict) else ()))
-                if part.max is not None and part.max < part.min:
-                    col.add(f"part {part.role!r}: max {part.max} < min {part.min}", ppath)
-                if part.role in roles:
-                    col.add(f"role {part.role!r} appears twice in a modality of {cname!r}", ppath)
-                roles.add(part.role)
-                parts.append(part)
-            concept.modalities.append(Modality(parts, ordered=bool(mspec.get("ordered", False)),
-                                               name=mspec.get("name")))
-        for aname, aspec in (spec.get("attributes") or {}).items():
-            comp = _computation(aspec, cpath + ("attributes", aname), col, registry)
-            if comp is not None:
-                concept.attributes[aname] = comp
-        for k, rspec in enumerate(spec.get("restrictions") or []):
-            rname = rspec.get("name", f"restriction {k + 1}") if isinstance(rspec, dict) else rspec
-            comp = _computation(rspec, cpath + ("restrictions", k), col, registry)
-            if comp is not None:
-                concept.restrictions.append(Restriction(rname, comp))
-        if "judgment" in spec:
-            concept.judgment = _computation(spec["judgment"], cpath + ("judgment",), col, registry)
-        for hname, hspec in (spec.get("hooks") or {}).items():
-            comp = _function_ref(hspec, cpath + ("hooks", hname), col, registry)
-            if comp is not None:
-                concept.hooks[hname] = comp
-        concepts[cname] = concept
-    _check_cycles(concepts, col)
+def _modalities(cname: str, spec: dict, cpath: tuple, names, col: _Collector) -> list[Modality]:
+    """A concept's modalities (its ``parts`` shorthand or ``modalities`` list), checked."""
+    out: list[Modality] = []
+    mod_specs = list(spec.get("modalities") or [])
+    if "parts" in spec:
+        if mod_specs:
+            col.add(f"concept {cname!r} has both 'parts' and 'modalities'", cpath + ("parts",), key=True)
+        mod_specs = [{"parts": spec["parts"], "ordered": spec.get("ordered", False)}]
+        mod_paths = [cpath]
+    else:
+        mod_paths = [cpath + ("modalities", m) for m in range(len(mod_specs))]
+    if spec.get("primitive") and mod_specs:
+        col.add(f"primitive concept {cname!r} cannot have parts", cpath + ("primitive",), key=True)
+    for mspec, mpath in zip(mod_specs, mod_paths):
+        parts = []
+        roles = set()
+        for k, pspec in enumerate(mspec["parts"]):
+            ppath = mpath + ("parts", k)
+            part = _part(pspec, ppath)
+            if part.concept not in names:
+                col.add(f"undefined concept {part.concept!r} (part of {cname!r})",
+                        ppath + (("concept",) if isinstance(pspec, dict) else ()))
+            if part.max is not None and part.max < part.min:
+                col.add(f"part {part.role!r}: max {part.max} < min {part.min}", ppath)
+            if part.role in roles:
+                col.add(f"role {part.role!r} appears twice in a modality of {cname!r}", ppath)
+            roles.add(part.role)
+            parts.append(part)
+        out.append(Modality(parts, ordered=bool(mspec.get("ordered", False)), name=mspec.get("name")))
+    return out
+
+
+def _concept(cname: str, spec, names, col: _Collector, registry: FunctionRegistry) -> Concept:
+    """One concept of the KB file: links, modalities, attributes, restrictions, judgment, hooks."""
+    spec = spec or {}
+    cpath = ("concepts", cname)
+    concept = Concept(cname, description=spec.get("description", ""),
+                      abstract=bool(spec.get("abstract", False)))
+    gen = spec.get("specializes", [])
+    concept.specializes = [gen] if isinstance(gen, str) else list(gen)
+    for i, g in enumerate(concept.specializes):
+        if g not in names:
+            col.add(f"concept {cname!r} specializes undefined concept {g!r}",
+                    cpath + ("specializes",) + ((i,) if not isinstance(spec["specializes"], str) else ()))
+    concept.modalities = _modalities(cname, spec, cpath, names, col)
+    for aname, aspec in (spec.get("attributes") or {}).items():
+        comp = _computation(aspec, cpath + ("attributes", aname), col, registry)
+        if comp is not None:
+            concept.attributes[aname] = comp
+    for k, rspec in enumerate(spec.get("restrictions") or []):
+        rname = rspec.get("name", f"restriction {k + 1}") if isinstance(rspec, dict) else rspec
+        comp = _computation(rspec, cpath + ("restrictions", k), col, registry)
+        if comp is not None:
+            concept.restrictions.append(Restriction(rname, comp))
+    if "judgment" in spec:
+        concept.judgment = _computation(spec["judgment"], cpath + ("judgment",), col, registry)
+    for hname, hspec in (spec.get("hooks") or {}).items():
+        comp = _function_ref(hspec, cpath + ("hooks", hname), col, registry)
+        if comp is not None:
+            concept.hooks[hname] = comp
+    return concept
+
+
+def _control_and_hooks(data: dict, marks: Marks, names, col: _Collector, registry: FunctionRegistry):
+    """The frozen control of the ``control:`` block and the hooks of ``control:`` and ``hooks:``."""
     control_spec = dict(data.get("control") or {})
     try:
         control = control_from_mapping(control_spec, marks)
@@ -188,9 +194,6 @@ def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector
         control = Control()
     if control.anchor is not None and control.anchor not in names:
         col.add(f"anchor concept {control.anchor!r} is not defined", ("control", "anchor"))
-    goal = data["goal"]
-    if goal not in names:
-        col.add(f"goal concept {goal!r} is not defined", ("goal",))
     hooks: dict[str, Computation] = {}
     for key in HOOK_KEYS:
         if key in control_spec:
@@ -206,6 +209,18 @@ def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector
             if hook_name not in hooks:
                 col.add(f"variant {variant.name!r} gives arguments to hook {hook_name!r}, which this KB "
                         "does not have", ("control", "variants", variant.name, "hook_args", hook_name))
+    return control, hooks
+
+
+def _build(data: dict, marks: Marks, registry: FunctionRegistry, col: _Collector) -> KnowledgeBase | None:
+    concepts_spec: dict = data["concepts"]
+    names = set(concepts_spec)
+    concepts = {cname: _concept(cname, spec, names, col, registry) for cname, spec in concepts_spec.items()}
+    _check_cycles(concepts, col)
+    control, hooks = _control_and_hooks(data, marks, names, col, registry)
+    goal = data["goal"]
+    if goal not in names:
+        col.add(f"goal concept {goal!r} is not defined", ("goal",))
     if col.errors:
         return None
     _inherit(concepts)
