@@ -150,7 +150,15 @@ def _sensor(mi, cam: Camera, sampler: dict, rfilter: dict, fmt="rgb"):
 
 # ------------------------------------------------------------------ camera
 def scene_points(scene) -> np.ndarray:
-    return np.concatenate([p.world_vertices() for p in scene.parts]) if scene.parts else np.zeros((1, 3))
+    """The corners of the scene's convex hull (what decides whether all parts are in view)."""
+    if not scene.parts:
+        return np.zeros((1, 3))
+    pts = np.concatenate([p.world_vertices() for p in scene.parts])
+    try:
+        from scipy.spatial import ConvexHull
+        return pts[ConvexHull(pts).vertices]
+    except Exception:                      # degenerate (flat) point sets: use them all
+        return pts
 
 
 def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -> Camera:
