@@ -349,6 +349,18 @@ def test_render_photo_command(tmp_path):
     assert 43 <= truth["camera"]["elevation_deg"] <= 47
 
 
+def test_plan_not_buildable_in_3d_names_the_part(tmp_path, capsys):
+    pytest.importorskip("mitsuba")
+    cubes = ("ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexMisc) BOLT1 BAR1 (BOLT1,a) "
+             "(BOLT2,a) () CUBE1 (BOLT1) () () () CUBE2 (BOLT2) () () ()")
+    plan = tmp_path / "p.txt"
+    plan.write_text(cubes + "\n")
+    assert main(["render-photo", str(plan), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "p.txt" in err[0] and "CUBE1" in err[0]
+    assert not (tmp_path / "x.png").exists()
+
+
 def test_random_scene_is_deterministic():
     pytest.importorskip("mitsuba")
     from baufix_kb.photo import random_scene
