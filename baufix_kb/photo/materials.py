@@ -24,11 +24,11 @@ from .textures import TABLES, srgb_to_linear, table_texture, wood_grain
 #: base colours of the kit's plastic, sRGB 0…1 (albedo; what a white-balanced photo shows
 #: for a face lit head-on by a neutral light)
 KIT_SRGB = {
-    "red": (0.80, 0.08, 0.07),
+    "red": (0.88, 0.10, 0.09),
     "orange": (0.95, 0.38, 0.05),
-    "yellow": (0.95, 0.78, 0.08),
+    "yellow": (0.96, 0.86, 0.10),
     "green": (0.10, 0.48, 0.16),
-    "blue": (0.08, 0.22, 0.70),
+    "blue": (0.10, 0.30, 0.76),
     "purple": (0.50, 0.20, 0.58),
     "ivory": (0.92, 0.88, 0.76),
 }
@@ -69,7 +69,7 @@ def wood_bsdf(mi, rng) -> dict:
     light = np.clip(np.array([0.97, 0.86, 0.66]) * shade + rng.uniform(-0.03, 0.03, 3), 0, 1)
     dark = np.clip(np.array([0.74, 0.50, 0.26]) * shade + rng.uniform(-0.03, 0.03, 3), 0, 1)
     tex = wood_grain(rng, shape=(160, 640), mm_per_px=WOOD_TILE_MM[1] / 160, light=light, dark=dark,
-                     wander=float(rng.uniform(0.3, 1.2)), ring_mm=float(rng.uniform(2.5, 5.0)))
+                     wander=float(rng.uniform(0.2, 0.8)), ring_mm=float(rng.uniform(2.5, 5.0)))
     to_uv = mi.ScalarTransform4f().scale([1.0 / WOOD_TILE_MM[0], 1.0 / WOOD_TILE_MM[1], 1.0]) \
         .translate([float(rng.uniform(0, 500)), float(rng.uniform(0, 500)), 0.0])
     return {"type": "roughplastic", "distribution": "ggx",

@@ -302,7 +302,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     if jpeg is True:
         jpeg = int(rng.integers(pre.jpeg[0], pre.jpeg[1] + 1)) if pre.jpeg else None
     jpeg = int(jpeg) if jpeg else None
-    exposure = float(exposure if exposure is not None else rng.uniform(0.85, 1.15))
+    exposure = float(exposure if exposure is not None else rng.uniform(1.1, 1.5))
 
     d = {"type": "scene"}
     names = {}
