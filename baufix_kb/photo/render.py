@@ -150,7 +150,15 @@ def _sensor(mi, cam: Camera, sampler: dict, rfilter: dict, fmt="rgb"):
 
 # ------------------------------------------------------------------ camera
 def scene_points(scene) -> np.ndarray:
-    return np.concatenate([p.world_vertices() for p in scene.parts]) if scene.parts else np.zeros((1, 3))
+    """The corners of the scene's convex hull (what decides whether all parts are in view)."""
+    if not scene.parts:
+        return np.zeros((1, 3))
+    pts = np.concatenate([p.world_vertices() for p in scene.parts])
+    try:
+        from scipy.spatial import ConvexHull
+        return pts[ConvexHull(pts).vertices]
+    except Exception:                      # degenerate (flat) point sets: use them all
+        return pts
 
 
 def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -> Camera:
@@ -294,7 +302,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     if jpeg is True:
         jpeg = int(rng.integers(pre.jpeg[0], pre.jpeg[1] + 1)) if pre.jpeg else None
     jpeg = int(jpeg) if jpeg else None
-    exposure = float(exposure if exposure is not None else rng.uniform(0.85, 1.15))
+    exposure = float(exposure if exposure is not None else rng.uniform(1.1, 1.5))
 
     d = {"type": "scene"}
     names = {}
