@@ -140,21 +140,32 @@ class Recognition:
                 "exact": self.exact, "mapping": self.mapping, "partial": self.partial}
 
 
-def _names(graphs, vertices: bool, config: MatchConfig) -> list:
+def _names(graphs, vertices: bool, config: MatchConfig, extra=()) -> list:
     from ernest.matching import _weight
     weights = config.weights if vertices else config.edge_weights
-    names = set()
+    names = set(extra)
     for g in graphs:
         for *_, d in (g.nodes(data=True) if vertices else g.edges(data=True)):
             names.update(d)
     return [a for a in sorted(names, key=str) if _weight(weights, a, config.default_weight)]
 
 
+_SCALARS = (str, int, float, bool, type(None))
+
+
+def _label(d, names, hashable) -> tuple:
+    out = []
+    for a in names:
+        v = d.get(a)
+        out.append(v if type(v) in _SCALARS else hashable(v))
+    return tuple(out)
+
+
 def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
     """Multisets of the vertex and edge labels (weighted components only)."""
     from ernest.matching import _hashable
-    v = Counter(tuple(_hashable(d.get(a)) for a in vnames) for _, d in g.nodes(data=True))
-    e = Counter(tuple(_hashable(d.get(a)) for a in enames) for *_, d in g.edges(data=True))
+    v = Counter(_label(d, vnames, _hashable) for _, d in g.nodes(data=True))
+    e = Counter(_label(d, enames, _hashable) for *_, d in g.edges(data=True))
     return v, e
 
 
@@ -491,10 +502,12 @@ class ModelDB:
         models = self.models()
         sizes = {m.id: m.graph.number_of_nodes() for m in models}
         input_sigs: dict = {}
+        input_vnames = set(_names((graph,), True, config))
+        input_enames = set(_names((graph,), False, config))
         for model in models:
             mg = model.graph
-            vnames = _names((mg, graph), True, config)
-            enames = _names((mg, graph), False, config)
+            vnames = _names((mg,), True, config, input_vnames)
+            enames = _names((mg,), False, config, input_enames)
             mv, me = _signatures(mg, vnames, enames)
             key = (tuple(vnames), tuple(enames))
             if key not in input_sigs:
