@@ -29,8 +29,6 @@ PENDING = {
     "a 'meta' that is no mapping is an internal error)":
         lambda c: c.family == "primitives" or (
             c.argv[0] == "analyze" and c.argv[2].endswith("tiny.yaml") and not _regular(c.argv[3])),
-    "truth.json read by baufix_kb/commands/vision.py (should use baufix_kb.jsonfiles.read_truth)":
-        lambda c: "--from-truth" in c.argv and not _regular(c.argv[c.argv.index("--from-truth") + 1]),
 }
 
 
