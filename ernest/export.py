@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING, Iterable
 
 import graphviz
 
-from .errors import InputError
 from .instances import Instance, to_dict
 
 if TYPE_CHECKING:

@@ -84,7 +84,7 @@ def test_andor_dot_comes_from_the_graphviz_package():
 
 
 def test_annotated_picture_names_regions_and_assemblies():
-    cv2 = pytest.importorskip("cv2")
+    pytest.importorskip("cv2")
     import numpy as np
     from baufix_kb.vision.overlay import ASSEMBLY_COLORS, draw_annotated
     square = lambda x, y: [[x, y], [x + 40, y], [x + 40, y + 40], [x, y + 40]]

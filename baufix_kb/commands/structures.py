@@ -9,9 +9,8 @@ from __future__ import annotations
 import itertools
 import sys
 
-from ernest.cliutil import (MAX_COUNT, add_alias, add_json, add_max_seconds, add_out,
+from ernest.cliutil import (MAX_COUNT, add_json, add_max_seconds, add_out,
                             bounded_int, json_line, print_json, time_limit, write_text)
-from ernest.errors import UsageError
 
 PLAN_GROUP_HELP = "Assembly sequence plans: parse, check, graph, count structures."
 

@@ -7,7 +7,7 @@ import os
 import re
 import sys
 
-from ernest.cliutil import add_alias, add_json, add_out, bounded_int, json_text, write_text
+from ernest.cliutil import add_json, add_out, bounded_int, json_text, out_dir, write_text
 from ernest.errors import InputError, UsageError
 
 #: Largest image ``render`` draws (either side, pixels) and smallest.
@@ -120,7 +120,7 @@ def _segment(args) -> int:
         regions = segment_image(image)
         regions["source"] = os.path.basename(args.image)
     if args.debug and image is not None:
-        os.makedirs(args.debug, exist_ok=True)
+        out_dir(args.debug)
         stem = os.path.splitext(os.path.basename(args.image))[0]
         write_image(os.path.join(args.debug, f"{stem}-regions.png"), draw_regions(image, regions))
         if not args.from_truth:
