@@ -277,6 +277,13 @@ def test_bad_arguments_exit_2(tmp_path, capsys):
     plan = "ASSEMBLY(HighestLevel) BOLT1 CUBE1 (BOLT1) () () ()"
     assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--size", "big"]) == 2
     assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--samples", "0"]) == 2
+    capsys.readouterr()
+    assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--mask", str(tmp_path / "m.jpg")]) == 2
+    assert main(["render-photo", plan, "-o", str(tmp_path / "no" / "x.png")]) == 2
+    assert main(["render-photo", plan, "-o", str(tmp_path / "x.png"), "--loose", "FOO"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and "m.jpg" in err[0] and "no" in err[1] and "FOO" in err[2]
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_module_doctests():
@@ -340,6 +347,18 @@ def test_render_photo_command(tmp_path):
     for p in truth["parts"]:
         assert p["visible_px"] == int((mask == p["id"]).sum())
     assert 43 <= truth["camera"]["elevation_deg"] <= 47
+
+
+def test_plan_not_buildable_in_3d_names_the_part(tmp_path, capsys):
+    pytest.importorskip("mitsuba")
+    cubes = ("ASSEMBLY(HighestLevel) BOLT2 ASSEMBLY(ComplexMisc) BOLT1 BAR1 (BOLT1,a) "
+             "(BOLT2,a) () CUBE1 (BOLT1) () () () CUBE2 (BOLT2) () () ()")
+    plan = tmp_path / "p.txt"
+    plan.write_text(cubes + "\n")
+    assert main(["render-photo", str(plan), "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "p.txt" in err[0] and "CUBE1" in err[0]
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_random_scene_is_deterministic():

@@ -150,7 +150,15 @@ def _sensor(mi, cam: Camera, sampler: dict, rfilter: dict, fmt="rgb"):
 
 # ------------------------------------------------------------------ camera
 def scene_points(scene) -> np.ndarray:
-    return np.concatenate([p.world_vertices() for p in scene.parts]) if scene.parts else np.zeros((1, 3))
+    """The corners of the scene's convex hull (what decides whether all parts are in view)."""
+    if not scene.parts:
+        return np.zeros((1, 3))
+    pts = np.concatenate([p.world_vertices() for p in scene.parts])
+    try:
+        from scipy.spatial import ConvexHull
+        return pts[ConvexHull(pts).vertices]
+    except Exception:                      # degenerate (flat) point sets: use them all
+        return pts
 
 
 def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -> Camera:
@@ -167,7 +175,16 @@ def random_camera(scene, rng, difficulty="b", size=(640, 480), elevation=None) -
     cam = Camera(el, float(rng.uniform(0, 360)), 500.0, target, width=int(size[0]), height=int(size[1]),
                  roll_deg=float(rng.uniform(-4, 4)))
     margin = float(rng.uniform(0.06, 0.16))
-    # a single small assembly stays a sensible size in the image (not filling it)
+    offset = rng.uniform(-0.04, 0.04, 2) * [cam.width, cam.height]    # composition, pixels
+    for _ in range(4):     # fit, then move the target so that the parts sit centred, refit
+        cam.distance_mm = max(fit_distance(cam, pts, margin=margin), MIN_DISTANCE_MM)
+        uv = project(cam.P_mm(), pts)
+        want = (uv.min(axis=0) + uv.max(axis=0)) / 2 - offset
+        H = np.linalg.inv(cam.P_mm()[:, [0, 1, 3]] + cam.P_mm()[:, [2]] @ [[0, 0, cam.target[2]]])
+        a = H @ [want[0], want[1], 1.0]
+        b = H @ [cam.width / 2, cam.height / 2, 1.0]
+        shift = a[:2] / a[2] - b[:2] / b[2]
+        cam.target = (cam.target[0] + float(shift[0]), cam.target[1] + float(shift[1]), cam.target[2])
     cam.distance_mm = max(fit_distance(cam, pts, margin=margin), MIN_DISTANCE_MM)
     return cam
 
@@ -201,20 +218,35 @@ def remove_fireflies(linear, mask=None, ratio: float = 2.5, table_ratio: float =
     return out
 
 
-def denoise(linear, strength: float):
+PLASTIC_DENOISE = 2.5            # plain plastic takes this many times the denoising
+
+
+def denoise(linear, strength: float, smooth=None):
     """Monte Carlo noise off (non-local means on the tone-mapped image), before the sensor
-    noise goes on; 0 leaves the image as rendered."""
+    noise goes on; 0 leaves the image as rendered. Where ``smooth`` (a boolean mask: the
+    pixels of plain plastic, which has no texture to lose) is set, ``PLASTIC_DENOISE`` times
+    stronger."""
     if strength <= 0:
         return linear
     srgb8 = np.clip(np.round(_to_srgb(linear) * 255), 0, 255).astype(np.uint8)
     out = cv2.fastNlMeansDenoisingColored(srgb8, None, strength, strength, 5, 13)
+    if smooth is not None and smooth.any():
+        ys, xs = np.nonzero(smooth)
+        y0, y1 = max(ys.min() - 8, 0), ys.max() + 9
+        x0, x1 = max(xs.min() - 8, 0), xs.max() + 9
+        k = strength * PLASTIC_DENOISE
+        strong = cv2.fastNlMeansDenoisingColored(np.ascontiguousarray(srgb8[y0:y1, x0:x1]), None,
+                                                 k, k, 5, 13)
+        sub = smooth[y0:y1, x0:x1]
+        out[y0:y1, x0:x1][sub] = strong[sub]
     # keep what clipped at white (highlights) as it was
     return np.where(linear >= 1.0, linear, _from_srgb(out.astype(np.float64) / 255.0))
 
 
-def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True, mask=None):
+def _post(linear, rng, pre, jpeg, denoise_strength=0.0, sensor_noise=True, mask=None, smooth=None):
     h, w, _ = linear.shape
-    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64), mask), denoise_strength)
+    img = denoise(remove_fireflies(np.clip(linear, 0, None).astype(np.float64), mask),
+                  denoise_strength, smooth)
     yy, xx = np.mgrid[0:h, 0:w]
     r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / (0.25 * (w * w + h * h))
     img *= (1.0 - float(rng.uniform(0.08, 0.2)) * r2)[..., None]
@@ -270,7 +302,7 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     if jpeg is True:
         jpeg = int(rng.integers(pre.jpeg[0], pre.jpeg[1] + 1)) if pre.jpeg else None
     jpeg = int(jpeg) if jpeg else None
-    exposure = float(exposure if exposure is not None else rng.uniform(0.85, 1.15))
+    exposure = float(exposure if exposure is not None else rng.uniform(1.1, 1.5))
 
     d = {"type": "scene"}
     names = {}
@@ -305,7 +337,9 @@ def render_photo(scene, camera: Camera | None = None, *, seed: int = 0, size=(64
     linear = beauty * exposure
     if denoise is None:
         denoise = float(np.clip(2.0 * (16.0 / samples) ** 0.5, 0.0, 4.0))
-    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise, mask=mask)
+    plastic = [p.id for p in scene.parts if not (p.material == "wood" or p.color == "wood")]
+    image, sensor = _post(linear, rng, pre, jpeg, denoise, sensor_noise=noise, mask=mask,
+                          smooth=np.isin(mask, plastic) if plastic else None)
     truth = build_truth(scene, camera, mask, depth, seed=seed, samples=samples, table=table,
                         light=light, difficulty=difficulty, jpeg=jpeg, image_file=image_file,
                         extra={"exposure": round(exposure, 3), **sensor})
