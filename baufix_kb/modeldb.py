@@ -281,6 +281,49 @@ def _plain_to_graph(data) -> nx.DiGraph:
     return g
 
 
+class _Stored:
+    """A stored model read for recognition: its labels straight from the JSON, the networkx
+    graph built only when a match needs it (most models of a large database are dismissed
+    by their label multisets). Offers the few graph methods the bounds use."""
+
+    def __init__(self, mid, name, data=None, graph=None):
+        self.id, self.name, self.data, self._graph = mid, name, data, graph
+
+    @property
+    def graph(self) -> nx.DiGraph:
+        if self._graph is None:
+            self._graph = _plain_to_graph(self.data)
+        return self._graph
+
+    def nodes(self, data=True):
+        if self.data is None:
+            return self._graph.nodes(data=True)
+        return ((v["id"], {k: x for k, x in v.items() if k != "id"}) for v in self.data["nodes"])
+
+    def edges(self, data=True):
+        if self.data is None:
+            return self._graph.edges(data=True)
+        return ((e["source"], e["target"],
+                 {k: x for k, x in e.items() if k not in ("source", "target")})
+                for e in self.data["edges"])
+
+    def degree(self):
+        if self.data is None:
+            return self._graph.degree()
+        deg = Counter()
+        for e in self.data["edges"]:
+            deg[str(e["source"])] += 1
+            deg[str(e["target"])] += 1
+        return deg.items()
+
+    def number_of_nodes(self) -> int:
+        return len(self.data["nodes"]) if self.data is not None else len(self._graph)
+
+    def number_of_edges(self) -> int:
+        return len(self.data["edges"]) if self.data is not None else \
+            self._graph.number_of_edges()
+
+
 class ModelDB:
     """A SQLite database of model graphs.
 
@@ -445,6 +488,27 @@ class ModelDB:
             raise InputError(f"model {mid}: graph: {exc.message}", file=self.path) from None
         return Model(mid, name, graph, source, created)
 
+    def _stored(self) -> list[_Stored]:
+        """All models, by id, for recognition (graphs built lazily; a row that fails the
+        fast check goes through :meth:`_row_model` and its messages)."""
+        out = []
+        for row in self._rows("SELECT id, name, graph, source, created FROM models ORDER BY id"):
+            mid, name, text = row[0], row[1], row[2]
+            data = None
+            if isinstance(text, str) and (name is None or isinstance(name, str)) \
+                    and (row[3] is None or isinstance(row[3], str)) \
+                    and (row[4] is None or isinstance(row[4], str)):
+                try:
+                    data = json.loads(text)
+                except (ValueError, RecursionError):
+                    data = None
+            if data is not None and _plain_graph(data):
+                out.append(_Stored(mid, name, data))
+            else:
+                model = self._row_model(row)
+                out.append(_Stored(model.id, model.name, graph=model.graph))
+        return out
+
     def get(self, model_id: int) -> Model:
         self._check_id(model_id)
         rows = self._rows("SELECT id, name, graph, source, created FROM models WHERE id = ?",
@@ -498,39 +562,40 @@ class ModelDB:
         labels = config.label_options()
         n, e = graph.number_of_nodes(), graph.number_of_edges()
         found: list[Recognition] = []
-        rest: list[tuple[float, int, Model]] = []
-        models = self.models()
-        sizes = {m.id: m.graph.number_of_nodes() for m in models}
+        rest: list[tuple[float, int, _Stored]] = []
+        models = self._stored()
+        sizes = {m.id: m.number_of_nodes() for m in models}
         input_sigs: dict = {}
         input_vnames = set(_names((graph,), True, config))
         input_enames = set(_names((graph,), False, config))
         for model in models:
-            mg = model.graph
-            vnames = _names((mg,), True, config, input_vnames)
-            enames = _names((mg,), False, config, input_enames)
-            mv, me = _signatures(mg, vnames, enames)
+            vnames = _names((model,), True, config, input_vnames)
+            enames = _names((model,), False, config, input_enames)
+            mv, me = _signatures(model, vnames, enames)
             key = (tuple(vnames), tuple(enames))
             if key not in input_sigs:
                 input_sigs[key] = _signatures(graph, vnames, enames)
             vsig, esig = input_sigs[key]
             relation, mapping = None, None
-            if mv == vsig and me == esig and len(mg) == n and mg.number_of_edges() == e:
+            if mv == vsig and me == esig and model.number_of_nodes() == n \
+                    and model.number_of_edges() == e:
+                mg = model.graph
                 if is_isomorphic(mg, graph, **labels):
                     relation = "identical"
                     mapping = next(subgraph_isomorphisms(mg, graph, **labels))
             if relation is None and _within(mv, vsig) and _within(me, esig):
-                mapping = next(subgraph_isomorphisms(mg, graph, **labels), None)
+                mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
                 if mapping is not None:
                     relation = "contains"
             if relation is None and _within(vsig, mv) and _within(esig, me):
-                inverse = next(subgraph_isomorphisms(graph, mg, **labels), None)
+                inverse = next(subgraph_isomorphisms(graph, model.graph, **labels), None)
                 if inverse is not None:
                     relation = "subassembly of"
                     mapping = {m: i for i, m in inverse.items()}
             if relation is not None:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
                 continue
-            bound = _multiset_bound(mg, mv, me, vsig, esig, vnames, enames, graph, config)
+            bound = _multiset_bound(model, mv, me, vsig, esig, vnames, enames, graph, config)
             if max_distance is not None and bound > max_distance + 1e-9:
                 continue
             rest.append((bound, model.id, model))

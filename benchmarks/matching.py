@@ -208,11 +208,14 @@ def run_recognition(db_sizes, reps, check_nodes, seed=0):
                 t0 = time.perf_counter()
                 check = db.recognize(probe, config, top=10, max_nodes=check_nodes)
                 t_check = time.perf_counter() - t0
+                equal = [(r.distance, r.relation) for r in ranked] == \
+                    [(r.distance, r.relation) for r in check]
                 if all(r.exact for r in ranked) and all(r.exact for r in check):
-                    same = "yes" if [(r.distance, r.relation) for r in ranked] == \
-                        [(r.distance, r.relation) for r in check] else "NO"
+                    same = "yes" if equal else "NO"
                 else:
-                    same = f"n/a ({sum(r.exact for r in check)}/10 proven at {check_nodes})"
+                    same = (f"{'equal' if equal else 'differs'}, "
+                            f"{sum(r.exact for r in check)}/10 proven at {check_nodes}: "
+                            + " ".join(f"{r.distance:g}" for r in check))
             else:
                 t_check = float("nan")
             rows.append((size, kind, len(probe), statistics.median(times), proven, len(ranked),
