@@ -88,6 +88,9 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
     trial as ``search_tree.dot``/``.svg``, ``instances.dot``; with several datasets also
     ``search_tree_c<i>.dot`` per dataset."""
     files: list[str] = []
+    left = job.remaining()
+    # graphviz layouts (SVG) get what is left of the budget; without time no SVG is drawn
+    svg = {"svg": left is None or left > 0.05, "max_seconds": 60.0 if left is None else max(left, 0.05)}
     tried = [o for o in job.outcomes if o.best is not None]
     if len(job.outcomes) > 1:
         for o in tried:
@@ -95,10 +98,10 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
                                os.path.join(out_dir, f"search_tree_c{o.index}.dot"), svg=False)
     if tried:
         big = max(tried, key=lambda o: (len(o.dataset.primitives), -o.index))
-        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"))
+        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"), **svg)
         best = big.best.result.best
         files += write_dot(instance_tree_dot(best.roots if best else ()),
-                           os.path.join(out_dir, "instances.dot"))
+                           os.path.join(out_dir, "instances.dot"), **svg)
     return files
 
 

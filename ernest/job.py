@@ -86,7 +86,11 @@ class JobResult:
         return any(o.best is not None and o.best.interpreted for o in self.outcomes)
 
     def remaining(self) -> float | None:
-        return None if self.deadline is None else max(0.0, self.deadline - time.monotonic())
+        """Seconds left of the whole budget (the searches' deadline plus the report's share)."""
+        if self.deadline is None:
+            return None
+        end = self.deadline + REPORT_SHARE * (self.control.max_seconds or 0.0)
+        return max(0.0, end - time.monotonic())
 
 
 def interpreted(result: AnalysisResult) -> bool:

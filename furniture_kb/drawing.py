@@ -142,44 +142,72 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path,
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.collections import LineCollection, PolyCollection
-    from matplotlib.patches import Polygon
 
     used = set(map(tuple, used))
     links = list(links)
     fig, (top, persp) = plt.subplots(1, 2, figsize=(13, 6.2))
-    # -- top view --------------------------------------------------------------------
+    _draw_top(top, items, scene_of, links, used)
+    _draw_perspective(persp, items, scene_of)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    for p in ([path] if isinstance(path, (str, bytes)) or hasattr(path, "__fspath__") else path):
+        fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _draw_top(top, items, scene_of, links, used) -> None:
+    """The top view: footprints, ids, orientation arrows, virtual features, links. One
+    collection per kind of mark: thousands of single artists make matplotlib slow."""
+    from matplotlib.collections import LineCollection, PolyCollection
+    flat, solid, solid_c, wire = [], [], [], []
+    arrows, feats = [], {}
     for it in sorted(items, key=lambda i: (i.get("shape") not in FLAT, i["position"][2])):
         k = scene_of.get(it["id"])
         colour = SCENE_COLOURS[k % len(SCENE_COLOURS)] if k is not None else None
-        for box in item_boxes(it["position"], it["yaw"], it["size"], it.get("shape", "box")):
+        boxes = item_boxes(it["position"], it["yaw"], it["size"], it.get("shape", "box"))
+        for box in boxes:
             poly = box[4:8, :2]
             if it.get("shape") in FLAT:
-                top.add_patch(Polygon(poly, closed=True, facecolor="0.93" if colour else "none",
-                                      edgecolor="0.3", linewidth=1.2, zorder=0))
+                flat.append((poly, "0.93" if colour else "none"))
             elif colour:
-                top.add_patch(Polygon(poly, closed=True, facecolor=colour, edgecolor="black",
-                                      linewidth=0.6, alpha=0.85))
+                solid.append(poly)
+                solid_c.append(colour)
             else:
-                top.add_patch(Polygon(poly, closed=True, fill=False, edgecolor="0.45",
-                                      linewidth=0.7, linestyle="--"))
+                wire.append(poly)
         x, y = it["position"][:2]
         if it.get("shape") in FLAT:
-            corner = item_boxes(it["position"], it["yaw"], it["size"], it["shape"])[0][3]
+            corner = boxes[0][3]
             top.text(corner[0] + 0.05, corner[1] - 0.05, it["id"], fontsize=7, ha="left", va="top")
             continue
         a = math.radians(it["yaw"])
         r = 0.35 * float(it["size"][0])
-        top.annotate("", xy=(x + r * math.cos(a), y + r * math.sin(a)), xytext=(x, y),
-                     arrowprops=dict(arrowstyle="->", color="0.2", lw=0.8))
+        arrows.append((x, y, r * math.cos(a), r * math.sin(a)))
         top.text(x, y, it["id"], fontsize=6.5, ha="center", va="top", color="0.1")
         for fname, f in (it.get("features") or {}).items():
             fc = FEATURE_COLOURS.get(f["kind"], "#2ca02c")
             filled = (it["id"], fname) in used
-            top.plot(f["at"][0], f["at"][1], "o", ms=4.5, mec=fc,
-                     mfc=fc if filled else "none", mew=1.0)
-    for a, b in links:
-        top.plot([a[0], b[0]], [a[1], b[1]], "-", color="black", lw=1.2)
+            feats.setdefault((fc, filled), []).append(f["at"][:2])
+    if flat:
+        top.add_collection(PolyCollection([p for p, _ in flat], facecolors=[c for _, c in flat],
+                                          edgecolors="0.3", linewidths=1.2, zorder=0))
+    if solid:
+        top.add_collection(PolyCollection(solid, facecolors=solid_c, edgecolors="black",
+                                          linewidths=0.6, alpha=0.85))
+    if wire:
+        top.add_collection(PolyCollection(wire, facecolors="none", edgecolors="0.45",
+                                          linewidths=0.7, linestyles="--"))
+    if arrows:
+        ax_ = np.array(arrows, float)
+        top.quiver(ax_[:, 0], ax_[:, 1], ax_[:, 2], ax_[:, 3], angles="xy", scale_units="xy", scale=1,
+                   color="0.2", width=0.002, headwidth=4, headlength=5)
+    for (fc, filled), pts in feats.items():
+        pts = np.array(pts, float)
+        top.scatter(pts[:, 0], pts[:, 1], s=20, edgecolors=fc, facecolors=fc if filled else "none",
+                    linewidths=1.0, zorder=3)
+    if links:
+        top.add_collection(LineCollection([[a[:2], b[:2]] for a, b in links], colors="black", linewidths=1.2))
     top.set_aspect("equal")
     top.autoscale_view()
     top.margins(0.08)
@@ -187,7 +215,12 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path,
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
     top.grid(True, lw=0.3, alpha=0.5)
-    # -- perspective view ---------------------------------------------------------------
+
+
+def _draw_perspective(persp, items, scene_of) -> None:
+    """The perspective view: scenes solid and shaded, other items as wireframes, floor grid."""
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.patches import Polygon
     eye, target = _camera(items)
     faces = []     # (depth, polygon uv, facecolour)
     wires = []
@@ -229,10 +262,3 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path,
     persp.autoscale_view()
     persp.axis("off")
     persp.set_title("perspective view (scenes solid, other items wireframe)")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    for p in ([path] if isinstance(path, (str, bytes)) or hasattr(path, "__fspath__") else path):
-        fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return path
