@@ -31,6 +31,7 @@ from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase
 
 from . import geometry as G
+from .jsonfiles import check_regions, read_regions  # noqa: F401 (part of this module's API)
 from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of
 
 #: region labels of regions.json → concepts of baufix.yaml
@@ -45,58 +46,11 @@ MAX_LABELINGS = 8
 # ---------------------------------------------------------------------------------------
 # input
 # ---------------------------------------------------------------------------------------
-def read_regions(path: str) -> dict:
-    """Read ``regions.json`` (docs/formats.md) with checks; errors name the file."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except FileNotFoundError:
-        raise InputError("no such file", path) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON: {exc.msg}", path, exc.lineno, exc.colno) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", path) from None
-    return check_regions(data, path)
-
-
-def _is_point(p) -> bool:
-    return (isinstance(p, (list, tuple)) and len(p) == 2
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p))
-
-
-def check_regions(data, path=None) -> dict:
-    if not isinstance(data, dict) or not isinstance(data.get("regions"), list):
-        raise InputError("expected a regions.json object with a list 'regions'", path)
-    ids = set()
-    for k, r in enumerate(data["regions"]):
-        for key in ("id", "label", "center", "axis"):
-            if not isinstance(r, dict) or key not in r:
-                raise InputError(f"region {k + 1} has no {key!r}", path)
-        if not _is_point(r["center"]) or not (isinstance(r["axis"], list) and len(r["axis"]) == 2
-                                              and all(_is_point(p) for p in r["axis"])):
-            raise InputError(f"region {r['id']}: 'center' must be [x, y] and 'axis' [[x, y], [x, y]]", path)
-        poly = r.get("polygon")
-        if poly is not None and not (isinstance(poly, list) and all(_is_point(p) for p in poly)):
-            raise InputError(f"region {r['id']}: 'polygon' must be a list of [x, y]", path)
-        if r["label"] not in LABELS:
-            raise InputError(f"region {r['id']}: unknown label {r['label']!r} (one of {', '.join(LABELS)})", path)
-        if r["id"] in ids:
-            raise InputError(f"region id {r['id']} appears twice", path)
-        ids.add(r["id"])
-    for c in data.get("clusters") or []:
-        for rid in c:
-            if rid not in ids:
-                raise InputError(f"cluster names unknown region {rid}", path)
-    return data
-
-
 def read_input(path: str) -> tuple[dict, np.ndarray | None]:
     """Regions (and the image, if the input is one): ``.json`` is read as regions, anything
     else is segmented as an image by :func:`~baufix_kb.vision.segment.segment_image`
     (``method="auto"``: the learned photo segmenter for camera images, the colour
     segmenter for flat drawings, as the model's domain head decides)."""
-    if not os.path.exists(path):
-        raise InputError("no such file", path)
     if path.lower().endswith(".json"):
         return read_regions(path), None
     from .vision.imageio import read_image

@@ -38,11 +38,8 @@ __all__ = ["load_kb", "loads_kb", "analyze", "Dataset", "Primitive", "Instance",
 def read_primitives(path: str) -> Dataset:
     """The generic input format: a JSON or YAML file ``{"primitives": [{"id", "concept",
     ...data}], "meta": {...}}`` (documented in docs/kb-format.md)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", path) from None
+    from .textfiles import read_text
+    text = read_text(path, "primitives file")   # regular files only, size-capped
     data, marks = load_yaml(text, path)  # YAML is a superset of JSON
     if not isinstance(data, dict) or not isinstance(data.get("primitives"), list):
         raise InputError("expected a mapping with a list 'primitives'", path, 1, 1)
@@ -55,7 +52,10 @@ def read_primitives(path: str) -> Dataset:
     ids = [p.id for p in prims]
     if len(set(ids)) != len(ids):
         raise InputError("primitive ids must be unique", path)
-    return Dataset(prims, dict(data.get("meta") or {}), source=path)
+    meta = data.get("meta") or {}
+    if not isinstance(meta, dict):
+        raise marks.error(InputError, "'meta' must be a mapping", ("meta",))
+    return Dataset(prims, dict(meta), source=path)
 
 
 def _outcome_dict(outcome) -> dict:

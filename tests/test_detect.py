@@ -235,7 +235,7 @@ def test_linear_strategy_finds_linear_assemblies_only(kb):
 
 
 @pytest.mark.parametrize("regions_json,words", [
-    ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": "x"}]}', "'axis'"),
+    ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": "x"}]}', "regions[0].axis"),
     ('{"regions": [{"id": 1, "label": "FOO", "center": [0, 0], "axis": [[0, 0], [1, 0]]}]}', "'FOO'"),
     ('{"regions": [{"id": 1, "label": "BOLT", "center": [0, 0], "axis": [[0, 0], [1, 0]]}],'
      ' "clusters": [[2]]}', "unknown region 2"),

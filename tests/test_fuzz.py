@@ -22,14 +22,7 @@ from fuzz_inputs import FAMILIES, make_case  # noqa: E402
 #: Cases whose failure is known and lies in a file this test's author does not own (issue
 #: 10, worked on in parallel): skipped here, still counted by benchmarks/fuzz.py. Remove an
 #: entry once its fix has landed.
-PENDING = {
-    "regions.json read by baufix_kb/detect.py (should use baufix_kb.jsonfiles.read_regions)":
-        lambda c: c.argv[:3] == ["analyze", "--kb", "baufix"] and c.argv[3].endswith(".json"),
-    "primitives files read by ernest/api.py read_primitives (should use ernest.textfiles.read_text; "
-    "a 'meta' that is no mapping is an internal error)":
-        lambda c: c.family == "primitives" or (
-            c.argv[0] == "analyze" and c.argv[2].endswith("tiny.yaml") and not _regular(c.argv[3])),
-}
+PENDING: dict = {}   # readers known to fail, skipped until fixed (none left)
 
 
 def _regular(path) -> bool:
