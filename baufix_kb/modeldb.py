@@ -48,11 +48,11 @@ import networkx as nx
 from ernest.errors import InputError
 from ernest.textfiles import loads_json
 from ernest.matchconfig import MatchConfig
-from ernest.matching import (_hashable, _weight, error_correcting_subgraph_match, is_isomorphic,
-                             subgraph_distance_lower_bound, subgraph_isomorphisms)
 
-from .jsonfiles import check_graph
 from .mfg import MATCH_WEIGHTS, graph_from_json, graph_to_json
+
+# ernest.matching (numpy, scipy.optimize) and the JSON Schema checks are imported where they
+# are needed: ``ernest db add``, ``name`` and ``list`` do without them (start-up cost).
 
 __all__ = ["ModelDB", "Model", "Recognition", "default_db_path", "default_config",
            "RELATIONS_ORDER", "DEFAULT_MAX_NODES"]
@@ -61,7 +61,7 @@ SCHEMA_VERSION = 1
 #: Search nodes per model that ``ernest db recognize`` and ``db learn`` allow by default
 #: (``--max-nodes``): enough for every related model, a fraction of a second for an
 #: unrelated one, whose exact distance can take minutes.
-DEFAULT_MAX_NODES = 200
+DEFAULT_MAX_NODES = 100
 RELATIONS_ORDER = ("identical", "subassembly of", "contains", "similar")
 
 _SCHEMA = """
@@ -140,19 +140,32 @@ class Recognition:
                 "exact": self.exact, "mapping": self.mapping, "partial": self.partial}
 
 
-def _names(graphs, vertices: bool, config: MatchConfig) -> list:
+def _names(graphs, vertices: bool, config: MatchConfig, extra=()) -> list:
+    from ernest.matching import _weight
     weights = config.weights if vertices else config.edge_weights
-    names = set()
+    names = set(extra)
     for g in graphs:
         for *_, d in (g.nodes(data=True) if vertices else g.edges(data=True)):
             names.update(d)
     return [a for a in sorted(names, key=str) if _weight(weights, a, config.default_weight)]
 
 
+_SCALARS = (str, int, float, bool, type(None))
+
+
+def _label(d, names, hashable) -> tuple:
+    out = []
+    for a in names:
+        v = d.get(a)
+        out.append(v if type(v) in _SCALARS else hashable(v))
+    return tuple(out)
+
+
 def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
     """Multisets of the vertex and edge labels (weighted components only)."""
-    v = Counter(tuple(_hashable(d.get(a)) for a in vnames) for _, d in g.nodes(data=True))
-    e = Counter(tuple(_hashable(d.get(a)) for a in enames) for *_, d in g.edges(data=True))
+    from ernest.matching import _hashable
+    v = Counter(_label(d, vnames, _hashable) for _, d in g.nodes(data=True))
+    e = Counter(_label(d, enames, _hashable) for *_, d in g.edges(data=True))
     return v, e
 
 
@@ -165,6 +178,7 @@ def _excess_cost(model_sig: Counter, input_sig: Counter, names, weights, default
     """Lower bound of what the model's labels without an equal partner in the input cost:
     each at least the cheapest substitution towards an input label (or ``ceiling``, the
     price of getting rid of it otherwise)."""
+    from ernest.matching import _weight
     excess = model_sig - input_sig
     if not excess:
         return 0.0
@@ -249,6 +263,22 @@ def _plain_graph(data) -> bool:
             return False
         pairs.add(pair)
     return True
+
+
+def _plain_to_graph(data) -> nx.DiGraph:
+    """The graph of node-link data that passed :func:`_plain_graph` (as
+    :func:`~baufix_kb.mfg.graph_from_json` builds it: ``xy`` as a tuple)."""
+    g = nx.DiGraph()
+    g.graph.update(data.get("graph", {}))
+    for v in data["nodes"]:
+        attrs = {k: x for k, x in v.items() if k != "id"}
+        if attrs.get("xy") is not None:
+            attrs["xy"] = tuple(attrs["xy"])
+        g.add_node(v["id"], **attrs)
+    g.add_edges_from((e["source"], e["target"], {k: x for k, x in e.items()
+                                                 if k not in ("source", "target")})
+                     for e in data["edges"])
+    return g
 
 
 class ModelDB:
@@ -402,10 +432,15 @@ class ModelDB:
         if not isinstance(text, str):
             raise InputError(f"model {mid}: graph is not JSON text", file=self.path)
         try:
-            data = loads_json(text, None)
-            if not _plain_graph(data):  # the schema's checks, for the message
-                data = check_graph(data, None)
-            graph = graph_from_json({**data, "directed": True, "multigraph": False})
+            try:
+                data = json.loads(text)
+            except (ValueError, RecursionError):
+                data = loads_json(text, None)  # its message (or its nesting limit)
+            if _plain_graph(data):  # what the database writes: built directly
+                graph = _plain_to_graph(data)
+            else:  # the schema's checks, for the message
+                from .jsonfiles import check_graph
+                graph = graph_from_json(check_graph(loads_json(text, None), None))
         except InputError as exc:
             raise InputError(f"model {mid}: graph: {exc.message}", file=self.path) from None
         return Model(mid, name, graph, source, created)
@@ -458,6 +493,7 @@ class ModelDB:
             gives the best match it found, flagged ``partial`` (``exact`` False), with the
             proven ``lower_bound``.
         """
+        from ernest.matching import is_isomorphic, subgraph_isomorphisms
         config = config or default_config()
         labels = config.label_options()
         n, e = graph.number_of_nodes(), graph.number_of_edges()
@@ -466,10 +502,12 @@ class ModelDB:
         models = self.models()
         sizes = {m.id: m.graph.number_of_nodes() for m in models}
         input_sigs: dict = {}
+        input_vnames = set(_names((graph,), True, config))
+        input_enames = set(_names((graph,), False, config))
         for model in models:
             mg = model.graph
-            vnames = _names((mg, graph), True, config)
-            enames = _names((mg, graph), False, config)
+            vnames = _names((mg,), True, config, input_vnames)
+            enames = _names((mg,), False, config, input_enames)
             mv, me = _signatures(mg, vnames, enames)
             key = (tuple(vnames), tuple(enames))
             if key not in input_sigs:
@@ -509,6 +547,7 @@ class ModelDB:
         """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
         assignment bound; a stage-1 model at the top of the heap is searched."""
         import heapq
+        from ernest.matching import error_correcting_subgraph_match, subgraph_distance_lower_bound
         heap = [(bound, 0, mid, model) for bound, mid, model in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
