@@ -38,11 +38,8 @@ __all__ = ["load_kb", "loads_kb", "analyze", "Dataset", "Primitive", "Instance",
 def read_primitives(path: str) -> Dataset:
     """The generic input format: a JSON or YAML file ``{"primitives": [{"id", "concept",
     ...data}], "meta": {...}}`` (documented in docs/kb-format.md)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", path) from None
+    from .textfiles import read_text
+    text = read_text(path, "primitives file")   # regular files only, size-capped
     data, marks = load_yaml(text, path)  # YAML is a superset of JSON
     if not isinstance(data, dict) or not isinstance(data.get("primitives"), list):
         raise InputError("expected a mapping with a list 'primitives'", path, 1, 1)
@@ -55,7 +52,10 @@ def read_primitives(path: str) -> Dataset:
     ids = [p.id for p in prims]
     if len(set(ids)) != len(ids):
         raise InputError("primitive ids must be unique", path)
-    return Dataset(prims, dict(data.get("meta") or {}), source=path)
+    meta = data.get("meta") or {}
+    if not isinstance(meta, dict):
+        raise marks.error(InputError, "'meta' must be a mapping", ("meta",))
+    return Dataset(prims, dict(meta), source=path)
 
 
 def _outcome_dict(outcome) -> dict:
@@ -88,6 +88,9 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
     trial as ``search_tree.dot``/``.svg``, ``instances.dot``; with several datasets also
     ``search_tree_c<i>.dot`` per dataset."""
     files: list[str] = []
+    left = job.remaining()
+    # graphviz layouts (SVG) get what is left of the budget; without time no SVG is drawn
+    svg = {"svg": left is None or left > 0.05, "max_seconds": 60.0 if left is None else max(left, 0.05)}
     tried = [o for o in job.outcomes if o.best is not None]
     if len(job.outcomes) > 1:
         for o in tried:
@@ -95,10 +98,10 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
                                os.path.join(out_dir, f"search_tree_c{o.index}.dot"), svg=False)
     if tried:
         big = max(tried, key=lambda o: (len(o.dataset.primitives), -o.index))
-        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"))
+        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"), **svg)
         best = big.best.result.best
         files += write_dot(instance_tree_dot(best.roots if best else ()),
-                           os.path.join(out_dir, "instances.dot"))
+                           os.path.join(out_dir, "instances.dot"), **svg)
     return files
 
 
