@@ -248,6 +248,8 @@ def load_yaml(text: str, file: str | None = None, max_depth: int = MAX_DEPTH):
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "malformed document"
+        if "nesting depth" in problem:   # PyYAML >= 6.0.4 has a limit of its own, met first
+            raise InputError(f"nested too deeply (more than {max_depth} levels)", file, *_mark(mark)) from None
         raise InputError(f"YAML syntax error: {_one_line(problem)}", file, *_mark(mark)) from None
     except yaml.reader.ReaderError as exc:
         line = text.count("\n", 0, exc.position) + 1
