@@ -604,9 +604,7 @@ def write_outputs(summary: dict, data: dict, image, out_dir: str) -> list[str]:
         for a in c["assemblies"]:
             plans.append(f"# {a['name']} (cluster {c['index']}, alpha {c['alpha']:.4g})\n{a['plan']}")
             p = os.path.join(out_dir, f"mfg_{a['name']}.dot")
-            with open(p, "w", encoding="utf-8") as fh:
-                fh.write(graph_to_dot(a["_graph"], name=f"mfg_{a['name']}"))
-            files.append(p)
+            files += write_dot(graph_to_dot(a["_graph"], name=f"mfg_{a['name']}"), p)
     p = os.path.join(out_dir, "plans.txt")
     with open(p, "w", encoding="utf-8") as fh:
         fh.write("\n".join(plans) + ("\n" if plans else ""))
@@ -618,49 +616,11 @@ def write_outputs(summary: dict, data: dict, image, out_dir: str) -> list[str]:
 
 
 def draw_annotated(image, data: dict, summary: dict, path: str) -> None:
-    """The image with a polygon around every detected assembly (nested for subassemblies)
-    and the region labels."""
+    """``annotated.png``: region ids with full labels, every assembly outlined with the name
+    ``plans.txt`` and ``result.json`` use, a legend (:func:`baufix_kb.vision.overlay.draw_annotated`)."""
     import cv2
-    if image is None:
-        w = int((data.get("image") or {}).get("width", 640))
-        h = int((data.get("image") or {}).get("height", 480))
-        image = np.full((h, w, 3), 235, np.uint8)
-        for r in data["regions"]:
-            poly = np.asarray(r.get("polygon") or [], np.int32).reshape(-1, 1, 2)
-            if len(poly) >= 3:
-                cv2.polylines(image, [poly], True, (120, 120, 120), 1)
-    out = image.copy()
-    by_id = {str(r["id"]): r for r in data["regions"]}
-    for r in data["regions"]:
-        if r["label"] in NEGLECTED:
-            continue
-        c = tuple(int(v) for v in r["center"])
-        cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    (0, 0, 0), 2, cv2.LINE_AA)
-        cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    (255, 255, 255), 1, cv2.LINE_AA)
-    for c in summary["clusters"]:
-        for a in (c["_best"].assemblies if c["_best"] is not None else ()):
-            _outline(out, a, by_id, depth=0)
-    cv2.imwrite(path, out)
-
-
-def _outline(img, inst: Instance, by_id, depth: int):
-    import cv2
-    pts = []
-    for pid in inst.primitives:
-        pts += list(by_id[pid].get("polygon") or [by_id[pid]["center"]])
-    hull = np.asarray(G.polygon_hull(pts), np.float32)
-    if len(hull) >= 3:
-        centre = hull.mean(axis=0)
-        grow = max(2.0, 8.0 - 3 * depth)
-        hull = centre + (hull - centre) * (1 + grow / max(float(np.linalg.norm(hull - centre, axis=1).mean()), 1.0))
-        colour = (255, 255, 255) if depth % 2 else (0, 0, 0)
-        cv2.polylines(img, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 2 if depth == 0 else 1)
-    for _, part in inst.parts:  # the subassemblies inside complex parts, one level deeper
-        c = child(part)
-        if c is not None and c.primitive is None:
-            _outline(img, c, by_id, depth + 1)
+    from .vision.overlay import draw_annotated as overlay
+    cv2.imwrite(path, overlay(image, data, public(summary)))
 
 
 def write_report(job, out_dir: str | None) -> dict:

@@ -95,7 +95,7 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
     if len(job.outcomes) > 1:
         for o in tried:
             files += write_dot(search_tree_dot(o.best.result),
-                               os.path.join(out_dir, f"search_tree_c{o.index}.dot"), svg=False)
+                               os.path.join(out_dir, f"search_tree_c{o.index}.dot"), **svg)
     if tried:
         big = max(tried, key=lambda o: (len(o.dataset.primitives), -o.index))
         files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"), **svg)
@@ -106,8 +106,8 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
 
 
 def _write_json_atomic(path: str, data) -> None:
-    from .cliutil import write_text
-    write_text(path, json.dumps(data, indent=2) + "\n")
+    from .cliutil import json_text, write_text
+    write_text(path, json_text(data) + "\n")
 
 
 def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
@@ -147,7 +147,8 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
         summary["files"] = files + [os.path.join(out_dir, "result.json")]
         _write_json_atomic(os.path.join(out_dir, "result.json"), summary)
     if as_json:
-        print(json.dumps(summary, indent=2))
+        from .cliutil import print_json
+        print_json(summary)
     elif text is not None:
         print(text)
     else:
