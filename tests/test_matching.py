@@ -314,3 +314,26 @@ def test_iterative_deepening_lower_bound_grows():
     bounds = [error_correcting_subgraph_match(model, inp, **opts, max_nodes=k).lower_bound
               for k in (1, full.nodes // 4, full.nodes // 2, full.nodes - 1, full.nodes)]
     assert bounds == sorted(bounds) and bounds[0] >= root - 1e-9 and bounds[-1] == full.distance
+
+
+def test_cli_match_node_budget(capsys):
+    """``ernest match --max-nodes``: the budget reaches the search; a cut search is
+    reported as partial with a lower bound at most its distance (JSON and text)."""
+    import json
+    from ernest.cli import main
+    from baufix_kb.mfg import plan_to_graph
+    from baufix_kb.plans import read_plan
+    full = error_correcting_subgraph_match(
+        plan_to_graph(read_plan(WITH_RING)), plan_to_graph(read_plan(WITHOUT_RING)),
+        weights=MATCH_WEIGHTS)
+    assert full.nodes > 1 and not full.partial
+    assert main(["match", str(WITH_RING), str(WITHOUT_RING), "--json", "--max-nodes", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["partial"] is True and out["exact"] is False
+    assert out["lower_bound"] <= full.distance <= out["distance"]
+    assert main(["match", str(WITH_RING), str(WITHOUT_RING), "--max-nodes", "1"]) == 0
+    assert "best found within the budget, at least" in capsys.readouterr().out
+    assert main(["match", str(WITH_RING), str(WITHOUT_RING), "--json",
+                 "--max-nodes", str(10 ** 6)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert not out["partial"] and out["distance"] == out["lower_bound"] == full.distance
