@@ -321,7 +321,7 @@ def test_cli_match_node_budget(capsys):
     reported as partial with a lower bound at most its distance (JSON and text)."""
     import json
     from ernest.cli import main
-    from baufix_kb.mfg import plan_to_graph
+    from baufix_kb.mfg import MATCH_WEIGHTS, plan_to_graph
     from baufix_kb.plans import read_plan
     full = error_correcting_subgraph_match(
         plan_to_graph(read_plan(WITH_RING)), plan_to_graph(read_plan(WITHOUT_RING)),
