@@ -27,35 +27,13 @@ from .control import STRATEGIES
 from .errors import InputError, UsageError
 from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
 from .instances import Instance, Primitive
+from .job import read_primitives
 from .kbload import load_kb, loads_kb
 from .model import KnowledgeBase
 from .yamlmarks import load_yaml
 
 __all__ = ["load_kb", "loads_kb", "analyze", "Dataset", "Primitive", "Instance", "Candidate",
            "Context", "AnalysisResult", "read_primitives", "run_analysis_job"]
-
-
-def read_primitives(path: str) -> Dataset:
-    """The generic input format: a JSON or YAML file ``{"primitives": [{"id", "concept",
-    ...data}], "meta": {...}}`` (documented in docs/kb-format.md)."""
-    from .textfiles import read_text
-    text = read_text(path, "primitives file")   # regular files only, size-capped
-    data, marks = load_yaml(text, path)  # YAML is a superset of JSON
-    if not isinstance(data, dict) or not isinstance(data.get("primitives"), list):
-        raise InputError("expected a mapping with a list 'primitives'", path, 1, 1)
-    prims = []
-    for k, item in enumerate(data["primitives"]):
-        if not isinstance(item, dict) or "id" not in item or "concept" not in item:
-            raise marks.error(InputError, "each primitive needs 'id' and 'concept'", ("primitives", k))
-        rest = {key: v for key, v in item.items() if key not in ("id", "concept")}
-        prims.append(Primitive(str(item["id"]), str(item["concept"]), rest))
-    ids = [p.id for p in prims]
-    if len(set(ids)) != len(ids):
-        raise InputError("primitive ids must be unique", path)
-    meta = data.get("meta") or {}
-    if not isinstance(meta, dict):
-        raise marks.error(InputError, "'meta' must be a mapping", ("meta",))
-    return Dataset(prims, dict(meta), source=path)
 
 
 def _outcome_dict(outcome) -> dict:

@@ -30,7 +30,9 @@ from typing import Any, Iterable
 from .analysis import AnalysisResult, Dataset, analyze
 from .control import Control, Variant
 from .errors import InputError, KnowledgeBaseError
+from .instances import Primitive
 from .model import KnowledgeBase
+from .yamlmarks import load_yaml
 
 
 @dataclass
@@ -145,7 +147,6 @@ def read_input(kb: KnowledgeBase, path: str, options: dict | None = None):
     ``options`` (``--reader-option KEY=VALUE``, ``--camera FILE``) go to the reader as keyword
     arguments; one it does not take is a :class:`~ernest.errors.UsageError`."""
     import inspect
-    from .api import read_primitives
     from .errors import UsageError
     comp = _hook(kb, "reader")
     options = dict(options or {})
@@ -169,6 +170,31 @@ def read_input(kb: KnowledgeBase, path: str, options: dict | None = None):
     if "kb" in params:
         extra["kb"] = kb
     return comp.function(path, **extra)
+
+
+def read_primitives(path: str) -> Dataset:
+    """The generic input format: a JSON or YAML file ``{"primitives": [{"id", "concept",
+    ...data}], "meta": {...}}`` (documented in docs/kb-format.md)."""
+    from .textfiles import read_text
+    text = read_text(path, "primitives file")   # regular files only, size-capped
+    data, marks = load_yaml(text, path)  # YAML is a superset of JSON
+    if not isinstance(data, dict) or not isinstance(data.get("primitives"), list):
+        raise InputError("expected a mapping with a list 'primitives'", path, 1, 1)
+    prims = []
+    for k, item in enumerate(data["primitives"]):
+        if not isinstance(item, dict) or "id" not in item or "concept" not in item:
+            raise marks.error(InputError, "each primitive needs 'id' and 'concept'", ("primitives", k))
+        rest = {key: v for key, v in item.items() if key not in ("id", "concept")}
+        prims.append(Primitive(str(item["id"]), str(item["concept"]), rest))
+    ids = [p.id for p in prims]
+    if len(set(ids)) != len(ids):
+        raise InputError("primitive ids must be unique", path)
+    meta = data.get("meta") or {}
+    if not isinstance(meta, dict):
+        raise marks.error(InputError, "'meta' must be a mapping", ("meta",))
+    return Dataset(prims, dict(meta), source=path)
+
+
 
 
 def datasets_of(kb: KnowledgeBase, payload) -> list[Dataset]:

@@ -71,7 +71,7 @@ class Layout3DError(InputError):
 def to_spec(plan, file=None):
     """An :class:`~baufix_kb.vision.layout.AssemblySpec` from a spec, a parsed plan or plan
     text."""
-    from baufix_kb.vision.layout import AssemblySpec
+    from baufix_kb.vision.specs import AssemblySpec
     from baufix_kb.vision.plan_adapter import spec_from_plan, spec_from_text
     if isinstance(plan, AssemblySpec):
         return plan
@@ -128,7 +128,7 @@ def bolt_lengths(spec, slots=None, neck: float = 0.0) -> tuple:
     rim (:func:`~.meshes.felly_gap`), so on the axis it stays that far from it.
     """
     if slots is None:
-        from baufix_kb.vision.layout import _fill_slots
+        from baufix_kb.vision.specs import fill_slots as _fill_slots
         slots = _fill_slots(spec)
     in_cube: dict = {}
     for bolt, chain in spec.chains.items():
@@ -217,7 +217,7 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
     Layout3DError
         If the plan cannot be built in space; the message names the part.
     """
-    from baufix_kb.vision.layout import LayoutError, _check_spec, _fill_slots
+    from baufix_kb.vision.specs import LayoutError, check_spec as _check_spec, fill_slots as _fill_slots
     spec = to_spec(plan, file=file)
     file = file or getattr(plan, "file", None)
     try:

@@ -114,7 +114,7 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
     Raises :class:`~.layout3d.Layout3DError` if the plan cannot be built in 3-D.
     """
     from baufix_kb.vision import parts as P
-    from baufix_kb.vision.layout import Placed
+    from baufix_kb.vision.specs import Placed
 
     spec = to_spec(plan, file=file)
     parts = layout_plan_3d(spec, neck=P.BOLT_NECK if neck is None else neck, file=file,

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from baufix_kb.plans import format_plan, parse_plan, read_plan
 
-from .layout import AssemblySpec, ChainLink, PartSpec
+from .specs import AssemblySpec, ChainLink, PartSpec
 
 
 def spec_from_plan(plan, colours=None) -> AssemblySpec:
