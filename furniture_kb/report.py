@@ -92,7 +92,9 @@ def summarize(result) -> dict:
             "structure": bracketed(r),
             "items": sorted(r.primitives, key=order.index),
             "links": scene_links(r),
-            "tree": to_dict(r),
+            # the structure only: each level's attributes repeat what its parts hold (the
+            # features used grow with the scene), which made the file quadratic in its size
+            "tree": to_dict(r, with_attributes=False),
         })
     return {
         "scene": ds.meta.get("scene", ""),
@@ -153,11 +155,17 @@ def write_report(job, out_dir: str | None) -> dict:
     best = job.outcomes[0].best if job.outcomes else None
     if not out_dir or best is None:
         return {}
-    return write_structures(best.result, out_dir)
+    return write_structures(best.result, out_dir, seconds=job.remaining())
 
 
-def write_structures(result, out_dir: str) -> dict:
-    """The pictures and structure files of one analysis result (see :func:`write_report`)."""
+#: what drawing costs per item, both views, PNG and SVG (measured on 150-item scenes)
+DRAW_SECONDS_PER_ITEM = 0.02
+
+
+def write_structures(result, out_dir: str, seconds: float | None = None) -> dict:
+    """The pictures and structure files of one analysis result (see :func:`write_report`).
+    With ``seconds`` left of a time budget, the pictures are drawn only if they fit (the
+    SVG first goes); what was left out is listed under ``skipped``."""
     from .drawing import draw_scene
 
     summary = summarize(result)
@@ -181,9 +189,17 @@ def write_structures(result, out_dir: str) -> dict:
             used += [(ai, af), (bi, bf)]
     title = f"{summary['scene'] or os.path.basename(result.dataset.source or '')}: " \
             f"{len(summary['scenes'])} {result.kb.goal}(s)"
-    files += draw_scene(items, scene_of, [os.path.join(out_dir, f"scene.{ext}") for ext in ("png", "svg")],
-                        links=links, used=used, title=title)
+    formats = ["png", "svg"]
+    if seconds is not None:
+        cost = DRAW_SECONDS_PER_ITEM * max(len(items), 1)
+        formats = ["png", "svg"] if seconds >= cost else ["png"] if seconds >= 0.6 * cost else []
+    if formats:
+        files += draw_scene(items, scene_of, [os.path.join(out_dir, f"scene.{ext}") for ext in formats],
+                            links=links, used=used, title=title)
     brief = {k: v for k, v in summary.items()}
+    skipped = [f"scene.{ext}" for ext in ("png", "svg") if ext not in formats]
+    if skipped:
+        brief["skipped"] = {"files": skipped, "reason": "time budget"}
     brief["scenes"] = [{k: v for k, v in s.items() if k != "tree"} for s in summary["scenes"]]
     brief["outputs"] = files
     return {"furniture": brief}

@@ -221,3 +221,14 @@ def test_reader_options_reach_the_reader_or_are_refused(tmp_path, capsys):
     assert main(base + ["--camera", "cam.json"]) == 2
     assert "takes no option 'camera'" in capsys.readouterr().err
     assert main(base + ["--reader-option", "novalue"]) == 2
+
+
+def test_furniture_report_leaves_pictures_out_when_no_time_is_left(tmp_path):
+    from furniture_kb.report import write_structures
+    kb = ernest.load_kb("furniture")
+    job = run_job(kb, str(EXAMPLES / "furniture" / "two-tables.yaml"))
+    out = write_structures(job.outcomes[0].best.result, str(tmp_path), seconds=0.0)
+    assert out["furniture"]["skipped"] == {"files": ["scene.png", "scene.svg"], "reason": "time budget"}
+    assert (tmp_path / "structures.json").exists() and not (tmp_path / "scene.png").exists()
+    write_structures(job.outcomes[0].best.result, str(tmp_path), seconds=None)
+    assert (tmp_path / "scene.png").exists() and (tmp_path / "scene.svg").exists()
