@@ -429,9 +429,9 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
     for name, data in sets:
         parts, pp, pt = [], [], []
         for stem, image, mask, meta in data:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             regions, pred = seg.segment(image, return_classes=True)
-            times.append((image.shape[1], time.perf_counter() - t0))
+            times.append((image.shape[1], time.perf_counter() - t0, time.process_time() - c0))
             parts += part_scores(regions, mask, meta)
             a, b = pixel_scores(pred, mask, meta)
             pp.append(a)
@@ -452,9 +452,10 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
     line = {"set": "flat", "parts": n, "labelled": round(lab / max(n, 1), 3)}
     print(json.dumps(line), flush=True)
     lines.append(line)
-    big = [t for w, t in times if w >= 600]
+    big = [(t, c) for w, t, c in times if w >= 600]
     if big:
-        print(json.dumps({"median_ms_640x480": round(1000 * float(np.median(big)), 1)}))
+        print(json.dumps({"median_ms_640x480": round(1000 * float(np.median([t for t, _ in big])), 1),
+                          "median_cpu_ms_640x480": round(1000 * float(np.median([c for _, c in big])), 1)}))
     return lines
 
 

@@ -231,30 +231,39 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         n += cnt - 1
     inst = _absorb_fragments(inst, n, max(min_area, int(round(250 * scale))))
     # edge (and opened-away) pixels of a part go to the nearest instance within a few pixels
-    part_px = (cls > 0)
-    free = part_px & (inst == 0)
-    if free.any() and inst.any():
-        dist, near = cv2.distanceTransformWithLabels((inst == 0).astype(np.uint8), cv2.DIST_L2, 3,
+    free = (cls > 0) & (inst == 0)
+    rows, cols = np.nonzero((cls > 0).any(axis=1))[0], np.nonzero((cls > 0).any(axis=0))[0]
+    if free.any() and inst.any():           # (on the part of the image that holds parts)
+        m = 4
+        y0, y1 = max(0, rows[0] - m), min(H, rows[-1] + m + 1)
+        x0, x1 = max(0, cols[0] - m), min(W, cols[-1] + m + 1)
+        sub = np.ascontiguousarray(inst[y0:y1, x0:x1])
+        dist, near = cv2.distanceTransformWithLabels((sub == 0).astype(np.uint8), cv2.DIST_L2, 3,
                                                      labelType=cv2.DIST_LABEL_PIXEL)
-        ids = np.concatenate([[0], inst[inst > 0]]).astype(np.int32)
+        ids = np.concatenate([[0], sub[sub > 0]]).astype(np.int32)
         owner = ids[near]
-        grow = free & (dist <= max(2.0, 3.0 * np.sqrt(scale)))
-        inst[grow] = owner[grow]
+        grow = free[y0:y1, x0:x1] & (dist <= max(2.0, 3.0 * np.sqrt(scale)))
+        sub[grow] = owner[grow]
+        inst[y0:y1, x0:x1] = sub
     raw = []
-    ids, areas = np.unique(inst, return_counts=True)
     pk = list(range(1, EDGE))
-    small_inst = cv2.resize(inst.astype(np.float32), (cp.shape[2], cp.shape[1]),
-                            interpolation=cv2.INTER_NEAREST).astype(np.int32)
-    for rid, area in zip(ids, areas):
-        if rid == 0 or area < min_area:
+    small_inst = inst[(np.arange(cp.shape[1]) / sy).astype(int)[:, None],
+                      (np.arange(cp.shape[2]) / sx).astype(int)[None, :]]
+    from scipy.ndimage import find_objects
+    for k, sl in enumerate(find_objects(inst)):
+        rid = k + 1
+        if sl is None:
             continue
-        ys, xs = np.nonzero(inst == rid)
-        y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
-        mask = inst[y0:y1, x0:x1] == rid
+        mask = inst[sl] == rid
+        area = int(mask.sum())
+        if area < min_area:
+            continue
+        y0, y1, x0, x1 = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
         sel = small_inst == rid
         if sel.sum() < 2:
-            yy = np.clip((ys * sy).astype(int), 0, cp.shape[1] - 1)
-            xx = np.clip((xs * sx).astype(int), 0, cp.shape[2] - 1)
+            ys, xs = np.nonzero(mask)
+            yy = np.clip(((ys + y0) * sy).astype(int), 0, cp.shape[1] - 1)
+            xx = np.clip(((xs + x0) * sx).astype(int), 0, cp.shape[2] - 1)
             pc, pcol = cp[:, yy, xx].mean(axis=1), kp[:, yy, xx].mean(axis=1)
         else:
             pc, pcol = cp[:, sel].mean(axis=1), kp[:, sel].mean(axis=1)
