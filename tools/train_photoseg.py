@@ -203,10 +203,15 @@ def export_onnx(net, out: str) -> None:
 
 # ------------------------------------------------------------------ train
 CROP = (160, 128)          # training crops (input pixels; multiples of 16)
-FLAT_SHARE = 0.125         # share of flat drawings in a batch (40 % of them synthetic)
+BOLT_BOOST = 2.0           # bolt heads look like cube faces: their pixels weigh more
+FLAT_SHARE = 0.25          # share of flat drawings in a batch (40 % of them synthetic)
+DOMAIN_WEIGHT = 1.0        # weight of the domain head's loss
 
 
-def _augment(rng, image, mask):
+RAMP = 0.3                 # probability of an illumination ramp in an augmented crop
+
+
+def _augment(rng, image, mask, ramp: float = RAMP):
     """A random crop of a randomly scaled, flipped image (and its instance mask), with
     brightness, contrast, white-balance and gamma jitter, blur and noise: the network must
     not key on the renderer's exact colours, sizes or sharpness."""
@@ -223,9 +228,9 @@ def _augment(rng, image, mask):
     x = 2 * int(rng.integers(0, (nw - CROP[0]) // 2 + 1))
     image, mask = image[y:y + CROP[1], x:x + CROP[0]], mask[y:y + CROP[1], x:x + CROP[0]]
     img = image.astype(np.float32)
-    gain = rng.uniform(0.7, 1.3) * rng.uniform(0.85, 1.15, 3)
+    gain = rng.uniform(0.7, 1.3) * rng.uniform(0.9, 1.1, 3)
     img = img * gain[None, None, :]
-    if rng.random() < 0.3:                 # an illumination ramp in a random direction
+    if ramp > 0 and rng.random() < ramp:   # an illumination ramp in a random direction
         hh, ww = img.shape[:2]
         a = rng.uniform(0, 2 * np.pi)
         yy, xx = np.mgrid[0:hh, 0:ww].astype(np.float32)
@@ -285,7 +290,9 @@ def targets_at_output(mask, parts):
 
 
 def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: int = 0,
-          threads: int = 1, batch: int = 8) -> dict:
+          threads: int = 1, batch: int = 8, bolt_boost: float = BOLT_BOOST,
+          ramp: float = RAMP, flat_share: float = FLAT_SHARE,
+          domain_weight: float = DOMAIN_WEIGHT) -> dict:
     """Fit the network for ``steps`` steps of ``batch`` crops on the first ``n_images``
     training renders (by name), export it to ONNX at ``out``; deterministic for the same
     cache, arguments and thread count."""
@@ -306,6 +313,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
         counts += np.bincount(cls.ravel(), minlength=256)[:len(CLASSES)]
     # class weights: inverse square root of frequency (the table dominates)
     wts = 1.0 / np.sqrt(np.maximum(counts / counts.sum(), 1e-4))
+    wts[CLASSES.index("BOLT")] *= bolt_boost
     wts = wts / wts.mean()
     net = build_net()
     lr0 = 4e-3
@@ -321,13 +329,13 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
             g["lr"] = lr0 * min(1.0, step / 30) * 0.5 * (1 + np.cos(np.pi * frac)) + 2e-5
         xs, ys, cs, ds = [], [], [], []
         for k in range(batch):
-            is_flat = bool(flat) and k < round(FLAT_SHARE * batch)
+            is_flat = bool(flat) and k < round(flat_share * batch)
             src = flat if is_flat else data
             _, image, mask, parts = src[int(rng.integers(0, len(src)))]
             if is_flat and rng.random() < 0.4:
                 image, mask = synthetic_drawing(rng)
                 parts = []
-            im, m = _augment(rng, image, mask)
+            im, m = _augment(rng, image, mask, ramp)
             cl, co = targets_at_output(m, parts)
             if is_flat:                 # flat drawings teach the domain head only
                 cl[:] = 255
@@ -344,7 +352,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
         logits = net(x)
         nk, nc = len(CLASSES), len(COLOURS)
         loss = lossf(logits[:, :nk], y) + 0.5 * lossc(logits[:, nk:nk + nc], c) \
-            + 0.2 * lossd(logits[:, nk + nc:], dom)
+            + domain_weight * lossd(logits[:, nk + nc:], dom)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -473,6 +481,10 @@ def main(argv=None):
     t.add_argument("--images", type=int, default=None, help="use the first N training renders")
     t.add_argument("--out", default=DEFAULT_MODEL)
     t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--bolt-boost", type=float, default=BOLT_BOOST)
+    t.add_argument("--ramp", type=float, default=RAMP)
+    t.add_argument("--flat-share", type=float, default=FLAT_SHARE)
+    t.add_argument("--domain-weight", type=float, default=DOMAIN_WEIGHT)
     e = sub.add_parser("eval")
     e.add_argument("--model", default=DEFAULT_MODEL)
     e.add_argument("--photos", default=os.path.join(os.path.dirname(HERE), "..", "shared", "photos"))
@@ -483,7 +495,8 @@ def main(argv=None):
         render_flat(a.cache, a.flat)
         render(a.cache, a.train, a.test, a.table, a.samples)
     elif a.cmd == "train":
-        train(a.cache, a.out, a.steps, a.images, a.seed)
+        train(a.cache, a.out, a.steps, a.images, a.seed, bolt_boost=a.bolt_boost, ramp=a.ramp,
+              flat_share=a.flat_share, domain_weight=a.domain_weight)
     else:
         evaluate(a.cache, a.model, os.path.abspath(a.photos))
 

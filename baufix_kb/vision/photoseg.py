@@ -51,8 +51,9 @@ MODEL_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file
                           "models", "photoseg.onnx")
 IGNORE = 255
 #: an image whose mean probability of "flat drawing" exceeds this goes to the colour
-#: segmenter (low: a flat drawing read as a photo loses more than the other way round)
-FLAT_THRESHOLD = 0.15
+#: segmenter (measured: photographs at most 0.09, flat drawings at least 0.62; below the
+#: middle, as a flat drawing read as a photo loses more than the other way round)
+FLAT_THRESHOLD = 0.3
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
