@@ -27,35 +27,13 @@ from .control import STRATEGIES
 from .errors import InputError, UsageError
 from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
 from .instances import Instance, Primitive
+from .job import read_primitives
 from .kbload import load_kb, loads_kb
 from .model import KnowledgeBase
 from .yamlmarks import load_yaml
 
 __all__ = ["load_kb", "loads_kb", "analyze", "Dataset", "Primitive", "Instance", "Candidate",
            "Context", "AnalysisResult", "read_primitives", "run_analysis_job"]
-
-
-def read_primitives(path: str) -> Dataset:
-    """The generic input format: a JSON or YAML file ``{"primitives": [{"id", "concept",
-    ...data}], "meta": {...}}`` (documented in docs/kb-format.md)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", path) from None
-    data, marks = load_yaml(text, path)  # YAML is a superset of JSON
-    if not isinstance(data, dict) or not isinstance(data.get("primitives"), list):
-        raise InputError("expected a mapping with a list 'primitives'", path, 1, 1)
-    prims = []
-    for k, item in enumerate(data["primitives"]):
-        if not isinstance(item, dict) or "id" not in item or "concept" not in item:
-            raise marks.error(InputError, "each primitive needs 'id' and 'concept'", ("primitives", k))
-        rest = {key: v for key, v in item.items() if key not in ("id", "concept")}
-        prims.append(Primitive(str(item["id"]), str(item["concept"]), rest))
-    ids = [p.id for p in prims]
-    if len(set(ids)) != len(ids):
-        raise InputError("primitive ids must be unique", path)
-    return Dataset(prims, dict(data.get("meta") or {}), source=path)
 
 
 def _outcome_dict(outcome) -> dict:
@@ -88,23 +66,26 @@ def write_job_outputs(job, out_dir: str) -> list[str]:
     trial as ``search_tree.dot``/``.svg``, ``instances.dot``; with several datasets also
     ``search_tree_c<i>.dot`` per dataset."""
     files: list[str] = []
+    left = job.remaining()
+    # graphviz layouts (SVG) get what is left of the budget; without time no SVG is drawn
+    svg = {"svg": left is None or left > 0.05, "max_seconds": 60.0 if left is None else max(left, 0.05)}
     tried = [o for o in job.outcomes if o.best is not None]
     if len(job.outcomes) > 1:
         for o in tried:
             files += write_dot(search_tree_dot(o.best.result),
-                               os.path.join(out_dir, f"search_tree_c{o.index}.dot"), svg=False)
+                               os.path.join(out_dir, f"search_tree_c{o.index}.dot"), **svg)
     if tried:
         big = max(tried, key=lambda o: (len(o.dataset.primitives), -o.index))
-        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"))
+        files += write_dot(search_tree_dot(big.best.result), os.path.join(out_dir, "search_tree.dot"), **svg)
         best = big.best.result.best
         files += write_dot(instance_tree_dot(best.roots if best else ()),
-                           os.path.join(out_dir, "instances.dot"))
+                           os.path.join(out_dir, "instances.dot"), **svg)
     return files
 
 
 def _write_json_atomic(path: str, data) -> None:
-    from .cliutil import write_text
-    write_text(path, json.dumps(data, indent=2) + "\n")
+    from .cliutil import json_text, write_text
+    write_text(path, json_text(data) + "\n")
 
 
 def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
@@ -144,7 +125,8 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
         summary["files"] = files + [os.path.join(out_dir, "result.json")]
         _write_json_atomic(os.path.join(out_dir, "result.json"), summary)
     if as_json:
-        print(json.dumps(summary, indent=2))
+        from .cliutil import print_json
+        print_json(summary)
     elif text is not None:
         print(text)
     else:
