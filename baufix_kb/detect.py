@@ -35,8 +35,6 @@ from .jsonfiles import check_regions, read_regions  # noqa: F401 (part of this m
 from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of
 
 #: region labels of regions.json → concepts of baufix.yaml
-LABEL_TO_CONCEPT = {"RNUT": "RHOMBNUT"}
-CONCEPT_TO_KIND = {"RHOMBNUT": "RNUT"}
 NEGLECTED = ("SHADOW",)
 #: the labels of regions.json (docs/formats.md)
 LABELS = ("BOLT", "BAR", "CUBE", "RNUT", "RING", "FELLY", "SOCKET", "UNKNOWN", "SHADOW")
@@ -150,7 +148,7 @@ def cluster_dataset(data: dict, cluster: list, labeling: dict[str, str] | None =
         if lab in NEGLECTED:
             neglected.append(str(rid))
             continue
-        r["label"] = LABEL_TO_CONCEPT.get(lab, lab)
+        r["label"] = lab
         prims.append(Primitive(str(rid), r["label"], r))
     ids = {p.id for p in prims}
     meta = {"adjacent": {k: {x for x in v if x in ids} for k, v in adj.items() if k in ids},
@@ -227,14 +225,14 @@ def instance_to_plan(inst: Instance, regions_by_id: dict):
     names: dict[str, str] = {}
     counters: dict[str, int] = {}
     for pid in objects_of(inst):
-        kind = CONCEPT_TO_KIND.get(regions_by_id[pid]["label"], regions_by_id[pid]["label"])
+        kind = regions_by_id[pid]["label"]
         if pid not in names:
             counters[kind] = counters.get(kind, 0) + 1
             names[pid] = f"{kind}{counters[kind]}"
 
     def part_of(pid):
         r = regions_by_id[pid]
-        kind = CONCEPT_TO_KIND.get(r["label"], r["label"])
+        kind = r["label"]
         number = int(names[pid][len(kind):])
         colour = r.get("color") if kind in ("BOLT", "CUBE") else None
         slots = ()
@@ -328,7 +326,7 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
             r = by_id[rid]
             a = line.along(G.center(r))
             if line.off(G.center(r)) <= G.tolerance(r, by_id[bolt], a) + 0.5 * G.size(r) and a > 0:
-                kind = CONCEPT_TO_KIND.get(by_id[last]["label"], by_id[last]["label"])
+                kind = by_id[last]["label"]
                 out[rid] = {"region": r["id"], "hypotheses": _narrow(r, _expected_after(kind)),
                             "reason": f"next on the line of bolt {bolt} after {kind} {last}"}
     for rid in unknown:
@@ -338,7 +336,7 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
                       and by_id[q]["label"] not in ("UNKNOWN",) + NEGLECTED]
         if not neighbours:
             continue
-        expected = list(dict.fromkeys(x for n in neighbours for x in _expected_after(CONCEPT_TO_KIND.get(n, n))))
+        expected = list(dict.fromkeys(x for n in neighbours for x in _expected_after(n)))
         out[rid] = {"region": by_id[rid]["id"], "hypotheses": _narrow(by_id[rid], expected),
                     "reason": f"adjacent to {', '.join(sorted(set(neighbours)))}"}
     return [out[k] for k in sorted(out, key=lambda s: (len(s), s))]
@@ -377,7 +375,7 @@ def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = Non
                 continue
             seen.add(key)
             pts = np.array([G.center(by_id[p]) for p in objs])
-            nut = [p for p in objs if by_id[p]["label"] in NUT_KINDS + ("RNUT",)]
+            nut = [p for p in objs if by_id[p]["label"] in NUT_KINDS]
             start = G.center(by_id[nut[0]]) if nut else pts[0]
             far = max(pts, key=lambda p: float(np.linalg.norm(p - start)))
             d = G.unit(far - start)

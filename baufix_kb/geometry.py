@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Kinds whose holes a bolt can pass or end in, and how many holes they have.
-HOLES = {"CUBE": 4, "RHOMBNUT": 1, "RNUT": 1, "RING": 1, "FELLY": 1, "SOCKET": 1}
+HOLES = {"CUBE": 4, "RNUT": 1, "RING": 1, "FELLY": 1, "SOCKET": 1}
 
 
 def center(region) -> np.ndarray:

@@ -17,9 +17,8 @@ from ernest.analysis import Candidate, Verdict
 from ernest.model import Role
 
 from . import geometry as G
+from .plans import MISC_KINDS, NUT_KINDS  # noqa: F401 (one definition of the kinds)
 
-NUT_KINDS = ("CUBE", "RHOMBNUT")
-MISC_KINDS = ("BAR", "RING", "FELLY", "SOCKET")
 PART_CONCEPTS = ("BOLT-PART", "MISC-PART", "NUT-PART", "MISC-NUT-PART")
 
 

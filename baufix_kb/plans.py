@@ -51,9 +51,9 @@ KINDS = ("BOLT", "BAR", "CUBE", "RNUT", "RING", "FELLY", "SOCKET")
 SLOT_COUNTS = {"BOLT": (0,), "BAR": (3, 5, 7), "CUBE": (4,), "RNUT": (1,), "RING": (1,),
                "FELLY": (1,), "SOCKET": (1,)}
 #: Kinds that provide a threaded hole, i.e. may end a bolt's chain (3.1.1, NUT-PART).
-NUT_KINDS = frozenset({"CUBE", "RNUT"})
+NUT_KINDS = ("CUBE", "RNUT")          # the one definition; baufix_kb.parsing uses it too
 #: Kinds with simple holes (3.1.1, MISC-PART).
-MISC_KINDS = frozenset({"BAR", "RING", "FELLY", "SOCKET"})
+MISC_KINDS = ("BAR", "RING", "FELLY", "SOCKET")
 #: Function labels of ASSEMBLY, canonical spelling; the top level is always HighestLevel.
 FUNCTIONS = ("HighestLevel", "ComplexBolt", "ComplexMisc", "ComplexNut")
 #: Colours the semantics function passes as constants (Appendix D): every rhomb-nut is

@@ -35,7 +35,7 @@ hooks:
   report: baufix.write_report
 data:
   # extent of each object along the bolt axis (docs/baufix-parts.md)
-  axial_extent_mm: {BAR: 12, CUBE: 26, RHOMBNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}
+  axial_extent_mm: {BAR: 12, CUBE: 26, RNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}
   # how much a bolt's thread carries, by bolt colour; a green bolt takes two cubes (Fig. 6.1(a))
   bolt_capacity_mm: {green: 52, default: 1000}
   # a bolt region longer than this many times its width shows its whole shaft: a loose bolt
@@ -77,7 +77,7 @@ concepts:
     description: Production 3.4.
     modalities:
       - parts: [CUBE]
-      - parts: [RHOMBNUT]
+      - parts: [RNUT]
       - parts: [{concept: ASSEMBLY, expand: false}]
   MISC-PART:
     description: Productions 3.5-3.8 (the sequence is the repeatable MISC-PART of ASSEMBLY).
@@ -97,5 +97,5 @@ concepts:
   FELLY: {primitive: true}
   SOCKET: {primitive: true}
   CUBE: {primitive: true}
-  RHOMBNUT: {primitive: true}
+  RNUT: {primitive: true}
   UNKNOWN: {primitive: true, description: A region elementary recognition could not label.}

@@ -34,7 +34,7 @@ def test_deterministic_for_a_seed():
 
 def test_extents_agree_with_the_knowledge_base():
     data = load_kb("baufix").data
-    kb_extent = {"RNUT" if k == "RHOMBNUT" else k: float(v) for k, v in data["axial_extent_mm"].items()}
+    kb_extent = {k: float(v) for k, v in data["axial_extent_mm"].items()}
     assert kb_extent == AXIAL_EXTENT_MM
     assert float(data["bolt_capacity_mm"]["green"]) == BOLT_CAPACITY_MM["green"]
 
