@@ -30,7 +30,7 @@ from ernest.job import kb_for_variant, run_job
 from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase
 
-from . import geometry as G
+from . import geometry as geo
 from .jsonfiles import check_regions, read_regions  # noqa: F401 (part of this module's API)
 from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of
 
@@ -236,7 +236,7 @@ def instance_to_plan(inst: Instance, regions_by_id: dict):
         number = int(names[pid][len(kind):])
         colour = r.get("color") if kind in ("BOLT", "CUBE") else None
         slots = ()
-        n = G.holes_of(r)
+        n = geo.holes_of(r)
         if n:
             holes = f["holes"].get(pid, {})
             order = list(range(n))
@@ -324,8 +324,8 @@ def hypotheses_for_unknown(data: dict, cluster: list, best: ClusterResult) -> li
             if rid in out or rid not in adj.get(last, ()):
                 continue
             r = by_id[rid]
-            a = line.along(G.center(r))
-            if line.off(G.center(r)) <= G.tolerance(r, by_id[bolt], a) + 0.5 * G.size(r) and a > 0:
+            a = line.along(geo.center(r))
+            if line.off(geo.center(r)) <= geo.tolerance(r, by_id[bolt], a) + 0.5 * geo.size(r) and a > 0:
                 kind = by_id[last]["label"]
                 out[rid] = {"region": r["id"], "hypotheses": _narrow(r, _expected_after(kind)),
                             "reason": f"next on the line of bolt {bolt} after {kind} {last}"}
@@ -374,13 +374,13 @@ def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = Non
             if key in seen or len(objs) < 2:
                 continue
             seen.add(key)
-            pts = np.array([G.center(by_id[p]) for p in objs])
+            pts = np.array([geo.center(by_id[p]) for p in objs])
             nut = [p for p in objs if by_id[p]["label"] in NUT_KINDS]
-            start = G.center(by_id[nut[0]]) if nut else pts[0]
+            start = geo.center(by_id[nut[0]]) if nut else pts[0]
             far = max(pts, key=lambda p: float(np.linalg.norm(p - start)))
-            d = G.unit(far - start)
+            d = geo.unit(far - start)
             spread = max(15.0, math.degrees(math.atan2(
-                max(G.size(by_id[objs[-1]]), 1.0), max(float(np.linalg.norm(far - start)), 1.0))))
+                max(geo.size(by_id[objs[-1]]), 1.0), max(float(np.linalg.norm(far - start)), 1.0))))
             angle = math.degrees(math.atan2(d[1], d[0]))
             out.append({"expects": "BOLT", "objects": sorted(int(o) if o.isdigit() else o for o in objs),
                         "from": [round(float(v), 1) for v in far],
