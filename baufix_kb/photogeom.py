@@ -59,24 +59,70 @@ def _rot(d, k):
     return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
 
 
-def bolt_ends(region) -> tuple[list, list]:
-    """(head, tip) of a bolt region without them: the principal axis, the head at the end
-    the polygon is wider (the head is wider than the shaft)."""
-    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+def _pixels(region) -> np.ndarray | None:
+    """Pixel centres inside the region's polygon (None without a polygon)."""
+    import cv2
     poly = np.asarray(region.get("polygon") or [], float).reshape(-1, 2)
-    d = G.unit(a1 - a0)
-    n = np.array([-d[1], d[0]])
-    head, tip = a0, a1
-    if len(poly) >= 3:
-        t = (poly - a0) @ d
-        s = poly @ n
-        L = max(float(np.linalg.norm(a1 - a0)), 1e-6)
-        near0, near1 = t < 0.3 * L, t > 0.7 * L
-        w0 = float(np.ptp(s[near0])) if near0.sum() >= 2 else 0.0
-        w1 = float(np.ptp(s[near1])) if near1.sum() >= 2 else 0.0
-        if w1 > w0:
-            head, tip = a1, a0
-    return [round(float(v), 2) for v in head], [round(float(v), 2) for v in tip]
+    if len(poly) < 3:
+        return None
+    lo = np.floor(poly.min(axis=0)).astype(int)
+    hi = np.ceil(poly.max(axis=0)).astype(int) + 1
+    m = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    cv2.fillPoly(m, [np.round(poly - lo).astype(np.int32)], 1)
+    ys, xs = np.nonzero(m)
+    if len(xs) < 5:
+        return None
+    return np.stack([xs + lo[0] + 0.5, ys + lo[1] + 0.5], axis=1)
+
+
+def _contact_side(pts, c, n, neighbours) -> float:
+    """+1 / -1: on which side of the centre along ``n`` the region touches its neighbours
+    (0 when it touches none)."""
+    import cv2
+    near = []
+    for q in neighbours:
+        poly = np.asarray(q.get("polygon") or [], np.float32).reshape(-1, 1, 2)
+        if len(poly) < 3:
+            continue
+        for p in pts[:: max(1, len(pts) // 400)]:
+            if cv2.pointPolygonTest(poly, (float(p[0]), float(p[1])), True) > -3.0:
+                near.append(p)
+    if not near:
+        return 0.0
+    return 1.0 if float(np.mean((np.asarray(near) - c) @ n)) >= 0 else -1.0
+
+
+def bolt_ends(region, neighbours=()) -> tuple[list, list]:
+    """(head, tip) of a bolt region without them, from its shape.
+
+    A bolt lying free shows head and shaft, longer than wide and tapering (one end much
+    wider than the other): the axis is the principal axis, the head at the wider end. A bolt in an assembly shows its head and perhaps a
+    short neck, about as wide as long: the axis is across the principal axis, towards the
+    side where it touches its ``neighbours`` (the objects on it; without any, the side the
+    region's mass is skewed to, the neck), the head at the other side."""
+    pts = _pixels(region)
+    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+    if pts is None:
+        return [round(float(v), 2) for v in a0], [round(float(v), 2) for v in a1]
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    e, n = v[:, 1], v[:, 0]
+    t, s = (pts - c) @ e, (pts - c) @ n
+    length, width = float(np.ptp(t)) + 1, float(np.ptp(s)) + 1
+    lo_end, hi_end = t < t.min() + 0.25 * length, t > t.max() - 0.25 * length
+    w0, w1 = float(np.ptp(s[lo_end])) + 1, float(np.ptp(s[hi_end])) + 1
+    if length >= 1.3 * width and max(w0, w1) >= 1.6 * min(w0, w1):
+        head_end, tip = (c + e * t.min(), c + e * t.max()) if w0 >= w1 else (c + e * t.max(), c + e * t.min())
+        d = G.unit(tip - head_end)
+        head = head_end + d * min(0.25 * width, 0.5 * float(np.linalg.norm(tip - head_end)))
+    else:
+        side = _contact_side(pts, c, n, neighbours)
+        if side == 0.0:
+            side = 1.0 if float(np.mean(s ** 3)) >= 0 else -1.0
+        d = n * side
+        ss = s * side
+        head, tip = c + d * ss.min() * 0.5, c + d * ss.max()
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
 
 
 def visible_length_mm(head, tip, P) -> float:
@@ -136,7 +182,9 @@ def complete(data: dict, P=None) -> dict:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}
         f = _feats(r)
         if "BOLT" in labels and (f.get("head") is None or f.get("tip") is None):
-            head, tip = bolt_ends(r)
+            near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
+                    and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
+            head, tip = bolt_ends(r, near)
             f.setdefault("head", head)
             f.setdefault("tip", tip)
         if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:

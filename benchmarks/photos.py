@@ -16,6 +16,9 @@ Series:
 - *corrected*: the ground truth as recogniser output -- photos through
   :func:`baufix_kb.vision.phototruth.photo_truth_regions` (truth + instance mask), flat
   images through :func:`baufix_kb.vision.truth_to_regions`;
+- *labels*: true labels and colours on the mask's regions, but the geometry (bolt head and
+  tip, cube and bar holes, loose bolts) estimated by the detector
+  (:func:`baufix_kb.photogeom.complete` with the truth's camera) -- a perfect classifier;
 - *real*: what ``ernest analyze IMAGE --kb baufix --camera CAM`` reads: the image through
   :func:`baufix_kb.detect.read_scene` (ernest's segmenter, whatever it is, then
   :func:`baufix_kb.photogeom.complete` with the truth's camera; ``--no-camera`` without).
@@ -56,7 +59,7 @@ PHOTOS = os.path.normpath(os.path.join(HERE, "..", "..", "shared", "photos"))
 if not os.path.isdir(PHOTOS):
     PHOTOS = "/work/shared/photos"
 GROUPS = ("a", "b", "c", "six", "flat")
-SERIES = ("corrected", "real")
+SERIES = ("corrected", "labels", "real")
 
 
 # ----------------------------------------------------------------------------- scenes
@@ -162,12 +165,17 @@ def hidden_parts(truth, mask, assembly, min_visible: int) -> list[str]:
             and int(np.count_nonzero(mask == int(p["id"]))) < min_visible]
 
 
-def corrected_input(group, truth, mask):
+def corrected_input(group, truth, mask, geometry="truth", use_camera=True):
     if group == "flat":
         from baufix_kb.vision import truth_to_regions
         return truth_to_regions(truth)
+    from baufix_kb import photogeom
     from baufix_kb.vision.phototruth import photo_truth_regions
-    return photo_truth_regions(truth, mask)
+    data = photo_truth_regions(truth, mask, geometry=geometry)
+    if geometry == "labels":
+        P = (truth.get("camera") or {}).get("P_mm") if use_camera else None
+        photogeom.complete(data, np.asarray(P, float) if P is not None else None)
+    return data
 
 
 def real_input(group, image, truth, use_camera: bool):
@@ -206,8 +214,11 @@ def run(kb, groups, series, args):
             for s in series:
                 t0 = time.perf_counter()
                 try:
-                    data = (corrected_input(group, truth, mask) if s == "corrected"
-                            else real_input(group, image, truth, not args.no_camera))
+                    if s == "real":
+                        data = real_input(group, image, truth, not args.no_camera)
+                    else:
+                        data = corrected_input(group, truth, mask, "truth" if s == "corrected" else "labels",
+                                               not args.no_camera)
                 except Exception as exc:  # a reader failure is a failure of the image, not of the run
                     failures.append({"group": group, "series": s, "image": name,
                                      "error": f"reader: {exc}"})
@@ -279,7 +290,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("-n", "--scenes", type=int, default=3, help="renders per group (a, b, c, flat)")
     ap.add_argument("--groups", default=",".join(GROUPS), help="comma-separated: a,b,c,six,flat")
-    ap.add_argument("--series", default=",".join(SERIES), help="corrected,real")
+    ap.add_argument("--series", default=",".join(SERIES), help="corrected,labels,real")
     ap.add_argument("--size", type=_size, default=(320, 240), help="render size WxH (photos)")
     ap.add_argument("--samples", type=int, default=8, help="samples per pixel (photos)")
     ap.add_argument("--seed0", type=int, default=9100000, help="first held-out seed")

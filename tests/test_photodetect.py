@@ -121,7 +121,15 @@ def test_bolt_head_at_the_wider_end():
     poly = [[0, -9], [6, -9], [6, -3], [30, -3], [30, 3], [6, 3], [6, 9], [0, 9]]
     bolt = {"id": 1, "label": "BOLT", "center": [15, 0], "axis": [[30, 0], [0, 0]], "polygon": poly}
     head, tip = photogeom.bolt_ends(bolt)
-    assert head == [0.0, 0.0] and tip == [30.0, 0.0]
+    assert 0 <= head[0] <= 6 and abs(head[1]) < 1 and abs(tip[0] - 30) < 1.5 and abs(tip[1]) < 1
+
+
+def test_bolt_in_an_assembly_points_to_its_neck():
+    # a head 24 wide and 8 deep with a neck 6 wide sticking out 5 below: a "T"
+    poly = [[0, 0], [24, 0], [24, 8], [15, 8], [15, 13], [9, 13], [9, 8], [0, 8]]
+    bolt = {"id": 1, "label": "BOLT", "center": [12, 5], "axis": [[0, 4], [24, 4]], "polygon": poly}
+    head, tip = photogeom.bolt_ends(bolt)
+    assert tip[1] > head[1] + 4 and abs(tip[0] - 12) < 1.5
 
 
 # --------------------------------------------------------------------- the camera file

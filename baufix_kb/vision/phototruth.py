@@ -186,8 +186,12 @@ def _components(ids, pairs) -> list[list[int]]:
 
 
 def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
-                        min_pixels: int = MIN_PIXELS) -> dict:
+                        min_pixels: int = MIN_PIXELS, geometry: str = "truth") -> dict:
     """The regions.json dict of a photo's ground truth and instance mask (module docstring).
+
+    ``geometry="labels"`` keeps only what the mask shows besides the true labels and
+    colours: no head, tip, holes or loose-bolt flag from the truth (a perfect classifier
+    with the detector's own geometry, :func:`baufix_kb.photogeom.complete`, fills them in).
 
     Raises
     ------
@@ -199,6 +203,8 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
         parts = list(truth["parts"])
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"not a photo truth dict: missing {exc}") from None
+    if geometry not in ("truth", "labels"):
+        raise InputError(f"geometry must be 'truth' or 'labels', not {geometry!r}")
     mask = np.asarray(mask)
     if mask.ndim == 3:
         mask = mask[..., 0]
@@ -217,7 +223,9 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
                  "elongation": round(f["length"] / max(f["width"], 1.0), 3)}
         label = p["label"]
         fpx = p.get("features_px") or {}
-        if label == "BOLT":
+        if geometry == "labels":
+            pass
+        elif label == "BOLT":
             ax = bolt_axis_mm(p, P) if P is not None else None
             if ax is not None:
                 head, tip = viewcam.project(P, ax)
@@ -259,5 +267,6 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
         r["adjacent"] = sorted(nb[r["id"]])
         r["cluster"] = cluster_of[r["id"]]
     return {"format": "ernest-baufix-regions", "version": 1, "image": {"width": w, "height": h},
-            "source": "photo truth", "regions": regions, "clusters": clusters,
+            "source": "photo truth" if geometry != "labels" else "photo truth labels",
+            "regions": regions, "clusters": clusters,
             "adjacency": [list(p) for p in pairs]}
