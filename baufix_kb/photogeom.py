@@ -3,7 +3,9 @@ bolts, cubes and bars in a photograph (docs/vision.md, *Photographs*).
 
 :func:`complete` fills in, for every region that lacks it,
 
-- a bolt's ``head`` and ``tip``: the head at the wider end of the region's principal axis;
+- a bolt's ``head`` and ``tip``: from its shape (:func:`bolt_ends`), or with a camera, for a
+  bolt touching a bar, square to the bar on the table (:func:`bolt_across_bar`); else for a
+  bolt touching a cube, towards the cube's centre (:func:`bolt_towards`);
 - a cube's ``hole_positions``: its four holes around the vertical, turned to the bolt next
   to it (every bolt of a cube enters by a face, so the cube is square to its bolts); with a
   camera they are projected from the table plane at the cube's centre height, so that
@@ -39,6 +41,7 @@ from . import viewcam
 CUBE_HALF_MM = 13.0
 BAR_PITCH_MM = 20.0
 BAR_AXIS_Z_MM = 6.0          # between a bar on edge (8) and a flat one (4)
+BAR_EDGE_Z_MM = 8.0          # the axis of a bar standing on edge (16 mm wide)
 BAR_HOLES = (3, 5, 7)
 BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
 #: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
@@ -125,6 +128,62 @@ def bolt_ends(region, neighbours=()) -> tuple[list, list]:
     return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
 
 
+def is_nail(region) -> bool:
+    """A bolt region longer than wide and tapering (head at one end): a bolt lying free."""
+    pts = _pixels(region)
+    if pts is None:
+        return False
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    t, s = (pts - c) @ v[:, 1], (pts - c) @ v[:, 0]
+    length, width = float(np.ptp(t)) + 1, float(np.ptp(s)) + 1
+    lo_end, hi_end = t < t.min() + 0.25 * length, t > t.max() - 0.25 * length
+    w0, w1 = float(np.ptp(s[lo_end])) + 1, float(np.ptp(s[hi_end])) + 1
+    return length >= 1.3 * width and max(w0, w1) >= 1.6 * min(w0, w1)
+
+
+def bolt_across_bar(bolt, bar, P) -> tuple[list, list] | None:
+    """(head, tip) of a bolt that touches a bar in an assembly: its axis is horizontal and
+    square to the bar (it goes through one of the bar's holes), pointing towards the bar."""
+    pts = _pixels(bolt)
+    if pts is None:
+        return None
+    a0, a1 = (np.asarray(p, float) for p in bar["axis"])
+    A = viewcam.backproject(P, a0, BAR_EDGE_Z_MM)
+    B = viewcam.backproject(P, a1, BAR_EDGE_Z_MM)
+    u = B - A
+    u[2] = 0.0
+    if np.linalg.norm(u) < 1e-6:
+        return None
+    u /= np.linalg.norm(u)
+    wd = np.array([-u[1], u[0], 0.0])
+    c = pts.mean(axis=0)
+    H = viewcam.backproject(P, c, BAR_EDGE_Z_MM)
+    Q = A + float(np.dot(H - A, u)) * u
+    if float(np.dot(wd, Q - H)) < 0:
+        wd = -wd
+    h2, t2 = viewcam.project(P, [H, H + 10.0 * wd])
+    d = G.unit(t2 - h2)
+    s = (pts - c) @ d
+    head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
+
+
+def bolt_towards(bolt, point) -> tuple[list, list] | None:
+    """(head, tip) of a bolt whose axis runs towards ``point`` (the centre of the cube it
+    touches: a bolt of a cube points at the cube's centre in any view)."""
+    pts = _pixels(bolt)
+    if pts is None:
+        return None
+    c = pts.mean(axis=0)
+    if np.linalg.norm(np.asarray(point, float) - c) < 1.0:
+        return None
+    d = G.unit(np.asarray(point, float) - c)
+    s = (pts - c) @ d
+    head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
+
+
 def visible_length_mm(head, tip, P) -> float:
     """How long the visible bolt is from its head to its tip, in millimetres on a plane
     at the height of a bolt lying on the table (the axis horizontal)."""
@@ -184,7 +243,16 @@ def complete(data: dict, P=None) -> dict:
         if "BOLT" in labels and (f.get("head") is None or f.get("tip") is None):
             near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
                     and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
-            head, tip = bolt_ends(r, near)
+            bars = [q for q in near if q["label"] == "BAR"]
+            ends = None
+            if P is not None and bars and not is_nail(r):
+                bar = max(bars, key=lambda q: (float(q.get("area") or 0), str(q["id"])))
+                ends = bolt_across_bar(r, bar, P)
+            cubes = [q for q in near if q["label"] == "CUBE"]
+            if ends is None and cubes and not is_nail(r):
+                cube = min(cubes, key=lambda q: (float(np.linalg.norm(G.center(q) - G.center(r))), str(q["id"])))
+                ends = bolt_towards(r, G.center(cube))
+            head, tip = ends or bolt_ends(r, near)
             f.setdefault("head", head)
             f.setdefault("tip", tip)
         if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:
