@@ -204,3 +204,40 @@ def test_a_rejected_labeling_gives_way_to_the_next(kb):
         assert records == [] and cr.assemblies == [] and cr.alpha == 0 and "S is undefined" in errors[0]
     finally:
         D._assembly_record = orig
+
+
+def _square(c, half):
+    return [[c[0] - half, c[1] - half], [c[0] + half, c[1] - half], [c[0] + half, c[1] + half],
+            [c[0] - half, c[1] + half]]
+
+
+def test_bolt_touching_a_bar_lies_square_to_it_on_the_table():
+    # a bar on edge along world x; the bolt's head just in front of it (world -y side):
+    # the estimated axis is the projection of world +y, pointing at the bar
+    P = camera(elevation=50.0, azimuth=250.0).P_mm()
+    z = photogeom.BAR_EDGE_Z_MM
+    ends = viewcam.project(P, [[-50, 0, z], [50, 0, z]])
+    bar = {"id": 2, "label": "BAR", "color": "wood", "center": ends.mean(axis=0).tolist(),
+           "axis": ends.tolist(), "area": 2000.0, "adjacent": [1]}
+    hc = viewcam.project(P, [[10, -12, z]])[0]
+    bolt = {"id": 1, "label": "BOLT", "color": "red", "center": hc.tolist(),
+            "axis": [(hc - [6, 0]).tolist(), (hc + [6, 0]).tolist()], "area": 100.0,
+            "polygon": _square(hc, 6), "adjacent": [2]}
+    photogeom.complete({"regions": [bolt, bar]}, P)
+    f = bolt["features"]
+    d = G.unit(np.subtract(f["tip"], f["head"]))
+    want = G.unit(np.subtract(*viewcam.project(P, [[10, 0, z], [10, -12, z]])))
+    assert float(np.dot(d, want)) > 0.99
+    assert f["free_shaft"] is False
+
+
+def test_bolt_touching_a_cube_points_at_its_centre():
+    cube = {"id": 2, "label": "CUBE", "color": "red", "center": [60.0, 40.0],
+            "axis": [[50, 40], [70, 40]], "area": 400.0, "polygon": _square([60, 40], 10),
+            "adjacent": [1]}
+    bolt = {"id": 1, "label": "BOLT", "color": "red", "center": [40.0, 20.0],
+            "axis": [[34, 20], [46, 20]], "area": 144.0, "polygon": _square([40, 20], 6),
+            "adjacent": [2]}
+    photogeom.complete({"regions": [bolt, cube]})
+    d = G.unit(np.subtract(bolt["features"]["tip"], bolt["features"]["head"]))
+    assert float(np.dot(d, G.unit([1, 1]))) > 0.99
