@@ -31,6 +31,7 @@ from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase
 
 from . import geometry as G
+from .jsonfiles import check_regions, read_regions  # noqa: F401 (part of this module's API)
 from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of
 
 #: region labels of regions.json → concepts of baufix.yaml
@@ -45,58 +46,11 @@ MAX_LABELINGS = 8
 # ---------------------------------------------------------------------------------------
 # input
 # ---------------------------------------------------------------------------------------
-def read_regions(path: str) -> dict:
-    """Read ``regions.json`` (docs/formats.md) with checks; errors name the file."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except FileNotFoundError:
-        raise InputError("no such file", path) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON: {exc.msg}", path, exc.lineno, exc.colno) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", path) from None
-    return check_regions(data, path)
-
-
-def _is_point(p) -> bool:
-    return (isinstance(p, (list, tuple)) and len(p) == 2
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p))
-
-
-def check_regions(data, path=None) -> dict:
-    if not isinstance(data, dict) or not isinstance(data.get("regions"), list):
-        raise InputError("expected a regions.json object with a list 'regions'", path)
-    ids = set()
-    for k, r in enumerate(data["regions"]):
-        for key in ("id", "label", "center", "axis"):
-            if not isinstance(r, dict) or key not in r:
-                raise InputError(f"region {k + 1} has no {key!r}", path)
-        if not _is_point(r["center"]) or not (isinstance(r["axis"], list) and len(r["axis"]) == 2
-                                              and all(_is_point(p) for p in r["axis"])):
-            raise InputError(f"region {r['id']}: 'center' must be [x, y] and 'axis' [[x, y], [x, y]]", path)
-        poly = r.get("polygon")
-        if poly is not None and not (isinstance(poly, list) and all(_is_point(p) for p in poly)):
-            raise InputError(f"region {r['id']}: 'polygon' must be a list of [x, y]", path)
-        if r["label"] not in LABELS:
-            raise InputError(f"region {r['id']}: unknown label {r['label']!r} (one of {', '.join(LABELS)})", path)
-        if r["id"] in ids:
-            raise InputError(f"region id {r['id']} appears twice", path)
-        ids.add(r["id"])
-    for c in data.get("clusters") or []:
-        for rid in c:
-            if rid not in ids:
-                raise InputError(f"cluster names unknown region {rid}", path)
-    return data
-
-
 def read_input(path: str) -> tuple[dict, np.ndarray | None]:
     """Regions (and the image, if the input is one): ``.json`` is read as regions, anything
     else is segmented as an image by :func:`~baufix_kb.vision.segment.segment_image`
     (``method="auto"``: the learned photo segmenter for camera images, the colour
     segmenter for flat drawings, as the model's domain head decides)."""
-    if not os.path.exists(path):
-        raise InputError("no such file", path)
     if path.lower().endswith(".json"):
         return read_regions(path), None
     from .vision.imageio import read_image
@@ -650,9 +604,7 @@ def write_outputs(summary: dict, data: dict, image, out_dir: str) -> list[str]:
         for a in c["assemblies"]:
             plans.append(f"# {a['name']} (cluster {c['index']}, alpha {c['alpha']:.4g})\n{a['plan']}")
             p = os.path.join(out_dir, f"mfg_{a['name']}.dot")
-            with open(p, "w", encoding="utf-8") as fh:
-                fh.write(graph_to_dot(a["_graph"], name=f"mfg_{a['name']}"))
-            files.append(p)
+            files += write_dot(graph_to_dot(a["_graph"], name=f"mfg_{a['name']}"), p)
     p = os.path.join(out_dir, "plans.txt")
     with open(p, "w", encoding="utf-8") as fh:
         fh.write("\n".join(plans) + ("\n" if plans else ""))
@@ -664,49 +616,11 @@ def write_outputs(summary: dict, data: dict, image, out_dir: str) -> list[str]:
 
 
 def draw_annotated(image, data: dict, summary: dict, path: str) -> None:
-    """The image with a polygon around every detected assembly (nested for subassemblies)
-    and the region labels."""
+    """``annotated.png``: region ids with full labels, every assembly outlined with the name
+    ``plans.txt`` and ``result.json`` use, a legend (:func:`baufix_kb.vision.overlay.draw_annotated`)."""
     import cv2
-    if image is None:
-        w = int((data.get("image") or {}).get("width", 640))
-        h = int((data.get("image") or {}).get("height", 480))
-        image = np.full((h, w, 3), 235, np.uint8)
-        for r in data["regions"]:
-            poly = np.asarray(r.get("polygon") or [], np.int32).reshape(-1, 1, 2)
-            if len(poly) >= 3:
-                cv2.polylines(image, [poly], True, (120, 120, 120), 1)
-    out = image.copy()
-    by_id = {str(r["id"]): r for r in data["regions"]}
-    for r in data["regions"]:
-        if r["label"] in NEGLECTED:
-            continue
-        c = tuple(int(v) for v in r["center"])
-        cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    (0, 0, 0), 2, cv2.LINE_AA)
-        cv2.putText(out, str(r["label"])[:4], (c[0] - 12, c[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    (255, 255, 255), 1, cv2.LINE_AA)
-    for c in summary["clusters"]:
-        for a in (c["_best"].assemblies if c["_best"] is not None else ()):
-            _outline(out, a, by_id, depth=0)
-    cv2.imwrite(path, out)
-
-
-def _outline(img, inst: Instance, by_id, depth: int):
-    import cv2
-    pts = []
-    for pid in inst.primitives:
-        pts += list(by_id[pid].get("polygon") or [by_id[pid]["center"]])
-    hull = np.asarray(G.polygon_hull(pts), np.float32)
-    if len(hull) >= 3:
-        centre = hull.mean(axis=0)
-        grow = max(2.0, 8.0 - 3 * depth)
-        hull = centre + (hull - centre) * (1 + grow / max(float(np.linalg.norm(hull - centre, axis=1).mean()), 1.0))
-        colour = (255, 255, 255) if depth % 2 else (0, 0, 0)
-        cv2.polylines(img, [hull.astype(np.int32).reshape(-1, 1, 2)], True, colour, 2 if depth == 0 else 1)
-    for _, part in inst.parts:  # the subassemblies inside complex parts, one level deeper
-        c = child(part)
-        if c is not None and c.primitive is None:
-            _outline(img, c, by_id, depth + 1)
+    from .vision.overlay import draw_annotated as overlay
+    cv2.imwrite(path, overlay(image, data, public(summary)))
 
 
 def write_report(job, out_dir: str | None) -> dict:
