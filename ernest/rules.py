@@ -55,6 +55,13 @@ class Chart:
         self.seen: dict = {}
         self._sound: dict[str, bool] = {}
 
+    def pure(self, concept: str) -> bool:
+        """A concept of syntax only (no attributes, restrictions, judgment): its modified
+        concepts may be packed -- two whose parts cover the same primitives have the same
+        future and cost, as Earley items ignore where the parts before the dot split."""
+        k = self.kb.concepts[concept]
+        return not k.attributes and not k.restrictions and k.judgment is None
+
     def sound(self, concept: str) -> bool:
         """Whether derivations of ``concept`` depend on nothing but their chart key."""
         if concept not in self._sound:
@@ -179,7 +186,8 @@ class Rules:
             for m, mod in enumerate(c.modalities):
                 frame = Frame(cname, m, agenda=tuple(range(len(mod.parts))), waiting=waiting,
                               origin="top-down", created_used=now_used, created_pending=now_pending,
-                              created_cost=state.cost, memo=key)
+                              created_cost=state.cost, memo=key,
+                              packed=key is not None and self.chart.pure(cname) and self.control.k_best == 1)
                 detail = mod.name or " ".join(p.concept for p in mod.parts)
                 s = self.new_state(state, stack=state.stack + (frame,), rule="expand",
                                    concept=cname, detail=f"modality {m + 1}: {detail}")

@@ -43,6 +43,7 @@ class Frame:
     created_pending: int = 0
     created_cost: float = 0.0
     memo: tuple | None = None         # the chart key of the expansion this frame belongs to
+    packed: bool = False              # equal to frames whose parts cover the same primitives
 
     def count(self, index: int) -> int:
         return sum(1 for i, _ in self.bound if i == index)
@@ -89,7 +90,8 @@ class State:
 
     def signature(self):
         return (tuple(sorted((r.signature() for r in self.roots), key=repr)),
-                tuple((f.concept, f.modality, tuple((i, x.signature()) for i, x in f.bound),
+                tuple((f.concept, f.modality,
+                       tuple((i, (x.concept, x.primitives) if f.packed else x.signature()) for i, x in f.bound),
                        f.agenda, f.waiting, repr(f.notes)) for f in self.stack),
                 self.examined, self.fresh_root)
 

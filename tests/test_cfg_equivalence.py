@@ -92,3 +92,18 @@ def test_chart_shares_work_and_plain_search_agrees():
     assert with_chart.stats["expanded"] * 4 < plain.stats["expanded"]
     for n in (1, 5, 9):
         assert analyze(kb, Dataset.from_tokens(["a"] * n)).accepted
+
+
+def test_a_highly_ambiguous_grammar_with_unit_cycles_stays_cubic():
+    # found by the test above: without packing modified concepts this took 121,000 nodes at
+    # 30 tokens and ran out of 400,000 at 40
+    from ernest.grammar import Grammar
+    g = Grammar("N0", {"N0": (("N2", "N3", "N1"), ("N3",)), "N1": (("N3", "N0"), ("N2",), ("a",)),
+                       "N2": (("N1",), ("N0", "N3", "N3"), ("a",)), "N3": (("N2", "N2"), ("a",))})
+    kb = kb_of(g)
+    sizes = {}
+    for n in (10, 20):
+        r = analyze(kb, Dataset.from_tokens(["a"] * n), max_nodes=400000, record_tree=False)
+        assert r.accepted and not r.partial and lark_accepts(g, ["a"] * n)
+        sizes[n] = r.stats["expanded"]
+    assert sizes[20] < 10 * sizes[10]          # about n^3 (n^4.x before)
