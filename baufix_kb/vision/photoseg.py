@@ -149,7 +149,8 @@ def _upsample(p: np.ndarray, shape) -> np.ndarray:
     return np.stack(chans)
 
 
-def _absorb_fragments(lab: np.ndarray, n: int, min_keep: int, enclosed: float = 0.6) -> np.ndarray:
+def _absorb_fragments(lab: np.ndarray, n: int, min_keep: int, enclosed: float = 0.6,
+                      ratio: float = 2.0) -> np.ndarray:
     """Merge fragments into the part they belong to: a component smaller than
     ``min_keep`` pixels, or one at most half the size of a neighbour it shares more than
     ``enclosed`` of its outline with (an island of one class inside a part of another, with
@@ -177,7 +178,7 @@ def _absorb_fragments(lab: np.ndarray, n: int, min_keep: int, enclosed: float = 
         if areas[i] < min_keep:
             target[i] = max(cands)[1] if cands else 0
             continue
-        cands = [(k, j) for k, j in cands if areas[j] >= 2 * areas[i]]
+        cands = [(k, j) for k, j in cands if areas[j] >= ratio * areas[i]]
         if cands:
             k, j = max(cands)
             if k >= enclosed * outline[i]:
