@@ -3,7 +3,9 @@ bolts, cubes and bars in a photograph (docs/vision.md, *Photographs*).
 
 :func:`complete` fills in, for every region that lacks it,
 
-- a bolt's ``head`` and ``tip``: the head at the wider end of the region's principal axis;
+- a bolt's ``head`` and ``tip``: from its shape (:func:`bolt_ends`), or with a camera, for a
+  bolt touching a bar, square to the bar on the table (:func:`bolt_across_bar`); else for a
+  bolt touching a cube, towards the cube's centre (:func:`bolt_towards`);
 - a cube's ``hole_positions``: its four holes around the vertical, turned to the bolt next
   to it (every bolt of a cube enters by a face, so the cube is square to its bolts); with a
   camera they are projected from the table plane at the cube's centre height, so that
@@ -39,6 +41,7 @@ from . import viewcam
 CUBE_HALF_MM = 13.0
 BAR_PITCH_MM = 20.0
 BAR_AXIS_Z_MM = 6.0          # between a bar on edge (8) and a flat one (4)
+BAR_EDGE_Z_MM = 8.0          # the axis of a bar standing on edge (16 mm wide)
 BAR_HOLES = (3, 5, 7)
 BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
 #: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
@@ -59,24 +62,126 @@ def _rot(d, k):
     return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
 
 
-def bolt_ends(region) -> tuple[list, list]:
-    """(head, tip) of a bolt region without them: the principal axis, the head at the end
-    the polygon is wider (the head is wider than the shaft)."""
-    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+def _pixels(region) -> np.ndarray | None:
+    """Pixel centres inside the region's polygon (None without a polygon)."""
+    import cv2
     poly = np.asarray(region.get("polygon") or [], float).reshape(-1, 2)
-    d = G.unit(a1 - a0)
-    n = np.array([-d[1], d[0]])
-    head, tip = a0, a1
-    if len(poly) >= 3:
-        t = (poly - a0) @ d
-        s = poly @ n
-        L = max(float(np.linalg.norm(a1 - a0)), 1e-6)
-        near0, near1 = t < 0.3 * L, t > 0.7 * L
-        w0 = float(np.ptp(s[near0])) if near0.sum() >= 2 else 0.0
-        w1 = float(np.ptp(s[near1])) if near1.sum() >= 2 else 0.0
-        if w1 > w0:
-            head, tip = a1, a0
-    return [round(float(v), 2) for v in head], [round(float(v), 2) for v in tip]
+    if len(poly) < 3:
+        return None
+    lo = np.floor(poly.min(axis=0)).astype(int)
+    hi = np.ceil(poly.max(axis=0)).astype(int) + 1
+    m = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    cv2.fillPoly(m, [np.round(poly - lo).astype(np.int32)], 1)
+    ys, xs = np.nonzero(m)
+    if len(xs) < 5:
+        return None
+    return np.stack([xs + lo[0] + 0.5, ys + lo[1] + 0.5], axis=1)
+
+
+def _contact_side(pts, c, n, neighbours) -> float:
+    """+1 / -1: on which side of the centre along ``n`` the region touches its neighbours
+    (0 when it touches none)."""
+    import cv2
+    near = []
+    for q in neighbours:
+        poly = np.asarray(q.get("polygon") or [], np.float32).reshape(-1, 1, 2)
+        if len(poly) < 3:
+            continue
+        for p in pts[:: max(1, len(pts) // 400)]:
+            if cv2.pointPolygonTest(poly, (float(p[0]), float(p[1])), True) > -3.0:
+                near.append(p)
+    if not near:
+        return 0.0
+    return 1.0 if float(np.mean((np.asarray(near) - c) @ n)) >= 0 else -1.0
+
+
+def bolt_ends(region, neighbours=()) -> tuple[list, list]:
+    """(head, tip) of a bolt region without them, from its shape.
+
+    A bolt lying free shows head and shaft, longer than wide and tapering (one end much
+    wider than the other): the axis is the principal axis, the head at the wider end. A bolt in an assembly shows its head and perhaps a
+    short neck, about as wide as long: the axis is across the principal axis, towards the
+    side where it touches its ``neighbours`` (the objects on it; without any, the side the
+    region's mass is skewed to, the neck), the head at the other side."""
+    pts = _pixels(region)
+    a0, a1 = (np.asarray(p, float) for p in region["axis"])
+    if pts is None:
+        return [round(float(v), 2) for v in a0], [round(float(v), 2) for v in a1]
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    e, n = v[:, 1], v[:, 0]
+    t, s = (pts - c) @ e, (pts - c) @ n
+    length, width = float(np.ptp(t)) + 1, float(np.ptp(s)) + 1
+    lo_end, hi_end = t < t.min() + 0.25 * length, t > t.max() - 0.25 * length
+    w0, w1 = float(np.ptp(s[lo_end])) + 1, float(np.ptp(s[hi_end])) + 1
+    if length >= 1.3 * width and max(w0, w1) >= 1.6 * min(w0, w1):
+        head_end, tip = (c + e * t.min(), c + e * t.max()) if w0 >= w1 else (c + e * t.max(), c + e * t.min())
+        d = G.unit(tip - head_end)
+        head = head_end + d * min(0.25 * width, 0.5 * float(np.linalg.norm(tip - head_end)))
+    else:
+        side = _contact_side(pts, c, n, neighbours)
+        if side == 0.0:
+            side = 1.0 if float(np.mean(s ** 3)) >= 0 else -1.0
+        d = n * side
+        ss = s * side
+        head, tip = c + d * ss.min() * 0.5, c + d * ss.max()
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
+
+
+def is_nail(region) -> bool:
+    """A bolt region longer than wide and tapering (head at one end): a bolt lying free."""
+    pts = _pixels(region)
+    if pts is None:
+        return False
+    c = pts.mean(axis=0)
+    w, v = np.linalg.eigh(np.cov((pts - c).T))
+    t, s = (pts - c) @ v[:, 1], (pts - c) @ v[:, 0]
+    length, width = float(np.ptp(t)) + 1, float(np.ptp(s)) + 1
+    lo_end, hi_end = t < t.min() + 0.25 * length, t > t.max() - 0.25 * length
+    w0, w1 = float(np.ptp(s[lo_end])) + 1, float(np.ptp(s[hi_end])) + 1
+    return length >= 1.3 * width and max(w0, w1) >= 1.6 * min(w0, w1)
+
+
+def bolt_across_bar(bolt, bar, P) -> tuple[list, list] | None:
+    """(head, tip) of a bolt that touches a bar in an assembly: its axis is horizontal and
+    square to the bar (it goes through one of the bar's holes), pointing towards the bar."""
+    pts = _pixels(bolt)
+    if pts is None:
+        return None
+    a0, a1 = (np.asarray(p, float) for p in bar["axis"])
+    A = viewcam.backproject(P, a0, BAR_EDGE_Z_MM)
+    B = viewcam.backproject(P, a1, BAR_EDGE_Z_MM)
+    u = B - A
+    u[2] = 0.0
+    if np.linalg.norm(u) < 1e-6:
+        return None
+    u /= np.linalg.norm(u)
+    wd = np.array([-u[1], u[0], 0.0])
+    c = pts.mean(axis=0)
+    H = viewcam.backproject(P, c, BAR_EDGE_Z_MM)
+    Q = A + float(np.dot(H - A, u)) * u
+    if float(np.dot(wd, Q - H)) < 0:
+        wd = -wd
+    h2, t2 = viewcam.project(P, [H, H + 10.0 * wd])
+    d = G.unit(t2 - h2)
+    s = (pts - c) @ d
+    head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
+
+
+def bolt_towards(bolt, point) -> tuple[list, list] | None:
+    """(head, tip) of a bolt whose axis runs towards ``point`` (the centre of the cube it
+    touches: a bolt of a cube points at the cube's centre in any view)."""
+    pts = _pixels(bolt)
+    if pts is None:
+        return None
+    c = pts.mean(axis=0)
+    if np.linalg.norm(np.asarray(point, float) - c) < 1.0:
+        return None
+    d = G.unit(np.asarray(point, float) - c)
+    s = (pts - c) @ d
+    head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
 
 
 def visible_length_mm(head, tip, P) -> float:
@@ -136,7 +241,18 @@ def complete(data: dict, P=None) -> dict:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}
         f = _feats(r)
         if "BOLT" in labels and (f.get("head") is None or f.get("tip") is None):
-            head, tip = bolt_ends(r)
+            near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
+                    and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
+            bars = [q for q in near if q["label"] == "BAR"]
+            ends = None
+            if P is not None and bars and not is_nail(r):
+                bar = max(bars, key=lambda q: (float(q.get("area") or 0), str(q["id"])))
+                ends = bolt_across_bar(r, bar, P)
+            cubes = [q for q in near if q["label"] == "CUBE"]
+            if ends is None and cubes and not is_nail(r):
+                cube = min(cubes, key=lambda q: (float(np.linalg.norm(G.center(q) - G.center(r))), str(q["id"])))
+                ends = bolt_towards(r, G.center(cube))
+            head, tip = ends or bolt_ends(r, near)
             f.setdefault("head", head)
             f.setdefault("tip", tip)
         if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:
