@@ -16,7 +16,7 @@ import numpy as np
 from ernest.analysis import Candidate, Verdict
 from ernest.model import Role
 
-from . import geometry as G
+from . import geometry as geo
 from .plans import MISC_KINDS, NUT_KINDS  # noqa: F401 (one definition of the kinds)
 
 PART_CONCEPTS = ("BOLT-PART", "MISC-PART", "NUT-PART", "MISC-NUT-PART")
@@ -149,7 +149,7 @@ def _merge_features(subs: list[dict]) -> tuple[dict, list[str]]:
     return merged, conflicts
 
 
-def attach_objects(ctx, part_instance, line: G.Line, kinds) -> list[str]:
+def attach_objects(ctx, part_instance, line: geo.Line, kinds) -> list[str]:
     """The objects of a (possibly complex) part that the bolt on ``line`` goes through:
     the elementary object itself; of a found assembly, every object of a fitting kind with a
     free hole on the line (several for parallel bars, Fig. B.6), nearest the head first --
@@ -165,10 +165,10 @@ def attach_objects(ctx, part_instance, line: G.Line, kinds) -> list[str]:
         if label(ctx, pid) not in kinds:
             continue
         r = region(ctx, pid)
-        point, hole = G.reference_point(r, line)
+        point, hole = geo.reference_point(r, line)
         if str(hole) in f.get("holes", {}).get(pid, {}):
             continue  # that hole is taken
-        off = line.off(point) / max(G.tolerance(r, region(ctx, f["bolt"]), line.along(point)), 1.0)
+        off = line.off(point) / max(geo.tolerance(r, region(ctx, f["bolt"]), line.along(point)), 1.0)
         found.append((off <= 1.0, -off, line.along(point), pid))
     on_line = sorted((a, pid) for ok, _, a, pid in found if ok)
     ids = [pid for _, pid in on_line]
@@ -188,7 +188,7 @@ def mating_features(ctx) -> dict:
     merged, conflicts = _merge_features(subs)
     bolt = main_bolt(bp)
     bolt_region = region(ctx, bolt)
-    line = G.bolt_line(bolt_region)
+    line = geo.bolt_line(bolt_region)
     chain = list(merged["chains"].get(bolt, []))
     behind = []
     steps = [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]
@@ -219,11 +219,11 @@ def _check_beyond_nut(ctx, line, chain, conflicts):
     if not chain or label(ctx, chain[-1]) not in NUT_KINDS:
         return
     nut = region(ctx, chain[-1])
-    limit = line.along(G.reference_point(nut, line)[0]) + 0.5 * G.size(nut)
+    limit = line.along(geo.reference_point(nut, line)[0]) + 0.5 * geo.size(nut)
     for obj in chain[:-1]:
         if label(ctx, obj) not in MISC_KINDS:
             continue
-        if line.along(G.reference_point(region(ctx, obj), line)[0]) > limit:
+        if line.along(geo.reference_point(region(ctx, obj), line)[0]) > limit:
             conflicts.append(f"{obj} lies beyond {chain[-1]}, the nut of the bolt")
 
 
@@ -234,23 +234,23 @@ def _check_passed_objects(ctx, nut_part, line, bolt, chain, merged, conflicts):
     if c is None or c.primitive is not None or not chain:
         return
     nut = chain[-1]
-    limit = line.along(G.reference_point(region(ctx, nut), line)[0])
+    limit = line.along(geo.reference_point(region(ctx, nut), line)[0])
     bolt_region = region(ctx, bolt)
     for pid in objects_of(c):
         if pid in chain or label(ctx, pid) not in MISC_KINDS:
             continue
         r = region(ctx, pid)
-        point, hole = G.reference_point(r, line)
+        point, hole = geo.reference_point(r, line)
         if str(hole) in merged["holes"].get(pid, {}):
             continue
-        if 0 < line.along(point) < limit and line.off(point) <= G.tolerance(r, bolt_region, line.along(point)):
+        if 0 < line.along(point) < limit and line.off(point) <= geo.tolerance(r, bolt_region, line.along(point)):
             conflicts.append(f"{bolt} passes {pid} of the nut part without holding it")
 
 
 def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):
     """Put ``obj`` on ``bolt``: its chain, the hole it uses, the bar side flag."""
     r = region(ctx, obj)
-    point, hole = G.reference_point(r, line)
+    point, hole = geo.reference_point(r, line)
     if line.along(point) <= 0:
         behind.append(obj)
     if obj in chain:
@@ -272,7 +272,7 @@ def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):
     holes = merged["holes"].setdefault(obj, {})
     side = None
     if r["label"] == "BAR":
-        s = G.side_of(r, line)
+        s = geo.side_of(r, line)
         ref = merged["bar_ref"].setdefault(obj, s)
         side = "a" if s == ref else "b"
     key = str(hole)
@@ -331,7 +331,7 @@ def _chain_so_far(ctx, frame):
     bp = [inst for role, inst in roles if role == "BOLT-PART"]
     if bp:
         bolt = main_bolt(bp[0])
-        line = G.bolt_line(region(ctx, bolt))
+        line = geo.bolt_line(region(ctx, bolt))
         c = child(bp[0])
         chain = list(features(c)["chains"].get(bolt, [])) if c.primitive is None else []
         for role, inst in roles:
@@ -354,7 +354,7 @@ def _free_nut_objects(ctx, nut_part) -> list[str]:
     for pid in objects_of(c):
         if label(ctx, pid) in NUT_KINDS:
             used = len(f["holes"].get(pid, {}))
-            if used < G.HOLES[label(ctx, pid)]:
+            if used < geo.HOLES[label(ctx, pid)]:
                 out.append(pid)
     return out
 
@@ -364,7 +364,7 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     or to such a region on the line."""
     tree = state.tree_primitives()
     bolt_region = region(ctx, bolt)
-    last_along = line.along(G.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
+    last_along = line.along(geo.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
     load = sum(extent(ctx, label(ctx, o)) for o in chain)
     cap = capacity(ctx, bolt)
     found = []
@@ -375,11 +375,11 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         if kind not in MISC_KINDS + NUT_KINDS or (kinds_ok and kind not in kinds_ok):
             continue
         r = region(ctx, pid)
-        point, _ = G.reference_point(r, line)
+        point, _ = geo.reference_point(r, line)
         a = line.along(point)
-        if a <= last_along - 0.25 * G.size(r) or a <= 0:
+        if a <= last_along - 0.25 * geo.size(r) or a <= 0:
             continue
-        if line.off(point) > G.tolerance(r, bolt_region, a):
+        if line.off(point) > geo.tolerance(r, bolt_region, a):
             continue
         if load + extent(ctx, kind) > cap + 1e-9:
             continue
@@ -404,7 +404,7 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     # ties (kept as alternatives) only among the objects that touch: one reached through
     # another comes after it
     return [found[0][1]] + [pid for a, pid in found[1:] if pid in touching
-                            and a <= nearest + 0.5 * G.size(region(ctx, pid))]
+                            and a <= nearest + 0.5 * geo.size(region(ctx, pid))]
 
 
 def _roots_containing(state, pids, concept):
@@ -458,7 +458,7 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
         first = [o for o in objects_of(miscs[0]) if label(ctx, o) in MISC_KINDS]
         if not last or not first:
             return []
-        anchor = min(nuts, key=lambda n: np.linalg.norm(G.center(region(ctx, n)) - G.center(region(ctx, first[0])))) if nuts else None
+        anchor = min(nuts, key=lambda n: np.linalg.norm(geo.center(region(ctx, n)) - geo.center(region(ctx, first[0])))) if nuts else None
         if anchor is None:
             return []
         pairs = [(anchor, pid) for pid in ctx.order if pid not in tree and _adjacent(ctx, last[-1], pid)]
@@ -468,19 +468,19 @@ def _backward_candidates(ctx, state, chain, want_tree, part):
         if kind == "BOLT":
             if not looking_for_bolt or shaft_is_free(ctx, pid):
                 continue
-            line = G.bolt_line(r)
-            towards = G.unit(G.center(rn) - np.asarray(line.origin))
+            line = geo.bolt_line(r)
+            towards = geo.unit(geo.center(rn) - np.asarray(line.origin))
             if float(np.dot(towards, line.direction)) < math.cos(math.radians(35)):
                 continue  # the thread does not point at the nut
-            if line.off(G.center(rn)) > G.tolerance(rn, r, line.along(G.center(rn))):
+            if line.off(geo.center(rn)) > geo.tolerance(rn, r, line.along(geo.center(rn))):
                 continue
             out.append(pid)
         elif kind in MISC_KINDS and not looking_for_bolt:
             if miscs:
-                d = G.unit(G.center(region(ctx, objects_of(miscs[0])[0])) - G.center(rn))
-                line = G.Line(tuple(G.center(rn)), tuple(d))
-                point, _ = G.reference_point(r, line)
-                if line.off(point) > G.tolerance(r, None, line.along(point)) or line.along(point) <= 0:
+                d = geo.unit(geo.center(region(ctx, objects_of(miscs[0])[0])) - geo.center(rn))
+                line = geo.Line(tuple(geo.center(rn)), tuple(d))
+                point, _ = geo.reference_point(r, line)
+                if line.off(point) > geo.tolerance(r, None, line.along(point)) or line.along(point) <= 0:
                     continue
             out.append(pid)
     if want_tree:
@@ -532,13 +532,13 @@ def _role_pairs(ctx):
     f = features(inst)
     bolt = f["bolt"]
     chain = f["chains"][bolt]
-    line = G.bolt_line(region(ctx, bolt))
+    line = geo.bolt_line(region(ctx, bolt))
     if _in_front(ctx, ctx.state, bolt, line, chain[-1] if chain else bolt, chain):
         out.append(("BOLT-PART", "ASSEMBLY"))
     if ctx.args.get("nut_role"):
         s = ctx.state
         for pid in objects_of(inst):
-            if label(ctx, pid) in NUT_KINDS and len(f["holes"].get(pid, {})) < G.HOLES[label(ctx, pid)]:
+            if label(ctx, pid) in NUT_KINDS and len(f["holes"].get(pid, {})) < geo.HOLES[label(ctx, pid)]:
                 if any(_adjacent(ctx, pid, q) and q not in s.examined and q not in inst.primitives
                        for q in ctx.order):
                     out.append(("NUT-PART", "ASSEMBLY"))

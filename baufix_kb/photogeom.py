@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from . import geometry as G
+from . import geometry as geo
 from . import viewcam
 
 CUBE_HALF_MM = 13.0
@@ -116,7 +116,7 @@ def bolt_ends(region, neighbours=()) -> tuple[list, list]:
     w0, w1 = float(np.ptp(s[lo_end])) + 1, float(np.ptp(s[hi_end])) + 1
     if length >= 1.3 * width and max(w0, w1) >= 1.6 * min(w0, w1):
         head_end, tip = (c + e * t.min(), c + e * t.max()) if w0 >= w1 else (c + e * t.max(), c + e * t.min())
-        d = G.unit(tip - head_end)
+        d = geo.unit(tip - head_end)
         head = head_end + d * min(0.25 * width, 0.5 * float(np.linalg.norm(tip - head_end)))
     else:
         side = _contact_side(pts, c, n, neighbours)
@@ -163,7 +163,7 @@ def bolt_across_bar(bolt, bar, P) -> tuple[list, list] | None:
     if float(np.dot(wd, Q - H)) < 0:
         wd = -wd
     h2, t2 = viewcam.project(P, [H, H + 10.0 * wd])
-    d = G.unit(t2 - h2)
+    d = geo.unit(t2 - h2)
     s = (pts - c) @ d
     head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
     return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
@@ -178,7 +178,7 @@ def bolt_towards(bolt, point) -> tuple[list, list] | None:
     c = pts.mean(axis=0)
     if np.linalg.norm(np.asarray(point, float) - c) < 1.0:
         return None
-    d = G.unit(np.asarray(point, float) - c)
+    d = geo.unit(np.asarray(point, float) - c)
     s = (pts - c) @ d
     head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
     return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
@@ -193,19 +193,19 @@ def visible_length_mm(head, tip, P) -> float:
 
 
 def _bolt_direction(r) -> np.ndarray:
-    line = G.bolt_line(r)
+    line = geo.bolt_line(r)
     return np.asarray(line.direction, float), np.asarray(line.origin, float)
 
 
 def cube_holes(cube, bolt, P=None) -> list[list[float]]:
     """Image points of the cube's four holes around the vertical (cyclic order), square to
     ``bolt`` (a bolt region next to it; None: the cube's principal axis)."""
-    c = G.center(cube)
+    c = geo.center(cube)
     if bolt is not None:
         d, origin = _bolt_direction(bolt)
     else:
         a0, a1 = (np.asarray(p, float) for p in cube["axis"])
-        d, origin = G.unit(a1 - a0), c - G.unit(a1 - a0)
+        d, origin = geo.unit(a1 - a0), c - geo.unit(a1 - a0)
     if P is not None:
         C = viewcam.backproject(P, c, CUBE_HALF_MM)
         A = viewcam.backproject(P, origin, CUBE_HALF_MM)
@@ -216,7 +216,7 @@ def cube_holes(cube, bolt, P=None) -> list[list[float]]:
             dw /= np.linalg.norm(dw)
             pts = [C + CUBE_HALF_MM * np.array([*_rot(dw[:2], k), 0.0]) for k in range(4)]
             return [[round(float(x), 2) for x in q] for q in viewcam.project(P, pts)]
-    half = 0.5 * G.size(cube)
+    half = 0.5 * geo.size(cube)
     return [[round(float(x), 2) for x in c + half * _rot(d, k)] for k in range(4)]
 
 
@@ -250,8 +250,8 @@ def complete(data: dict, P=None) -> dict:
                 ends = bolt_across_bar(r, bar, P)
             cubes = [q for q in near if q["label"] == "CUBE"]
             if ends is None and cubes and not is_nail(r):
-                cube = min(cubes, key=lambda q: (float(np.linalg.norm(G.center(q) - G.center(r))), str(q["id"])))
-                ends = bolt_towards(r, G.center(cube))
+                cube = min(cubes, key=lambda q: (float(np.linalg.norm(geo.center(q) - geo.center(r))), str(q["id"])))
+                ends = bolt_towards(r, geo.center(cube))
             head, tip = ends or bolt_ends(r, near)
             f.setdefault("head", head)
             f.setdefault("tip", tip)
@@ -272,7 +272,7 @@ def complete(data: dict, P=None) -> dict:
         near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
                 and by_id[str(q)]["label"] == "BOLT"]
         if not near and bolts:
-            near = sorted(bolts, key=lambda b: float(np.linalg.norm(G.center(b) - G.center(r))))[:1]
+            near = sorted(bolts, key=lambda b: float(np.linalg.norm(geo.center(b) - geo.center(r))))[:1]
         ref = min(near, key=lambda b: str(b["id"])) if near else None
         f["hole_positions"] = cube_holes(r, ref, P)
     return data

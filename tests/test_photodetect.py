@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from baufix_kb import geometry as G
+from baufix_kb import geometry as geo
 from baufix_kb import photogeom, viewcam
 from baufix_kb.detect import detect, read_scene, summarize
 from baufix_kb.jsonfiles import check_regions
@@ -97,12 +97,12 @@ def test_cube_holes_of_two_bolts_at_right_angles_under_perspective(azimuth):
             "adjacent": [1, 2]}
     data = {"regions": [b1, b2, cube]}
     photogeom.complete(data, P)
-    k1 = G.cube_side(cube, G.bolt_line(b1))
-    k2 = G.cube_side(cube, G.bolt_line(b2))
+    k1 = geo.cube_side(cube, geo.bolt_line(b1))
+    k2 = geo.cube_side(cube, geo.bolt_line(b2))
     assert (k1 - k2) % 4 in (1, 3)
     # and a bolt from the opposite side takes the opposite hole
     b3 = _bolt_region(P, [40, 0, z], [13, 0, z], 4)
-    assert (G.cube_side(cube, G.bolt_line(b3)) - k1) % 4 == 2
+    assert (geo.cube_side(cube, geo.bolt_line(b3)) - k1) % 4 == 2
 
 
 def test_bar_holes_from_the_camera():
@@ -225,8 +225,8 @@ def test_bolt_touching_a_bar_lies_square_to_it_on_the_table():
             "polygon": _square(hc, 6), "adjacent": [2]}
     photogeom.complete({"regions": [bolt, bar]}, P)
     f = bolt["features"]
-    d = G.unit(np.subtract(f["tip"], f["head"]))
-    want = G.unit(np.subtract(*viewcam.project(P, [[10, 0, z], [10, -12, z]])))
+    d = geo.unit(np.subtract(f["tip"], f["head"]))
+    want = geo.unit(np.subtract(*viewcam.project(P, [[10, 0, z], [10, -12, z]])))
     assert float(np.dot(d, want)) > 0.99
     assert f["free_shaft"] is False
 
@@ -239,5 +239,5 @@ def test_bolt_touching_a_cube_points_at_its_centre():
             "axis": [[34, 20], [46, 20]], "area": 144.0, "polygon": _square([40, 20], 6),
             "adjacent": [2]}
     photogeom.complete({"regions": [bolt, cube]})
-    d = G.unit(np.subtract(bolt["features"]["tip"], bolt["features"]["head"]))
-    assert float(np.dot(d, G.unit([1, 1]))) > 0.99
+    d = geo.unit(np.subtract(bolt["features"]["tip"], bolt["features"]["head"]))
+    assert float(np.dot(d, geo.unit([1, 1]))) > 0.99
