@@ -192,12 +192,21 @@ def components(cls: np.ndarray, min_area: int):
     return out
 
 
+def principal_axis(mom) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """From ``cv2.moments``: the centroid (x, y), the unit direction of the major axis, and
+    the eigenvalues (ascending) of the second central moments -- the one place the
+    orientation of a region is computed."""
+    m00 = max(mom["m00"], 1e-9)
+    theta = 0.5 * np.arctan2(2 * mom["mu11"], mom["mu20"] - mom["mu02"])
+    lam = np.linalg.eigvalsh(np.array([[mom["mu20"], mom["mu11"]], [mom["mu11"], mom["mu02"]]]))
+    return mom["m10"] / m00, mom["m01"] / m00, np.array([np.cos(theta), np.sin(theta)]), lam
+
+
 def _axis_of(mask, offset):
     m = cv2.moments(mask.astype(np.uint8), binaryImage=True)
-    c = np.array([m["m10"] / m["m00"] + offset[0], m["m01"] / m["m00"] + offset[1]])
-    theta = 0.5 * np.arctan2(2 * m["mu11"], m["mu20"] - m["mu02"])
-    lam = np.linalg.eigvalsh(np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"])
-    return c, np.array([np.cos(theta), np.sin(theta)]), 4 * np.sqrt(max(lam[0], 0)), \
+    cx, cy, d, lam = principal_axis(m)
+    lam = lam / m["m00"]
+    return np.array([cx + offset[0], cy + offset[1]]), d, 4 * np.sqrt(max(lam[0], 0)), \
         4 * np.sqrt(max(lam[1], 0))
 
 
@@ -396,17 +405,13 @@ def region_features(mask: np.ndarray, offset) -> dict:
     mom = cv2.moments(outer)
     if mom["m00"] <= 0:
         mom = cv2.moments(m, binaryImage=True)
-    cx, cy = mom["m10"] / max(mom["m00"], 1e-9), mom["m01"] / max(mom["m00"], 1e-9)
-    mu20, mu02, mu11 = (mom["mu20"], mom["mu02"], mom["mu11"])
-    theta = 0.5 * np.arctan2(2 * mu11, mu20 - mu02)
-    d = np.array([np.cos(theta), np.sin(theta)])
+    cx, cy, d, lam = principal_axis(mom)
     pts = outer.reshape(-1, 2).astype(np.float64)
     rel = pts - (cx, cy)
     t = rel @ d
     s = rel @ np.array([-d[1], d[0]])
     length = float(t.max() - t.min()) + 1.0
     width = float(s.max() - s.min()) + 1.0
-    lam = np.linalg.eigvalsh(np.array([[mu20, mu11], [mu11, mu02]]))
     elong = float(np.sqrt(max(lam[1], 1e-9) / max(lam[0], 1e-9)))
     perim = float(cv2.arcLength(outer, True))
     (_, _), (rw, rh), _ = cv2.minAreaRect(outer)
@@ -462,11 +467,8 @@ def shadow_features(mask: np.ndarray, offset) -> dict:
     outer = max(cs, key=cv2.contourArea)
     ox, oy = offset[0] - 1, offset[1] - 1
     mom = cv2.moments(m, binaryImage=True)
-    cx, cy = mom["m10"] / mom["m00"], mom["m01"] / mom["m00"]
-    theta = 0.5 * np.arctan2(2 * mom["mu11"], mom["mu20"] - mom["mu02"])
-    d = np.array([np.cos(theta), np.sin(theta)])
+    cx, cy, d, lam = principal_axis(mom)
     t = (outer.reshape(-1, 2) - (cx, cy)) @ d
-    lam = np.linalg.eigvalsh(np.array([[mom["mu20"], mom["mu11"]], [mom["mu11"], mom["mu02"]]]))
     p0, p1 = np.array([cx, cy]) + d * t.min(), np.array([cx, cy]) + d * t.max()
     poly = cv2.approxPolyDP(outer, 1.5, True).reshape(-1, 2) + (ox, oy)
     return {"area": int(mask.sum()), "center": [cx + ox, cy + oy],
@@ -520,22 +522,11 @@ def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
 def clusters(region_ids, pairs) -> list:
     """Connected components of the adjacency graph, each a sorted list of ids, ordered by
     their smallest id."""
-    parent = {i: i for i in region_ids}
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-    for a, b in pairs:
-        if a in parent and b in parent:
-            ra, rb = find(a), find(b)
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-    groups = {}
-    for i in region_ids:
-        groups.setdefault(find(i), []).append(i)
-    return sorted((sorted(g) for g in groups.values()), key=lambda g: g[0])
+    import networkx as nx
+    graph = nx.Graph()
+    graph.add_nodes_from(region_ids)
+    graph.add_edges_from((a, b) for a, b in pairs if a in graph and b in graph)
+    return sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda g: g[0])
 
 
 def bar_holes(axis, n: int) -> list:
