@@ -246,6 +246,20 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
     cfg = DIFFICULTIES[difficulty]
     rng = np.random.default_rng(seed)
 
+    items, specs = _scene_items(plans, loose, cfg, rng)
+    s0 = _scale(items, difficulty, w, h)
+    _place(items, s0, cfg, rng, w, h)
+    image, ids, full_masks, parts, clutter = _paint(items, s0, cfg, rng, w, h)
+    out, quality = _finish(image, cfg, rng, w, h, jpeg)
+    truth = _truth(parts, ids, full_masks, items, specs, w, h, seed, difficulty, s0, clutter,
+                   quality)
+    return out, truth
+
+
+
+
+def _scene_items(plans, loose, cfg, rng):
+    """The assemblies laid out (flat, or from 3-D) with their colours, and the loose parts."""
     items = []
     specs = []
     for k, plan in enumerate(plans):
@@ -271,8 +285,12 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
         items.append(_Item([_loose_placed(li, rng, i + 1)], None))
     if not items:
         raise UsageError("nothing to draw: give a plan or --loose parts")
+    return items, specs
 
-    # scale: all items together cover a fraction of the image, the largest fits
+
+
+def _scale(items, difficulty, w, h) -> float:
+    """Pixels per mm: all items together cover a fraction of the image, the largest fits."""
     extents = []
     areas = 0.0
     for it in items:
@@ -285,6 +303,13 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
              3.4 * min(w, h) / 480.0)
     s0 = max(s0, 0.9 * min(w, h) / 480.0)
 
+    return s0
+
+
+def _place(items, s0, cfg, rng, w, h) -> None:
+    """Rotate, scale and move every item (largest first) where it overlaps the others at
+    most as the difficulty allows."""
+    extents = [float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0)))) for pts in (it.all_points() for it in items)]
     occupied = np.zeros((h, w), bool)
     order = sorted(range(len(items)), key=lambda i: -extents[i])
     gap = int(round(cfg["gap"] * min(w, h) / 480.0))
@@ -319,6 +344,12 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
         if bb[2] > bb[0] and bb[3] > bb[1]:
             occupied[bb[1]:bb[3], bb[0]:bb[2]] |= _mask_of(polys, (h, w), bb).astype(bool)
 
+
+
+def _paint(items, s0, cfg, rng, w, h):
+    """Background, clutter, cast shadows and the parts (shaded, with rims and insets) in a
+    random order of items; returns the image, the part-id image, each part's full mask,
+    the parts in drawing order and the clutter outlines."""
     # drawing order: items at random (so occlusion goes either way), parts within in order
     z_items = list(rng.permutation(len(items)))
     parts = []
@@ -383,6 +414,11 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
         sub[m] = tile[m]
         ids[y0:y1, x0:x1][m] = k + 1
 
+    return image, ids, full_masks, parts, clutter
+
+
+def _finish(image, cfg, rng, w, h, jpeg):
+    """Illumination gradient and vignette, colour cast, blur, sensor noise, JPEG."""
     # illumination gradient and vignette
     g = cfg["gradient"]
     ga = rng.uniform(0, 2 * np.pi)
@@ -401,9 +437,7 @@ def render_scene(plans: list, seed: int, size=(640, 480), difficulty: str = "eas
         ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
         out = cv2.imdecode(buf, cv2.IMREAD_COLOR)
 
-    truth = _truth(parts, ids, full_masks, items, specs, w, h, seed, difficulty, s0, clutter,
-                   quality)
-    return out, truth
+    return out, quality
 
 
 def _contour(mask, offset):
