@@ -86,67 +86,97 @@ def random_assemblies(n_bolts: int, count: int, seed: int = 0) -> Iterable[Assem
         yield random_assembly(n_bolts, rng)
 
 
-def _attempt(n, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut):
-    types: dict[str, str] = {}
-    holes: dict[str, int] = {}
-    height: dict[str, float] = {}
-    free: dict[str, list[int]] = {}
-    chains: dict[str, tuple[str, ...]] = {}
-    slots: dict[tuple[str, str], Attachment] = {}
-    counters: dict[str, int] = {}
-    after: dict[str, set[str]] = {}  # union of the chain orders among non-bolt objects
+class _Growth:
+    """The state of one attempt at a random assembly: objects, holes, heights along the
+    bolts, chains, and what keeps it feasible (the chain order stays acyclic; bolts through
+    one bar are parallel, so no cube takes two of them)."""
 
-    def reaches(x, y):
+    def __init__(self, rng):
+        self.rng = rng
+        self.types: dict[str, str] = {}
+        self.holes: dict[str, int] = {}
+        self.height: dict[str, float] = {}
+        self.free: dict[str, list[int]] = {}
+        self.chains: dict[str, tuple[str, ...]] = {}
+        self.slots: dict[tuple[str, str], Attachment] = {}
+        self.counters: dict[str, int] = {}
+        self.after: dict[str, set[str]] = {}       # union of the chain orders among non-bolt objects
+        self.bolt_class: dict[str, str] = {}       # union-find over bolts: parallel through common bars
+        self.on: dict[str, list[str]] = {}         # object -> bolts attached to it
+
+    def reaches(self, x, y) -> bool:
         stack, seen = [x], {x}
         while stack:
             z = stack.pop()
             if z == y:
                 return True
-            for w in after.get(z, ()):
+            for w in self.after.get(z, ()):
                 if w not in seen:
                     seen.add(w)
                     stack.append(w)
         return False
 
-    bolt_class: dict[str, str] = {}  # union-find over bolts: parallel through common bars
-    on: dict[str, list[str]] = {}     # object -> bolts attached to it
-
-    def cls(b):
-        while bolt_class[b] != b:
-            bolt_class[b] = bolt_class[bolt_class[b]]
-            b = bolt_class[b]
+    def cls(self, b):
+        while self.bolt_class[b] != b:
+            self.bolt_class[b] = self.bolt_class[self.bolt_class[b]]
+            b = self.bolt_class[b]
         return b
 
-    def parallel_ok(misc_existing, nut):
-        merged = {cls(b) for m in misc_existing for b in on.get(m, ()) if types[m] == "BAR"}
-        for cube, bolts in on.items():
-            if types[cube] != "CUBE":
+    def parallel_ok(self, misc_existing, nut) -> bool:
+        merged = {self.cls(b) for m in misc_existing for b in self.on.get(m, ()) if self.types[m] == "BAR"}
+        for cube, bolts in self.on.items():
+            if self.types[cube] != "CUBE":
                 continue
-            classes = ["*" if cls(b) in merged else cls(b) for b in bolts]
+            classes = ["*" if self.cls(b) in merged else self.cls(b) for b in bolts]
             if cube == nut:
                 classes.append("*")
             if len(classes) != len(set(classes)):
                 return False
         return True
 
-    def consistent(objs):  # objs in chain order: adding them keeps the union acyclic?
-        return not any(reaches(objs[j], objs[i])
+    def consistent(self, objs) -> bool:
+        """Adding ``objs`` (in chain order) keeps the union of chain orders acyclic."""
+        return not any(self.reaches(objs[j], objs[i])
                        for i in range(len(objs)) for j in range(i + 1, len(objs)))
 
-    def new(t):
-        counters[t] = counters.get(t, 0) + 1
-        name = f"{t}{counters[t]}"
-        types[name] = t
+    def new(self, t: str) -> str:
+        self.counters[t] = self.counters.get(t, 0) + 1
+        name = f"{t}{self.counters[t]}"
+        self.types[name] = t
         fixed = {"BOLT": 0, "CUBE": 4, "RNUT": 1, "RING": 1}
-        holes[name] = fixed[t] if t in fixed else rng.choice(BAR_HOLES)
-        free[name] = list(range(1, holes[name] + 1))
+        self.holes[name] = fixed[t] if t in fixed else self.rng.choice(BAR_HOLES)
+        self.free[name] = list(range(1, self.holes[name] + 1))
         return name
 
+    def attach(self, bolt, misc, nut, direction) -> None:
+        """Put the chain ``bolt, misc..., nut`` in place: free holes taken, orders joined."""
+        rng, types = self.rng, self.types
+        misc.sort(key=lambda o: direction * self.height[o])
+        chain = (bolt, *misc, nut)
+        side = "b" if direction > 0 else "a"
+        for o in chain[1:]:
+            h = rng.choice(self.free[o])
+            self.free[o].remove(h)
+            self.slots[(bolt, o)] = Attachment(h, side if types[o] == "BAR" else None)
+        self.chains[bolt] = chain
+        for x, y in zip(chain[1:], chain[2:]):
+            self.after.setdefault(x, set()).add(y)
+        self.bolt_class[bolt] = bolt
+        for o in chain[1:]:
+            if types[o] == "BAR":
+                for b in self.on.get(o, ()):
+                    self.bolt_class[self.cls(b)] = self.cls(bolt)
+            self.on.setdefault(o, []).append(bolt)
+
+
+def _attempt(n, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut):
+    g = _Growth(rng)
+    types, height = g.types, g.height
     for i in range(n):
-        bolt = new("BOLT")
+        bolt = g.new("BOLT")
         capacity = rng.choice(BOLT_CAPACITY)
-        bars = sorted((o for o, t in types.items() if t == "BAR" and free[o]), key=name_key)
-        cubes = sorted((o for o, t in types.items() if t == "CUBE" and free[o]), key=name_key)
+        bars = sorted((o for o, t in types.items() if t == "BAR" and g.free[o]), key=name_key)
+        cubes = sorted((o for o, t in types.items() if t == "CUBE" and g.free[o]), key=name_key)
         misc: list[str] = []
         nut = None
         if i > 0:
@@ -167,14 +197,14 @@ def _attempt(n, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut):
             if nut is not None and direction * (height[b] - height[nut]) >= 0:
                 continue
             trial = sorted(misc + [b], key=lambda o: direction * height[o])
-            if not consistent(trial + ([nut] if nut is not None else [])):
+            if not g.consistent(trial + ([nut] if nut is not None else [])):
                 continue
-            if not parallel_ok(misc + [b], nut):
+            if not g.parallel_ok(misc + [b], nut):
                 continue
             misc.append(b)
         # new miscellaneous objects up to the bolt's length
         for _ in range(rng.randint(0, capacity - len(misc))):
-            o = new("RING" if rng.random() < p_ring else "BAR")
+            o = g.new("RING" if rng.random() < p_ring else "BAR")
             if nut is not None:
                 height[o] = height[nut] - direction * rng.uniform(0.05, 3.0)
             elif misc:
@@ -184,24 +214,9 @@ def _attempt(n, rng, p_cube_anchor, p_extra_bar, p_ring, p_rnut):
                 height[o] = rng.uniform(-10.0, 10.0)
             misc.append(o)
         if nut is None:
-            nut = new("RNUT" if rng.random() < p_rnut else "CUBE")
+            nut = g.new("RNUT" if rng.random() < p_rnut else "CUBE")
             along = [direction * height[m] for m in misc]
             base = max(along) if along else rng.uniform(-10.0, 10.0)
             height[nut] = direction * (base + rng.uniform(0.05, 1.0))
-        misc.sort(key=lambda o: direction * height[o])
-        chain = (bolt, *misc, nut)
-        side = "b" if direction > 0 else "a"
-        for o in chain[1:]:
-            h = rng.choice(free[o])
-            free[o].remove(h)
-            slots[(bolt, o)] = Attachment(h, side if types[o] == "BAR" else None)
-        chains[bolt] = chain
-        for x, y in zip(chain[1:], chain[2:]):
-            after.setdefault(x, set()).add(y)
-        bolt_class[bolt] = bolt
-        for o in chain[1:]:
-            if types[o] == "BAR":
-                for b in on.get(o, ()):
-                    bolt_class[cls(b)] = cls(bolt)
-            on.setdefault(o, []).append(bolt)
-    return Assembly(types, holes, chains, slots)
+        g.attach(bolt, misc, nut, direction)
+    return Assembly(g.types, g.holes, g.chains, g.slots)
