@@ -27,12 +27,9 @@ Examples
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-
-from ernest.errors import InputError
 
 from . import parts as P
 from .specs import (AssemblySpec, ChainLink, LayoutError, PartSpec, Placed,  # noqa: F401 (re-exported)
@@ -84,6 +81,20 @@ def layout_assembly(spec: AssemblySpec, file=None, check_overlap: bool = True) -
     """
     _check_spec(spec, file)
     slots = _fill_slots(spec)
+    offsets, lengths = _offsets_and_lengths(spec)
+    poses = _Poses(spec, slots, offsets)
+    poses.propagate(file)
+    out = _placed_parts(spec, slots, lengths, poses)
+    loose = [n for n in spec.parts if n not in poses.obj_pose and n not in poses.bolt_pose]
+    if loose:
+        raise LayoutError(f"{', '.join(loose)} not on any bolt", file=file)
+    if check_overlap:
+        _check_overlap(out, spec, file)
+    return out
+
+
+def _offsets_and_lengths(spec: AssemblySpec):
+    """Where each object sits along its bolt (mm from the head), and each bolt's length."""
     offsets = {}
     lengths = {}
     for bolt, chain in spec.chains.items():
@@ -99,12 +110,22 @@ def layout_assembly(spec: AssemblySpec, file=None, check_overlap: bool = True) -
         nut = spec.parts[chain[-1].obj].kind if chain else None
         lengths[bolt] = P.bolt_length_for(carried, nut)
 
-    bolt_pose: dict = {}
-    obj_pose: dict = {}
-    placed_from: dict = {}
+    return offsets, lengths
 
-    def obj_from_bolt(bolt, obj):
-        o, d = bolt_pose[bolt]
+
+class _Poses:
+    """Poses of bolts (origin, direction) and objects (origin, e2), propagated breadth-first
+    from the first bolt over the bolt/object incidence graph."""
+
+    def __init__(self, spec: AssemblySpec, slots: dict, offsets: dict):
+        self.spec, self.slots, self.offsets = spec, slots, offsets
+        self.bolt_pose: dict = {}
+        self.obj_pose: dict = {}
+        self.placed_from: dict = {}
+
+    def obj_from_bolt(self, bolt, obj):
+        spec, offsets, slots = self.spec, self.offsets, self.slots
+        o, d = self.bolt_pose[bolt]
         kind = spec.parts[obj].kind
         s = offsets[(bolt, obj)]
         slot, side = slots[(bolt, obj)]
@@ -122,8 +143,9 @@ def layout_assembly(spec: AssemblySpec, file=None, check_overlap: bool = True) -
         ext = P.AXIAL_EXTENT[kind]
         return o + (s + ext / 2) * d, d.copy()
 
-    def bolt_from_obj(obj, bolt):
-        origin, e2 = obj_pose[obj]
+    def bolt_from_obj(self, obj, bolt):
+        spec, offsets, slots = self.spec, self.offsets, self.slots
+        origin, e2 = self.obj_pose[obj]
         kind = spec.parts[obj].kind
         s = offsets[(bolt, obj)]
         slot, side = slots[(bolt, obj)]
@@ -137,49 +159,59 @@ def layout_assembly(spec: AssemblySpec, file=None, check_overlap: bool = True) -
         ext = P.AXIAL_EXTENT[kind]
         return origin - (s + ext / 2) * e2, e2.copy()
 
+    @staticmethod
     def same(a, b):
         return np.linalg.norm(a[0] - b[0]) < 0.5 and float(np.dot(a[1], b[1])) > 0.999
 
-    bolts_on = {}
-    for bolt, chain in spec.chains.items():
-        for link in chain:
-            bolts_on.setdefault(link.obj, []).append(bolt)
 
-    for start in spec.chains:
-        if start in bolt_pose:
-            continue
-        if bolt_pose:   # a second, unconnected group: put it beside the first
-            raise LayoutError(f"{start} is not connected to {next(iter(bolt_pose))}: "
-                              "a plan describes one assembly", file=file)
-        bolt_pose[start] = (np.zeros(2), np.array([0.0, 1.0]))
-        queue = deque([start])
-        while queue:
-            bolt = queue.popleft()
-            for link in spec.chains[bolt]:
-                pose = obj_from_bolt(bolt, link.obj)
-                if link.obj in obj_pose:
-                    if not same(obj_pose[link.obj], pose):
-                        raise LayoutError(
-                            f"cannot be laid out in the plane: {link.obj} would have to be in "
-                            f"two places (from {placed_from[link.obj]} and from {bolt})",
-                            file=file)
-                    continue
-                obj_pose[link.obj] = pose
-                placed_from[link.obj] = bolt
-                for other in bolts_on[link.obj]:
-                    if other == bolt:
-                        continue
-                    bpose = bolt_from_obj(link.obj, other)
-                    if other in bolt_pose:
-                        if not same(bolt_pose[other], bpose):
+    def propagate(self, file=None) -> None:
+        """Every pose from the first bolt's; a contradiction is a :class:`LayoutError`."""
+        spec, bolt_pose, obj_pose, placed_from = self.spec, self.bolt_pose, self.obj_pose, self.placed_from
+        obj_from_bolt, bolt_from_obj, same = self.obj_from_bolt, self.bolt_from_obj, self.same
+        bolts_on = {}
+        for bolt, chain in spec.chains.items():
+            for link in chain:
+                bolts_on.setdefault(link.obj, []).append(bolt)
+
+        for start in spec.chains:
+            if start in bolt_pose:
+                continue
+            if bolt_pose:   # a second, unconnected group: put it beside the first
+                raise LayoutError(f"{start} is not connected to {next(iter(bolt_pose))}: "
+                                  "a plan describes one assembly", file=file)
+            bolt_pose[start] = (np.zeros(2), np.array([0.0, 1.0]))
+            queue = deque([start])
+            while queue:
+                bolt = queue.popleft()
+                for link in spec.chains[bolt]:
+                    pose = obj_from_bolt(bolt, link.obj)
+                    if link.obj in obj_pose:
+                        if not same(obj_pose[link.obj], pose):
                             raise LayoutError(
-                                f"cannot be laid out in the plane: {other} would have to lie on "
-                                f"two different axes (through {link.obj} and through "
-                                f"{placed_from.get(link.obj)})", file=file)
+                                f"cannot be laid out in the plane: {link.obj} would have to be in "
+                                f"two places (from {placed_from[link.obj]} and from {bolt})",
+                                file=file)
                         continue
-                    bolt_pose[other] = bpose
-                    queue.append(other)
+                    obj_pose[link.obj] = pose
+                    placed_from[link.obj] = bolt
+                    for other in bolts_on[link.obj]:
+                        if other == bolt:
+                            continue
+                        bpose = bolt_from_obj(link.obj, other)
+                        if other in bolt_pose:
+                            if not same(bolt_pose[other], bpose):
+                                raise LayoutError(
+                                    f"cannot be laid out in the plane: {other} would have to lie on "
+                                    f"two different axes (through {link.obj} and through "
+                                    f"{placed_from.get(link.obj)})", file=file)
+                            continue
+                        bolt_pose[other] = bpose
+                        queue.append(other)
 
+
+def _placed_parts(spec: AssemblySpec, slots: dict, lengths: dict, poses: "_Poses") -> list:
+    """The :class:`Placed` parts in drawing order: bolts, then objects by kind."""
+    bolt_pose, obj_pose, placed_from = poses.bolt_pose, poses.obj_pose, poses.placed_from
     used_holes: dict = {}
     for (bolt, obj), (slot, _side) in slots.items():
         used_holes.setdefault(obj, set()).add(slot)
@@ -199,11 +231,6 @@ def layout_assembly(spec: AssemblySpec, file=None, check_overlap: bool = True) -
         origin, e2 = obj_pose[name]
         out.append(Placed(name, p.kind, colour, shape, origin, e2, holes=holes,
                           bolt=placed_from[name]))
-    loose = [n for n in spec.parts if n not in obj_pose and n not in bolt_pose]
-    if loose:
-        raise LayoutError(f"{', '.join(loose)} not on any bolt", file=file)
-    if check_overlap:
-        _check_overlap(out, spec, file)
     return out
 
 
