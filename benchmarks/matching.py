@@ -225,18 +225,8 @@ def run_recognition(db_sizes, reps, check_nodes, seed=0):
 
 def _previous_matching(rev: str):
     """``ernest/matching.py`` at git revision ``rev``, as a module of this process."""
-    import subprocess
-    import types
-    import os
-    here = os.path.dirname(os.path.abspath(__file__))
-    text = subprocess.run(["git", "show", f"{rev}:ernest/matching.py"], cwd=here, check=True,
-                          capture_output=True, text=True).stdout
-    mod = types.ModuleType("matching_previous")
-    mod.__dict__["__name__"] = "matching_previous"
-    import sys
-    sys.modules["matching_previous"] = mod
-    exec(compile(text, f"{rev}:ernest/matching.py", "exec"), mod.__dict__)
-    return mod
+    from previous import module_at
+    return module_at(rev, "ernest/matching.py", "matching_previous")
 
 
 def run_large(reps, previous, seed=0, n=160, m=240):

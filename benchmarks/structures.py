@@ -51,17 +51,8 @@ def graph_count(a):
 
 def _previous_andor(rev: str):
     """``baufix_kb/andor.py`` at git revision ``rev``, as a module of this process."""
-    import subprocess
-    import sys
-    import types
-    text = subprocess.run(["git", "show", f"{rev}:baufix_kb/andor.py"],
-                          cwd=os.path.dirname(os.path.abspath(__file__)), check=True,
-                          capture_output=True, text=True).stdout
-    mod = types.ModuleType("baufix_kb.andor_previous")
-    mod.__package__ = "baufix_kb"
-    sys.modules[mod.__name__] = mod
-    exec(compile(text, f"{rev}:baufix_kb/andor.py", "exec"), mod.__dict__)
-    return mod
+    from previous import module_at
+    return module_at(rev, "baufix_kb/andor.py", "baufix_kb.andor_previous")
 
 
 def growth(sizes, per, seed, budget, previous, previous_up_to):
