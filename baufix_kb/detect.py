@@ -46,13 +46,13 @@ MAX_LABELINGS = 8
 # ---------------------------------------------------------------------------------------
 def read_input(path: str) -> tuple[dict, np.ndarray | None]:
     """Regions (and the image, if the input is one): ``.json`` is read as regions, anything
-    else is segmented as an image by :func:`~baufix_kb.vision.segment.segment_image`
+    else is segmented as an image by :func:`~baufix_kb.vision.segmenter.segment_image`
     (``method="auto"``: the learned photo segmenter for camera images, the colour
     segmenter for flat drawings, as the model's domain head decides)."""
     if path.lower().endswith(".json"):
         return read_regions(path), None
     from .vision.imageio import read_image
-    from .vision.segment import segment_image
+    from .vision.segmenter import segment_image
     image = read_image(path)
     return segment_image(image, method="auto"), image
 

@@ -23,13 +23,13 @@ def _modules():
             yield ".".join(parts), path
 
 
-def _top_level_imports(name: str, path: pathlib.Path) -> set[str]:
-    """Modules imported when ``name`` is imported (module-level statements only: imports
-    inside functions are lazy and cannot close a cycle at import time)."""
+def _imports(name: str, path: pathlib.Path) -> set[str]:
+    """Modules ``name`` imports, at the top or inside functions: a lazy import still ties the
+    two modules together, so it may not close a cycle either."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     out = set()
-    for node in tree.body:
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             out |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
@@ -59,7 +59,7 @@ def test_engine_imports_no_domain_and_modules_form_no_cycle():
     graph = nx.DiGraph()
     for name, path in modules.items():
         graph.add_node(name)
-        for target in _top_level_imports(name, path):
+        for target in _imports(name, path):
             if target in modules and target != name:
                 graph.add_edge(name, target)
     for name in modules:

@@ -432,6 +432,6 @@ def test_stereo_principal_point_must_be_finite(capfd, point):
 @pytest.mark.parametrize("image", [np.zeros((4, 4, 3), np.uint8), np.zeros((64, 64), np.uint8),
                                    np.zeros((64, 64, 3), np.float32), "scene.png"])
 def test_segment_refuses_what_is_no_bgr_image(image):
-    from baufix_kb.vision.segment import segment_image
+    from baufix_kb.vision.segmenter import segment_image
     with pytest.raises(InputError):
         segment_image(image)

@@ -10,7 +10,7 @@ import pytest
 from baufix_kb.jsonfiles import check_regions
 from baufix_kb.vision import photoseg
 from baufix_kb.vision.photoseg import CLASSES, COLOURS, EDGE, regions_from_probabilities
-from baufix_kb.vision.segment import segment_image
+from baufix_kb.vision.segmenter import segment_image
 
 HAVE_MODEL = os.path.exists(photoseg.MODEL_PATH)
 needs_model = pytest.mark.skipif(not HAVE_MODEL, reason="no model file")

@@ -11,7 +11,8 @@ import pytest
 from baufix_kb.vision.evaluate import match, score
 from baufix_kb.vision.plan_adapter import spec_from_file
 from baufix_kb.vision.render import render_scene
-from baufix_kb.vision.segment import bar_holes, segment_image
+from baufix_kb.vision.segment import bar_holes
+from baufix_kb.vision.segmenter import segment_image
 from baufix_kb.vision.truth import truth_to_regions
 from ernest.cli import main
 

@@ -420,7 +420,7 @@ def _report(name, part_list, pix_pred, pix_true):
 
 def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
     from baufix_kb.vision import photoseg
-    from baufix_kb.vision.segment import segment_image
+    from baufix_kb.vision.segmenter import segment_image
     seg = photoseg.PhotoSegmenter(model)
     lines = []
     times = []

@@ -92,7 +92,7 @@ def _render(args) -> int:
 def _segment(args) -> int:
     from baufix_kb.vision.imageio import read_image, write_image
     from baufix_kb.vision.overlay import draw_classes, draw_regions
-    from baufix_kb.vision.segment import segment_image
+    from baufix_kb.vision.segmenter import segment_image
     from baufix_kb.vision.truth import truth_to_regions
     image = None
     if args.from_truth:

@@ -18,7 +18,7 @@ from .imageio import read_image, write_image
 from .layout import AssemblySpec, ChainLink, LayoutError, PartSpec, layout_assembly
 from .plan_adapter import spec_from_file, spec_from_plan, spec_from_text
 from .render import DIFFICULTIES, parse_loose, render_scene
-from .segment import segment_image
+from .segmenter import segment_image
 from .truth import truth_to_regions
 
 __all__ = ["render_scene", "segment_image", "truth_to_regions", "layout_assembly",

@@ -14,21 +14,21 @@ clusters of labeled regions that touch or nest):
 5. :mod:`.classify` labels them; :func:`adjacency` links regions that touch or nearly
    touch (a small dilation) and :func:`clusters` groups them.
 
-:func:`segment_image` runs all of it and returns the ``regions.json`` dict
-(``docs/formats.md``).
+:func:`segment_colour` runs all of it and returns the ``regions.json`` dict
+(``docs/formats.md``); :func:`baufix_kb.vision.segmenter.segment_image` chooses between it and
+the learned classifier of :mod:`.photoseg`.
 
 Examples
 --------
 >>> import numpy as np, cv2
 >>> img = np.full((120, 160, 3), (122, 110, 98), np.uint8)
 >>> _ = cv2.rectangle(img, (40, 40), (70, 70), (35, 215, 240), -1)
->>> r = segment_image(img)
+>>> r = segment_colour(img)
 >>> [(x["color"], x["label"]) for x in r["regions"]]
 [('yellow', 'CUBE')]
 """
 from __future__ import annotations
 
-import os
 
 import cv2
 import numpy as np
@@ -593,39 +593,6 @@ def _checked_image(image) -> np.ndarray:
     if not (MIN_SIDE <= w <= MAX_SIDE and MIN_SIDE <= h <= MAX_SIDE):
         raise InputError(f"image size {w}x{h} out of range ({MIN_SIDE}..{MAX_SIDE} pixels a side)")
     return np.ascontiguousarray(image)
-
-
-def segment_image(image: np.ndarray, method: str = "auto") -> dict:
-    """Segment a BGR image (uint8, H x W x 3) into labeled regions.
-
-    ``method`` is ``"colour"`` (the colour classes of this module, made for the flat
-    drawings of :func:`~.render.render_scene`), ``"photo"`` (the learned pixel classifier
-    of :mod:`.photoseg`, for camera images) or ``"auto"``: the network's domain head says
-    whether the image is a flat drawing (mean probability above
-    :data:`.photoseg.FLAT_THRESHOLD`; then ``"colour"``) or a photograph. Without the
-    model file ``"auto"`` falls back to ``"colour"``.
-
-    Returns the ``regions.json`` dict: image size, regions (``id``, ``label``, ``color``,
-    ``confidence``, ``alternatives``, ``polygon``, ``center``, ``area``, ``axis``,
-    ``features``, ``adjacent``, ``cluster``), ``clusters`` and ``adjacency``.
-
-    Raises
-    ------
-    InputError
-        If ``image`` is not an 8-bit BGR array of 8..8192 pixels a side
-        (:func:`~baufix_kb.vision.imageio.read_image` gives such arrays).
-    """
-    image = _checked_image(image)
-    if method not in ("auto", "colour", "photo"):
-        raise ValueError(f"unknown segmentation method {method!r}")
-    if method != "colour":
-        from . import photoseg
-        if method == "photo" or os.path.exists(photoseg.MODEL_PATH):
-            seg = photoseg.default_segmenter()
-            cp, kp, flat = seg.probabilities(image)
-            if method == "photo" or flat <= photoseg.FLAT_THRESHOLD:
-                return photoseg.regions_from_probabilities(cp, kp, image.shape[:2])
-    return segment_colour(image)
 
 
 def segment_colour(image: np.ndarray) -> dict:

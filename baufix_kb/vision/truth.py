@@ -3,7 +3,7 @@
 :func:`truth_to_regions` turns a ``truth.json`` dict into a ``regions.json`` dict with
 every visible part as a region carrying its true label and colour (confidence 1), its
 true principal axis, bolt head and bar hole positions, and the adjacency and clusters
-computed exactly as :func:`~baufix_kb.vision.segment.segment_image` computes them (small
+computed exactly as :func:`~baufix_kb.vision.segmenter.segment_image` computes them (small
 dilation of the visible outlines).
 
 Examples
