@@ -16,7 +16,6 @@ The job is the engine's (:mod:`ernest.job`); this module gives it its hooks: ``r
 from __future__ import annotations
 
 import heapq
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -25,7 +24,7 @@ import numpy as np
 
 from ernest.analysis import AnalysisResult, Dataset, analyze
 from ernest.errors import InputError
-from ernest.export import search_tree_dot, write_dot
+from ernest.export import write_dot
 from ernest.job import kb_for_variant, run_job
 from ernest.instances import Instance, Primitive, to_dict, to_text
 from ernest.model import KnowledgeBase

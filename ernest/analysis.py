@@ -44,7 +44,6 @@ deterministic.
 from __future__ import annotations
 
 from .control import Control
-from .errors import UsageError
 from .model import KnowledgeBase
 from .priority import Costs
 from .rules import HookContractError, Rules

@@ -18,19 +18,17 @@ Examples
 """
 from __future__ import annotations
 
-import json
 import os
 from typing import Any
 
 from .analysis import AnalysisResult, Candidate, Context, Dataset, analyze
 from .control import STRATEGIES
-from .errors import InputError, UsageError
+from .errors import UsageError
 from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
 from .instances import Instance, Primitive
 from .job import read_primitives
 from .kbload import load_kb, loads_kb
 from .model import KnowledgeBase
-from .yamlmarks import load_yaml
 
 __all__ = ["load_kb", "loads_kb", "analyze", "Dataset", "Primitive", "Instance", "Candidate",
            "Context", "AnalysisResult", "read_primitives", "run_analysis_job"]

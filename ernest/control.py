@@ -31,7 +31,7 @@ ernest.errors.KnowledgeBaseError: control: unknown key 'stratgy' (known: ...)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any, Mapping
 
 from .errors import KnowledgeBaseError, UsageError

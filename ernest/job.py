@@ -106,10 +106,11 @@ def _hook(kb: KnowledgeBase, name: str):
     return kb.hooks.get(name)
 
 
-def _call(comp, *args, kb: KnowledgeBase | None = None):
-    """Call a job hook with its ``args``; a function with a ``kb`` parameter gets the KB."""
+def _call(comp, *args, kb: KnowledgeBase | None = None, **options):
+    """Call a job hook with its ``args`` (and ``options`` over them); a function with a ``kb``
+    parameter gets the KB."""
     import inspect
-    extra = dict(comp.args)
+    extra = {**comp.args, **options}
     if kb is not None:
         try:
             if "kb" in inspect.signature(comp.function).parameters:
@@ -163,13 +164,7 @@ def read_input(kb: KnowledgeBase, path: str, options: dict | None = None):
     for key in options:
         if key not in params and not takes_any:
             raise UsageError(f"the reader of {kb.name} ({comp.function_name}) takes no option {key!r}")
-    if not options:
-        return _call(comp, path, kb=kb)
-    extra = dict(comp.args)
-    extra.update(options)
-    if "kb" in params:
-        extra["kb"] = kb
-    return comp.function(path, **extra)
+    return _call(comp, path, kb=kb, **options)
 
 
 def read_primitives(path: str) -> Dataset:
@@ -278,9 +273,8 @@ def run_job(kb: KnowledgeBase, input_path: str, *, max_nodes=None, max_seconds=N
                 outcome.skipped += rest
                 outcome.partial |= rest > 0
                 break
-        # best first; ties keep the order of alternatives, then of variants
-        order = {id(t): n for n, t in enumerate(outcome.trials)}
-        outcome.trials.sort(key=lambda t: (_neg(t.score), order[id(t)]))
+        # best first; the sort is stable, so ties keep the order of alternatives, then variants
+        outcome.trials.sort(key=lambda t: t.score, reverse=True)
         if deadline is not None and time.monotonic() >= deadline and i + 1 < len(datasets):
             for j in range(i + 1, len(datasets)):
                 outcomes.append(DatasetOutcome(j, datasets[j], partial=True))
@@ -300,21 +294,6 @@ def job_deadline(max_seconds: float | None, since: float | None = None) -> float
         return None
     start = time.monotonic() if since is None else since
     return start + max_seconds * (1.0 - REPORT_SHARE)
-
-
-class _neg:
-    """Sort key that orders scores (tuples or numbers) from highest to lowest."""
-
-    __slots__ = ("v",)
-
-    def __init__(self, v):
-        self.v = v
-
-    def __lt__(self, other):
-        return self.v > other.v
-
-    def __eq__(self, other):
-        return self.v == other.v
 
 
 def check_input(path: str) -> None:

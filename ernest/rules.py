@@ -8,13 +8,12 @@ checked against the hook's contract (:mod:`ernest.state`).
 """
 from __future__ import annotations
 
-import itertools
-import math
 from dataclasses import replace
-from typing import Mapping, Sequence
+from typing import Mapping
 
 from .control import Control
 from .errors import ErnestError, ExpressionError, InputError, KnowledgeBaseError
+from .expressions import as_judgment
 from .instances import Instance, Primitive, conjoin
 from .model import Computation, KnowledgeBase, PartLink, Role
 from .priority import Costs
@@ -222,7 +221,7 @@ class Rules:
             items = [pid for pid in self.order if pid not in state.used]
         else:
             items = self.call(comp, self.ctx(state, PartContext, frame=frame, part=link))
-            items = _contract(comp, items, Candidate, "Candidate", strict=True)
+            items = _contract(comp, items, Candidate)
         out = []
         for item in items:
             cand = item if isinstance(item, Candidate) else Candidate(item)
@@ -306,12 +305,10 @@ class Rules:
     def judge(self, concept, ctx: ValueContext) -> float:
         """The concept's judgment of a new instance: a finite number in [0, 1]."""
         j = self.call(concept.judgment, ctx)
-        if isinstance(j, bool) or not isinstance(j, (int, float)) or not math.isfinite(float(j)) \
-                or not 0.0 <= float(j) <= 1.0:
-            shown = repr(j) if not isinstance(j, int) or abs(j) < 10 ** 12 else "a huge integer"
-            raise HookContractError(f"judgment of {concept.name} ({concept.judgment.source}) gave "
-                                    f"{shown[:60]}, expected a number from 0 to 1", self.kb.source)
-        return float(j)
+        try:
+            return as_judgment(j, concept.judgment.source)
+        except ExpressionError as exc:   # the one check of judgments, raised as a broken contract
+            raise HookContractError(f"{concept.name}: {exc.message}", self.kb.source) from None
 
     def make_instance(self, state, concept_name: str, modality: int, parts, notes=()) -> tuple[Instance | None, str]:
         concept = self.kb.concepts[concept_name]
@@ -415,7 +412,7 @@ class Rules:
         if comp is None:
             return self.kb.roles_of(inst.concept)
         ctx = self.ctx(state, RoleContext, instance=inst)
-        return list(_contract(comp, self.call(comp, ctx), Role, "Role", strict=True))
+        return list(_contract(comp, self.call(comp, ctx), Role))
 
     def hypothesise(self, state: State, inst: Instance, role: Role) -> State:
         mod = self.kb.concepts[role.whole].modalities[role.modality]
@@ -518,7 +515,7 @@ class Rules:
         anchor = self.control.anchor
         comp = self.hook("start", anchor) if anchor else self.hook("start")
         if comp is not None:
-            items = _contract(comp, self.call(comp, self.ctx(state)), Candidate, "Candidate", strict=True)
+            items = _contract(comp, self.call(comp, self.ctx(state)), Candidate)
         else:
             items = [pid for pid in self.order if pid not in state.examined]
         items = [c if isinstance(c, Candidate) else Candidate(c) for c in items]
@@ -563,9 +560,9 @@ class Rules:
         self.tree.prune(state, rule, concept, reason)
 
 
-def _contract(comp: Computation, result, kind, name: str, strict: bool = False) -> list:
-    """The list a hook returned, checked: items of ``kind`` (or, unless ``strict``, plain
-    primitive ids, the short form of a :class:`Candidate`)."""
+def _contract(comp: Computation, result, kind) -> list:
+    """The list a hook returned, checked to hold only items of ``kind``."""
+    name = kind.__name__
     if result is None:
         return []
     if isinstance(result, (str, bytes)) or not hasattr(result, "__iter__"):
@@ -573,11 +570,11 @@ def _contract(comp: Computation, result, kind, name: str, strict: bool = False) 
                                 f"expected a list of {name}")
     items = list(result)
     for item in items:
-        if isinstance(item, kind) or (not strict and isinstance(item, str)):
-            continue
-        raise HookContractError(f"{comp.function_name} returned a {type(item).__name__} "
-                                f"({item!r:.60}), expected {name}" + ("" if strict else " or a primitive id"))
+        if not isinstance(item, kind):
+            raise HookContractError(f"{comp.function_name} returned a {type(item).__name__} "
+                                    f"({item!r:.60}), expected {name}")
     return items
+
 
 
 class _Env(Mapping):

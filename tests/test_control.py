@@ -142,10 +142,17 @@ def test_an_ended_budget_still_writes_every_output(tmp_path):
 
 
 def test_k_best_reaches_every_kb(tmp_path):
-    kb = ernest.load_kb("furniture")
-    job = run_job(kb, str(EXAMPLES / "furniture" / "two-tables.yaml"), k_best=2)
-    assert job.control.k_best == 2
-    assert len(job.outcomes[0].best.result.solutions) >= 1
+    # through the job (as `ernest analyze --k-best` goes), not only through analyze()
+    from ernest.grammar import grammar_to_kb, parse_grammar
+    from ernest.kbload import dump_kb_dict
+    kb = loads_kb(dump_kb_dict(grammar_to_kb(parse_grammar("S -> S S | a"))))
+    one = run_job(kb, "-", payload=ernest.Dataset.from_tokens("aaa"))
+    two = run_job(kb, "-", payload=ernest.Dataset.from_tokens("aaa"), k_best=5)
+    assert len(one.outcomes[0].best.result.solutions) == 1
+    # Catalan(2): a(aa) and (aa)a
+    assert sorted(repr(s.root) for s in two.outcomes[0].best.result.solutions) == [
+        "S(S=S(S=S(a=a(t0)), S#2=S(a=a(t1))), S#2=S(a=a(t2)))",
+        "S(S=S(a=a(t0)), S#2=S(S=S(a=a(t1)), S#2=S(a=a(t2))))"]
 
 
 def test_old_strategy_spelling_selects_a_variant(capsys):
@@ -195,7 +202,9 @@ def test_forty_uncertain_regions_do_not_enumerate_two_to_the_forty():
     data = {"regions": regions, "clusters": [[r["id"] for r in regions]]}
     kb = ernest.load_kb("baufix")
     (det,) = detect(kb, data, max_nodes=30)
-    assert 1 <= len(det["ranked"]) <= kb.control.alternatives
+    # exactly the KB's number of labelings, the most likely first (no labeling changed)
+    assert len(det["ranked"]) == kb.control.alternatives == 8
+    assert det["ranked"][0].labeling == {}
 
 
 def test_outputs_never_replace_a_device():
