@@ -147,6 +147,10 @@ def cluster_dataset(data: dict, cluster: list, labeling: dict[str, str] | None =
         if lab in NEGLECTED:
             neglected.append(str(rid))
             continue
+        if lab != r["label"]:       # relabelled: the colour the segmenter gives that kind
+            alt = ((r.get("features") or {}).get("alt_colors") or {}).get(lab)
+            if alt:
+                r["color"] = alt
         r["label"] = lab
         prims.append(Primitive(str(rid), r["label"], r))
     ids = {p.id for p in prims}

@@ -138,3 +138,22 @@ def test_a_photo_render_is_labelled_validates_and_is_deterministic(photo_render)
     for reg in r["regions"]:
         assert 0 < reg["confidence"] <= 1 and reg["label"] in CLASSES[1:EDGE]
         assert reg["alternatives"] and reg["alternatives"][0][0] != reg["label"]
+
+
+def test_a_relabelled_region_takes_the_colour_of_its_new_kind():
+    from baufix_kb.detect import cluster_dataset
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 30), slice(10, 40)), "FELLY", "orange", p=0.55)
+    cp[CLASSES.index("BOLT"), 10:30, 10:40] = 0.4
+    kp[COLOURS.index("red"), 10:30, 10:40] = 0.5        # orange 1.0 > red 0.5
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    (reg,) = r["regions"]
+    # a felly is red whatever the colour head says; read as a bolt it is orange
+    assert (reg["label"], reg["color"]) == ("FELLY", "red")
+    assert reg["alternatives"][0][0] == "BOLT"
+    assert reg["features"]["alt_colors"] == {"BOLT": "orange"}
+    ds = cluster_dataset(r, [reg["id"]], {str(reg["id"]): "BOLT"})
+    (prim,) = ds.primitives
+    assert prim.concept == "BOLT" and prim.data["color"] == "orange"
+    ds = cluster_dataset(r, [reg["id"]])
+    assert ds.primitives[0].data["color"] == "red"

@@ -77,18 +77,55 @@ def _table_for(preset_name: str, seed: int) -> str:
     return tables[int(rng.integers(len(tables)))]
 
 
-def render(cache: str, n_train: int, n_test: int, n_table: int, samples: int = 8) -> None:
+RARE_SEED = 20000
+#: loose parts of the rare kinds (felly, socket, rhomb-nut, ring; cubes, which the net
+#: confuses with bolt heads): drawn for the extra training scenes of :func:`rare_scene`
+RARE_KINDS = ("FELLY", "FELLY", "SOCKET", "RNUT", "RING", "CUBE", "CUBE")
+
+
+def rare_scene(seed: int, difficulty: str, table: str, samples: int = 8, size=INPUT_SIZE):
+    """A training scene: the preset's random assemblies plus 2–5 loose parts of
+    :data:`RARE_KINDS` (random scenes have few fellies and sockets); ``(image, mask,
+    truth)`` as :func:`baufix_kb.photo.random_scene`, the same for the same arguments."""
+    from ernest.errors import InputError, UsageError
+    from baufix_kb.photo.random_scenes import build, random_plans
+    from baufix_kb.photo.render import render_photo
+    rng = np.random.default_rng([int(seed), 13])
+    last = None
+    for _ in range(20):
+        plans = random_plans(rng, difficulty)
+        loose = [RARE_KINDS[int(rng.integers(len(RARE_KINDS)))] for _ in range(int(rng.integers(2, 6)))]
+        try:
+            scene = build(plans, loose=loose, seed=int(rng.integers(0, 2 ** 31)), difficulty=difficulty)
+        except (InputError, UsageError) as exc:
+            last = exc
+            continue
+        return render_photo(scene, seed=int(seed), size=size, samples=samples,
+                            difficulty=difficulty, table=table)
+    raise last
+
+
+def render(cache: str, n_train: int, n_test: int, n_table: int, samples: int = 8,
+           n_rare: int = 0) -> None:
+    """Render the training and evaluation sets into ``cache`` (existing files are kept);
+    then ``n_rare`` scenes of :func:`rare_scene` (stems ``rD-SEED``, seeds
+    :data:`RARE_SEED` + i) into the training set."""
     from baufix_kb.photo import random_scene
-    for split, d, seed, table in _job_list(n_train, n_test, n_table):
+    rare = [("train", "r" + PRESET_CYCLE[i % len(PRESET_CYCLE)], RARE_SEED + i, None)
+            for i in range(n_rare)]
+    for split, d, seed, table in _job_list(n_train, n_test, n_table) + rare:
         out = os.path.join(cache, split)
         os.makedirs(out, exist_ok=True)
         stem = os.path.join(out, f"{d}-{seed}")
         if os.path.exists(stem + ".json"):
             continue
-        t = table or _table_for(d, seed)
+        t = table or _table_for(d[-1], seed)
         t0 = time.time()
         try:
-            image, mask, truth = random_scene(seed, d, size=INPUT_SIZE, samples=samples, table=t)
+            if d.startswith("r"):
+                image, mask, truth = rare_scene(seed, d[-1], t, samples)
+            else:
+                image, mask, truth = random_scene(seed, d, size=INPUT_SIZE, samples=samples, table=t)
         except Exception as exc:                       # a scene that cannot be built: skip
             print(f"{split} {d}-{seed}: skipped ({exc})", flush=True)
             continue
@@ -202,19 +239,46 @@ def export_onnx(net, out: str) -> None:
 
 
 # ------------------------------------------------------------------ train
-CROP = (160, 128)          # training crops (input pixels; multiples of 16)
-BOLT_BOOST = 2.0           # bolt heads look like cube faces: their pixels weigh more
+CROP = (192, 160)          # training crops (input pixels; multiples of 16)
+WIDTH = 24                 # channels of the net's first stage (build_net)
+BOLT_BOOST = 1.5           # bolt heads look like cube faces: their pixels weigh more
 FLAT_SHARE = 0.25          # share of flat drawings in a batch (40 % of them synthetic)
 DOMAIN_WEIGHT = 1.0        # weight of the domain head's loss
 
 
 RAMP = 0.3                 # probability of an illumination ramp in an augmented crop
+TABLE_JITTER = 0.5         # probability of a recoloured (and re-textured) table in a crop
 
 
-def _augment(rng, image, mask, ramp: float = RAMP):
+def recolour_table(rng, img: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``img`` (float32 H×W×3) with the table (``mask == 0``) multiplied by a random tint
+    and, half the time, a smooth random texture: the shading and the parts' shadows stay,
+    the table's colour is any colour (held-out tables must not look like parts to the net).
+    The factor fades over a pixel at the parts' outlines (anti-aliased edges).
+
+    >>> rng = np.random.default_rng(0)
+    >>> img = np.full((8, 8, 3), 100, np.float32); m = np.zeros((8, 8), np.uint8); m[:, 3:] = 1
+    >>> out = recolour_table(rng, img, m)
+    >>> bool(np.allclose(out[:, 7:], 100)), bool(np.abs(out[:, :1] - 100).max() > 1)
+    (True, True)
+    """
+    h, w = mask.shape
+    tint = rng.uniform(0.4, 1.5) * np.exp(rng.normal(0.0, 0.3, 3))
+    fac = np.ones((h, w, 3), np.float32) * tint[None, None, :].astype(np.float32)
+    if rng.random() < 0.5:
+        cell = int(rng.integers(3, 24))
+        n = rng.normal(0.0, 1.0, (h // cell + 2, w // cell + 2)).astype(np.float32)
+        n = cv2.resize(n, (w, h), interpolation=cv2.INTER_CUBIC)
+        fac *= np.clip(1.0 + rng.uniform(0.05, 0.3) * n, 0.3, 2.0)[..., None]
+    wt = cv2.GaussianBlur((mask == 0).astype(np.float32), (0, 0), 0.7)[..., None]
+    return img * (1.0 + wt * (fac - 1.0))
+
+
+def _augment(rng, image, mask, ramp: float = RAMP, table_jitter: float = TABLE_JITTER):
     """A random crop of a randomly scaled, flipped image (and its instance mask), with
-    brightness, contrast, white-balance and gamma jitter, blur and noise: the network must
-    not key on the renderer's exact colours, sizes or sharpness."""
+    brightness, contrast, white-balance, saturation and gamma jitter, a recoloured table
+    (:func:`recolour_table`), blur and noise: the network must not key on the renderer's
+    exact colours, tables, sizes or sharpness."""
     if rng.random() < 0.5:
         image, mask = image[:, ::-1], mask[:, ::-1]
     if rng.random() < 0.3:
@@ -228,8 +292,13 @@ def _augment(rng, image, mask, ramp: float = RAMP):
     x = 2 * int(rng.integers(0, (nw - CROP[0]) // 2 + 1))
     image, mask = image[y:y + CROP[1], x:x + CROP[0]], mask[y:y + CROP[1], x:x + CROP[0]]
     img = image.astype(np.float32)
+    if table_jitter > 0 and rng.random() < table_jitter and mask.any():
+        img = recolour_table(rng, img, mask)
     gain = rng.uniform(0.7, 1.3) * rng.uniform(0.9, 1.1, 3)
     img = img * gain[None, None, :]
+    if rng.random() < 0.5:                  # saturation
+        grey = img.mean(axis=2, keepdims=True)
+        img = grey + rng.uniform(0.75, 1.25) * (img - grey)
     if ramp > 0 and rng.random() < ramp:   # an illumination ramp in a random direction
         hh, ww = img.shape[:2]
         a = rng.uniform(0, 2 * np.pi)
@@ -290,11 +359,13 @@ def targets_at_output(mask, parts):
 
 
 def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: int = 0,
+          n_rare: int | None = None,
           threads: int = 1, batch: int = 8, bolt_boost: float = BOLT_BOOST,
           ramp: float = RAMP, flat_share: float = FLAT_SHARE,
-          domain_weight: float = DOMAIN_WEIGHT) -> dict:
+          domain_weight: float = DOMAIN_WEIGHT, width: int = WIDTH,
+          table_jitter: float = TABLE_JITTER, lr0: float = 4e-3) -> dict:
     """Fit the network for ``steps`` steps of ``batch`` crops on the first ``n_images``
-    training renders (by name), export it to ONNX at ``out``; deterministic for the same
+    training renders and the first ``n_rare`` rare-part scenes (by seed; None: all), export it to ONNX at ``out``; deterministic for the same
     cache, arguments and thread count."""
     import torch
     torch.manual_seed(seed)
@@ -302,8 +373,11 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
     rng = np.random.default_rng(seed)
     data = load_split(cache, "train")
     data.sort(key=lambda d: int(d[0].split("-")[1]))
+    rare = [d for d in data if d[0].startswith("r")]
+    data = [d for d in data if not d[0].startswith("r")]
     if n_images:
         data = data[:n_images]
+    data += rare[:n_rare] if n_rare is not None else rare
     if not data:
         raise SystemExit(f"no training renders in {cache}/train: run the render stage first")
     flat = load_split(cache, "flat")
@@ -315,8 +389,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
     wts = 1.0 / np.sqrt(np.maximum(counts / counts.sum(), 1e-4))
     wts[CLASSES.index("BOLT")] *= bolt_boost
     wts = wts / wts.mean()
-    net = build_net()
-    lr0 = 4e-3
+    net = build_net(width)
     opt = torch.optim.AdamW(net.parameters(), lr=lr0, weight_decay=1e-4)
     lossf = torch.nn.CrossEntropyLoss(weight=torch.tensor(wts, dtype=torch.float32), ignore_index=255)
     lossc = torch.nn.CrossEntropyLoss(ignore_index=255)
@@ -335,7 +408,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
             if is_flat and rng.random() < 0.4:
                 image, mask = synthetic_drawing(rng)
                 parts = []
-            im, m = _augment(rng, image, mask, ramp)
+            im, m = _augment(rng, image, mask, ramp, 0.0 if is_flat else table_jitter)
             cl, co = targets_at_output(m, parts)
             if is_flat:                 # flat drawings teach the domain head only
                 cl[:] = 255
@@ -361,7 +434,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
             print(f"step {step} loss {np.mean(hist[-25:]):.4f} {time.time() - t0:.0f}s", flush=True)
     net.eval()
     export_onnx(net, out)
-    info = {"steps": steps, "batch": batch, "seconds": round(time.time() - t0, 1),
+    info = {"steps": steps, "batch": batch, "width": width, "threads": threads, "seconds": round(time.time() - t0, 1),
             "images": len(data), "loss": round(float(np.mean(hist[-50:])), 4),
             "bytes": os.path.getsize(out)}
     print(json.dumps(info), flush=True)
@@ -476,15 +549,23 @@ def main(argv=None):
     r.add_argument("--table", type=int, default=9)
     r.add_argument("--samples", type=int, default=8)
     r.add_argument("--flat", type=int, default=120)
+    r.add_argument("--rare", type=int, default=0, help="extra scenes with loose rare parts")
     t = sub.add_parser("train")
     t.add_argument("--steps", type=int, default=1500)
     t.add_argument("--images", type=int, default=None, help="use the first N training renders")
+    t.add_argument("--rare-images", type=int, default=None, help="use the first N rare-part scenes")
     t.add_argument("--out", default=DEFAULT_MODEL)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--bolt-boost", type=float, default=BOLT_BOOST)
     t.add_argument("--ramp", type=float, default=RAMP)
     t.add_argument("--flat-share", type=float, default=FLAT_SHARE)
     t.add_argument("--domain-weight", type=float, default=DOMAIN_WEIGHT)
+    t.add_argument("--width", type=int, default=WIDTH)
+    t.add_argument("--table-jitter", type=float, default=TABLE_JITTER)
+    t.add_argument("--threads", type=int, default=1, help="torch threads (the same count "
+                   "gives the same model)")
+    t.add_argument("--batch", type=int, default=8)
+    t.add_argument("--lr", type=float, default=4e-3)
     e = sub.add_parser("eval")
     e.add_argument("--model", default=DEFAULT_MODEL)
     e.add_argument("--photos", default=os.path.join(os.path.dirname(HERE), "..", "shared", "photos"))
@@ -493,10 +574,12 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.cmd == "render":
         render_flat(a.cache, a.flat)
-        render(a.cache, a.train, a.test, a.table, a.samples)
+        render(a.cache, a.train, a.test, a.table, a.samples, a.rare)
     elif a.cmd == "train":
-        train(a.cache, a.out, a.steps, a.images, a.seed, bolt_boost=a.bolt_boost, ramp=a.ramp,
-              flat_share=a.flat_share, domain_weight=a.domain_weight)
+        train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, threads=a.threads, batch=a.batch,
+              bolt_boost=a.bolt_boost, ramp=a.ramp, flat_share=a.flat_share,
+              domain_weight=a.domain_weight, width=a.width, table_jitter=a.table_jitter,
+              lr0=a.lr)
     else:
         evaluate(a.cache, a.model, os.path.abspath(a.photos))
 

@@ -54,6 +54,8 @@ IGNORE = 255
 #: segmenter (measured: photographs at most 0.09, flat drawings at least 0.62; below the
 #: middle, as a flat drawing read as a photo loses more than the other way round)
 FLAT_THRESHOLD = 0.3
+#: test-time augmentation: the mean of the image's and its mirror image's distributions
+FLIP = True
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
@@ -104,19 +106,31 @@ class PhotoSegmenter:
         self.path = path
         self.net = cv2.dnn.readNetFromONNX(path)
 
-    def probabilities(self, image: np.ndarray):
+    def probabilities(self, image: np.ndarray, flip: bool = FLIP):
         """(class probabilities K×h×w, colour probabilities C×h×w, P(flat drawing)) on
-        the network's output grid (half the size of the scaled input)."""
+        the network's output grid (half the size of the scaled input). With ``flip`` the
+        network also sees the mirrored image (one batch of two) and the distributions are
+        the mean of both (test-time augmentation: fewer isolated misreadings)."""
         h, w = image.shape[:2]
         s = np.sqrt(INPUT_SIZE[0] * INPUT_SIZE[1] / float(w * h))
         nw = max(32, int(round(w * s / 16)) * 16)
         nh = max(32, int(round(h * s / 16)) * 16)
         small = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA if s < 1
                            else cv2.INTER_LINEAR)
-        self.net.setInput(cv2.dnn.blobFromImage(small))
-        out = self.net.forward()[0]
+        batch = [small, np.ascontiguousarray(small[:, ::-1])] if flip else [small]
+        self.net.setInput(cv2.dnn.blobFromImages(batch))
+        outs = self.net.forward()
         nk, nc = len(CLASSES), len(COLOURS)
-        return _softmax(out[:nk]), _softmax(out[nk:nk + nc]), float(_softmax(out[nk + nc:])[1].mean())
+        cps, kps, fls = [], [], []
+        for i, out in enumerate(outs):
+            if i == 1:
+                out = out[:, :, ::-1]
+            cps.append(_softmax(out[:nk]))
+            kps.append(_softmax(out[nk:nk + nc]))
+            fls.append(float(_softmax(out[nk + nc:])[1].mean()))
+        if len(cps) == 1:
+            return cps[0], kps[0], fls[0]
+        return ((cps[0] + cps[1]) * 0.5, (kps[0] + kps[1]) * 0.5, 0.5 * (fls[0] + fls[1]))
 
     def segment(self, image: np.ndarray, return_classes: bool = False):
         """The ``regions.json`` dict of a camera image (and, with ``return_classes``, the
@@ -186,6 +200,18 @@ def _absorb_fragments(lab: np.ndarray, n: int, min_keep: int, enclosed: float = 
     for _ in range(6):                     # resolve chains (a fragment given to a fragment)
         target = target[target]
     return target[lab]
+
+
+def kind_colour(label: str, pcol: np.ndarray) -> str:
+    """The colour of largest probability in ``pcol`` (over :data:`COLOURS`) among the
+    colours parts of kind ``label`` come in.
+
+    >>> pcol = np.zeros(len(COLOURS)); pcol[COLOURS.index("orange")] = .6; pcol[0] = .3
+    >>> kind_colour("BOLT", pcol), kind_colour("CUBE", pcol), kind_colour("BAR", pcol)
+    ('orange', 'red', 'wood')
+    """
+    kinds = P.KIND_COLOURS.get(label, COLOURS)
+    return max(kinds, key=lambda c: (float(pcol[COLOURS.index(c)]) if c in COLOURS else -1.0))
 
 
 def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False):
@@ -276,12 +302,15 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         # the runner-up always, a third label when it has some weight
         alts = [(CLASSES[pk[j]], float(pp[j])) for k, j in enumerate(order[1:3])
                 if k == 0 or pp[j] >= 0.05]
-        kinds = P.KIND_COLOURS.get(label, COLOURS)
-        colour = max(kinds, key=lambda c: (float(pcol[COLOURS.index(c)]) if c in COLOURS else -1.0))
+        colour = kind_colour(label, pcol)
         e = region_entry(label, colour, conf, alts, mask, (int(x0), int(y0), int(x1 - x0), int(y1 - y0)))
         if e is not None:
             e["features"]["color_confidence"] = round(float(pcol[COLOURS.index(colour)] /
                                                            max(float(pcol.sum()), 1e-9)), 3)
+            other = {a: kind_colour(a, pcol) for a, _ in alts if a in ("BOLT", "CUBE")}
+            other = {a: c for a, c in other.items() if c != colour}
+            if other:                   # the colour a relabelled region would have
+                e["features"]["alt_colors"] = other
             raw.append(e)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
