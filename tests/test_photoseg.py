@@ -157,3 +157,37 @@ def test_a_relabelled_region_takes_the_colour_of_its_new_kind():
     assert prim.concept == "BOLT" and prim.data["color"] == "orange"
     ds = cluster_dataset(r, [reg["id"]])
     assert ds.primitives[0].data["color"] == "red"
+
+
+def _paint_edge(cp, sl, second, p=0.6):
+    """Edge pixels whose most likely part class is ``second``."""
+    cp[:, sl[0], sl[1]] = (1 - p - 0.25) / (len(CLASSES) - 2)
+    cp[EDGE, sl[0], sl[1]] = p
+    cp[CLASSES.index(second), sl[0], sl[1]] = 0.25
+
+
+def test_a_sliver_the_net_calls_edge_is_a_part_of_its_own():
+    # a cube, and next to it a bolt head seen only as a sliver: all EDGE, BOLT second
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 40), slice(10, 40)), "CUBE", "blue")
+    _paint_edge(cp, (slice(10, 40), slice(40, 44)), "BOLT")
+    kp[:, 10:40, 40:44] = 0.01
+    kp[COLOURS.index("red"), 10:40, 40:44] = 1.0
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    got = sorted((x["label"], x["color"], x["area"]) for x in r["regions"])
+    assert [g[:2] for g in got] == [("BOLT", "red"), ("CUBE", "blue")]
+    assert abs(got[0][2] - 60 * 8) < 70 and abs(got[1][2] - 60 * 60) < 70   # (bilinear edges)
+    assert r["clusters"] == [[1, 2]]
+    # turned off, the sliver's inner pixels go to the cube, the rest to nothing
+    r = regions_from_probabilities(cp, kp, (120, 160), sliver_ratio=0)
+    assert [x["label"] for x in r["regions"]] == ["CUBE"]
+
+
+def test_an_edge_strip_between_two_parts_makes_no_part():
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 40), slice(10, 30)), "CUBE", "red")
+    _paint(cp, kp, (slice(10, 40), slice(34, 54)), "CUBE", "green")
+    _paint_edge(cp, (slice(10, 40), slice(30, 34)), "CUBE")
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    assert sorted((x["label"], x["color"]) for x in r["regions"]) == [("CUBE", "green"), ("CUBE", "red")]
+    assert len(r["regions"]) == 2

@@ -241,7 +241,7 @@ def export_onnx(net, out: str) -> None:
 # ------------------------------------------------------------------ train
 CROP = (192, 160)          # training crops (input pixels; multiples of 16)
 WIDTH = 24                 # channels of the net's first stage (build_net)
-BOLT_BOOST = 1.5           # bolt heads look like cube faces: their pixels weigh more
+BOLT_BOOST = 2.0           # bolt heads look like cube faces: their pixels weigh more
 FLAT_SHARE = 0.25          # share of flat drawings in a batch (40 % of them synthetic)
 DOMAIN_WEIGHT = 1.0        # weight of the domain head's loss
 

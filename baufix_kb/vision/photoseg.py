@@ -54,6 +54,9 @@ IGNORE = 255
 #: segmenter (measured: photographs at most 0.09, flat drawings at least 0.62; below the
 #: middle, as a flat drawing read as a photo loses more than the other way round)
 FLAT_THRESHOLD = 0.3
+#: an edge blob the part classes read as one class becomes a part of its own from this share
+#: of the fragment size (:func:`_edge_slivers`); 0 turns it off
+SLIVER_RATIO = 0.25
 #: test-time augmentation: the mean of the image's and its mirror image's distributions
 FLIP = True
 
@@ -214,7 +217,55 @@ def kind_colour(label: str, pcol: np.ndarray) -> str:
     return max(kinds, key=lambda c: (float(pcol[COLOURS.index(c)]) if c in COLOURS else -1.0))
 
 
-def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False):
+def _edge_slivers(part_cls: np.ndarray, cls: np.ndarray, inst: np.ndarray, info: list, n: int,
+                  min_px: int) -> int:
+    """A part seen only as a thin sliver next to other parts (a bolt's head behind a cube,
+    the end of a shaft) is all ``EDGE`` to the network. Every 8-connected blob of edge
+    pixels (``cls``) that the part classes (``part_cls``, the argmax over them) give one
+    class, at least ``min_px`` pixels, not touching an instance (``inst``) of that class,
+    becomes an instance of its own (edge strips between two parts touch their parts).
+    ``info[i - 1]`` is the class of instance ``i``; ``inst`` and ``info`` are updated in
+    place; returns the new instance count + 1.
+
+    >>> cls = np.zeros((8, 12), np.uint8); cls[1:7, 1:5] = 2; cls[1:7, 5:8] = EDGE
+    >>> part = np.full((8, 12), 2, np.uint8); part[1:7, 6:8] = 1   # a bolt sliver
+    >>> inst = np.zeros((8, 12), np.int32); inst[1:7, 1:5] = 1
+    >>> info = [2]
+    >>> _edge_slivers(part, cls, inst, info, 2, 6), info
+    (3, [2, 1])
+    >>> inst[3].tolist()
+    [0, 1, 1, 1, 1, 0, 2, 2, 0, 0, 0, 0]
+    """
+    edge = cls == EDGE
+    if not edge.any():
+        return n
+    kernel = np.ones((3, 3), np.uint8)
+    cls_of = np.asarray([0] + list(info), np.int32)
+    for k in range(1, EDGE):
+        m = (edge & (part_cls == k)).astype(np.uint8)
+        if int(m.sum()) < min_px:
+            continue
+        cnt, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        for j in range(1, cnt):
+            x, y, w, h, area = (int(v) for v in stats[j])
+            if area < min_px:
+                continue
+            y0, x0 = max(0, y - 1), max(0, x - 1)
+            y1, x1 = min(cls.shape[0], y + h + 1), min(cls.shape[1], x + w + 1)
+            blob = lab[y0:y1, x0:x1] == j
+            ring = cv2.dilate(blob.astype(np.uint8), kernel).astype(bool) & ~blob
+            near = inst[y0:y1, x0:x1][ring]
+            if np.any(cls_of[near[near > 0]] == k):
+                continue                  # an edge strip of a part of this class
+            inst[y0:y1, x0:x1][blob] = n
+            info.append(k)
+            cls_of = np.append(cls_of, k)
+            n += 1
+    return n
+
+
+def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False,
+                               sliver_ratio: float = SLIVER_RATIO):
     """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
     probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W).
 
@@ -233,11 +284,17 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     up = _upsample(cp, (H, W))
     cls = np.zeros((H, W), np.uint8)
     best = up[0].copy()
+    up_parts = np.ones((H, W), np.uint8)               # argmax over the part classes only
+    best_part = up[1].copy()
     for k in range(1, len(up)):                        # argmax, channel by channel (fast)
         better = up[k] > best
         cls[better] = k
         np.maximum(best, up[k], out=best)
-    del up, best
+        if 1 < k < EDGE:
+            better = up[k] > best_part
+            up_parts[better] = k
+            np.maximum(best_part, up[k], out=best_part)
+    del up, best, best_part
     scale = (W * H) / float(640 * 480)
     min_area = max(12, int(round(60 * scale)))
     # instances: components of every part class (EDGE and table separate them)
@@ -257,7 +314,11 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         inst[sel] = lab[sel] + (n - 1)
         info.extend([k] * (cnt - 1))
         n += cnt - 1
-    inst = _absorb_fragments(inst, n, max(min_area, int(round(250 * scale))))
+    min_keep = max(min_area, int(round(250 * scale)))
+    inst = _absorb_fragments(inst, n, min_keep)
+    if sliver_ratio > 0:
+        n = _edge_slivers(up_parts, cls, inst, info, n, max(min_area, int(round(sliver_ratio * min_keep))))
+    del up_parts
     # edge (and opened-away) pixels of a part go to the nearest instance within a few pixels
     free = (cls > 0) & (inst == 0)
     rows, cols = np.nonzero((cls > 0).any(axis=1))[0], np.nonzero((cls > 0).any(axis=0))[0]
