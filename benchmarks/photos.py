@@ -63,16 +63,35 @@ SERIES = ("corrected", "labels", "real")
 
 
 # ----------------------------------------------------------------------------- scenes
-def photo_scenes(group: str, n: int, size, samples: int, seed0: int, tables):
-    """(name, image BGR, instance mask, truth) of fresh renders of preset ``group``."""
+def photo_scenes(group: str, n: int, size, samples: int, seed0: int, tables, cache=None):
+    """(name, image BGR, instance mask, truth) of fresh renders of preset ``group``; with
+    ``cache`` (a directory) renders are kept there and read back on the next run with the
+    same group, seed, size, samples and table (comparing segmenters on the same images)."""
     from baufix_kb.photo import random_scene
     gi = "abc".index(group)
     for k in range(n):
         seed = seed0 + 1000 * gi + k
         kw = {"table": tables[k % len(tables)]} if tables else {}
+        stem = None
+        if cache:
+            os.makedirs(cache, exist_ok=True)
+            stem = os.path.join(cache, f"{group}-{seed}-{size[0]}x{size[1]}-{samples}-"
+                                       f"{kw.get('table', 'any').replace(' ', '_')}")
+            if os.path.exists(stem + ".json"):
+                with open(stem + ".json", encoding="utf-8") as fh:
+                    truth = json.load(fh)
+                yield (f"{group}-{seed}", cv2.imread(stem + ".png", cv2.IMREAD_COLOR),
+                       cv2.imread(stem + "-mask.png", cv2.IMREAD_UNCHANGED), truth)
+                continue
         t0 = time.perf_counter()
         image, mask, truth = random_scene(seed, group, size=size, samples=samples, **kw)
         truth["_render_s"] = time.perf_counter() - t0
+        if stem:
+            cv2.imwrite(stem + ".png", image)
+            cv2.imwrite(stem + "-mask.png", mask)
+            with open(stem + ".json.tmp", "w", encoding="utf-8") as fh:
+                json.dump(truth, fh, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
+            os.replace(stem + ".json.tmp", stem + ".json")
         yield f"{group}-{seed}", image, mask, truth
 
 
@@ -197,7 +216,8 @@ def run(kb, groups, series, args):
     rows, failures = {}, []
     for group in groups:
         if group in "abc":
-            scenes = photo_scenes(group, args.scenes, args.size, args.samples, args.seed0, args.tables)
+            scenes = photo_scenes(group, args.scenes, args.size, args.samples, args.seed0, args.tables,
+                                  args.render_cache)
         elif group == "six":
             if not os.path.isdir(os.path.join(args.photos, "truth")):
                 print(f"photos: no {args.photos}/truth, group six skipped", file=sys.stderr)
@@ -300,6 +320,8 @@ def main(argv=None) -> int:
     ap.add_argument("--min-visible", type=int, default=30, help="pixels a part must show to count")
     ap.add_argument("--no-camera", action="store_true", help="real input without the camera file")
     ap.add_argument("--out", default=None, help="directory for photos.json")
+    ap.add_argument("--render-cache", default=None,
+                    help="directory keeping the renders of groups a, b, c between runs")
     args = ap.parse_args(argv)
     args.tables = [t.strip() for t in args.tables.split(",") if t.strip()]
     groups = [g.strip() for g in args.groups.split(",") if g.strip()]
