@@ -320,10 +320,15 @@ def main(argv=None) -> int:
     ap.add_argument("--min-visible", type=int, default=30, help="pixels a part must show to count")
     ap.add_argument("--no-camera", action="store_true", help="real input without the camera file")
     ap.add_argument("--out", default=None, help="directory for photos.json")
+    ap.add_argument("--model", default=None, help="photo segmentation model (ONNX) instead of "
+                    "the packaged one")
     ap.add_argument("--render-cache", default=None,
                     help="directory keeping the renders of groups a, b, c between runs")
     args = ap.parse_args(argv)
     args.tables = [t.strip() for t in args.tables.split(",") if t.strip()]
+    if args.model:
+        from baufix_kb.vision import photoseg
+        photoseg._DEFAULT = photoseg.PhotoSegmenter(args.model)
     groups = [g.strip() for g in args.groups.split(",") if g.strip()]
     series = [s.strip() for s in args.series.split(",") if s.strip()]
     if any(g not in GROUPS for g in groups) or any(s not in SERIES for s in series) or not series:
