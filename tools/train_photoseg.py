@@ -238,6 +238,60 @@ def export_onnx(net, out: str) -> None:
                       dynamic_axes={"image": {2: "h", 3: "w"}, "logits": {2: "h", 3: "w"}})
 
 
+def merge_models(paths: list, out: str, domain: str | None = None) -> None:
+    """One ONNX model whose logits are the mean of the logits of the models at ``paths``
+    (nets trained apart: an ensemble in one file, one forward pass through ``cv2.dnn``);
+    with ``domain``, the domain logits (photograph / flat drawing, the last two) are those
+    of the model at that path instead."""
+    import onnx
+    from onnx import helper
+    models = [onnx.load(p) for p in paths + ([domain] if domain else [])]
+    nodes, inits, outs = [], [], []
+    for i, m in enumerate(models):
+        g = m.graph
+        src_in, src_out = g.input[0].name, g.output[0].name
+        ren = {x.name: f"m{i}_{x.name}" for x in g.initializer}
+        for n in g.node:
+            for o in n.output:
+                ren[o] = f"m{i}_{o}"
+        ren[src_in] = "image"
+        for x in g.initializer:
+            y = onnx.TensorProto()
+            y.CopyFrom(x)
+            y.name = ren[x.name]
+            inits.append(y)
+        for n in g.node:
+            k = onnx.NodeProto()
+            k.CopyFrom(n)
+            k.name = f"m{i}_{n.name}"
+            k.input[:] = [ren.get(v, v) if v else v for v in n.input]
+            k.output[:] = [ren[v] for v in n.output]
+            nodes.append(k)
+        outs.append(ren[src_out])
+    dom = outs.pop() if domain else None
+    inits.append(onnx.numpy_helper.from_array(np.array(1.0 / len(outs), np.float32), "ens_scale"))
+    acc = outs[0]
+    for j, o in enumerate(outs[1:]):
+        nodes.append(helper.make_node("Add", [acc, o], [f"ens_sum{j}"]))
+        acc = f"ens_sum{j}"
+    nodes.append(helper.make_node("Mul", [acc, "ens_scale"], ["ens_mean" if dom else "logits"]))
+    if dom:
+        nk = len(CLASSES) + len(COLOURS)
+        for name, v in (("ens_k0", [0]), ("ens_k1", [nk]), ("ens_k2", [nk + 2]), ("ens_axis", [1])):
+            inits.append(onnx.numpy_helper.from_array(np.array(v, np.int64), name))
+        nodes.append(helper.make_node("Slice", ["ens_mean", "ens_k0", "ens_k1", "ens_axis"], ["ens_parts"]))
+        nodes.append(helper.make_node("Slice", [dom, "ens_k1", "ens_k2", "ens_axis"], ["ens_domain"]))
+        nodes.append(helper.make_node("Concat", ["ens_parts", "ens_domain"], ["logits"], axis=1))
+    g0 = models[0].graph
+    graph = helper.make_graph(nodes, "photoseg_ensemble", [g0.input[0]], [g0.output[0]], inits)
+    graph.input[0].name = "image"
+    graph.output[0].name = "logits"
+    model = helper.make_model(graph, opset_imports=models[0].opset_import)
+    model.ir_version = models[0].ir_version
+    onnx.checker.check_model(model)
+    onnx.save(model, out)
+
+
 # ------------------------------------------------------------------ train
 CROP = (192, 160)          # training crops (input pixels; multiples of 16)
 WIDTH = 24                 # channels of the net's first stage (build_net)
@@ -566,15 +620,21 @@ def main(argv=None):
                    "gives the same model)")
     t.add_argument("--batch", type=int, default=8)
     t.add_argument("--lr", type=float, default=4e-3)
+    mg = sub.add_parser("merge")
+    mg.add_argument("models", nargs="+")
+    mg.add_argument("--out", default=DEFAULT_MODEL)
+    mg.add_argument("--domain", default=None, help="the model whose domain head to use")
     e = sub.add_parser("eval")
     e.add_argument("--model", default=DEFAULT_MODEL)
     e.add_argument("--photos", default=os.path.join(os.path.dirname(HERE), "..", "shared", "photos"))
-    for p in (r, t, e):
+    for p in (r, t, e, mg):
         p.add_argument("--cache", default=DEFAULT_CACHE)
     a = ap.parse_args(argv)
     if a.cmd == "render":
         render_flat(a.cache, a.flat)
         render(a.cache, a.train, a.test, a.table, a.samples, a.rare)
+    elif a.cmd == "merge":
+        merge_models(a.models, a.out, a.domain)
     elif a.cmd == "train":
         train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, threads=a.threads, batch=a.batch,
               bolt_boost=a.bolt_boost, ramp=a.ramp, flat_share=a.flat_share,

@@ -57,8 +57,14 @@ FLAT_THRESHOLD = 0.3
 #: an edge blob the part classes read as one class becomes a part of its own from this share
 #: of the fragment size (:func:`_edge_slivers`); 0 turns it off
 SLIVER_RATIO = 0.25
+#: a region's class distribution (mean over its pixels) is softened by this temperature
+#: before its label, confidence and alternatives are read off it: the net is often
+#: confidently wrong (a bolt head read as a cube at 0.8), and the detector's labelings only
+#: try alternatives of at least half the top score (``detect._options``)
+TEMPERATURE = 1.0
 #: test-time augmentation: the mean of the image's and its mirror image's distributions
-FLIP = True
+#: (off: with the packaged ensemble it gained nothing measurable and doubles the time)
+FLIP = False
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
@@ -265,7 +271,8 @@ def _edge_slivers(part_cls: np.ndarray, cls: np.ndarray, inst: np.ndarray, info:
 
 
 def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False,
-                               sliver_ratio: float = SLIVER_RATIO):
+                               sliver_ratio: float = SLIVER_RATIO,
+                               temperature: float | None = None):
     """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
     probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W).
 
@@ -279,6 +286,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     [('CUBE', 'red', 400)]
     """
     from .segment import assemble_regions, region_entry
+    temperature = float(TEMPERATURE if temperature is None else temperature)
     H, W = shape[:2]
     sy, sx = cp.shape[1] / H, cp.shape[2] / W
     up = _upsample(cp, (H, W))
@@ -357,6 +365,9 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         else:
             pc, pcol = cp[:, sel].mean(axis=1), kp[:, sel].mean(axis=1)
         pp = pc[pk] / max(float(pc[pk].sum()), 1e-9)
+        if temperature != 1.0:          # softened: the runner-up becomes a live alternative
+            pp = np.maximum(pp, 1e-9) ** (1.0 / temperature)
+            pp = pp / float(pp.sum())
         order = np.argsort(-pp, kind="stable")
         label = CLASSES[pk[order[0]]]
         conf = float(pp[order[0]])
