@@ -402,6 +402,21 @@ class Scene:
     camera: np.ndarray | None = None
 
 
+#: side files an input folder may hold next to its images (ground truth, instance masks, notes),
+#: which a batch over the folder leaves out (docs/batch.md)
+SIDE_FILES = (".truth.json", ".photo-truth.json", ".mask.png", ".md")
+
+
+def is_input(path: str) -> bool:
+    """Inputs hook: a file of a folder is an input unless it is a side file
+    (:data:`SIDE_FILES`); anything else the reader cannot read is a failed input.
+
+    >>> [is_input(p) for p in ("a.png", "a.truth.json", "a.mask.png", "regions.json", "notes.txt")]
+    [True, False, False, True, True]
+    """
+    return not os.path.basename(path).lower().endswith(SIDE_FILES)
+
+
 def read_scene(path: str, camera: str | None = None) -> Scene:
     """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
     (``--camera``: JSON with ``P_mm``, :mod:`baufix_kb.viewcam`), checked before the input is

@@ -23,4 +23,5 @@ FUNCTIONS = {
     "alternative_labelings": detect.alternative_labelings,
     "rank_result": detect.rank_result,
     "write_report": detect.write_report,
+    "is_input": detect.is_input,
 }

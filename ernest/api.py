@@ -86,18 +86,13 @@ def _write_json_atomic(path: str, data) -> None:
     write_text(path, json_text(data) + "\n")
 
 
-def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
-                     as_json: bool = False, options: dict[str, Any] | None = None) -> int:
-    """What ``ernest analyze`` does for every KB (:mod:`ernest.job`): read, split into
-    datasets, analyse their alternatives under the KB's control variants within one time
-    budget, then write ``result.json``, the search tree and what the KB's ``report`` hook
-    adds, and print a summary. Returns the exit status: 0 when some dataset was
-    interpreted, 1 when none was."""
-    from .job import check_input, run_job
+def job_options(kb: KnowledgeBase, options: dict[str, Any] | None) -> dict[str, Any]:
+    """The options of :func:`ernest.job.run_job` from the command line's: ``None`` values
+    dropped, and the ``--strategy`` spelling of releases before 0.2 (it named a KB's
+    variant, ``best`` all of them) mapped onto ``variant``."""
     options = {k: v for k, v in (options or {}).items() if v is not None}
     strategy = options.get("strategy")
     if strategy is not None and strategy not in STRATEGIES:
-        # the spelling of releases before 0.2: --strategy named a KB's variant ("best": all)
         if strategy == "best" and kb.control.variants:
             options.pop("strategy")
         elif any(v.name == strategy for v in kb.control.variants):
@@ -105,9 +100,21 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
         else:
             known = list(STRATEGIES) + [v.name for v in kb.control.variants]
             raise UsageError(f"--strategy: unknown strategy {strategy!r} (one of {', '.join(known)})")
-    check_input(input_path)
-    import ernest
-    job = run_job(kb, input_path, since=ernest.STARTED, **options)
+    return options
+
+
+def job_report(kb: KnowledgeBase, input_path: str, out_dir: str | None,
+               options: dict[str, Any] | None = None, *, label: str | None = None,
+               since: float | None = None):
+    """Run the job of ``input_path`` and write its outputs into ``out_dir``: returns
+    ``(summary, text, job)``, the content of ``result.json`` (``files`` as written), the
+    report hook's printed text (or None) and the :class:`~ernest.job.JobResult`. ``label``
+    is the name the input goes by in the summary (default: ``input_path``)."""
+    from .job import read_input, run_job
+    options = job_options(kb, options)
+    if label is not None:
+        options["payload"] = read_input(kb, input_path, options.pop("reader_options", None))
+    job = run_job(kb, label if label is not None else input_path, since=since, **options)
     summary = job_summary(job)
     report = kb.hooks.get("report")
     if out_dir:
@@ -122,6 +129,21 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
     if out_dir:
         summary["files"] = files + [os.path.join(out_dir, "result.json")]
         _write_json_atomic(os.path.join(out_dir, "result.json"), summary)
+    return summary, text, job
+
+
+def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
+                     as_json: bool = False, options: dict[str, Any] | None = None) -> int:
+    """What ``ernest analyze`` does for every KB (:mod:`ernest.job`): read, split into
+    datasets, analyse their alternatives under the KB's control variants within one time
+    budget, then write ``result.json``, the search tree and what the KB's ``report`` hook
+    adds, and print a summary. Returns the exit status: 0 when some dataset was
+    interpreted, 1 when none was."""
+    from .job import check_input
+    job_options(kb, options)  # a bad --strategy is refused before the input is looked at
+    check_input(input_path)
+    import ernest
+    summary, text, job = job_report(kb, input_path, out_dir, options, since=ernest.STARTED)
     if as_json:
         from .cliutil import print_json
         print_json(summary)

@@ -161,9 +161,7 @@ def _parse_tokens(args) -> int:
     return 0 if accepted else 1
 
 
-def _analyze(args) -> int:
-    from . import api
-    kb = api.load_kb(args.kb, modules=args.module or ())
+def _reader_options(args) -> dict:
     reader_options = {}
     for item in args.reader_option or ():
         key, sep, value = item.partition("=")
@@ -172,13 +170,46 @@ def _analyze(args) -> int:
         reader_options[key.strip()] = value
     if args.camera is not None:
         reader_options["camera"] = args.camera
+    return reader_options
+
+
+def _batch_asked(args) -> bool:
+    """Batch options, several inputs, a folder or a glob make ``analyze`` a batch."""
+    from .batch import is_batch
+    return (is_batch(args.input) or args.jobs is not None or args.resume
+            or args.scheduler is not None or args.dask is not None)
+
+
+def _analyze(args) -> int:
+    from . import api
+    if args.scheduler is not None and args.dask is not None:
+        raise UsageError("--scheduler and --dask exclude each other")
+    batch = _batch_asked(args)
+    if (batch or args.html) and not args.out:
+        raise UsageError("a batch and --html need --out DIR" if batch else "--html needs --out DIR")
+    kb = api.load_kb(args.kb, modules=args.module or ())
+    reader_options = _reader_options(args)
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
                "k_best": args.k_best, "strategy": args.strategy,
                "variant": getattr(args, "variant", None), "reader_options": reader_options or None}
+    if batch:
+        from .batchrun import BatchSettings, run_batch
+        api.job_options(kb, options)  # a bad --strategy is one line, before any input runs
+        jobs = args.jobs if args.jobs is not None else (
+            2 if args.dask is not None else (os.cpu_count() or 1))
+        settings = BatchSettings(kb=args.kb, inputs=list(args.input), out=args.out, jobs=jobs,
+                                 resume=args.resume, html=args.html, json=args.json,
+                                 scheduler=args.scheduler or args.dask, inputs_by=args.inputs_by,
+                                 modules=tuple(args.module or ()),
+                                 options={k: v for k, v in options.items() if v is not None})
+        return run_batch(settings, kb)
+    (input_path,) = args.input
     if args.out:
         out_dir(args.out)
     if not args.json:
-        return api.run_analysis_job(kb, args.input, args.out, as_json=False, options=options)
+        status = api.run_analysis_job(kb, input_path, args.out, as_json=False, options=options)
+        _single_html(kb, args)
+        return status
     # The KB's job prints its JSON itself; pass it through the one JSON style (version key,
     # indentation) of every command.
     import contextlib
@@ -186,7 +217,7 @@ def _analyze(args) -> int:
     import json
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
-        status = api.run_analysis_job(kb, args.input, args.out, as_json=True, options=options)
+        status = api.run_analysis_job(kb, input_path, args.out, as_json=True, options=options)
     text = buffer.getvalue()
     try:
         data = json.loads(text)
@@ -196,7 +227,20 @@ def _analyze(args) -> int:
         print_json(data)
     else:
         sys.stdout.write(text)
+    _single_html(kb, args)
     return status
+
+
+def _single_html(kb, args) -> None:
+    """``--html`` with one input: report.html next to its result.json."""
+    if not args.html:
+        return
+    import json
+    from .htmlreport import write_input_report
+    with open(os.path.join(args.out, "result.json"), encoding="utf-8") as fh:
+        summary = json.load(fh)
+    summary["files"] = [os.path.relpath(f, args.out) for f in summary.get("files", [])] + ["report.html"]
+    write_input_report(kb, summary, args.out)
 
 
 def _add_budget(p, strategy: bool = False) -> None:
@@ -266,8 +310,10 @@ def add_commands(cli) -> None:
     _add_budget(p)
     p.set_defaults(func=_parse_tokens)
 
-    p = cli.command("analyze", "Analyse an input (image, regions, scene, primitives) with a KB.")
-    p.add_argument("input", help="input file; the KB's reader decides what it may be")
+    p = cli.command("analyze", "Analyse inputs (images, regions, scenes, primitives) with a KB; "
+                               "several inputs, a folder or a glob make a batch (docs/batch.md).")
+    p.add_argument("input", nargs="+", metavar="INPUT",
+                   help="input file, folder or glob pattern; the KB's reader decides what a file may be")
     p.add_argument("--kb", required=True, help="KB file or bundled KB name")
     add_out(p, "output directory (results, search tree, pictures)", metavar="DIR")
     add_json(p, help="print the result as JSON on stdout")
@@ -276,4 +322,18 @@ def add_commands(cli) -> None:
                    help="an option of the KB's reader (repeatable)")
     p.add_argument("--camera", metavar="FILE",
                    help="camera calibration for image input (same as --reader-option camera=FILE)")
+    g = p.add_argument_group("batches (docs/batch.md, docs/scaling.md)")
+    g.add_argument("--jobs", type=bounded_int(1, 1024), default=None, metavar="N",
+                   help="worker processes (default: the CPU count; with --dask local: 2)")
+    g.add_argument("--resume", action="store_true",
+                   help="skip inputs whose result folder in --out is complete")
+    g.add_argument("--html", action="store_true",
+                   help="write report.html per input and index.html per batch")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on the Dask distributed cluster of this scheduler (extra 'dask')")
+    g.add_argument("--dask", choices=("local",), default=None,
+                   help="run on a Dask LocalCluster of --jobs workers on this machine")
+    g.add_argument("--inputs-by", choices=("auto", "path", "value"), default="auto",
+                   help="how inputs reach Dask workers (auto: by path when every worker sees "
+                        "the files, else by value)")
     p.set_defaults(func=_analyze)

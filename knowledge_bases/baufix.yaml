@@ -33,6 +33,7 @@ hooks:
   alternatives: baufix.alternative_labelings
   rank: baufix.rank_result
   report: baufix.write_report
+  inputs: baufix.is_input        # which files of a folder a batch analyses (docs/batch.md)
 data:
   # extent of each object along the bolt axis (docs/baufix-parts.md)
   axial_extent_mm: {BAR: 12, CUBE: 26, RNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}

@@ -1,0 +1,240 @@
+"""Running a batch (:mod:`ernest.batch`) on workers: in this process (``--jobs 1``), a local
+process pool (``--jobs N``), or a Dask distributed cluster (``--dask local``,
+``--scheduler tcp://HOST:PORT``; docs/scaling.md); progress on stderr, the table and the
+index written as results come in.
+
+Exit status of a batch (docs/batch.md): 0 when every input has a result, 1 when some
+inputs failed (their one-line errors are in the table), 2 when none has a result.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+from . import batch
+from .errors import UsageError
+
+#: how to install the optional extra the distributed runs need
+DASK_HINT = "pip install 'ernest[dask]'  (Dask distributed)"
+
+
+@dataclass
+class BatchSettings:
+    kb: str
+    inputs: list
+    out: str
+    jobs: int = 1
+    resume: bool = False
+    html: bool = False
+    json: bool = False
+    scheduler: str | None = None     # a scheduler's address, or "local" for a LocalCluster
+    inputs_by: str = "auto"          # "path", "value" or "auto"
+    modules: tuple = ()
+    options: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------- workers
+
+def local_outcomes(tasks: list, jobs: int):
+    """Run ``tasks`` here (``jobs == 1``) or in a pool of ``jobs`` processes; yield the
+    outcomes as they complete."""
+    if jobs <= 1 or len(tasks) <= 1:
+        for t in tasks:
+            yield batch.run_task(t)
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+        futures = [pool.submit(batch.run_task, t) for t in tasks]
+        try:
+            for f in as_completed(futures):
+                yield f.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def dask_client(address: str, workers: int):
+    """A ``distributed.Client`` of the scheduler at ``address``, or of a new ``LocalCluster``
+    of ``workers`` single-threaded worker processes (``address == "local"``)."""
+    try:
+        import distributed
+    except ImportError:
+        raise UsageError(f"--scheduler and --dask need Dask: {DASK_HINT}") from None
+    import logging
+    if address == "local":
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.ERROR)
+        return distributed.Client(cluster)
+    try:
+        return distributed.Client(address, timeout="20s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UsageError(f"--scheduler {address}: cannot connect: {' '.join(str(exc).split())}") from None
+
+
+def _sees(path: str, size: int) -> bool:
+    return os.path.isfile(path) and os.path.getsize(path) == size
+
+
+def shared_filesystem(client, probe: str) -> bool:
+    """Whether every worker of ``client`` sees ``probe`` at its absolute path, same size."""
+    path = os.path.abspath(probe)
+    answers = client.run(_sees, path, os.path.getsize(path))
+    return bool(answers) and all(answers.values())
+
+
+def dask_outcomes(tasks: list, client):
+    """Run ``tasks`` on the Dask cluster behind ``client``; yield outcomes as they complete.
+    A task that carries its input by value is scattered to the cluster first."""
+    import distributed
+    futures = []
+    for t in tasks:
+        arg = client.scatter(t) if t.data is not None else t
+        futures.append(client.submit(batch.run_task, arg, pure=False, key=f"ernest-{t.name}-{id(t)}"))
+    try:
+        for f in distributed.as_completed(futures):
+            yield f.result()
+    finally:
+        client.cancel(futures)
+
+
+# ---------------------------------------------------------------------------- progress
+
+class Progress:
+    """A tqdm bar on stderr when it is a terminal, else one plain line per input."""
+
+    def __init__(self, total: int, done: int = 0):
+        self.total, self.count = total, done
+        self.bar = None
+        if sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+                self.bar = tqdm(total=total, initial=done, unit="input", file=sys.stderr,
+                                dynamic_ncols=True)
+            except ImportError:
+                pass
+
+    def update(self, row: dict) -> None:
+        self.count += 1
+        what = row["status"] if not row.get("error") else f"error: {row['error']}"
+        if self.bar is not None:
+            self.bar.set_postfix_str(os.path.basename(row["input"])[:30], refresh=False)
+            self.bar.update(1)
+            if row.get("error"):
+                self.bar.write(f"{row['input']}: {row['error']}", file=sys.stderr)
+        else:
+            details = ""
+            if not row.get("error"):
+                details = f", {row['clusters']} clusters"
+                if row.get("assemblies") != "":
+                    details += f", {row['assemblies']} assemblies"
+                if row.get("alpha") != "":
+                    details += f", alpha {row['alpha']:.4g}"
+            print(f"[{self.count}/{self.total}] {row['input']}: {what}{details} "
+                  f"({row.get('seconds', 0):.2f} s)", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ---------------------------------------------------------------------------- the batch
+
+def _tasks(settings: BatchSettings, kb, pending: list, by_value: bool) -> list:
+    kb_text = None
+    if os.path.isfile(settings.kb):  # a KB file travels by value, a bundled KB by name
+        from .textfiles import read_text
+        kb_text = read_text(settings.kb, "knowledge base")
+    options = tuple(sorted(settings.options.items()))
+    tasks = []
+    for path, name in pending:
+        data = None
+        if by_value:
+            with open(path, "rb") as fh:
+                data = fh.read()
+        where = os.path.abspath(path) if settings.scheduler and not by_value else path
+        tasks.append(batch.Task(settings.kb, path, name, where, data, kb_text,
+                                tuple(settings.modules), options, settings.html))
+    return tasks
+
+
+def run_batch(settings: BatchSettings, kb) -> int:
+    """The batch of ``settings``: returns the exit status (module docstring)."""
+    from .cliutil import json_line, out_dir
+    inputs = batch.find_inputs(settings.inputs, batch.accepts_of(kb))
+    if not inputs:
+        raise UsageError("no inputs: " + " ".join(settings.inputs))
+    out_dir(settings.out)
+    batch.remove_stale(settings.out)
+    names = batch.result_names(inputs)
+    rows: dict[str, dict] = {}
+    pending = []
+    for path, name in zip(inputs, names):
+        if settings.resume and batch.complete(settings.out, name):
+            rows[name] = dict(batch.stored_row(settings.out, name), resumed=True)
+        else:
+            pending.append((path, name))
+    started = time.perf_counter()
+    client = None
+    by_value = settings.inputs_by == "value"
+    if settings.scheduler:
+        client = dask_client(settings.scheduler, settings.jobs)
+        if settings.inputs_by == "auto" and pending and settings.scheduler != "local":
+            by_value = not shared_filesystem(client, pending[0][0])
+    tasks = _tasks(settings, kb, pending, by_value)
+    progress = Progress(len(inputs), len(rows))
+    memory: dict[int, float] = {}
+    order = {name: k for k, name in enumerate(names)}
+    last_table = time.monotonic()
+
+    def table_rows():
+        return [rows[n] for n in sorted(rows, key=order.get)]
+    try:
+        outcomes = dask_outcomes(tasks, client) if client is not None else \
+            local_outcomes(tasks, settings.jobs)
+        for outcome in outcomes:
+            row = outcome.row
+            if not row.get("error"):
+                try:
+                    batch.store_result(settings.out, outcome)
+                except (OSError, batch.ErnestError) as exc:
+                    row = {**row, "status": "error", "error": " ".join(str(exc).split())}
+            rows[outcome.name] = row
+            memory[outcome.pid] = max(memory.get(outcome.pid, 0.0), outcome.peak_mb)
+            progress.update(row)
+            if settings.json:
+                sys.stdout.write(json_line({"name": outcome.name, **{c: row.get(c, "") for c in batch.COLUMNS}})
+                                 + "\n")
+                sys.stdout.flush()
+            if time.monotonic() - last_table > 1.0:
+                batch.write_table(settings.out, table_rows(), parquet=False)
+                last_table = time.monotonic()
+    finally:
+        progress.close()
+        if rows:
+            batch.write_table(settings.out, table_rows())
+        if client is not None:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None and settings.scheduler == "local":
+                cluster.close()
+    final = table_rows()
+    failed = sum(1 for r in final if r["status"] == "error")
+    if settings.html:
+        from .htmlreport import write_index
+        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)])
+    status = 0 if failed == 0 else (2 if failed == len(final) else 1)
+    if settings.json:
+        sys.stdout.write(json_line({"batch": {
+            "inputs": len(final), "ok": sum(r["status"] == "ok" for r in final),
+            "none": sum(r["status"] == "none" for r in final), "errors": failed,
+            "resumed": sum(bool(r.get("resumed")) for r in final),
+            "seconds": round(time.perf_counter() - started, 3),
+            "peak_mb_per_worker": sorted(memory.values()), "out": settings.out,
+            "exit": status}}) + "\n")
+    else:
+        print(f"{len(final) - failed} of {len(final)} inputs analysed, {failed} failed; "
+              f"table {os.path.join(settings.out, 'results.csv')}", file=sys.stderr)
+    return status

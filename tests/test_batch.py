@@ -1,0 +1,170 @@
+"""Batches of ``ernest analyze``: inputs of folders, one result folder each, the table,
+failed inputs, --resume, the local pool and Dask giving the same files byte for byte."""
+import csv
+import filecmp
+import json
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+from ernest import batch
+from ernest.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ROOT / "examples" / "baufix" / "scenes"
+#: the two quickest example scenes (0.1-0.3 s each)
+QUICK = ("fig3-18.png", "figB-6.png")
+
+
+def _folder(tmp_path, *extra):
+    src = tmp_path / "in"
+    src.mkdir()
+    for name in QUICK[:1] + extra:
+        shutil.copy(SCENES / name, src / name)
+    return src
+
+
+def _table(out):
+    with open(out / "results.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _tree(folder):
+    """Every file below ``folder`` but the batch's time-dependent ones."""
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*")
+                  if p.is_file() and p.name not in ("results.csv", "results.parquet", batch.TIMINGS))
+
+
+def _same_files(a, b):
+    names = _tree(a)
+    assert names == _tree(b)
+    _, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
+    assert mismatch == [] and errors == []
+
+
+def test_a_corrupt_image_and_a_text_file_are_recorded_the_valid_image_is_analysed(tmp_path, capsys):
+    src = _folder(tmp_path)
+    (src / "broken.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(200)))
+    (src / "notes.txt").write_text("not an image\n")
+    shutil.copy(SCENES / "fig3-18.truth.json", src / "fig3-18.truth.json")  # a side file: left out
+    out = tmp_path / "out"
+    assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), "--jobs", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "1 of 3 inputs analysed, 2 failed" in err
+    rows = {Path(r["input"]).name: r for r in _table(out)}
+    assert sorted(rows) == ["broken.png", "fig3-18.png", "notes.txt"]
+    for bad in ("broken.png", "notes.txt"):
+        assert rows[bad]["status"] == "error"
+        assert rows[bad]["error"].startswith(str(src / bad) + ": ") and "\n" not in rows[bad]["error"]
+    good = rows["fig3-18.png"]
+    assert (good["status"], good["clusters"], good["assemblies"], good["alpha"], good["error"]) == \
+        ("ok", "1", "1", "1.0", "")
+    assert float(good["seconds"]) > 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["fig3-18.png"]
+    result = json.loads((out / "fig3-18.png" / "result.json").read_text())
+    assert result["input"] == str(src / "fig3-18.png")
+    assert "seconds" not in json.dumps(result)            # time lives in timings.json only
+    assert result["files"] == sorted(result["files"]) and "annotated.png" in result["files"]
+    assert all((out / "fig3-18.png" / f).is_file() for f in result["files"])
+    timings = json.loads((out / "fig3-18.png" / batch.TIMINGS).read_text())
+    assert timings["wall_seconds"] > 0 and "seconds" in timings
+
+
+def test_no_input_succeeding_is_exit_2_and_json_lines_give_every_input(tmp_path, capsys):
+    (tmp_path / "a.txt").write_text("x")
+    (tmp_path / "b.txt").write_text("y")
+    out = tmp_path / "out"
+    assert main(["analyze", str(tmp_path / "*.txt"), "--kb", "baufix", "--out", str(out),
+                 "--json", "--jobs", "1"]) == 2
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert [x.get("status") for x in lines[:-1]] == ["error", "error"]
+    assert lines[-1]["batch"]["errors"] == 2 and lines[-1]["batch"]["exit"] == 2
+    assert all(x["version"] == 1 for x in lines)
+
+
+def test_resume_skips_complete_results_and_redoes_the_rest(tmp_path, capsys):
+    src = _folder(tmp_path, QUICK[1])
+    out = tmp_path / "out"
+    argv = ["analyze", str(src), "--kb", "baufix", "--out", str(out), "--jobs", "1"]
+    assert main(argv) == 0
+    first = {n: (out / n / "result.json").read_bytes() for n in QUICK}
+    # a killed run: one result missing, a half-written folder left behind
+    shutil.rmtree(out / QUICK[1])
+    (out / f"{batch.TMP_PREFIX}{QUICK[1]}.999").mkdir()
+    (out / f"{batch.TMP_PREFIX}{QUICK[1]}.999" / "result.json").write_text("{")
+    marker = out / QUICK[0] / "kept"
+    marker.write_text("kept")
+    capsys.readouterr()
+    assert main(argv + ["--resume", "--json"]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert [x["input"] for x in lines[:-1]] == [str(src / QUICK[1])]     # only the missing one ran
+    assert lines[-1]["batch"]["resumed"] == 1
+    assert marker.read_text() == "kept"                                # the complete one untouched
+    assert {n: (out / n / "result.json").read_bytes() for n in QUICK} == first
+    assert not [p for p in out.iterdir() if p.name.startswith(batch.TMP_PREFIX)]
+    assert [r["status"] for r in _table(out)] == ["ok", "ok"]
+    # without --resume, results are replaced (through a temporary folder)
+    assert main(argv) == 0 and not marker.exists()
+
+
+def test_a_result_name_that_is_a_file_is_not_replaced(tmp_path, capsys):
+    src = _folder(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / QUICK[0]).write_text("mine")
+    assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), "--jobs", "1"]) == 2
+    assert (out / QUICK[0]).read_text() == "mine"
+    assert "not a directory" in _table(out)[0]["error"]
+
+
+def test_inputs_by_value_give_the_same_result_as_by_path(tmp_path):
+    path = str(SCENES / QUICK[0])
+    by_path = batch.run_task(batch.Task("baufix", path, "x"))
+    by_value = batch.run_task(batch.Task("baufix", path, "x", path="/nowhere/" + QUICK[0],
+                                         data=Path(path).read_bytes()))
+    assert by_path.row["error"] == "" and by_path.files.keys() == by_value.files.keys()
+    times = [json.loads(o.files.pop(batch.TIMINGS)) for o in (by_path, by_value)]  # they differ
+    assert set(times[0]) == set(times[1]) and times[0]["wall_seconds"] > 0
+    assert by_path.files == by_value.files
+    failed = batch.run_task(batch.Task("baufix", "notes.txt", "n", data=b"text"))
+    assert failed.row["error"].startswith("notes.txt: ") and "/tmp" not in failed.row["error"]
+
+
+def test_result_names_are_unique_and_folders_skip_side_files(tmp_path):
+    assert batch.result_names(["a/x.png", "a/b/x.png", "a/b_x.png"]) == ["x.png", "b_x.png", "b_x.png~2"]
+    from ernest import load_kb
+    accepts = batch.accepts_of(load_kb("baufix"))
+    names = [Path(p).name for p in batch.find_inputs([str(ROOT / "examples" / "baufix")], accepts)]
+    assert names == ["photo-01.png", "scene-01.png"]
+
+
+def test_the_local_pool_and_a_dask_local_cluster_write_identical_files(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    src = _folder(tmp_path, QUICK[1])
+    runs = {}
+    for how in (["--jobs", "1"], ["--jobs", "2"], ["--dask", "local", "--jobs", "2"]):
+        out = tmp_path / "-".join(how)
+        assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), *how]) == 0, \
+            capsys.readouterr().err
+        runs[" ".join(how)] = out
+    one, *others = runs.values()
+    for other in others:
+        _same_files(one, other)
+    assert len(_tree(one)) > 10
+
+
+def test_without_dask_the_scheduler_option_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    src = _folder(tmp_path)
+    assert main(["analyze", str(src), "--kb", "baufix", "--out", str(tmp_path / "o"),
+                 "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'ernest[dask]'" in err[0]
+
+
+def test_a_batch_needs_out(capsys):
+    assert main(["analyze", str(SCENES / QUICK[0]), str(SCENES / QUICK[1]), "--kb", "baufix"]) == 2
+    assert "--out" in capsys.readouterr().err
