@@ -26,11 +26,11 @@ from ernest.inputschemas import json_path, load_schema, validate
 from ernest.textfiles import read_json
 
 __all__ = ["check_regions", "read_regions", "check_truth", "read_truth", "check_graph",
-           "read_graph_json", "SCHEMAS"]
+           "read_graph_json", "check_sequence", "read_sequence", "SCHEMAS"]
 
 #: The schema file of each format (``baufix_kb/schemas/``).
 SCHEMAS = {"regions": "regions.schema.json", "truth": "truth.schema.json",
-           "graph": "graph.schema.json"}
+           "graph": "graph.schema.json", "sequence": "sequence.schema.json"}
 
 
 def _schema(kind: str) -> dict:
@@ -112,3 +112,21 @@ def check_graph(data, file=None) -> dict:
 def read_graph_json(path) -> dict:
     """The checked node-link graph dict in ``path``."""
     return check_graph(read_json(path, "graph file"), str(path))
+
+
+def check_sequence(data, file=None) -> dict:
+    """``data`` if it is a valid sequence truth.json dict (schema ``sequence.schema.json``;
+    frames numbered 0, 1, ... in order; actions naming known objects)."""
+    validate(data, _schema("sequence"), file)
+    for k, f in enumerate(data["frames"]):
+        if f["index"] != k:
+            raise InputError(f"{json_path(['frames', k, 'index'])}: frame {f['index']} where {k} belongs", file)
+    for k, a in enumerate(data["actions"]):
+        if a["object"] not in data["objects"]:
+            raise InputError(f"{json_path(['actions', k, 'object'])}: unknown object {a['object']!r}", file)
+    return data
+
+
+def read_sequence(path) -> dict:
+    """The checked sequence truth.json dict in ``path``."""
+    return check_sequence(read_json(path, "sequence truth file"), str(path))
