@@ -224,81 +224,108 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
         _check_spec(spec, file)
     except LayoutError as exc:
         raise Layout3DError(exc.message, file=file) from None
-    slots = _fill_slots(spec)
-    lengths, offsets = bolt_lengths(spec, slots, neck)
-    hex_heads = set(hex_heads or ())
-    geom = {}
-    for name, p in spec.parts.items():
-        if p.kind == "BOLT":
-            geom[name] = M.part_geometry("BOLT", length=lengths.get(name, 20.0),
-                                         hex_head=name in hex_heads)
-        else:
-            geom[name] = M.part_geometry(p.kind, holes=(p.holes or 5) if p.kind == "BAR" else None)
-    bolts_on = {}
-    for bolt, chain in spec.chains.items():
-        for link in chain:
-            bolts_on.setdefault(link.obj, []).append(bolt)
-    loose = [n for n in spec.parts if spec.parts[n].kind != "BOLT" and n not in bolts_on]
-    if loose:
-        raise Layout3DError(f"{', '.join(loose)} not on any bolt", file=file)
-    mounts = {}
-    for (bolt, obj), (slot, side) in slots.items():
-        kind = spec.parts[obj].kind
-        p, a, r = _mount(kind, slot, side, geom[obj])
-        ext = M.AXIAL_EXTENT[kind]
-        mounts[(bolt, obj)] = (p, a, r, offsets[(bolt, obj)] + ext / 2)
-    bearing = {b: geom[b].features["bearing"][0] for b in spec.chains}
+    layout = _Layout(spec, _fill_slots(spec), neck, set(hex_heads or ()), tolerance_mm, file)
+    state = layout.solve(budget)
+    parts = layout.parts(state)
+    if rest:
+        T = rest_pose(parts)
+        for q in parts:
+            _move(q, T)
+    return parts
 
-    # the static breadth-first order of placements
-    steps = []
-    placed = set()
-    first = next(iter(spec.chains))
-    steps.append(("root", first, None))
-    placed.add(first)
-    queue = deque([first])
-    while queue:
-        bolt = queue.popleft()
-        for link in spec.chains[bolt]:
-            if link.obj in placed:
-                continue
-            placed.add(link.obj)
-            steps.append(("obj", link.obj, bolt))
-            for other in bolts_on[link.obj]:
-                if other not in placed:
-                    placed.add(other)
-                    steps.append(("bolt", other, link.obj))
-                    queue.append(other)
-    unreached = [b for b in spec.chains if b not in placed]
-    if unreached:
-        raise Layout3DError(f"{unreached[0]} is not connected to {first}: a plan describes "
-                            "one assembly", file=file)
-    order = {n: i for i, n in enumerate(x[1] for x in steps)}
 
-    def bolt_axis(state, b):
-        T = state.pose[b]
-        return T[:3, :3] @ bearing[b] + T[:3, 3], T[:3, 2]
+class _Layout:
+    """One plan's 3-D layout problem: part geometry, where each object sits on each bolt,
+    the static order of placements and what each placement depends on."""
 
-    def mount_world(state, b, o):
+    def __init__(self, spec, slots, neck, hex_heads, tolerance_mm, file):
+        self.spec, self.tolerance_mm, self.file = spec, tolerance_mm, file
+        lengths, offsets = bolt_lengths(spec, slots, neck)
+        self.geom = {}
+        for name, p in spec.parts.items():
+            if p.kind == "BOLT":
+                self.geom[name] = M.part_geometry("BOLT", length=lengths.get(name, 20.0),
+                                                  hex_head=name in hex_heads)
+            else:
+                self.geom[name] = M.part_geometry(p.kind, holes=(p.holes or 5) if p.kind == "BAR" else None)
+        self.bolts_on = {}
+        for bolt, chain in spec.chains.items():
+            for link in chain:
+                self.bolts_on.setdefault(link.obj, []).append(bolt)
+        loose = [n for n in spec.parts if spec.parts[n].kind != "BOLT" and n not in self.bolts_on]
+        if loose:
+            raise Layout3DError(f"{', '.join(loose)} not on any bolt", file=file)
+        self.mounts = {}
+        for (bolt, obj), (slot, side) in slots.items():
+            kind = spec.parts[obj].kind
+            p, a, r = _mount(kind, slot, side, self.geom[obj])
+            self.mounts[(bolt, obj)] = (p, a, r, offsets[(bolt, obj)] + M.AXIAL_EXTENT[kind] / 2)
+        self.bearing = {b: self.geom[b].features["bearing"][0] for b in spec.chains}
+        self.steps = self._placement_order()
+        self.order = {n: i for i, n in enumerate(x[1] for x in self.steps)}
+        self.deps = self._dependencies()
+
+    def _placement_order(self):
+        """The static breadth-first order of placements: (kind, name, placed from)."""
+        spec = self.spec
+        first = next(iter(spec.chains))
+        steps, placed, queue = [("root", first, None)], {first}, deque([first])
+        while queue:
+            bolt = queue.popleft()
+            for link in spec.chains[bolt]:
+                if link.obj in placed:
+                    continue
+                placed.add(link.obj)
+                steps.append(("obj", link.obj, bolt))
+                for other in self.bolts_on[link.obj]:
+                    if other not in placed:
+                        placed.add(other)
+                        steps.append(("bolt", other, link.obj))
+                        queue.append(other)
+        unreached = [b for b in spec.chains if b not in placed]
+        if unreached:
+            raise Layout3DError(f"{unreached[0]} is not connected to {first}: a plan describes "
+                                "one assembly", file=self.file)
+        return steps
+
+    def _dependencies(self):
+        """What each placement depends on: the placements its pose is computed from."""
+        deps = []
+        for i, (kind, name, src) in enumerate(self.steps):
+            d = {i}
+            if kind == "obj":
+                d |= deps[self.order[src]]
+                for b2 in self.bolts_on[name]:
+                    if b2 != src and self.order[b2] < i:
+                        d |= deps[self.order[b2]]
+            elif kind == "bolt":
+                d |= deps[self.order[src]]
+            deps.append(frozenset(d))
+        return deps
+
+    def mount_world(self, state, b, o):
         """Where object o's mount for bolt b must be, from b's pose."""
-        p0, d = bolt_axis(state, b)
-        return p0 + mounts[(b, o)][3] * d, d
+        T = state.pose[b]
+        p0, d = T[:3, :3] @ self.bearing[b] + T[:3, 3], T[:3, 2]
+        return p0 + self.mounts[(b, o)][3] * d, d
 
-    def object_candidates(state, o, b):
-        p_loc, a_loc, r_loc, _ = mounts[(b, o)]
-        c, d = mount_world(state, b, o)
+    def object_candidates(self, state, o, b):
+        """Poses of object o on bolt b that agree with its other bolts already placed."""
+        p_loc, a_loc, r_loc, _ = self.mounts[(b, o)]
+        c, d = self.mount_world(state, b, o)
         u0 = _ref(d)
         v0 = np.cross(d, u0)
         L = _frame(a_loc, r_loc)
-        others = [b2 for b2 in bolts_on[o] if b2 != b and b2 in state.pose]
+        others = [b2 for b2 in self.bolts_on[o] if b2 != b and b2 in state.pose]
         cons_loc, cons_w = [p_loc, p_loc + a_loc], [c, c + d]
         for b2 in others:
-            p2, a2, _, _ = mounts[(b2, o)]
-            c2, d2 = mount_world(state, b2, o)
+            p2, a2, _, _ = self.mounts[(b2, o)]
+            c2, d2 = self.mount_world(state, b2, o)
             cons_loc += [p2, p2 + a2]
             cons_w += [c2, c2 + d2]
         P, Q = np.array(cons_loc), np.array(cons_w)
         out = []
-        for deg in TURNS[spec.parts[o].kind]:
+        for deg in TURNS[self.spec.parts[o].kind]:
             th = np.radians(deg)
             u = np.cos(th) * u0 + np.sin(th) * v0
             R = _frame(d, u) @ L.T
@@ -314,124 +341,111 @@ def layout_plan_3d(plan, *, neck: float = 0.0, hex_heads=None, rest: bool = True
                             f"{', '.join(others)})")
         return out, None
 
-    def bolt_candidate(state, b, o):
+    def bolt_candidate(self, state, b, o):
+        """The pose of bolt b through object o, or why the objects already on b forbid it."""
         T = state.pose[o]
-        p_loc, a_loc, _, off = mounts[(b, o)]
+        p_loc, a_loc, _, off = self.mounts[(b, o)]
         c = T[:3, :3] @ p_loc + T[:3, 3]
         d = _unit(T[:3, :3] @ a_loc)
         R = _frame(d, _ref(d))[:, [1, 2, 0]]        # local z along d
         p0 = c - off * d
-        t = p0 - R @ bearing[b]
-        pose = _pose(R, t)
-        # the other objects on this bolt that are already there must lie on its axis
-        for link in spec.chains[b]:
+        pose = _pose(R, p0 - R @ self.bearing[b])
+        for link in self.spec.chains[b]:
             o2 = link.obj
             if o2 == o or o2 not in state.pose:
                 continue
             T2 = state.pose[o2]
-            p2, a2, _, off2 = mounts[(b, o2)]
-            want = p0 + off2 * d
+            p2, a2, _, off2 = self.mounts[(b, o2)]
             got = T2[:3, :3] @ p2 + T2[:3, 3]
-            if np.linalg.norm(want - got) > TOL or T2[:3, :3] @ a2 @ d < 0.999:
+            if np.linalg.norm(p0 + off2 * d - got) > TOL or T2[:3, :3] @ a2 @ d < 0.999:
                 return None, (f"{b} would have to lie on two different axes (through {o} "
                               f"and through {o2})")
         return pose, None
 
-    def collision(state, name, pose):
-        g = geom[name]
+    def collision(self, state, name, pose):
+        """The first placed part that ``name`` at ``pose`` would interpenetrate, and its box."""
+        g = self.geom[name]
         v = np.asarray(g.mesh.vertices, float) @ pose[:3, :3].T + pose[:3, 3]
         box = (v.min(axis=0), v.max(axis=0))
         for other, T in state.pose.items():
-            if penetration(g, pose, geom[other], T, box, state.boxes[other], tolerance_mm) > 0:
+            if penetration(g, pose, self.geom[other], T, box, state.boxes[other], self.tolerance_mm) > 0:
                 return other, box
         return None, box
 
-    # what each placement depends on: the placements its pose is computed from
-    deps = []
-    for i, (kind, name, src) in enumerate(steps):
-        d = {i}
-        if kind == "obj":
-            d |= deps[order[src]]
-            for b2 in bolts_on[name]:
-                if b2 != src and order[b2] < i:
-                    d |= deps[order[b2]]
-        elif kind == "bolt":
-            d |= deps[order[src]]
-        deps.append(frozenset(d))
-
-    best = {"depth": -1, "reason": None}
-    count = [0]
-
-    def fail(i, reason):
-        if i >= best["depth"]:
-            best["depth"], best["reason"] = i, reason
-
-    def search(i, state):
-        """Depth-first search with conflict-directed backjumping: returns (state, None) or
-        (None, the earlier placements the failure depends on)."""
-        if i == len(steps):
-            return state, None
-        count[0] += 1
-        if count[0] > budget:
-            return None, frozenset()
-        kind, name, src = steps[i]
+    def candidates(self, i, state):
+        """The poses step i may take, and the reason if there are none."""
+        kind, name, src = self.steps[i]
         if kind == "root":
             d = np.array([0.0, 1.0, 0.0])
             R = _frame(d, _ref(d))[:, [1, 2, 0]]
-            cands = [_pose(R, -R @ bearing[name])]
-        elif kind == "obj":
-            cands, why = object_candidates(state, name, src)
+            return [_pose(R, -R @ self.bearing[name])], None
+        if kind == "obj":
+            return self.object_candidates(state, name, src)
+        pose, why = self.bolt_candidate(state, name, src)
+        return ([pose] if pose is not None else []), why
+
+    def solve(self, budget):
+        """Depth-first search over the placements with conflict-directed backjumping."""
+        best = {"depth": -1, "reason": None}
+        count = [0]
+
+        def fail(i, reason):
+            if i >= best["depth"]:
+                best["depth"], best["reason"] = i, reason
+
+        def search(i, state):
+            """(state, None) or (None, the earlier placements the failure depends on)."""
+            if i == len(self.steps):
+                return state, None
+            count[0] += 1
+            if count[0] > budget:
+                return None, frozenset()
+            name = self.steps[i][1]
+            cands, why = self.candidates(i, state)
             if why:
                 fail(i, why)
-        else:
-            pose, why = bolt_candidate(state, name, src)
-            cands = [pose] if pose is not None else []
-            if why:
-                fail(i, why)
-        conflict = set(deps[i])
-        for pose in cands:
-            other, box = collision(state, name, pose)
-            if other is not None:
-                fail(i, f"{name} would interpenetrate {other}")
-                conflict |= deps[order[other]]
-                continue
-            nxt = state.copy()
-            nxt.pose[name] = pose
-            nxt.boxes[name] = box
-            done, why = search(i + 1, nxt)
-            if done is not None:
-                return done, None
-            if i not in why:          # nothing placed here can help: jump back
-                return None, why
-            conflict |= why
-        conflict.discard(i)
-        return None, frozenset(conflict)
+            conflict = set(self.deps[i])
+            for pose in cands:
+                other, box = self.collision(state, name, pose)
+                if other is not None:
+                    fail(i, f"{name} would interpenetrate {other}")
+                    conflict |= self.deps[self.order[other]]
+                    continue
+                nxt = state.copy()
+                nxt.pose[name] = pose
+                nxt.boxes[name] = box
+                done, why = search(i + 1, nxt)
+                if done is not None:
+                    return done, None
+                if i not in why:          # nothing placed here can help: jump back
+                    return None, why
+                conflict |= why
+            conflict.discard(i)
+            return None, frozenset(conflict)
 
-    state, _why = search(0, _State())
-    LAST_SEARCH["placements"] = count[0]
-    if state is None:
-        reason = best["reason"] or "the search for a layout gave up"
-        if count[0] > budget and best["reason"]:
-            reason += " (search gave up)"
-        raise Layout3DError(f"cannot be built in 3-D: {reason}", file=file)
+        state, _why = search(0, _State())
+        LAST_SEARCH["placements"] = count[0]
+        if state is None:
+            reason = best["reason"] or "the search for a layout gave up"
+            if count[0] > budget and best["reason"]:
+                reason += " (search gave up)"
+            raise Layout3DError(f"cannot be built in 3-D: {reason}", file=self.file)
+        return state
 
-    parts = []
-    names = list(spec.parts)
-    for k, name in enumerate(names, 1):
-        p = spec.parts[name]
-        g = geom[name]
-        colour = p.colour or DEFAULT_COLOURS[p.kind]
-        info = dict(g.info)
-        if p.kind == "BOLT":
-            info["chain"] = [link.obj for link in spec.chains[name]]
-        if p.kind == "BAR":
-            info["holes"] = int(p.holes or 5)
-        parts.append(_part3d(k, name, p.kind, colour, g, state.pose[name], info))
-    if rest:
-        T = rest_pose(parts)
-        for q in parts:
-            _move(q, T)
-    return parts
+    def parts(self, state):
+        """The placed parts, ids 1..n in the plan's object order."""
+        parts = []
+        for k, name in enumerate(self.spec.parts, 1):
+            p = self.spec.parts[name]
+            g = self.geom[name]
+            info = dict(g.info)
+            if p.kind == "BOLT":
+                info["chain"] = [link.obj for link in self.spec.chains[name]]
+            if p.kind == "BAR":
+                info["holes"] = int(p.holes or 5)
+            parts.append(_part3d(k, name, p.kind, p.colour or DEFAULT_COLOURS[p.kind], g,
+                                 state.pose[name], info))
+        return parts
 
 
 def _part3d(k, name, kind, colour, g, pose, info, assembly=None):
