@@ -270,62 +270,17 @@ class _Problem:
         self.inodes = list(input.nodes)
         n, m = len(self.mnodes), len(self.inodes)
         self.n, self.m = n, m
-        midx = {v: i for i, v in enumerate(self.mnodes)}
-        iidx = {v: i for i, v in enumerate(self.inodes)}
-        # vertex substitution costs
-        vs = np.zeros((n, m))
-        names = set()
-        for _, d in model.nodes(data=True):
-            names.update(d)
-        for _, d in input.nodes(data=True):
-            names.update(d)
-        for name in sorted(names, key=str):
-            w = _weight(weights, name, default_weight)
-            if not w:
-                continue
-            codes: dict = {}
-            mv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
-                           for _, d in model.nodes(data=True)], dtype=np.int64)
-            iv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
-                           for _, d in input.nodes(data=True)], dtype=np.int64)
-            if n and m:
-                vs += w * (mv[:, None] != iv[None, :])
-        # edge labels: ids 1..L over the weighted components; 0 = no edge
+        vs = _vertex_costs(model, input, weights, default_weight)
         enames = set()
         for *_, d in model.edges(data=True):
             enames.update(d)
         for *_, d in input.edges(data=True):
             enames.update(d)
         self.enames = sorted((a for a in enames if _weight(edge_weights, a, default_weight)), key=str)
+        am, ai, keys = _edge_codes(model, input, self.mnodes, self.inodes, self.enames)
+        self.L = L = len(keys) - 1
         ew = [_weight(edge_weights, a, default_weight) for a in self.enames]
-        labels: dict = {}
-
-        def code(d):
-            key = tuple(_hashable(d.get(a)) for a in self.enames)
-            return labels.setdefault(key, len(labels) + 1)
-
-        am = np.zeros((n, n), dtype=np.int64)
-        ai = np.zeros((m, m), dtype=np.int64)
-        for u, v, d in model.edges(data=True):
-            am[midx[u], midx[v]] = code(d)
-            if not self.directed:
-                am[midx[v], midx[u]] = am[midx[u], midx[v]]
-        for x, y, d in input.edges(data=True):
-            ai[iidx[x], iidx[y]] = code(d)
-            if not self.directed:
-                ai[iidx[y], iidx[x]] = ai[iidx[x], iidx[y]]
-        L = len(labels)
-        self.L = L
-        keys = [None] * (L + 1)
-        for k, i in labels.items():
-            keys[i] = k
-        ec = np.zeros((L + 1, L + 1))
-        ec[0, 1:] = costs.edge_insertion
-        ec[1:, 0] = costs.edge_deletion
-        for a in range(1, L + 1):
-            for b in range(1, L + 1):
-                s = sum(w for w, p, q in zip(ew, keys[a], keys[b]) if p != q)
-                ec[a, b] = min(s, costs.edge_deletion + costs.edge_insertion)
+        ec = _edge_costs(keys, ew, costs)
         self.ec = ec
         self.am, self.ai = am, ai
         # self-loops belong to the vertex costs
@@ -336,35 +291,102 @@ class _Problem:
         np.fill_diagonal(ai, 0)
         offdiag = [ec[a, b] for a in range(1, L + 1) for b in range(1, L + 1) if a != b]
         self.c_eff = min([costs.edge_deletion] + offdiag)
-        # per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
+        self._pair_tables()
+        # deletion of a model vertex: cost of each incident edge
+        self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
+        self.step, self.quantum = _increments(costs, vs, ec, self.c_eff)
+
+    def _pair_tables(self):
+        """Per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label."""
+        ec, ai, m, L1 = self.ec, self.ai, self.m, self.L + 1
         # eout[y][a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
         # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
         self.eout = [ec[:, ai[:, y]] for y in range(m)]
         self.ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
         # directed: pair[y][a * (L + 1) + b, x] = eout[y][a, x] + ein[y][b, x] for the model
         # labels a = am[u, v], b = am[v, u]; one gather per assignment
-        L1 = L + 1
         if self.directed:
             self.pair = [(self.eout[y][:, None, :] + self.ein[y][None, :, :]).reshape(L1 * L1, m)
                          for y in range(m)]
         else:
             self.pair = self.eout
-        # deletion of a model vertex: cost of each incident edge
-        self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
-        # smallest increment of the iterative deepening (the smallest positive cost)
-        units = [c for c in (costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion,
-                             float(vs[vs > 0].min()) if (vs > 0).any() else 0.0,
-                             self.c_eff) if c > 0]
-        self.step = min(units) if units else 1.0
-        # if every cost is a multiple of a quantum q, so is every distance: lower bounds
-        # round up to the next multiple (much stronger pruning with the thesis' costs)
-        base = [costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion]
-        base += [float(x) for x in np.unique(vs)] + [float(x) for x in np.unique(ec)]
-        self.quantum = 0.0
-        for q in (1.0, 0.5, 0.25, 0.125, 0.1, 0.05, 0.01):
-            if all(abs(b / q - round(b / q)) < 1e-9 for b in base):
-                self.quantum = q
-                break
+
+
+def _vertex_costs(model, input, weights, default_weight):
+    """vs[u, x]: the weighted label substitution cost of model vertex u onto input vertex x."""
+    n, m = model.number_of_nodes(), input.number_of_nodes()
+    vs = np.zeros((n, m))
+    names = set()
+    for _, d in model.nodes(data=True):
+        names.update(d)
+    for _, d in input.nodes(data=True):
+        names.update(d)
+    for name in sorted(names, key=str):
+        w = _weight(weights, name, default_weight)
+        if not w:
+            continue
+        codes: dict = {}
+        mv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
+                       for _, d in model.nodes(data=True)], dtype=np.int64)
+        iv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
+                       for _, d in input.nodes(data=True)], dtype=np.int64)
+        if n and m:
+            vs += w * (mv[:, None] != iv[None, :])
+    return vs
+
+
+def _edge_codes(model, input, mnodes, inodes, enames):
+    """Adjacency matrices of edge-label ids 1..L over the weighted components (0 = no
+    edge), and the label tuple of each id (``keys[0]`` is None)."""
+    midx = {v: i for i, v in enumerate(mnodes)}
+    iidx = {v: i for i, v in enumerate(inodes)}
+    labels: dict = {}
+
+    def code(d):
+        key = tuple(_hashable(d.get(a)) for a in enames)
+        return labels.setdefault(key, len(labels) + 1)
+
+    directed = model.is_directed()
+    am = np.zeros((len(mnodes), len(mnodes)), dtype=np.int64)
+    ai = np.zeros((len(inodes), len(inodes)), dtype=np.int64)
+    for graph, adj, idx in ((model, am, midx), (input, ai, iidx)):
+        for u, v, d in graph.edges(data=True):
+            adj[idx[u], idx[v]] = code(d)
+            if not directed:
+                adj[idx[v], idx[u]] = adj[idx[u], idx[v]]
+    keys = [None] * (len(labels) + 1)
+    for k, i in labels.items():
+        keys[i] = k
+    return am, ai, keys
+
+
+def _edge_costs(keys, ew, costs):
+    """ec[a, b]: the cost of model edge label a against input edge label b (0 = no edge)."""
+    L = len(keys) - 1
+    ec = np.zeros((L + 1, L + 1))
+    ec[0, 1:] = costs.edge_insertion
+    ec[1:, 0] = costs.edge_deletion
+    for a in range(1, L + 1):
+        for b in range(1, L + 1):
+            s = sum(w for w, p, q in zip(ew, keys[a], keys[b]) if p != q)
+            ec[a, b] = min(s, costs.edge_deletion + costs.edge_insertion)
+    return ec
+
+
+def _increments(costs, vs, ec, c_eff):
+    """The smallest increment of the iterative deepening (the smallest positive cost), and
+    the quantum q if every cost is a multiple of it (else 0): then so is every distance,
+    and lower bounds round up to the next multiple (much stronger pruning with the thesis'
+    costs)."""
+    units = [c for c in (costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion,
+                         float(vs[vs > 0].min()) if (vs > 0).any() else 0.0, c_eff) if c > 0]
+    step = min(units) if units else 1.0
+    base = [costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion]
+    base += [float(x) for x in np.unique(vs)] + [float(x) for x in np.unique(ec)]
+    for q in (1.0, 0.5, 0.25, 0.125, 0.1, 0.05, 0.01):
+        if all(abs(b / q - round(b / q)) < 1e-9 for b in base):
+            return step, q
+    return step, 0.0
 
 
 def _counts(adj, L):
