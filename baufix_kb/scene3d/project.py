@@ -119,13 +119,29 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
     spec = to_spec(plan, file=file)
     parts = layout_plan_3d(spec, neck=P.BOLT_NECK if neck is None else neck, file=file,
                            tolerance_mm=tolerance_mm)
+    shapes, after, hidden = _silhouettes(parts)
+    first_bolt = {}
+    for bolt, chain in spec.chains.items():
+        for link in chain:
+            first_bolt.setdefault(link.obj, bolt)
+    out = []
+    for k in _drawing_order(parts, hidden, after):
+        p = parts[k]
+        shape, origin, e2 = _local_shape(p, *shapes[k], P.Shape)
+        out.append(Placed(p.name, p.label, p.color, shape, origin, e2, holes=p.info.get("holes"),
+                          bolt=first_bolt.get(p.name), chain=list(p.info.get("chain", []))))
+    return out
+
+
+def _silhouettes(parts):
+    """Each part's outline seen from above (mm): ``shapes[k] = (polygons, insets)``, the
+    parts seen through each part's holes (``after``), and which parts are hidden."""
     s = PX_PER_MM
     allv = np.concatenate([p.world_vertices() for p in parts])
     lo = _proj(allv).min(axis=0) - 2.0
     size = (np.ceil((_proj(allv).max(axis=0) + 2.0 - lo) * s)).astype(int) + 1
     ids = _visible_ids(parts, lo, size, s)
-    shapes, after = {}, {}
-    hidden = []
+    shapes, after, hidden = {}, {}, []
     for k, p in enumerate(parts):
         mine = ids == k + 1
         outer, holes = _contours(mine, lo, s)
@@ -134,14 +150,7 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
             mine = _full_mask(p, lo, size, s).astype(bool)
             outer, holes = _contours(mine, lo, s)
         if not outer:              # seen edge on: the hull of its vertices
-            from scipy.spatial import ConvexHull, QhullError
-            v = _proj(p.world_vertices())
-            try:
-                outer = [(v[ConvexHull(v).vertices], None)]
-            except QhullError:
-                c = v.mean(axis=0)
-                outer = [(c + np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]), None)]
-            holes = []
+            outer, holes = [(_hull(_proj(p.world_vertices())), None)], []
         insets = []
         for pts, c in holes:
             m = np.zeros_like(ids, np.uint8)
@@ -153,7 +162,21 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
             if (ids[m.astype(bool) & ~mine] == 0).any():
                 insets.append(pts)
         shapes[k] = ([q for q, _ in outer], insets)
-    # drawing order: low parts first, but a part seen through another's hole after it
+    return shapes, after, hidden
+
+
+def _hull(v):
+    """The convex hull of 2-D points, or a 1 mm square at their centre if they are degenerate."""
+    from scipy.spatial import ConvexHull, QhullError
+    try:
+        return v[ConvexHull(v).vertices]
+    except QhullError:
+        c = v.mean(axis=0)
+        return c + np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+
+
+def _drawing_order(parts, hidden, after):
+    """Low parts first, but a part seen through another's hole after it."""
     top = [float(p.world_vertices()[:, 2].max()) for p in parts]
     rank = sorted(range(len(parts)), key=lambda k: (not hidden[k], top[k], k))
     order, done = [], set()
@@ -168,40 +191,28 @@ def placed_from_3d(plan, file=None, neck: float | None = None, tolerance_mm: flo
         order.append(k)
     for k in rank:
         visit(k)
+    return order
 
-    spec_bolts = {}
-    for bolt, chain in spec.chains.items():
-        for link in chain:
-            spec_bolts.setdefault(link.obj, bolt)
-    out = []
-    for k in order:
-        p = parts[k]
-        polys, insets = shapes[k]
-        feats = _features(p)
-        if p.label == "BOLT":
-            d3 = p.pose[:3, 2]
-        elif p.label == "BAR":
-            d3 = p.pose[:3, 2]
+
+def _local_shape(p, polys, insets, Shape):
+    """A part's outline and features in its local frame (its axis seen from above):
+    ``(shape, origin, e2)``."""
+    e2 = _proj(p.pose[:3, 2])
+    e2 = e2 / np.linalg.norm(e2) if np.linalg.norm(e2) > 1e-6 else np.array([0.0, 1.0])
+    origin = _proj(p.center())
+    e1 = np.array([e2[1], -e2[0]])
+
+    def to_local(q):
+        q = np.asarray(q) - origin
+        return np.stack([q @ e1, q @ e2], axis=-1)
+    local_feats = {}
+    for name, v in _features(p).items():
+        if isinstance(v, list):
+            local_feats[name] = [tuple(map(float, to_local(np.array(q)))) for q in v]
         else:
-            d3 = p.pose[:3, 2]
-        e2 = _proj(d3)
-        e2 = e2 / np.linalg.norm(e2) if np.linalg.norm(e2) > 1e-6 else np.array([0.0, 1.0])
-        origin = _proj(p.center())
-        e1 = np.array([e2[1], -e2[0]])
-        to_local = lambda q: np.stack([(np.asarray(q) - origin) @ e1,
-                                       (np.asarray(q) - origin) @ e2], axis=-1)
-        local_feats = {}
-        for name, v in feats.items():
-            if isinstance(v, list):
-                local_feats[name] = [tuple(map(float, to_local(np.array(q)))) for q in v]
-            else:
-                local_feats[name] = tuple(map(float, to_local(np.array(v))))
-        length = (p.info["length_mm"] + M.HEAD_HEIGHT if p.label == "BOLT"
-                  else float(np.ptp(np.asarray(p.mesh.vertices)[:, 0])))
-        shape = P.Shape(p.label, [to_local(q) for q in polys], [to_local(q) for q in insets],
-                        local_feats, length)
-        out.append(Placed(p.name, p.label, p.color, shape, origin, e2,
-                          holes=p.info.get("holes"),
-                          bolt=spec_bolts.get(p.name),
-                          chain=list(p.info.get("chain", []))))
-    return out
+            local_feats[name] = tuple(map(float, to_local(np.array(v))))
+    length = (p.info["length_mm"] + M.HEAD_HEIGHT if p.label == "BOLT"
+              else float(np.ptp(np.asarray(p.mesh.vertices)[:, 0])))
+    shape = Shape(p.label, [to_local(q) for q in polys], [to_local(q) for q in insets],
+                  local_feats, length)
+    return shape, origin, e2
