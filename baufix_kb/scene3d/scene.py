@@ -162,7 +162,19 @@ def build_scene(specs, loose=None, seed: int = 0, extent_mm=(400.0, 300.0), *,
         If the items do not fit on the table.
     """
     rng = np.random.default_rng(seed)
-    w, h = float(extent_mm[0]), float(extent_mm[1])
+    groups, assemblies = _assembly_groups(specs, rng, p_hex, tolerance_mm)
+    loose_groups, loose_info = _loose_groups(loose, rng)
+    groups += loose_groups
+    _place_on_table(groups, rng, float(extent_mm[0]), float(extent_mm[1]), attempts, gap_mm)
+    parts = [p for g in groups for p in g]
+    for i, p in enumerate(parts, 1):
+        p.id = i
+    table = table or TABLES[int(rng.integers(len(TABLES)))]
+    return Scene3D(parts, assemblies, loose_info, table)
+
+
+def _assembly_groups(specs, rng, p_hex, tolerance_mm):
+    """Each plan laid out in 3-D, with random hex heads and kit colours where it leaves them open."""
     groups, assemblies = [], []
     for k, plan in enumerate(specs):
         spec = to_spec(plan, file=getattr(plan, "file", None) or f"plan {k + 1}")
@@ -177,7 +189,12 @@ def build_scene(specs, loose=None, seed: int = 0, extent_mm=(400.0, 300.0), *,
                 p.color = opts[int(rng.integers(len(opts)))]
         groups.append(parts)
         assemblies.append({"index": k, "plan": spec.text, "parts": [p.name for p in parts]})
-    loose_info = []
+    return groups, assemblies
+
+
+def _loose_groups(loose, rng):
+    """The loose parts, one group each, and their entries in the scene's truth."""
+    groups, info = [], []
     for i, item in enumerate(_loose_items(loose, rng), 1):
         part = loose_part(item["kind"], rng, i, item.get("colour"), item.get("holes"),
                           item.get("shaft"))
@@ -188,8 +205,12 @@ def build_scene(specs, loose=None, seed: int = 0, extent_mm=(400.0, 300.0), *,
         if part.label == "BOLT":
             entry["length_mm"] = part.info["length_mm"]
             entry["hex_head"] = part.info["hex_head"]
-        loose_info.append(entry)
-    # place the largest items first
+        info.append(entry)
+    return groups, info
+
+
+def _place_on_table(groups, rng, w, h, attempts, gap_mm):
+    """Turn and move every group to a free random place on the table, the largest first."""
     size = [float(np.ptp(np.concatenate([p.world_vertices()[:, :2] for p in g]), axis=0).max())
             for g in groups]
     placed = []
@@ -212,11 +233,6 @@ def build_scene(specs, loose=None, seed: int = 0, extent_mm=(400.0, 300.0), *,
         for p in g:
             move(p, T)
         placed.extend(zip(g, _boxes(g)))
-    parts = [p for g in groups for p in g]
-    for i, p in enumerate(parts, 1):
-        p.id = i
-    table = table or TABLES[int(rng.integers(len(TABLES)))]
-    return Scene3D(parts, assemblies, loose_info, table)
 
 
 def _inside_fn(part):
