@@ -31,6 +31,7 @@ from __future__ import annotations
 
 
 import cv2
+import networkx as nx
 import numpy as np
 
 from . import parts as P
@@ -307,87 +308,84 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
     if len(bars) < 2:
         return comps
     geo = {k: _axis_of(comps[k][2], comps[k][1][:2]) for k in bars}
-    parent = {k: k for k in bars}
     links = []
-
-    def find(k):
-        while parent[k] != k:
-            k = parent[k]
-        return k
     for i, a in enumerate(bars):
         for b in bars[i + 1:]:
-            ca, da, wa, la = geo[a]
-            cb, db, wb, lb = geo[b]
-            long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
-            if long_a and long_b:
-                # two long pieces: collinear, the gap between them covered (a hole, an
-                # occluder) -- two bars touching end to end leave table in the notches
-                # between their rounded ends
-                if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
-                    continue
-                d = da if la >= lb else db
-                width = max(wa, wb)
-                lo_gap = -0.2 * width
-            else:
-                # a short piece: a bar broken at a hole (at small scales only a pixel or two
-                # of wood is left beside a hole) or an end cut off by an occluder
-                v = cb - ca
-                u = v / max(np.linalg.norm(v), 1e-9)
-                if long_a or long_b:
-                    d = da if long_a else db
-                    if abs(float(np.dot(u, d))) < np.cos(np.radians(12)):
-                        continue
-                else:
-                    d = u
-                width = max(wa, wb)
-                lo_gap = -0.2 * width
-            v = cb - ca
-            off = abs(v[0] * d[1] - v[1] * d[0])
-            ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
-            gap = max(tb[0] - ta[1], ta[0] - tb[1])
-            hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
-            # (between the small pieces of a bar broken at its holes, dim mixed pixels look
-            # like shadow; between two long pieces, shadow in the gap is table)
-            if off < 0.35 * width and lo_gap <= gap < hi_gap and (
-                    cls is None or _bridge_is_occluded(comps, a, b, cls,
-                                                       shadow_is_table=long_a and long_b)):
-                parent[find(b)] = find(a)
+            d = _join_direction(comps, geo, a, b, cls)
+            if d is not None:
                 links.append((a, b, d))
-    groups = {}
-    for k in bars:
-        groups.setdefault(find(k), []).append(k)
+    joined = nx.Graph()
+    joined.add_nodes_from(bars)
+    joined.add_edges_from((a, b) for a, b, _ in links)
     final = []
-    for members in groups.values():
+    for members in sorted(sorted(c) for c in nx.connected_components(joined)):
         if len(members) > 1 and not _one_bar(comps, members, geo):
             final.extend(_split_group(members, links, comps, geo))
         else:
             final.append(members)
-    out = [c for k, c in enumerate(comps) if k not in parent]
+    out = [c for k, c in enumerate(comps) if k not in geo]
     for members in final:
-        if len(members) == 1:
-            out.append(comps[members[0]])
-            continue
-        x0 = min(comps[k][1][0] for k in members)
-        y0 = min(comps[k][1][1] for k in members)
-        x1 = max(comps[k][1][0] + comps[k][1][2] for k in members)
-        y1 = max(comps[k][1][1] + comps[k][1][3] for k in members)
-        union = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        holes = np.zeros_like(union)
-        for k in members:
-            x, y, w, h = comps[k][1]
-            piece = comps[k][2].astype(np.uint8)
-            filled = piece.copy()
-            cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-            cv2.drawContours(filled, cs, -1, 1, -1)
-            union[y - y0:y + h - y0, x - x0:x + w - x0] |= piece
-            holes[y - y0:y + h - y0, x - x0:x + w - x0] |= filled & (1 - piece)
-        pts = cv2.findNonZero(union)
-        hull = np.zeros_like(union)
-        cv2.fillConvexPoly(hull, cv2.convexHull(pts), 1)
-        merged = (hull & (1 - holes)).astype(bool)
-        # the pixels stay those seen; the shape features are those of the bridged bar
-        out.append((colour_class, (x0, y0, x1 - x0, y1 - y0), union.astype(bool), merged))
+        out.append(comps[members[0]] if len(members) == 1 else _bridged(comps, members, colour_class))
     return out
+
+
+def _join_direction(comps, geo, a, b, cls):
+    """The direction along which pieces ``a`` and ``b`` are one bar, or None."""
+    ca, da, wa, la = geo[a]
+    cb, db, wb, lb = geo[b]
+    long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
+    v = cb - ca
+    if long_a and long_b:
+        # two long pieces: collinear, the gap between them covered (a hole, an
+        # occluder) -- two bars touching end to end leave table in the notches
+        # between their rounded ends
+        if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
+            return None
+        d = da if la >= lb else db
+    else:
+        # a short piece: a bar broken at a hole (at small scales only a pixel or two
+        # of wood is left beside a hole) or an end cut off by an occluder
+        u = v / max(np.linalg.norm(v), 1e-9)
+        if long_a or long_b:
+            d = da if long_a else db
+            if abs(float(np.dot(u, d))) < np.cos(np.radians(12)):
+                return None
+        else:
+            d = u
+    width = max(wa, wb)
+    off = abs(v[0] * d[1] - v[1] * d[0])
+    ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
+    gap = max(tb[0] - ta[1], ta[0] - tb[1])
+    hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
+    # (between the small pieces of a bar broken at its holes, dim mixed pixels look
+    # like shadow; between two long pieces, shadow in the gap is table)
+    if off < 0.35 * width and -0.2 * width <= gap < hi_gap and (
+            cls is None or _bridge_is_occluded(comps, a, b, cls, shadow_is_table=long_a and long_b)):
+        return d
+    return None
+
+
+def _bridged(comps, members, colour_class):
+    """One entry for the pieces of a bar: the pixels seen, and the bridged mask (the convex
+    hull of the pieces without their holes) its shape features are measured on."""
+    x0 = min(comps[k][1][0] for k in members)
+    y0 = min(comps[k][1][1] for k in members)
+    x1 = max(comps[k][1][0] + comps[k][1][2] for k in members)
+    y1 = max(comps[k][1][1] + comps[k][1][3] for k in members)
+    union = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    holes = np.zeros_like(union)
+    for k in members:
+        x, y, w, h = comps[k][1]
+        piece = comps[k][2].astype(np.uint8)
+        filled = piece.copy()
+        cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(filled, cs, -1, 1, -1)
+        union[y - y0:y + h - y0, x - x0:x + w - x0] |= piece
+        holes[y - y0:y + h - y0, x - x0:x + w - x0] |= filled & (1 - piece)
+    hull = np.zeros_like(union)
+    cv2.fillConvexPoly(hull, cv2.convexHull(cv2.findNonZero(union)), 1)
+    merged = (hull & (1 - holes)).astype(bool)
+    return (colour_class, (x0, y0, x1 - x0, y1 - y0), union.astype(bool), merged)
 
 
 def region_features(mask: np.ndarray, offset) -> dict:
