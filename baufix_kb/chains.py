@@ -298,21 +298,7 @@ def disassemble(sub: Subassembly, bolt: str, assembly: Assembly) -> Decompositio
     remaining = [c for c in sub.chains if c != chain]
     if len(kept) > 1:
         remaining.append(kept)
-
-    parent = {o: o for o in sub.objects}
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-    for c in remaining:
-        r = find(c[0])
-        for o in c[1:]:
-            s = find(o)
-            if s != r:
-                parent[s] = r
-    comp = {o: find(o) for o in sub.objects}
+    comp = _components(sub.objects, remaining)
     b_root, n_root = comp[bolt], comp[nut]
     if b_root == n_root:
         return None
@@ -330,26 +316,46 @@ def disassemble(sub: Subassembly, bolt: str, assembly: Assembly) -> Decompositio
         ranks = [rank[comp[o]] for o in seq]
         if any(x > y for x, y in zip(ranks, ranks[1:])):
             return None
+    parts = [_part_of(sub, comp, r, remaining, constraints) for r in order]
     released_set = set(released)
-    parts, functions = [], []
-    for r in order:
-        objs = frozenset(o for o in sub.objects if comp[o] == r)
-        chains = frozenset(c for c in remaining if comp[c[0]] == r)
-        orders = set()
-        for seq in constraints:
-            restricted = tuple(o for o in seq if o in objs)
-            if len(restricted) > 1 and not any(_is_subsequence(restricted, c) for c in chains):
-                orders.add(restricted)
-        parts.append(Subassembly(objs, chains, frozenset(orders)))
-        f = set()
-        if bolt in objs:
-            f.add("BP")
-        if objs & released_set:
-            f.add("MP")
-        if nut in objs:
-            f.add("NP")
-        functions.append(frozenset(f))
+    functions = [frozenset(f for f, present in (("BP", bolt in p.objects),
+                                                ("MP", bool(p.objects & released_set)),
+                                                ("NP", nut in p.objects)) if present)
+                 for p in parts]
     return Decomposition(bolt, tuple(parts), tuple(functions))
+
+
+def _components(objects, chains) -> dict:
+    """Each object's component (a representative object) when only ``chains`` hold them
+    together. A union-find rather than networkx: this runs for every subassembly of an
+    AND/OR graph, where building a graph object per call would dominate."""
+    parent = {o: o for o in objects}
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+    for c in chains:
+        r = find(c[0])
+        for o in c[1:]:
+            s = find(o)
+            if s != r:
+                parent[s] = r
+    return {o: find(o) for o in objects}
+
+
+def _part_of(sub, comp, root, chains, constraints) -> Subassembly:
+    """The subassembly of the component ``root``: its objects, chains, and the order
+    constraints that its chains do not already imply."""
+    objs = frozenset(o for o in sub.objects if comp[o] == root)
+    mine = frozenset(c for c in chains if comp[c[0]] == root)
+    orders = set()
+    for seq in constraints:
+        restricted = tuple(o for o in seq if o in objs)
+        if len(restricted) > 1 and not any(_is_subsequence(restricted, c) for c in mine):
+            orders.add(restricted)
+    return Subassembly(objs, mine, frozenset(orders))
 
 
 def decompositions(sub: Subassembly, assembly: Assembly) -> list[Decomposition]:
