@@ -281,6 +281,28 @@ def _plain_to_graph(data) -> nx.DiGraph:
     return g
 
 
+def _exact_relation(model, graph, model_sigs, input_sigs, labels):
+    """``("identical" | "contains" | "subassembly of", mapping)`` between a stored model and
+    the input graph, or ``(None, None)``; isomorphisms are only tried where the label
+    multisets allow them."""
+    from ernest.matching import is_isomorphic, subgraph_isomorphisms
+    (mv, me), (vsig, esig) = model_sigs, input_sigs
+    mg = model.graph
+    if mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
+            and model.number_of_edges() == graph.number_of_edges():
+        if is_isomorphic(mg, graph, **labels):
+            return "identical", next(subgraph_isomorphisms(mg, graph, **labels))
+    if _within(mv, vsig) and _within(me, esig):
+        mapping = next(subgraph_isomorphisms(mg, graph, **labels), None)
+        if mapping is not None:
+            return "contains", mapping
+    if _within(vsig, mv) and _within(esig, me):
+        inverse = next(subgraph_isomorphisms(graph, mg, **labels), None)
+        if inverse is not None:
+            return "subassembly of", {m: i for i, m in inverse.items()}
+    return None, None
+
+
 class _Stored:
     """A stored model read for recognition: its labels straight from the JSON, the networkx
     graph built only when a match needs it (most models of a large database are dismissed
@@ -557,10 +579,8 @@ class ModelDB:
             gives the best match it found, flagged ``partial`` (``exact`` False), with the
             proven ``lower_bound``.
         """
-        from ernest.matching import is_isomorphic, subgraph_isomorphisms
         config = config or default_config()
         labels = config.label_options()
-        n, e = graph.number_of_nodes(), graph.number_of_edges()
         found: list[Recognition] = []
         rest: list[tuple[float, int, _Stored]] = []
         models = self._stored()
@@ -576,22 +596,7 @@ class ModelDB:
             if key not in input_sigs:
                 input_sigs[key] = _signatures(graph, vnames, enames)
             vsig, esig = input_sigs[key]
-            relation, mapping = None, None
-            if mv == vsig and me == esig and model.number_of_nodes() == n \
-                    and model.number_of_edges() == e:
-                mg = model.graph
-                if is_isomorphic(mg, graph, **labels):
-                    relation = "identical"
-                    mapping = next(subgraph_isomorphisms(mg, graph, **labels))
-            if relation is None and _within(mv, vsig) and _within(me, esig):
-                mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
-                if mapping is not None:
-                    relation = "contains"
-            if relation is None and _within(vsig, mv) and _within(esig, me):
-                inverse = next(subgraph_isomorphisms(graph, model.graph, **labels), None)
-                if inverse is not None:
-                    relation = "subassembly of"
-                    mapping = {m: i for i, m in inverse.items()}
+            relation, mapping = _exact_relation(model, graph, (mv, me), (vsig, esig), labels)
             if relation is not None:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
                 continue
