@@ -35,6 +35,7 @@ import numpy as np
 from ernest.errors import InputError
 
 from .. import viewcam
+from .segment import clusters
 
 #: bolt head height (mm): the head point is the middle of the head (baufix_kb.scene3d.meshes)
 HEAD_HEIGHT = 8.0
@@ -169,22 +170,6 @@ def adjacency(mask: np.ndarray, ids, radius: int = 2) -> list[tuple[int, int]]:
     return sorted(pairs)
 
 
-def _components(ids, pairs) -> list[list[int]]:
-    parent = {i: i for i in ids}
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-    for a, b in pairs:
-        parent[find(a)] = find(b)
-    groups: dict[int, list[int]] = {}
-    for i in ids:
-        groups.setdefault(find(i), []).append(i)
-    return sorted((sorted(g) for g in groups.values()), key=lambda g: g[0])
-
-
 def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
                         min_pixels: int = MIN_PIXELS, geometry: str = "truth") -> dict:
     """The regions.json dict of a photo's ground truth and instance mask (module docstring).
@@ -221,37 +206,10 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
         f = pixel_features(sel)
         feats = {"area": f["area"], "length": round(f["length"], 2), "width": round(f["width"], 2),
                  "elongation": round(f["length"] / max(f["width"], 1.0), 3)}
-        label = p["label"]
-        fpx = p.get("features_px") or {}
-        if geometry == "labels":
-            pass
-        elif label == "BOLT":
-            ax = bolt_axis_mm(p, P) if P is not None else None
-            if ax is not None:
-                head, tip = viewcam.project(P, ax)
-            else:
-                head = np.asarray(fpx.get("head") or p.get("center_px") or f["center"], float)
-                tip = np.asarray(p.get("tip_px") or f["axis"][1], float)
-            feats["head"], feats["tip"] = _r(head), _r(tip)
-            head_px = 0.0
-            if ax is not None:
-                head_px = (HEAD_RADIUS + HEAD_HEIGHT / 2) * viewcam.px_per_mm(P, head, float(ax[0][2]))
-            seen = shaft_visible(sel, head, tip, head_px)
-            feats["free_shaft"] = seen is not None and seen >= FREE_SHAFT
-        elif label == "BAR":
-            holes = p.get("holes_px") or []
-            feats["bar_holes"] = int(p.get("holes") or len(holes) or 3)
-            if holes:
-                feats["hole_positions"] = [_r(q) for q in holes]
-        elif label == "CUBE" and P is not None and p.get("center_mm") is not None:
-            pts = cube_holes_mm(p, yaws.get(p.get("assembly")))
-            feats["hole_positions"] = [_r(q) for q in viewcam.project(P, pts)]
-        elif label in ("RNUT", "RING", "FELLY", "SOCKET"):
-            hole = fpx.get("hole") or p.get("center_px")
-            if hole is not None:
-                feats["hole"] = _r(hole)
+        if geometry != "labels":
+            feats.update(_truth_geometry(p, sel, f, P, yaws))
         regions.append({
-            "id": pid, "label": label, "color": p.get("color"), "confidence": 1.0,
+            "id": pid, "label": p["label"], "color": p.get("color"), "confidence": 1.0,
             "alternatives": [], "polygon": [[int(x), int(y)] for x, y in f["polygon"]],
             "center": _r(f["center"]), "area": f["area"], "axis": [_r(q) for q in f["axis"]],
             "features": feats, "truth_id": pid})
@@ -261,12 +219,46 @@ def photo_truth_regions(truth: dict, mask: np.ndarray, radius: int = 2,
     for a, b in pairs:
         nb[a].append(b)
         nb[b].append(a)
-    clusters = _components(ids, pairs)
-    cluster_of = {i: k for k, g in enumerate(clusters) for i in g}
+    groups = clusters(ids, pairs)
+    cluster_of = {i: k for k, g in enumerate(groups) for i in g}
     for r in regions:
         r["adjacent"] = sorted(nb[r["id"]])
         r["cluster"] = cluster_of[r["id"]]
     return {"format": "ernest-baufix-regions", "version": 1, "image": {"width": w, "height": h},
             "source": "photo truth" if geometry != "labels" else "photo truth labels",
-            "regions": regions, "clusters": clusters,
+            "regions": regions, "clusters": groups,
             "adjacency": [list(p) for p in pairs]}
+
+
+def _truth_geometry(p, sel, f, P, yaws) -> dict:
+    """The features of one part the truth knows and a mask does not show: a bolt's head,
+    tip and free shaft, a bar's holes, a cube's holes, the hole of a nut, ring or felly."""
+    label = p["label"]
+    fpx = p.get("features_px") or {}
+    feats: dict = {}
+    if label == "BOLT":
+        ax = bolt_axis_mm(p, P) if P is not None else None
+        if ax is not None:
+            head, tip = viewcam.project(P, ax)
+        else:
+            head = np.asarray(fpx.get("head") or p.get("center_px") or f["center"], float)
+            tip = np.asarray(p.get("tip_px") or f["axis"][1], float)
+        feats["head"], feats["tip"] = _r(head), _r(tip)
+        head_px = 0.0
+        if ax is not None:
+            head_px = (HEAD_RADIUS + HEAD_HEIGHT / 2) * viewcam.px_per_mm(P, head, float(ax[0][2]))
+        seen = shaft_visible(sel, head, tip, head_px)
+        feats["free_shaft"] = seen is not None and seen >= FREE_SHAFT
+    elif label == "BAR":
+        holes = p.get("holes_px") or []
+        feats["bar_holes"] = int(p.get("holes") or len(holes) or 3)
+        if holes:
+            feats["hole_positions"] = [_r(q) for q in holes]
+    elif label == "CUBE" and P is not None and p.get("center_mm") is not None:
+        pts = cube_holes_mm(p, yaws.get(p.get("assembly")))
+        feats["hole_positions"] = [_r(q) for q in viewcam.project(P, pts)]
+    elif label in ("RNUT", "RING", "FELLY", "SOCKET"):
+        hole = fpx.get("hole") or p.get("center_px")
+        if hole is not None:
+            feats["hole"] = _r(hole)
+    return feats

@@ -520,7 +520,6 @@ def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
 def clusters(region_ids, pairs) -> list:
     """Connected components of the adjacency graph, each a sorted list of ids, ordered by
     their smallest id."""
-    import networkx as nx
     graph = nx.Graph()
     graph.add_nodes_from(region_ids)
     graph.add_edges_from((a, b) for a, b in pairs if a in graph and b in graph)
