@@ -538,16 +538,21 @@ def _feasible_interpretation(det: dict, by_id: dict):
 
 
 def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = None,
-              deadline: float | None = None) -> dict:
+              deadline: float | None = None, classifier=None) -> dict:
     """The JSON-ready summary of the detections. An assembly whose plan the semantics
-    rejects is reported as an error of its cluster; the other clusters are not affected."""
+    rejects is reported as an error of its cluster; the other clusters are not affected.
+    Every cluster gets its ``difficulty`` (thesis 6.2, :mod:`baufix_kb.difficulty`; the
+    fuzzy ``classifier``, default ``baufix_kb/difficulty.yaml``)."""
     import time
+    from .difficulty import scene_difficulties
     by_id = {str(r["id"]): r for r in data["regions"]}
+    difficulties = scene_difficulties(data, [det["cluster"] for det in detections], classifier)
     clusters = []
-    for det in detections:
+    for det, difficulty in zip(detections, difficulties):
         if not det["ranked"]:  # the time budget ended before this cluster
             clusters.append({"index": det["index"], "regions": det["cluster"], "strategy": None,
                              "alpha": 0.0, "assembled": 0, "size": len(det["cluster"]), "partial": True,
+                             "difficulty": difficulty,
                              "search": {}, "assemblies": [], "labelings": [], "hypotheses": [],
                              "expectations": [], "_best": None})
             continue
@@ -561,6 +566,7 @@ def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = Non
             "assembled": best.assembled,
             "size": best.size,
             "partial": bool(best.result.partial or det.get("partial")),
+            "difficulty": difficulty,
             "search": best.result.stats,
             "assemblies": records,
             "labelings": [{"changed": {k: v for k, v in c.labeling.items()}, "alpha": round(c.alpha, 6),
@@ -633,7 +639,8 @@ def write_report(job, out_dir: str | None) -> dict:
         lines.append(f"{job.input}: no clusters of labeled regions, so no assemblies")
     for c in result["clusters"]:
         lines.append(f"cluster {c['index']}: {len(c['assemblies'])} assemblies, alpha {c['alpha']:.4g} "
-                     f"({c['assembled']}/{c['size']} objects, {c['strategy'] or '-'}"
+                     f"({c['assembled']}/{c['size']} objects, {c['strategy'] or '-'}, "
+                     f"difficulty {c['difficulty']['D']}"
                      f"{', partial' if c['partial'] else ''})")
         for a in c["assemblies"]:
             lines.append(f"  {a['plan']}")

@@ -153,7 +153,25 @@ def draw_annotated(image, regions: dict, result: dict, neglected=("SHADOW",)) ->
         (tw, _th), _ = cv2.getTextSize(text, _FONT, scale, 1)
         cx, cy = (int(v) for v in r["center"])
         _text(out, text, (cx - tw // 2, cy + 4), scale)
+    _draw_difficulties(out, by_id, result, scale)
     return _with_legend(out, assemblies, scale)
+
+
+def _draw_difficulties(out: np.ndarray, by_id: dict, result: dict, scale: float) -> None:
+    """``C<index> D=<difficulty>`` below every cluster of more than one part (thesis 6.2)."""
+    h, w = out.shape[:2]
+    for c in result.get("clusters", ()):
+        d = (c.get("difficulty") or {}).get("D")
+        if d is None or (c["difficulty"].get("x") or {}).get("P", 0) < 2:
+            continue
+        hull = _hull(by_id, c.get("regions", ()), 6.0)
+        if hull is None:
+            continue
+        x, y = hull[:, 0].min(), hull[:, 1].max()
+        text = f"C{c.get('index')} D={d:.2f}"
+        (tw, th), _ = cv2.getTextSize(text, _FONT, scale * 1.1, 1)
+        org = (int(min(max(2, x), w - tw - 2)), int(min(max(th + 2, y + th + 4), h - 4)))
+        _text(out, text, org, scale * 1.1, (0, 255, 255), (0, 0, 0), 1)
 
 
 def _with_legend(img: np.ndarray, assemblies, scale) -> np.ndarray:
@@ -162,8 +180,10 @@ def _with_legend(img: np.ndarray, assemblies, scale) -> np.ndarray:
     rows = [("assemblies (names as in plans.txt and result.json):", (0, 0, 0))]
     for k, (c, a) in enumerate(assemblies):
         regs = ",".join(str(i) for i in a.get("regions", ()))
+        d = (c.get("difficulty") or {}).get("D")
         rows.append((f"{a['name']}: cluster {c.get('index')}, {a.get('bolts', '?')} bolts, "
-                     f"alpha {c.get('alpha', 0):.3g}, regions {regs}",
+                     f"alpha {c.get('alpha', 0):.3g}, regions {regs}"
+                     + (f", difficulty D {d:.2f}" if d is not None else ""),
                      ASSEMBLY_COLORS[k % len(ASSEMBLY_COLORS)]))
     if not assemblies:
         rows = [("no assembly detected", (0, 0, 0))]
