@@ -49,8 +49,8 @@ THESIS_CLASSIFIER = os.path.join(HERE, "difficulty_thesis.yaml")
 #: S̄: area (mm², at 1 px/mm) a part of each kind shows unoccluded by other objects, the
 #: median of ``own_area / scale²`` of the flat renderer's truth over 60 training scenes
 #: (seeds 910000-910059, ``python tools/expected_sizes.py``); a bar by its number of holes
-EXPECTED_MM2 = {"BOLT": 172.0, "BAR3": 732.0, "BAR5": 1173.0, "BAR7": 1739.0, "CUBE": 708.0,
-                "RNUT": 122.0, "RING": 79.0, "FELLY": 421.0, "SOCKET": 191.0}
+EXPECTED_MM2 = {"BOLT": 168.0, "BAR3": 690.0, "BAR5": 1229.0, "BAR7": 1626.0, "CUBE": 683.0,
+                "RNUT": 121.0, "RING": 76.0, "FELLY": 413.0, "SOCKET": 200.0}
 #: labels that are not parts
 NOT_PARTS = ("SHADOW", "UNKNOWN")
 #: the percentile of s(p)/S̄ that estimates the image's scale
