@@ -138,7 +138,8 @@ def test_features_of_a_rendered_cluster_against_its_truth():
             deg = [len(set(by_id[i]["adjacent"]) & set(cl)) for i in cl]
             assert x["A"] == round(sum(deg) / len(cl), 3)
             errors.append(abs(x["O"] - m["O"]))
-    assert max(errors) < 0.15 and float(np.mean(errors)) < 0.08
+    # a part's own size varies by +-17 % with the renderer's per-item scale
+    assert max(errors) < 0.2 and float(np.mean(errors)) < 0.08, errors
 
 
 def test_occlusion_from_expected_sizes():
