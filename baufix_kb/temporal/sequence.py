@@ -8,8 +8,11 @@ all of them apart from each other, and each frame draws the ones on the table th
 
 Difficulties: ``easy``, ``medium``, ``hard`` (the renderer's presets, distractor loose parts
 included) and ``hidden`` / ``hidden-medium`` -- the case of Fig. 3.21: in the last frame a
-small part of the finished assembly (a ring or rhomb-nut, chosen by the seed) is hidden by
-perspective occlusion (not drawn), so assembly detection alone cannot find it.
+small part of the finished assembly (a ring, chosen by the seed) is hidden by perspective
+occlusion: the last frame draws the assembly without it, the parts around it closed up, as
+a view where the bar in front hides it would show it. Assembly detection alone cannot find
+it. (A rhomb-nut ends its bolt's chain: without it the bolt is not part of an assembly at
+all, which the flat drawing cannot show; rhomb-nuts are not hidden.)
 
 >>> from baufix_kb.plans import parse_plan
 >>> seq = render_sequence([parse_plan("ASSEMBLY(HighestLevel) BOLT1 RING1 (BOLT1) CUBE1 (BOLT1) () () ()")],
@@ -35,7 +38,7 @@ from .construction import chain_ids, construction, poset_text
 DIFFICULTIES = {"easy": ("easy", False), "medium": ("medium", False), "hard": ("hard", False),
                 "hidden": ("easy", True), "hidden-medium": ("medium", True)}
 #: kinds that may be hidden in the last frame (Fig. 3.21)
-SMALL_KINDS = ("RING", "RNUT")
+SMALL_KINDS = ("RING",)
 RENDERERS = ("flat", "photo")
 FORMAT = "ernest-baufix-sequence"
 
@@ -161,8 +164,7 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
         for oid in table + distractors:
             it = items[oid]
             if fi == last and hidden and oid == hidden[0]:
-                it = copy.copy(it)
-                it.placed = [p for p in it.placed if p.name != hidden[1]]
+                it = _occluded(it, plans[int(oid[1:]) - 1], hidden[1])
                 it.oid = oid
             show.append(it)
         for k, it in enumerate(show):
@@ -179,6 +181,32 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
         images.append(out)
         truths.append(t)
     return images, truths
+
+
+def without_part(plan, name):
+    """``plan`` without the one-hole part ``name`` (a ring between a bolt and the next part)."""
+    from dataclasses import replace
+    from baufix_kb.plans import Assembly, Plan
+
+    def drop(node):
+        if not isinstance(node, Assembly):
+            return node
+        return replace(node, bolt=drop(node.bolt),
+                       misc=tuple(drop(m) for m in node.misc if getattr(m, "name", None) != name),
+                       nut=drop(node.nut))
+    return Plan(drop(plan.root))
+
+
+def _occluded(item, plan, name):
+    """The item as it looks with part ``name`` hidden by perspective occlusion: drawn from
+    the plan without it (the parts around it close up), in the same pose."""
+    item = copy.copy(item)
+    colours = {p.name: p.colour for p in item.placed}
+    placed, _how = layout_drawing(spec_from_plan(without_part(plan, name)))
+    for p in placed:
+        p.colour = colours[p.name]
+    item.placed = placed
+    return item
 
 
 def _truth(c, plans, frames_of, frame_truths, hidden, seed, difficulty, renderer, size):
