@@ -362,3 +362,23 @@ def test_bars_at_small_scale_broken_at_their_holes_are_put_together():
         ok += s["bar_holes_correct"]
         total += s["bars"]
     assert total == 15 and ok >= 12
+
+
+def test_rings_found_at_small_scales():
+    """Six assemblies in 640x480 draw at about 1.1 px/mm: a ring's face is a strip of one or
+    two pixels between dark rims, too thin for the opening and the area and sliver limits
+    made for the other parts -- purple, the colour only rings have, keeps its thin strips."""
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision.segment import SMALL_CLASSES, CLASS_NAMES
+    assert [CLASS_NAMES[c] for c in SMALL_CLASSES] == ["purple"]
+    found = total = 0
+    for seed in (7, 8, 9):
+        plans = [random_planar_plan(3, 7000 + seed * 10 + j) for j in range(6)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        assert truth["scale"] < 1.2
+        data = segment_image(image)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        rings = [p for p in truth["parts"] if p["label"] == "RING" and p["visible_fraction"] > 0.9]
+        total += len(rings)
+        found += sum(m.get(p["id"]) is not None and by[m[p["id"]]]["label"] == "RING" for p in rings)
+    assert total == 10 and found >= 4          # (before: 0 of 10)

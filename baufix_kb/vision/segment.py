@@ -40,6 +40,11 @@ from .classify import classify_region
 DARK, BACKGROUND, SHADOW, OTHER = 0, 1, 2, 3
 COLOUR_CLASSES = list(P.PALETTE)            # class 4 + i
 CLASS_NAMES = ["dark", "background", "shadow", "other"] + COLOUR_CLASSES
+#: the classes of colours that only small parts come in (RING: purple)
+SMALL_KINDS = ("RING",)
+SMALL_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
+                 if all(k in SMALL_KINDS for k, cs in P.KIND_COLOURS.items() if c in cs)
+                 and any(c in cs for cs in P.KIND_COLOURS.values())]
 BACKGROUND_LEVEL = 122.0
 #: colours farther than this (weighted Lab) from every prototype are of no kit colour
 FAR = 24.0
@@ -167,7 +172,12 @@ def components(cls: np.ndarray, min_area: int):
     """
     out = []
     kernel = np.ones((3, 3), np.uint8)
-    fg = cv2.morphologyEx((cls >= OTHER).astype(np.uint8), cv2.MORPH_OPEN, kernel)
+    for c in SMALL_CLASSES:
+        # a colour only small parts have (rings): seen whole only at a large scale, between
+        # the dark rims of a drawing its face may be a strip of a pixel or two -- no opening
+        _crop_components(cls == c, (0, 0), max(4, min_area // 6), c, out)
+    fg = cv2.morphologyEx(((cls >= OTHER) & ~np.isin(cls, SMALL_CLASSES)).astype(np.uint8),
+                          cv2.MORPH_OPEN, kernel)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
     for i in range(1, n):
         x, y, w, h, area = stats[i]
@@ -612,10 +622,11 @@ def segment_colour(image: np.ndarray) -> dict:
             continue
         colour = CLASS_NAMES[c] if c >= 4 else None
         f = region_features(bridged[0] if bridged else mask, bbox[:2])
-        if f["width"] < 3.5:          # a sliver along an edge, not an object
+        min_width = 1.0 if c in SMALL_CLASSES else 3.5
+        if f["width"] < min_width:          # a sliver along an edge, not an object
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
-        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f))
+        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width))
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
@@ -627,7 +638,7 @@ FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongati
                 "skew_minor")
 
 
-def region_entry(label, colour, conf, alts, mask, bbox, features=None):
+def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width: float = 3.5):
     """One region of the output (with the private ``_bbox`` and ``_mask`` that
     :func:`assemble_regions` needs) from its label, colour, confidence, ranked
     ``alternatives`` [(label, p)], pixel mask (bbox crop) and bbox (x, y, w, h); bars get
@@ -635,7 +646,7 @@ def region_entry(label, colour, conf, alts, mask, bbox, features=None):
     are the shape features if already measured. None for a sliver (narrower than 3.5 px).
     """
     f = features if features is not None else region_features(mask, bbox[:2])
-    if f["width"] < 3.5:
+    if f["width"] < min_width:
         return None
     feats = {k: _round(f[k], 3) for k in FEATURE_KEYS}
     feats["hole_points"] = _round(f["hole_points"])
