@@ -382,3 +382,26 @@ def test_rings_found_at_small_scales():
         total += len(rings)
         found += sum(m.get(p["id"]) is not None and by[m[p["id"]]]["label"] == "RING" for p in rings)
     assert total == 10 and found >= 4          # (before: 0 of 10)
+
+
+def test_bolt_axes_turned_towards_the_object_on_the_thread():
+    """Small bolts seen in an assembly are nearly round Ts whose minor axis is a guess; the
+    contact with the object the neck enters fixes the axis (before: 9 of 48 bolts more than
+    10 degrees off, median 5.2 degrees)."""
+    from baufix_kb import geometry as geo
+    from baufix_kb.planar import random_planar_plan
+    errors = []
+    for seed in (20, 21):
+        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        data, exact = segment_image(image), truth_to_regions(truth)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        tby = {r.get("truth_id", r["id"]): r for r in exact["regions"]}
+        for p in truth["parts"]:
+            r = by.get(m.get(p["id"]))
+            if p["label"] != "BOLT" or r is None or r["label"] != "BOLT" or p["id"] not in tby:
+                continue
+            d, t = geo.bolt_line(r).direction, geo.bolt_line(tby[p["id"]]).direction
+            errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
+    assert len(errors) >= 40
+    assert np.median(errors) < 3.5 and sum(e > 10 for e in errors) <= 3

@@ -560,8 +560,74 @@ def adjacency_radius(shape) -> int:
     return max(3, int(round(min(shape[:2]) / 480 * 5)))
 
 
-def assemble_regions(raw, shape) -> dict:
-    """Adjacency, clusters and the output dict from regions carrying ``_bbox``/``_mask``."""
+#: the most a bolt's axis is turned towards the contact with the object on its thread (deg)
+MAX_AXIS_TURN = 40.0
+
+
+def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
+    """Turn the axis of every bolt seen in an assembly (a "T": head and neck) towards the
+    middle of its contact with the object its neck enters.
+
+    A small T is nearly round, so its minor axis -- the direction :func:`bolt_geometry`
+    takes -- is a few pixels' guess; the object the thread goes into touches the neck
+    symmetrically about the axis, so the centre of the contact lies on it. The neighbour
+    whose contact is nearest the estimated direction (within :data:`MAX_AXIS_TURN`) is
+    taken; without one the estimate stays.
+    """
+    by_id = {r["id"]: r for r in raw}
+    for r in raw:
+        f = r.get("features") or {}
+        if r["label"] != "BOLT" or "direction" not in f or (
+                f.get("taper", 1.0) >= 1.6 and f.get("elongation", 1.0) >= 2.0):
+            continue                                   # a free bolt (a nail) has a sure axis
+        x, y, w, h = r["_bbox"]
+        ys, xs = np.nonzero(r["_mask"])
+        pts = np.stack([xs + x, ys + y], axis=1).astype(float)
+        c = pts.mean(axis=0)
+        d0 = np.asarray(f["direction"], float)
+        best, best_dot = None, np.cos(np.radians(MAX_AXIS_TURN))
+        for nid in neighbours.get(r["id"], []):
+            n = by_id[nid]
+            if n["label"] in ("SHADOW", "BOLT", "UNKNOWN"):
+                continue
+            contact = _contact(lab, pts, nid, radius)
+            if contact is None:
+                continue
+            u = contact - c
+            norm = float(np.hypot(*u))
+            if norm < 1e-6:
+                continue
+            u = u / norm
+            if float(u @ d0) > best_dot:
+                best, best_dot = u, float(u @ d0)
+        if best is None:
+            continue
+        t = (pts - c) @ best
+        head, tip = c + best * t.min() * 0.5, c + best * t.max()
+        f["head"], f["tip"] = _round([float(head[0]), float(head[1])]), _round([float(tip[0]), float(tip[1])])
+        f["direction"] = _round([float(best[0]), float(best[1])], 3)
+        r["axis"] = [f["head"], f["tip"]]
+
+
+def _contact(lab, pts, other: int, radius: int):
+    """The centre of the pixels of ``pts`` within ``radius`` of region ``other``, or None."""
+    h, w = lab.shape
+    xi = np.clip(pts[:, 0].astype(int), 0, w - 1)
+    yi = np.clip(pts[:, 1].astype(int), 0, h - 1)
+    x0, x1 = max(0, xi.min() - radius), min(w, xi.max() + radius + 1)
+    y0, y1 = max(0, yi.min() - radius), min(h, yi.max() + radius + 1)
+    near = cv2.dilate((lab[y0:y1, x0:x1] == other).astype(np.uint8),
+                      np.ones((2 * radius + 1, 2 * radius + 1), np.uint8))
+    sel = near[yi - y0, xi - x0].astype(bool)
+    if sel.sum() < 2:
+        return None
+    return pts[sel].mean(axis=0)
+
+
+def assemble_regions(raw, shape, refine_bolts: bool = False) -> dict:
+    """Adjacency, clusters and the output dict from regions carrying ``_bbox``/``_mask``;
+    with ``refine_bolts`` the axes of bolts in assemblies are refined from their contacts
+    (:func:`refine_bolt_axes`; made for top views, where the contact is the neck's)."""
     h, w = shape[:2]
     lab = _label_image(raw, (h, w))
     pairs = adjacency(lab, raw, adjacency_radius((h, w)))
@@ -571,6 +637,8 @@ def assemble_regions(raw, shape) -> dict:
     for a, b in pairs:
         neighbours[a].append(b)
         neighbours[b].append(a)
+    if refine_bolts:
+        refine_bolt_axes(raw, lab, neighbours, adjacency_radius((h, w)))
     regions = []
     for r in raw:
         out = {k: v for k, v in r.items() if not k.startswith("_")}
@@ -630,7 +698,7 @@ def segment_colour(image: np.ndarray) -> dict:
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
-    return assemble_regions(raw, (h, w))
+    return assemble_regions(raw, (h, w), refine_bolts=True)
 
 
 FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongation", "aspect",
