@@ -6,7 +6,7 @@ so neither of those imports the other's registry.
 """
 from __future__ import annotations
 
-from . import detect, parsing
+from . import detect, parsing, reportdata
 from .parsing import MISC_KINDS, NUT_KINDS, child, features, objects_of  # noqa: F401 (re-exported)
 
 FUNCTIONS = {
@@ -24,4 +24,5 @@ FUNCTIONS = {
     "rank_result": detect.rank_result,
     "write_report": detect.write_report,
     "is_input": detect.is_input,
+    "report_data": reportdata.report_data,
 }

@@ -224,7 +224,7 @@ def run_batch(settings: BatchSettings, kb) -> int:
     failed = sum(1 for r in final if r["status"] == "error")
     if settings.html:
         from .htmlreport import write_index
-        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)])
+        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)], kb=kb)
     status = 0 if failed == 0 else (2 if failed == len(final) else 1)
     if settings.json:
         sys.stdout.write(json_line({"batch": {

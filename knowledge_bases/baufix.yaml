@@ -34,6 +34,7 @@ hooks:
   rank: baufix.rank_result
   report: baufix.write_report
   inputs: baufix.is_input        # which files of a folder a batch analyses (docs/batch.md)
+  report_data: baufix.report_data  # the baufix sections of report.html (--html, docs/report.md)
 data:
   # extent of each object along the bolt axis (docs/baufix-parts.md)
   axial_extent_mm: {BAR: 12, CUBE: 26, RNUT: 10, RING: 5, FELLY: 10, SOCKET: 14}

@@ -168,3 +168,22 @@ def test_without_dask_the_scheduler_option_says_how_to_install_it(tmp_path, caps
 def test_a_batch_needs_out(capsys):
     assert main(["analyze", str(SCENES / QUICK[0]), str(SCENES / QUICK[1]), "--kb", "baufix"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_html_reports_are_self_contained_and_show_dot_text_without_svg(tmp_path, capsys):
+    import re
+    from ernest import load_kb
+    from ernest.htmlreport import input_report
+    out = tmp_path / "out"
+    assert main(["analyze", str(SCENES / QUICK[0]), "--kb", "baufix", "--out", str(out), "--html"]) == 0
+    page = (out / "report.html").read_text()
+    assert not re.search(r'(src|href)="(?!data:|#)', page)
+    assert page.count("data:image/svg+xml;base64,") >= 2 and "data:image/png;base64," in page
+    assert "plan of c0_a0" in page and "degree of assemblage" in page and "<script>" in page
+    for svg in out.glob("*.svg"):     # as if graphviz's dot had been missing
+        svg.unlink()
+    result = json.loads((out / "result.json").read_text())
+    result["files"] = [Path(f).name for f in result["files"]]
+    page = input_report(load_kb("baufix"), result, str(out))
+    assert "data:image/svg+xml" not in page and "was not installed" in page
+    assert "digraph" in page or "graph " in page
