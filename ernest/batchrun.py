@@ -37,6 +37,20 @@ class BatchSettings:
 
 # ---------------------------------------------------------------------------- workers
 
+def _watch_parent() -> None:
+    """In a pool worker: exit when the batch that started it is gone (killed), instead of
+    waiting for work forever."""
+    import threading
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="ernest-parent-watch").start()
+
+
 def local_outcomes(tasks: list, jobs: int):
     """Run ``tasks`` here (``jobs == 1``) or in a pool of ``jobs`` processes; yield the
     outcomes as they complete."""
@@ -45,7 +59,7 @@ def local_outcomes(tasks: list, jobs: int):
             yield batch.run_task(t)
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), initializer=_watch_parent) as pool:
         futures = [pool.submit(batch.run_task, t) for t in tasks]
         try:
             for f in as_completed(futures):
@@ -123,7 +137,7 @@ class Progress:
             self.bar.set_postfix_str(os.path.basename(row["input"])[:30], refresh=False)
             self.bar.update(1)
             if row.get("error"):
-                self.bar.write(f"{row['input']}: {row['error']}", file=sys.stderr)
+                self.bar.write(row["error"], file=sys.stderr)
         else:
             details = ""
             if not row.get("error"):
@@ -224,7 +238,8 @@ def run_batch(settings: BatchSettings, kb) -> int:
     failed = sum(1 for r in final if r["status"] == "error")
     if settings.html:
         from .htmlreport import write_index
-        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)], kb=kb)
+        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)],
+                    columns=batch.COLUMNS, kb=kb)
     status = 0 if failed == 0 else (2 if failed == len(final) else 1)
     if settings.json:
         sys.stdout.write(json_line({"batch": {

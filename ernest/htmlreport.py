@@ -190,16 +190,15 @@ def summary_plots(rows: list[dict]) -> list[dict]:
     return plots
 
 
-def write_index(out: str, rows: list[dict], names: list[str], kb=None) -> str:
-    """Write ``out/index.html``: summary plots, the table (sortable; each analysed input
-    links to its report.html) and thumbnails of the inputs' pictures."""
-    from .batch import COLUMNS
+def write_index(out: str, rows: list[dict], names: list[str], columns: tuple, kb=None) -> str:
+    """Write ``out/index.html``: summary plots, the table of ``columns`` (sortable; each
+    analysed input links to its report.html) and thumbnails of the inputs' pictures."""
     table, thumbs = [], []
     for row, name in zip(rows, names):
         folder = os.path.join(out, name)
         link = f"{name}/report.html" if os.path.isfile(os.path.join(folder, "report.html")) else None
         table.append({"status": row["status"], "link": link,
-                      "cells": {c: _cell(row.get(c, "")) for c in COLUMNS}})
+                      "cells": {c: _cell(row.get(c, "")) for c in columns}})
         if row["status"] == "error":
             continue
         try:
@@ -214,7 +213,7 @@ def write_index(out: str, rows: list[dict], names: list[str], kb=None) -> str:
                            "link": link or f"{name}/result.json"})
     counts = {"inputs": len(rows), **{s: sum(r["status"] == s for r in rows) for s in ("ok", "none", "error")}}
     text = _render("index.html.j2", title=os.path.basename(os.path.abspath(out)), counts=counts,
-                   plots=summary_plots(rows), columns=COLUMNS, numeric=_NUMERIC, rows=table,
+                   plots=summary_plots(rows), columns=columns, numeric=_NUMERIC, rows=table,
                    thumbs=thumbs)
     path = os.path.join(out, "index.html")
     write_text(path, text)

@@ -54,6 +54,8 @@ def test_a_corrupt_image_and_a_text_file_are_recorded_the_valid_image_is_analyse
     assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), "--jobs", "1"]) == 1
     err = capsys.readouterr().err
     assert "1 of 3 inputs analysed, 2 failed" in err
+    assert sorted(line.split("] ")[0] for line in err.splitlines() if line.startswith("[")) == \
+        ["[1/3", "[2/3", "[3/3"]                       # not a terminal: a plain line per input
     rows = {Path(r["input"]).name: r for r in _table(out)}
     assert sorted(rows) == ["broken.png", "fig3-18.png", "notes.txt"]
     for bad in ("broken.png", "notes.txt"):
@@ -187,3 +189,16 @@ def test_html_reports_are_self_contained_and_show_dot_text_without_svg(tmp_path,
     page = input_report(load_kb("baufix"), result, str(out))
     assert "data:image/svg+xml" not in page and "was not installed" in page
     assert "digraph" in page or "graph " in page
+
+
+def test_the_row_gives_mean_alpha_and_mean_difficulty_where_clusters_have_them():
+    summary = {"input": "x.png", "interpreted": True, "assemblies": 2,
+               "clusters": [{"alpha": 1.0, "difficulty": {"D": 0.3}},
+                            {"alpha": 0.5, "difficulty": {"x": {}, "rules": [], "D": 0.5}},
+                            {"alpha": 0.0}]}
+    row = batch.row_of(summary, {"wall_seconds": 1.25})
+    assert (row["status"], row["clusters"], row["assemblies"], row["alpha"], row["D"],
+            row["seconds"]) == ("ok", 3, 2, 0.5, 0.4, 1.25)
+    row = batch.row_of({"input": "t", "datasets": [{}, {}], "interpreted": False})
+    assert (row["status"], row["clusters"], row["assemblies"], row["alpha"], row["D"]) == \
+        ("none", 2, "", "", "")
