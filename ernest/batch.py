@@ -341,6 +341,15 @@ def table_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+def pyarrow_available() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def write_table(out: str, rows: list[dict], parquet: bool = True) -> list[str]:
     """``results.csv`` and, where pyarrow is importable, ``results.parquet`` (both written
     under a temporary name and renamed)."""

@@ -59,6 +59,11 @@ def local_outcomes(tasks: list, jobs: int):
             yield batch.run_task(t)
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    first = tasks[0]
+    try:  # forked workers inherit the loaded KB
+        batch._kb(first.kb, first.kb_text, first.modules)
+    except Exception:  # noqa: BLE001 - the task reports it
+        pass
     with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), initializer=_watch_parent) as pool:
         futures = [pool.submit(batch.run_task, t) for t in tasks]
         try:
@@ -165,7 +170,7 @@ def _tasks(settings: BatchSettings, kb, pending: list, by_value: bool) -> list:
     tasks = []
     for path, name in pending:
         data = None
-        if by_value:
+        if by_value and os.path.isfile(path):  # never read a FIFO or device whole
             with open(path, "rb") as fh:
                 data = fh.read()
         where = os.path.abspath(path) if settings.scheduler and not by_value else path

@@ -82,6 +82,10 @@ def test_no_input_succeeding_is_exit_2_and_json_lines_give_every_input(tmp_path,
     assert main(["analyze", str(tmp_path / "*.txt"), "--kb", "baufix", "--out", str(out),
                  "--json", "--jobs", "1"]) == 2
     lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    import jsonschema
+    schema = json.loads((ROOT / "docs" / "schemas" / "cli-analyze-batch.json").read_text())
+    for line in lines:
+        jsonschema.validate(line, schema)
     assert [x.get("status") for x in lines[:-1]] == ["error", "error"]
     assert lines[-1]["batch"]["errors"] == 2 and lines[-1]["batch"]["exit"] == 2
     assert all(x["version"] == 1 for x in lines)
@@ -108,6 +112,15 @@ def test_resume_skips_complete_results_and_redoes_the_rest(tmp_path, capsys):
     assert {n: (out / n / "result.json").read_bytes() for n in QUICK} == first
     assert not [p for p in out.iterdir() if p.name.startswith(batch.TMP_PREFIX)]
     assert [r["status"] for r in _table(out)] == ["ok", "ok"]
+    import jsonschema
+    schema = json.loads((ROOT / "docs" / "schemas" / "cli-analyze-batch.json").read_text())
+    for line in lines:
+        jsonschema.validate(line, schema)
+    if batch.pyarrow_available():
+        import pyarrow.parquet as pq
+        table = pq.read_table(out / "results.parquet").to_pylist()
+        assert [(r["input"], r["status"], r["clusters"]) for r in table] == \
+            [(str(src / n), "ok", 1) for n in QUICK]
     # without --resume, results are replaced (through a temporary folder)
     assert main(argv) == 0 and not marker.exists()
 
