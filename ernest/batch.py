@@ -212,7 +212,7 @@ def run_task(task: Task) -> Outcome:
             summary, _, _ = job_report(kb, path, out, dict(task.options), label=task.input,
                                        since=time.monotonic())
             summary["files"] = sorted({os.path.relpath(f, out) for f in summary.get("files", [])}
-                                      | {TIMINGS} | ({"report.html"} if task.html else set()))
+                                      | {TIMINGS})
             clean, timings = split_timings(summary)
             seconds = round(time.perf_counter() - start, 3)
             timings = {"wall_seconds": seconds, **timings}
@@ -297,6 +297,19 @@ def stored_row(out: str, name: str) -> dict:
     except (OSError, ValueError):
         timings = {}
     return row_of(summary, timings)
+
+
+def add_report(kb, out: str, name: str) -> None:
+    """``report.html`` into a complete result folder that has none (``--resume --html``
+    after a run without ``--html``)."""
+    import json
+    folder = os.path.join(out, name)
+    if os.path.lexists(os.path.join(folder, "report.html")):
+        return
+    with open(os.path.join(folder, "result.json"), encoding="utf-8") as fh:
+        result = json.load(fh)
+    from .htmlreport import write_input_report
+    write_input_report(kb, result, folder)
 
 
 def store_result(out: str, outcome: Outcome) -> None:

@@ -51,9 +51,10 @@ def _watch_parent() -> None:
     threading.Thread(target=watch, daemon=True, name="ernest-parent-watch").start()
 
 
-def local_outcomes(tasks: list, jobs: int):
+def local_outcomes(tasks, jobs: int):
     """Run ``tasks`` here (``jobs == 1``) or in a pool of ``jobs`` processes; yield the
     outcomes as they complete."""
+    tasks = list(tasks)
     if jobs <= 1 or len(tasks) <= 1:
         for t in tasks:
             yield batch.run_task(t)
@@ -104,19 +105,37 @@ def shared_filesystem(client, probe: str) -> bool:
     return bool(answers) and all(answers.values())
 
 
-def dask_outcomes(tasks: list, client):
-    """Run ``tasks`` on the Dask cluster behind ``client``; yield outcomes as they complete.
-    A task that carries its input by value is scattered to the cluster first."""
+def dask_outcomes(tasks, client, window: int | None = None):
+    """Run ``tasks`` (an iterable, consumed as the cluster takes them) on the Dask cluster
+    behind ``client``; yield outcomes as they complete. At most ``window`` tasks are in
+    flight (default: twice the workers, at least 4), so inputs sent by value are read and
+    held only a few at a time; such a task is scattered to the cluster first."""
     import distributed
-    futures = []
-    for t in tasks:
+    if window is None:
+        workers = len(client.scheduler_info().get("workers", {}))
+        window = max(4, 2 * workers)
+    tasks = iter(tasks)
+    running = distributed.as_completed()
+    submitted = []
+
+    def submit() -> bool:
+        t = next(tasks, None)
+        if t is None:
+            return False
         arg = client.scatter(t) if t.data is not None else t
-        futures.append(client.submit(batch.run_task, arg, pure=False, key=f"ernest-{t.name}-{id(t)}"))
+        future = client.submit(batch.run_task, arg, pure=False, key=f"ernest-{t.name}-{id(t)}")
+        submitted.append(future)
+        running.add(future)
+        return True
     try:
-        for f in distributed.as_completed(futures):
-            yield f.result()
+        for _ in range(window):
+            if not submit():
+                break
+        for future in running:
+            yield future.result()
+            submit()
     finally:
-        client.cancel(futures)
+        client.cancel(submitted)
 
 
 # ---------------------------------------------------------------------------- progress
@@ -167,16 +186,14 @@ def _tasks(settings: BatchSettings, kb, pending: list, by_value: bool) -> list:
         from .textfiles import read_text
         kb_text = read_text(settings.kb, "knowledge base")
     options = tuple(sorted(settings.options.items()))
-    tasks = []
-    for path, name in pending:
+    for path, name in pending:  # made lazily: an input by value is read when it is sent
         data = None
         if by_value and os.path.isfile(path):  # never read a FIFO or device whole
             with open(path, "rb") as fh:
                 data = fh.read()
         where = os.path.abspath(path) if settings.scheduler and not by_value else path
-        tasks.append(batch.Task(settings.kb, path, name, where, data, kb_text,
-                                tuple(settings.modules), options, settings.html))
-    return tasks
+        yield batch.Task(settings.kb, path, name, where, data, kb_text,
+                         tuple(settings.modules), options, settings.html)
 
 
 def run_batch(settings: BatchSettings, kb) -> int:
@@ -193,6 +210,8 @@ def run_batch(settings: BatchSettings, kb) -> int:
     for path, name in zip(inputs, names):
         if settings.resume and batch.complete(settings.out, name):
             rows[name] = dict(batch.stored_row(settings.out, name), resumed=True)
+            if settings.html:
+                batch.add_report(kb, settings.out, name)
         else:
             pending.append((path, name))
     started = time.perf_counter()

@@ -123,6 +123,11 @@ def test_resume_skips_complete_results_and_redoes_the_rest(tmp_path, capsys):
             [(str(src / n), "ok", 1) for n in QUICK]
     # without --resume, results are replaced (through a temporary folder)
     assert main(argv) == 0 and not marker.exists()
+    # --resume --html adds the reports of complete results without analysing again
+    before = {n: (out / n / "result.json").stat().st_mtime_ns for n in QUICK}
+    assert main(argv + ["--resume", "--html"]) == 0
+    assert all((out / n / "report.html").is_file() for n in QUICK) and (out / "index.html").is_file()
+    assert {n: (out / n / "result.json").stat().st_mtime_ns for n in QUICK} == before
 
 
 def test_a_result_name_that_is_a_file_is_not_replaced(tmp_path, capsys):
