@@ -149,6 +149,8 @@ class Progress:
         if sys.stderr.isatty():
             try:
                 from tqdm import tqdm
+                # no monitor thread: pool workers are forked from this process later
+                tqdm.monitor_interval = 0
                 self.bar = tqdm(total=total, initial=done, unit="input", file=sys.stderr,
                                 dynamic_ncols=True)
             except ImportError:
