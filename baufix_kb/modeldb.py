@@ -287,17 +287,16 @@ def _exact_relation(model, graph, model_sigs, input_sigs, labels):
     multisets allow them."""
     from ernest.matching import is_isomorphic, subgraph_isomorphisms
     (mv, me), (vsig, esig) = model_sigs, input_sigs
-    mg = model.graph
     if mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
             and model.number_of_edges() == graph.number_of_edges():
-        if is_isomorphic(mg, graph, **labels):
-            return "identical", next(subgraph_isomorphisms(mg, graph, **labels))
+        if is_isomorphic(model.graph, graph, **labels):
+            return "identical", next(subgraph_isomorphisms(model.graph, graph, **labels))
     if _within(mv, vsig) and _within(me, esig):
-        mapping = next(subgraph_isomorphisms(mg, graph, **labels), None)
+        mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
         if mapping is not None:
             return "contains", mapping
     if _within(vsig, mv) and _within(esig, me):
-        inverse = next(subgraph_isomorphisms(graph, mg, **labels), None)
+        inverse = next(subgraph_isomorphisms(graph, model.graph, **labels), None)
         if inverse is not None:
             return "subassembly of", {m: i for i, m in inverse.items()}
     return None, None
