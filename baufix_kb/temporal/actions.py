@@ -66,7 +66,9 @@ class Observed:
         if len(self.items) == 1:
             label = self.items[0][0]
             return Content([self.id], list(self.items), label == "BOLT", elementary=True)
-        return Content([self.id], list(self.items), any(lab == "BOLT" for lab, _ in self.items))
+        # an assembly of unknown history: the set of its parts, one id each
+        return Content([f"{self.id}/{k}" for k in range(len(self.items))], list(self.items),
+                       any(lab == "BOLT" for lab, _ in self.items))
 
 
 def load_rules(path=None) -> dict:

@@ -88,6 +88,42 @@ def _node_for(plan: Plan, bolt_colour, chain_labels: Counter, head_is_part: bool
     return best
 
 
+def _contains(node, part) -> bool:
+    return node is part or (isinstance(node, Assembly) and any(o is part for o in node.objects()))
+
+
+def _before_successor(plan: Plan, bolt: str, sub: list, i: int, names: dict):
+    """(node, misc index) where a part inserted goes just before the object the poset puts
+    after element ``i`` of chain ``sub`` -- the objects of the poset chain matched in order,
+    by label, to the detected chain of ``bolt``."""
+    chain = [o for o, _hole in plan.chain(bolt)]
+    k = 0
+    succ = None
+    for j, x in enumerate(sub[1:], 1):
+        labels = set(_labels(x, names)) if isinstance(x, list) else {names[x][0]}
+        if j == i:
+            continue
+        m = next((q for q in range(k, len(chain)) if chain[q].kind in labels), None)
+        if m is None:
+            continue
+        if j > i:
+            succ = chain[m]
+            break
+        k = m + 1
+    if succ is None:
+        return None
+    best = None
+    for node in plan.root.assemblies():
+        if node.main_bolt().name != bolt:
+            continue
+        for j, child in enumerate(node.misc):
+            if _contains(child, succ):
+                best = (node, j)
+        if _contains(node.nut, succ):
+            best = (node, len(node.misc))
+    return best
+
+
 def _swap(node, old, new):
     if node is old:
         return new
@@ -135,12 +171,18 @@ def fuse(plan: Plan, chain: list, names: dict) -> tuple:
                                    "why": "a missing nut-part or a part with several holes cannot be inserted"})
                 missing[label] -= 1
                 continue
-            pos = min(i - 1, len(node.misc))
+            where = _before_successor(plan, bolt, sub, i, names)
+            if where is None:
+                unresolved.append({"label": label, "bolt": bolt,
+                                   "why": "the part after it is not in the detected chain"})
+                missing[label] -= 1
+                continue
+            target, pos = where
             number = 1 + max([o.number for o in plan.objects() if o.kind == label] or [0])
             part = Part(label, number, (Slot(bolt),), colour if colour else None)
-            new_node = replace(node, misc=node.misc[:pos] + (part,) + node.misc[pos:])
-            plan = Plan(_swap(plan.root, node, new_node), plan.file)
-            node = new_node
+            new_node = replace(target, misc=target.misc[:pos] + (part,) + target.misc[pos:])
+            plan = Plan(_swap(plan.root, target, new_node), plan.file)
+            node = _node_for(plan, names[head][1], sub_labels, not isinstance(sub[0], list))
             inserted.append({"part": part.name, "label": label, "bolt": bolt, "position": pos})
             missing[label] -= 1
     for label, n in missing.items():

@@ -54,20 +54,62 @@ def _similar(a: Observed, b: Observed) -> bool:
     return common >= 0.5 * max(sum(la.values()), sum(lb.values()))
 
 
+def merged(objs: list) -> Observed:
+    """Several clusters that are one object (an assembly whose parts do not all touch in the
+    image): one table object that remembers its components."""
+    comps = []
+    for o in objs:
+        comps.extend(o.meta.get("components") or [{"center": o.meta["center"], "items": o.items}])
+    weights = [len(c["items"]) for c in comps]
+    centre = np.average(np.array([c["center"] for c in comps], float), axis=0, weights=weights)
+    meta = {"frame": objs[0].meta["frame"], "cluster": objs[0].meta["cluster"],
+            "regions": [r for o in objs for r in o.meta["regions"]],
+            "center": [round(float(v), 2) for v in centre], "components": comps}
+    return Observed(objs[0].id, [i for o in objs for i in o.items], meta=meta)
+
+
+def _near(a_center, a_items, b: Observed, tol: float) -> bool:
+    d = float(np.hypot(*(np.subtract(a_center, b.meta["center"]))))
+    return d <= tol and _similar(Observed("", a_items), b)
+
+
 def compare(old: list, new: list, diagonal: float | None = None) -> tuple:
-    """(disappeared old objects, appeared new objects, {new id: old id} of the same ones)."""
+    """(disappeared old objects, appeared new objects, {new id: old id} of the same ones).
+
+    An old object made of several components (:func:`merged`) is the same as the new
+    clusters found at all of its components' places; they map to it together."""
     if diagonal is None:
         pts = [o.meta["center"] for o in old + new] or [[0, 0]]
         diagonal = max(100.0, float(np.hypot(*np.ptp(np.array(pts), axis=0))))
     tol = MOVE_TOLERANCE * diagonal
+    used_o, used_n, same = set(), set(), {}
+    for i, o in enumerate(old):
+        comps = o.meta.get("components") or []
+        if len(comps) < 2:
+            continue
+        picks = []
+        for comp in comps:
+            j = next((j for j, n in enumerate(new) if j not in used_n and j not in picks
+                      and _near(comp["center"], comp["items"], n, tol)), None)
+            if j is None:
+                break
+            picks.append(j)
+        else:
+            used_o.add(i)
+            used_n.update(picks)
+            for j in picks:
+                same[new[j].id] = o.id
     pairs = []
     for i, o in enumerate(old):
+        if i in used_o:
+            continue
         for j, n in enumerate(new):
-            d = float(np.hypot(*(np.subtract(o.meta["center"], n.meta["center"]))))
-            if d <= tol and _similar(o, n):
+            if j in used_n:
+                continue
+            if _near(o.meta["center"], o.items, n, tol):
+                d = float(np.hypot(*(np.subtract(o.meta["center"], n.meta["center"]))))
                 pairs.append((d, i, j))
     pairs.sort()
-    used_o, used_n, same = set(), set(), {}
     for _d, i, j in pairs:
         if i in used_o or j in used_n:
             continue

@@ -156,7 +156,14 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
     s0 = R._scale([items[o] for o in busiest + distractors] + [items[f] for f in c.finals],
                   preset, w, h)
     cfg["overlap"] = 0.0
-    R._place(all_items, s0 * 0.85, cfg, rng, w, h)
+    s0 *= 0.85
+    for _attempt in range(6):        # objects must not touch: smaller until they do not
+        for it in all_items:
+            it.t = np.zeros(2)
+        R._place(all_items, s0, cfg, rng, w, h)
+        if not _touching(all_items, w, h, max(2, int(round(cfg["gap"] * min(w, h) / 960.0)))):
+            break
+        s0 *= 0.9
     images, truths = [], []
     last = len(frames_of) - 1
     for fi, (table, _step) in enumerate(frames_of):
@@ -170,7 +177,7 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
         for k, it in enumerate(show):
             it.assembly = k
         frng = np.random.default_rng([int(seed), 1])
-        image, ids, full_masks, parts, clutter = R._paint(show, s0 * 0.85, cfg, frng, w, h)
+        image, ids, full_masks, parts, clutter = R._paint(show, s0, cfg, frng, w, h)
         out, quality = R._finish(image, cfg, np.random.default_rng([int(seed), 2, fi]), w, h, -1)
         specs = [type("S", (), {"text": "", "chains": {}})() for _ in show]
         t = R._truth(parts, ids, full_masks, show, specs, w, h, seed, preset, s0, clutter, quality)
@@ -181,6 +188,23 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
         images.append(out)
         truths.append(t)
     return images, truths
+
+
+def _touching(items, w, h, gap) -> bool:
+    """Whether any two items come closer than ``gap`` pixels (or leave the image)."""
+    import cv2
+    count = np.zeros((h, w), np.uint8)
+    kernel = np.ones((2 * gap + 1,) * 2, np.uint8)
+    for it in items:
+        polys = [it.to_image(q) for p in it.placed for q in p.polygons()]
+        pts = np.concatenate(polys)
+        if pts.min() < 0 or pts[:, 0].max() >= w or pts[:, 1].max() >= h:
+            return True
+        m = np.zeros((h, w), np.uint8)
+        for q in polys:
+            cv2.fillPoly(m, [np.round(q).astype(np.int32)], 1)
+        count += cv2.dilate(m, kernel)
+    return bool((count > 1).any())
 
 
 def without_part(plan, name):

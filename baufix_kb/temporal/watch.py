@@ -14,7 +14,8 @@ from ernest.errors import InputError, UsageError
 from .actions import SceneModel, default_rules, poset_text
 from .construction import chain_ids
 from .fusion import fuse, plan_posets
-from .observe import compare, objects_of
+from .actions import matches, _joined
+from .observe import compare, merged, objects_of
 
 
 def check_frames(frames: list, files: list | None = None) -> None:
@@ -44,6 +45,20 @@ def _label_text(item) -> str:
     return f"{label}[{colour}]" if colour else label
 
 
+def _one_object(model, came: list) -> list:
+    """Clusters that appear together and only together look like what the hands hold are
+    one object (an assembly whose parts do not all touch in the image)."""
+    if len(came) < 2:
+        return came
+    held = [c for c in model.hands if c is not None]
+    if len(held) == 2:
+        held.append(_joined(*held))
+    if any(matches(c, o.items) for c in held for o in came):
+        return came
+    whole = merged(came)
+    return [whole] if any(matches(c, whole.items) for c in held) else came
+
+
 def watch(frames: list, kb=None, regions: list | None = None, rules=None, memory=None) -> dict:
     """Run action detection over ``frames`` and fuse with detection on the last one.
 
@@ -69,9 +84,14 @@ def watch(frames: list, kb=None, regions: list | None = None, rules=None, memory
         else:
             gone, came, same = compare(list(model.table.values()), objs)
             by_new = {o.id: o for o in objs}
+            views = {}
             for new_id, old_id in same.items():  # the object stays: keep its latest view
-                model.table[old_id].meta = by_new[new_id].meta
-                model.table[old_id].items = by_new[new_id].items
+                views.setdefault(old_id, []).append(by_new[new_id])
+            for old_id, vs in views.items():
+                v = vs[0] if len(vs) == 1 else merged(vs)
+                model.table[old_id].meta = v.meta
+                model.table[old_id].items = v.items
+            came = _one_object(model, came)
             for n in came:
                 fired += model.appears(n, fi)
             for o in gone:
