@@ -14,6 +14,7 @@ from ernest.errors import InputError, UsageError
 from .actions import SceneModel, default_rules, poset_text
 from .construction import chain_ids
 from .fusion import fuse, plan_posets
+from .memory import PREFIX
 from .actions import matches, _joined
 from .observe import compare, merged, objects_of
 
@@ -145,8 +146,6 @@ def _fuse_last(kb, data, built, names, label_names, memory, image):
                  "action_poset_text": poset_text(chain, label_names),
                  "detected": [], "fused": None}
         recs = sorted(best["assemblies"], key=lambda a: -len(a["regions"])) if best else []
-        if memory is not None:
-            entry["memory"] = memory.lookup_observation(data, o.meta.get("regions", []))
         if recs:
             det = recs[0]
             plan = det["_plan"]
@@ -158,6 +157,10 @@ def _fuse_last(kb, data, built, names, label_names, memory, image):
                               "mating_feature_graph": graph_to_json(g)}
             entry["_fused_plan"], entry["_fused_graph"], entry["_detected_graph"] = fused, g, det["_graph"]
             if memory is not None:
-                entry["memory"]["stored"] = memory.register(data, o.meta.get("regions", []), fused)
+                by_id = {str(r["id"]): r for r in data["regions"]}
+                regs = [by_id[str(i)] for i in o.meta.get("regions", []) if str(i) in by_id]
+                rec = memory.recognize(regs, analyze=lambda: fused, source=f"watch {o.id}")
+                entry["memory"] = {"hit": rec["hit"], "name": rec["name"], "plan": rec["plan"],
+                                   "entries": {d: f"{PREFIX[d]}{v}" for d, v in rec["entries"].items()}}
         out.append(entry)
     return out, summary
