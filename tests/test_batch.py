@@ -54,6 +54,8 @@ def test_a_corrupt_image_and_a_text_file_are_recorded_the_valid_image_is_analyse
     assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), "--jobs", "1"]) == 1
     err = capsys.readouterr().err
     assert "1 of 3 inputs analysed, 2 failed" in err
+    assert sorted(line.split("] ")[0] for line in err.splitlines() if line.startswith("[")) == \
+        ["[1/3", "[2/3", "[3/3"]                       # not a terminal: a plain line per input
     rows = {Path(r["input"]).name: r for r in _table(out)}
     assert sorted(rows) == ["broken.png", "fig3-18.png", "notes.txt"]
     for bad in ("broken.png", "notes.txt"):
@@ -168,3 +170,35 @@ def test_without_dask_the_scheduler_option_says_how_to_install_it(tmp_path, caps
 def test_a_batch_needs_out(capsys):
     assert main(["analyze", str(SCENES / QUICK[0]), str(SCENES / QUICK[1]), "--kb", "baufix"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_html_reports_are_self_contained_and_show_dot_text_without_svg(tmp_path, capsys):
+    import re
+    from ernest import load_kb
+    from ernest.htmlreport import input_report
+    out = tmp_path / "out"
+    assert main(["analyze", str(SCENES / QUICK[0]), "--kb", "baufix", "--out", str(out), "--html"]) == 0
+    page = (out / "report.html").read_text()
+    assert not re.search(r'(src|href)="(?!data:|#)', page)
+    assert page.count("data:image/svg+xml;base64,") >= 2 and "data:image/png;base64," in page
+    assert "plan of c0_a0" in page and "degree of assemblage" in page and "<script>" in page
+    for svg in out.glob("*.svg"):     # as if graphviz's dot had been missing
+        svg.unlink()
+    result = json.loads((out / "result.json").read_text())
+    result["files"] = [Path(f).name for f in result["files"]]
+    page = input_report(load_kb("baufix"), result, str(out))
+    assert "data:image/svg+xml" not in page and "was not installed" in page
+    assert "digraph" in page or "graph " in page
+
+
+def test_the_row_gives_mean_alpha_and_mean_difficulty_where_clusters_have_them():
+    summary = {"input": "x.png", "interpreted": True, "assemblies": 2,
+               "clusters": [{"alpha": 1.0, "difficulty": {"D": 0.3}},
+                            {"alpha": 0.5, "difficulty": {"x": {}, "rules": [], "D": 0.5}},
+                            {"alpha": 0.0}]}
+    row = batch.row_of(summary, {"wall_seconds": 1.25})
+    assert (row["status"], row["clusters"], row["assemblies"], row["alpha"], row["D"],
+            row["seconds"]) == ("ok", 3, 2, 0.5, 0.4, 1.25)
+    row = batch.row_of({"input": "t", "datasets": [{}, {}], "interpreted": False})
+    assert (row["status"], row["clusters"], row["assemblies"], row["alpha"], row["D"]) == \
+        ("none", 2, "", "", "")
