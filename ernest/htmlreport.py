@@ -59,9 +59,10 @@ def data_uri(data: bytes, name: str) -> str:
 def _read(folder: str, name: str | None) -> bytes | None:
     if not name:
         return None
-    path = os.path.join(folder, name)
-    if os.path.dirname(os.path.normpath(name)).startswith("..") or not os.path.isfile(path):
-        return None
+    rel = os.path.normpath(name)
+    path = os.path.join(folder, rel)
+    if os.path.isabs(rel) or rel.split(os.sep)[0] == ".." or not os.path.isfile(path):
+        return None   # only files of the result folder go into a page
     with open(path, "rb") as fh:
         return fh.read()
 
