@@ -165,7 +165,8 @@ def test_the_local_pool_and_a_dask_local_cluster_write_identical_files(tmp_path,
     pytest.importorskip("distributed")
     src = _folder(tmp_path, QUICK[1])
     runs = {}
-    for how in (["--jobs", "1"], ["--jobs", "2"], ["--dask", "local", "--jobs", "2"]):
+    # Dask with the inputs sent by value (scattered), the pools by path
+    for how in (["--jobs", "1"], ["--jobs", "2"], ["--dask", "local", "--jobs", "2", "--inputs-by", "value"]):
         out = tmp_path / "-".join(how)
         assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), *how]) == 0, \
             capsys.readouterr().err
