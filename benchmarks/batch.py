@@ -9,6 +9,8 @@ Each configuration is one ``ernest analyze`` process (``--json``), timed from ou
   without the start-up overhead (scenes / (wall - start-up): the rate of a long batch);
 - start-up overhead: the wall-clock time of the same command on two inputs that fail at
   once (two text files): process start, KB loading, starting the pool or the cluster;
+- CPU seconds of the command and everything it started (workers, Graphviz): on a busy
+  machine wall time grows, CPU time does not;
 - peak memory per worker: the resident set peak (``ru_maxrss``) each worker reports;
 - the result folders of the three runs are compared byte for byte (timings.json and the
   table aside).
@@ -17,7 +19,7 @@ The machine may be shared: the load average before and after each run is printed
 
 Usage::
 
-    python benchmarks/batch.py [-n 40] [--keep DIR]
+    python benchmarks/batch.py [-n 40] [--repeat R] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -27,6 +29,7 @@ import json
 import os
 import random
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -49,9 +52,16 @@ def render_scenes(folder: str, n: int) -> None:
         write_image(os.path.join(folder, f"scene-{i:03d}.png"), image)
 
 
-def run(inputs: str, out: str, options: list) -> tuple[float, dict, str]:
+def _cpu() -> float:
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run(inputs: str, out: str, options: list) -> tuple[float, dict, str, float]:
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
     load = os.getloadavg()[0]
+    cpu = _cpu()
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "ernest.cli", "analyze", inputs, "--kb", "baufix",
                            "--out", out, "--json", *options], capture_output=True, text=True, env=env)
@@ -59,7 +69,7 @@ def run(inputs: str, out: str, options: list) -> tuple[float, dict, str]:
     if proc.returncode not in (0, 1, 2):
         raise SystemExit(proc.stderr)
     last = json.loads(proc.stdout.strip().splitlines()[-1])["batch"]
-    return wall, last, f"{load:.2f} → {os.getloadavg()[0]:.2f}"
+    return wall, last, f"{load:.2f} → {os.getloadavg()[0]:.2f}", _cpu() - cpu
 
 
 def same_tree(a: str, b: str) -> bool:
@@ -78,6 +88,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("-n", type=int, default=40, help="number of scenes (default 40)")
     ap.add_argument("--keep", help="keep the scenes and results in this folder")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds over the three configurations; medians are reported (default 1)")
     args = ap.parse_args()
     work = args.keep or tempfile.mkdtemp(prefix="ernest-batch-bench-")
     scenes, failing = os.path.join(work, "scenes"), os.path.join(work, "failing")
@@ -89,22 +101,30 @@ def main() -> None:
     t0 = time.perf_counter()
     render_scenes(scenes, args.n)
     print(f"{args.n} scenes rendered in {time.perf_counter() - t0:.1f} s; {os.cpu_count()} CPUs")
-    print(f"{'configuration':30} {'wall s':>7} {'img/s':>6} {'start-up s':>10} {'img/s w/o':>9} "
-          f"{'peak MiB/worker':>16}  load 1 min")
-    rates, steady, outs = {}, {}, {}
-    for name, options in CONFIGS.items():
-        overhead, _, _ = run(failing, os.path.join(work, "overhead-" + options[1]), options)
-        out = os.path.join(work, "out-" + "-".join(o.strip("-") for o in options))
-        shutil.rmtree(out, ignore_errors=True)
-        wall, batch, load = run(scenes, out, options)
-        rates[name], outs[name] = args.n / wall, out
-        steady[name] = args.n / max(wall - overhead, 1e-9)
-        peaks = ", ".join(f"{m:.0f}" for m in batch["peak_mb_per_worker"])
-        print(f"{name:30} {wall:7.2f} {args.n / wall:6.2f} {overhead:10.2f} {steady[name]:9.2f} "
-              f"{peaks:>16}  {load}"
-              f"   ({batch['ok']} ok, {batch['none']} none, {batch['errors']} errors)")
+    print(f"{'configuration':30} {'wall s':>7} {'CPU s':>6} {'img/s':>6} {'start-up s':>10} "
+          f"{'img/s w/o':>9} {'peak MiB/worker':>16}  load 1 min")
+    walls = {name: [] for name in CONFIGS}
+    overheads = {name: [] for name in CONFIGS}
+    outs = {}
+    for r in range(args.repeat):   # rounds interleave the configurations (a shared machine's load drifts)
+        for name, options in CONFIGS.items():
+            overhead, _, _, _ = run(failing, os.path.join(work, "overhead-" + options[1]), options)
+            out = os.path.join(work, "out-" + "-".join(o.strip("-") for o in options))
+            shutil.rmtree(out, ignore_errors=True)
+            wall, batch, load, cpu = run(scenes, out, options)
+            walls[name].append(wall)
+            overheads[name].append(overhead)
+            outs[name] = out
+            peaks = ", ".join(f"{m:.0f}" for m in batch["peak_mb_per_worker"])
+            print(f"{name:30} {wall:7.2f} {cpu:6.1f} {args.n / wall:6.2f} {overhead:10.2f} "
+                  f"{args.n / max(wall - overhead, 1e-9):9.2f} {peaks:>16}  {load}"
+                  f"   ({batch['ok']} ok, {batch['none']} none, {batch['errors']} errors)")
+    med = statistics.median
+    rates = {k: args.n / med(v) for k, v in walls.items()}
+    steady = {k: args.n / max(med(walls[k]) - med(overheads[k]), 1e-9) for k in CONFIGS}
     one, two, dask = (rates[k] for k in CONFIGS)
-    print(f"speed-up 1 → 2 workers: {two / one:.2f}× (aim ≥ 1.8×); "
+    what = "median of {} rounds".format(args.repeat) if args.repeat > 1 else "one run"
+    print(f"({what}) speed-up 1 → 2 workers: {two / one:.2f}× (aim ≥ 1.8×); "
           f"Dask / pool: {dask / two:.2f} (aim ≥ 0.9)")
     s1, s2, sd = (steady[k] for k in CONFIGS)
     print(f"without start-up: speed-up {s2 / s1:.2f}×, Dask / pool {sd / s2:.2f}")
