@@ -195,8 +195,7 @@ def _analyze(args) -> int:
     if batch:
         from .batchrun import BatchSettings, run_batch
         api.job_options(kb, options)  # a bad --strategy is one line, before any input runs
-        jobs = args.jobs if args.jobs is not None else (
-            2 if args.dask is not None else (os.cpu_count() or 1))
+        jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
         settings = BatchSettings(kb=args.kb, inputs=list(args.input), out=args.out, jobs=jobs,
                                  resume=args.resume, html=args.html, json=args.json,
                                  scheduler=args.scheduler or args.dask, inputs_by=args.inputs_by,
@@ -324,7 +323,7 @@ def add_commands(cli) -> None:
                    help="camera calibration for image input (same as --reader-option camera=FILE)")
     g = p.add_argument_group("batches (docs/batch.md, docs/scaling.md)")
     g.add_argument("--jobs", type=bounded_int(1, 1024), default=None, metavar="N",
-                   help="worker processes (default: the CPU count; with --dask local: 2)")
+                   help="worker processes, also of --dask local (default: the CPU count)")
     g.add_argument("--resume", action="store_true",
                    help="skip inputs whose result folder in --out is complete")
     g.add_argument("--html", action="store_true",
