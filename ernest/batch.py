@@ -177,6 +177,28 @@ def split_timings(data: Any, prefix: str = "") -> tuple[Any, dict]:
     return data, timings
 
 
+def relocate(data: Any, places: dict) -> Any:
+    """``data`` with every string that names a place of ``places`` (a private folder or
+    file of the worker) renamed: a file below the output folder by its path relative to
+    it, the input's temporary copy by the input's name.
+
+    >>> relocate({"files": ["/tmp/w/out/a.png"], "input": "/tmp/w/in/x.png"},
+    ...          {"/tmp/w/out": "", "/tmp/w/in/x.png": "x.png"})
+    {'files': ['a.png'], 'input': 'x.png'}
+    """
+    if isinstance(data, dict):
+        return {k: relocate(v, places) for k, v in data.items()}
+    if isinstance(data, list):
+        return [relocate(v, places) for v in data]
+    if isinstance(data, str):
+        for where, name in places.items():
+            if data == where:
+                return name
+            if data.startswith(where + os.sep) and not name:
+                return data[len(where) + 1:]
+    return data
+
+
 def _peak_mb() -> float:
     from .cliutil import _peak_mb
     return round(_peak_mb(), 1)
@@ -211,8 +233,8 @@ def run_task(task: Task) -> Outcome:
                 raise InputError("not a regular file", task.input)
             summary, _, _ = job_report(kb, path, out, dict(task.options), label=task.input,
                                        since=time.monotonic())
-            summary["files"] = sorted({os.path.relpath(f, out) for f in summary.get("files", [])}
-                                      | {TIMINGS})
+            summary = relocate(summary, {out: "", path: task.input})
+            summary["files"] = sorted(set(summary.get("files", [])) | {TIMINGS})
             clean, timings = split_timings(summary)
             seconds = round(time.perf_counter() - start, 3)
             timings = {"wall_seconds": seconds, **timings}

@@ -152,7 +152,10 @@ def draw_scene(items: Sequence[Mapping], scene_of: Mapping[str, int], path,
         fig.suptitle(title)
     fig.tight_layout()
     for p in ([path] if isinstance(path, (str, bytes)) or hasattr(path, "__fspath__") else path):
-        fig.savefig(p, dpi=110)
+        # no date and fixed ids in an SVG: the same scene gives the same file (docs/batch.md)
+        svg = str(p).lower().endswith(".svg")
+        with plt.rc_context({"svg.hashsalt": "ernest"}):
+            fig.savefig(p, dpi=110, metadata={"Date": None} if svg else None)
     plt.close(fig)
     return path
 

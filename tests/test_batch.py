@@ -221,3 +221,15 @@ def test_the_row_gives_mean_alpha_and_mean_difficulty_where_clusters_have_them()
     row = batch.row_of({"input": "t", "datasets": [{}, {}], "interpreted": False})
     assert (row["status"], row["clusters"], row["assemblies"], row["alpha"], row["D"]) == \
         ("none", 2, "", "", "")
+
+
+def test_a_kb_without_batch_hooks_gives_the_same_files_on_every_run(tmp_path, capsys):
+    scene = str(ROOT / "examples" / "furniture" / "two-tables.yaml")
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        assert main(["analyze", scene, "--kb", "furniture", "--out", str(out), "--jobs", "1"]) == 0
+    _same_files(*outs)
+    result = (outs[0] / "two-tables.yaml" / "result.json").read_text()
+    assert str(tmp_path) not in result and "ernest-job-" not in result   # no private paths
+    row = _table(outs[0])[0]
+    assert (row["status"], row["clusters"], row["alpha"], row["D"]) == ("ok", "1", "", "")
