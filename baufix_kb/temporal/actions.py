@@ -119,11 +119,13 @@ def _roles(model, c: Content) -> set:
 
 def matches(c: Content, items: list) -> bool:
     """Does an object seen as ``items`` look like content ``c``? Most of ``c``'s parts are
-    seen (a small one may be hidden, 3.3.2) and at most one seen part is not in ``c``."""
+    seen (a small one may be hidden, 3.3.2) and few seen parts are not in ``c`` (one, or a
+    quarter of ``c``: a long bar may be seen in pieces)."""
     have = c.labels()
     seen = Counter(label for label, _ in items if label not in ("UNKNOWN", "SHADOW"))
     common = sum((have & seen).values())
-    return common >= max(1, 0.6 * sum(have.values())) and sum((seen - have).values()) <= 1
+    size = sum(have.values())
+    return common >= max(1, 0.6 * size) and sum((seen - have).values()) <= max(1, size // 4)
 
 
 def _joined(a: Content, b: Content) -> Content:

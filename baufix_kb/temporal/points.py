@@ -43,6 +43,8 @@ THETA_H = 1.0
 TYPE_SHARE = 0.7
 CLUSTER_TOLERANCE = 0.3
 D_TYPE = math.sqrt(2.0)
+#: type-equal pairs of P1 tried as the start of the descent (the most P0-like lengths first)
+MAX_STARTS = 6
 
 HOLE_KINDS = ("RNUT", "RING", "FELLY", "SOCKET")
 
@@ -101,13 +103,14 @@ def _align(X0, T0, Y1, T1, n):
     """n pairs, greedily by increasing d: index arrays (i into P0, j into A(P1))."""
     D = typed_distances(X0, T0, Y1, T1)
     order = np.argsort(D, axis=None, kind="stable")
-    used0, used1, I, J = set(), set(), [], []
-    for flat in order:
-        i, j = divmod(int(flat), D.shape[1])
-        if i in used0 or j in used1:
+    rows, cols = np.divmod(order, D.shape[1])
+    used0 = np.zeros(D.shape[0], bool)
+    used1 = np.zeros(D.shape[1], bool)
+    I, J = [], []
+    for i, j in zip(rows.tolist(), cols.tolist()):
+        if used0[i] or used1[j]:
             continue
-        used0.add(i)
-        used1.add(j)
+        used0[i] = used1[j] = True
         I.append(i)
         J.append(j)
         if len(I) == n:
@@ -121,11 +124,14 @@ def _initial_operator(X0, T0, X1, T1):
     from scipy.spatial.distance import pdist, squareform
     D0 = squareform(pdist(X0))
     a, b = divmod(int(np.argmax(D0)), len(X0))
+    v0 = X0[b] - X0[a]
     cands = [(i, j) for i in range(len(X1)) for j in range(len(X1))
              if i != j and T1[i] == T0[a] and T1[j] == T0[b]]
+    # both sets are in the unit square: a pair of another view of P0 is about as long
+    L0 = float(np.hypot(*v0))
+    cands.sort(key=lambda ij: (abs(float(np.hypot(*(X1[ij[1]] - X1[ij[0]]))) - L0), ij))
     ops = []
-    v0 = X0[b] - X0[a]
-    for i, j in cands[:64]:
+    for i, j in cands[:MAX_STARTS]:
         v1 = X1[j] - X1[i]
         n1 = float(v1 @ v1)
         if n1 < 1e-12:
