@@ -4,8 +4,8 @@ Part 1 (fusion). N sequences (default 40) of one random planar assembly (1..3 bo
 at least one ring, rendered by ``render_sequence(difficulty="hidden")`` (a ring hidden in
 the last frame), go through ``watch``; an assembly counts as recovered if its mating
 feature graph is isomorphic to the truth's (colours where both know them): detection on
-the last frame alone, and fused with action detection. Seeds 900000 + k (the fusion was
-developed on seeds 700000 + k; the tests use seeds below 100).
+the last frame alone, and fused with action detection. Seeds 950000 + k (the fusion was
+developed on seeds 700000 + k and checked on 900000 + k; the tests use seeds below 100).
 
 Part 2 (point-set matching). Interest-point sets of random planar assemblies
 (:func:`baufix_kb.temporal.points.points_from_truth`): pairs of the same assembly seen
@@ -51,7 +51,7 @@ def plans_with_ring(count, seed0, max_bolts=3):
     return out
 
 
-def fusion_part(kb, n, seed0=900000):
+def fusion_part(kb, n, seed0=950000):
     rows = []
     for k, text in enumerate(plans_with_ring(n, seed0)):
         seed = seed0 + k
@@ -78,6 +78,7 @@ def fusion_part(kb, n, seed0=900000):
     print(f"  action sequence exactly right: {acts:.1%}")
     fps = [r["frames"] / r["seconds"] for r in rows]
     print(f"  watch: median {statistics.median(fps):.2f} frames/s")
+    sys.stdout.flush()
     for r in rows:
         if not r["fused"]:
             print(f"  not recovered: seed {r['seed']}: {r['plan']}\n     found {r['found']} inserted {r['inserted']}")
@@ -171,20 +172,32 @@ def _rates(votes_same, votes_diff, key):
             sum(v[key] for v in votes_diff) / len(votes_diff))
 
 
-def calibrate(same, diff):
-    """Thresholds of the two distance cues and the type share estimated from training pairs
-    (as the thesis estimated its θ "from test samples"): the largest threshold with ≤ 2 %
-    false positives on the training pairs."""
+def _decide(v, th):
+    c = {"gradient_descent": v["E"] < th["E"], "hausdorff": v["H"] < th["H"],
+         "type_count": v["share"] >= th["share"]}
+    c["same"] = sum(c.values()) >= 2
+    return c
+
+
+def calibrate(same, diff, max_fp=0.03):
+    """Thresholds of the three cues estimated from training pairs (as the thesis estimated
+    its θ "from test samples"): the grid point whose 2-of-3 vote has the most true positives
+    with at most ``max_fp`` false positives there."""
     from baufix_kb.temporal.points import vote
     vs = [vote(a, b) for a, b in same]
     vd = [vote(a, b) for a, b in diff]
-    out = {}
-    for key in ("E", "H"):
-        d = sorted(v[key] for v in vd)
-        out[key] = d[max(0, int(0.02 * len(d)) - 1)] if d else 0.0
-    d = sorted((v["share"] for v in vd), reverse=True)
-    out["share"] = d[max(0, int(0.02 * len(d)) - 1)] + 1e-9 if d else 1.0
-    return out
+    Es = sorted({float(np.quantile([v["E"] for v in vd], q)) for q in np.linspace(0, 0.3, 16)})
+    Hs = sorted({float(np.quantile([v["H"] for v in vd], q)) for q in np.linspace(0, 0.3, 16)})
+    best = None
+    for e in Es:
+        for h in Hs:
+            for share in (0.7, 0.8, 0.9, 0.95, 1.0):
+                th = {"E": e, "H": h, "share": share}
+                tp = sum(_decide(v, th)["same"] for v in vs) / len(vs)
+                fp = sum(_decide(v, th)["same"] for v in vd) / len(vd)
+                if fp <= max_fp and (best is None or tp > best[0]):
+                    best = (tp, th)
+    return best[1] if best else {"E": 0.0, "H": 0.0, "share": 1.0}
 
 
 def points_part(n_pairs, seed_train=810000, seed_test=820000):
@@ -204,20 +217,17 @@ def points_part(n_pairs, seed_train=810000, seed_test=820000):
         out["thesis"][key] = {"tp": tp, "fp": fp}
         print(f"    {key:17s} TP {tp:6.1%}  FP {fp:6.1%}")
     th = calibrate(*point_pairs(n_pairs, seed_train))
-    print(f"  thresholds calibrated on seeds {seed_train}+ (≤ 2 % FP there): E < {th['E']:.3g}, "
-          f"H < {th['H']:.3g}, n/n0 > {th['share']:.3g}")
-    cal = lambda v: {"gradient_descent": v["E"] < th["E"], "hausdorff": v["H"] < th["H"],  # noqa: E731
-                     "type_count": v["share"] > th["share"]}
-    cs = [cal(v) for v in vs]
-    cd = [cal(v) for v in vd]
-    for c in cs + cd:
-        c["same"] = sum(c.values()) >= 2
+    print(f"  thresholds calibrated on other pairs (seeds {seed_train}+; vote ≤ 3 % FP there): "
+          f"E < {th['E']:.3g}, H < {th['H']:.3g}, n ≥ {th['share']:.3g} n0")
+    cs = [_decide(v, th) for v in vs]
+    cd = [_decide(v, th) for v in vd]
     for key in ("gradient_descent", "hausdorff", "type_count", "same"):
         tp, fp = _rates(cs, cd, key)
         out["calibrated"][key] = {"tp": tp, "fp": fp}
         print(f"    {key:17s} TP {tp:6.1%}  FP {fp:6.1%}")
     out["thresholds"] = th
-    print(f"  {dt * 1000:.1f} ms per pair (three cues)")
+    print(f"  {dt * 1000:.1f} ms per pair (three cues), {statistics.median(sizes)} points median")
+    sys.stdout.flush()
     return out
 
 
