@@ -212,7 +212,7 @@ def run_task(task: Task) -> Outcome:
             summary, _, _ = job_report(kb, path, out, dict(task.options), label=task.input,
                                        since=time.monotonic())
             summary["files"] = sorted({os.path.relpath(f, out) for f in summary.get("files", [])}
-                                      | {TIMINGS} | ({"report.html"} if task.html else set()))
+                                      | {TIMINGS})
             clean, timings = split_timings(summary)
             seconds = round(time.perf_counter() - start, 3)
             timings = {"wall_seconds": seconds, **timings}
@@ -299,6 +299,19 @@ def stored_row(out: str, name: str) -> dict:
     return row_of(summary, timings)
 
 
+def add_report(kb, out: str, name: str) -> None:
+    """``report.html`` into a complete result folder that has none (``--resume --html``
+    after a run without ``--html``)."""
+    import json
+    folder = os.path.join(out, name)
+    if os.path.lexists(os.path.join(folder, "report.html")):
+        return
+    with open(os.path.join(folder, "result.json"), encoding="utf-8") as fh:
+        result = json.load(fh)
+    from .htmlreport import write_input_report
+    write_input_report(kb, result, folder)
+
+
 def store_result(out: str, outcome: Outcome) -> None:
     """Write a worker's files into ``out/NAME/``: into a temporary folder first, renamed
     into place when every file is written. An old result folder is replaced; anything
@@ -339,6 +352,15 @@ def table_csv(rows: list[dict]) -> str:
     for r in rows:
         writer.writerow({c: r.get(c, "") for c in COLUMNS})
     return buf.getvalue()
+
+
+def pyarrow_available() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def write_table(out: str, rows: list[dict], parquet: bool = True) -> list[str]:
