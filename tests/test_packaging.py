@@ -6,31 +6,41 @@ import os
 import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PACKAGES = ("ernest", "baufix_kb", "furniture_kb", "knowledge_bases")
+
+
+def _package_data():
+    with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
+        return tomllib.load(f)["tool"]["setuptools"]["package-data"]
+
+
+def _covered(path: str, package_data) -> bool:
+    """Whether ``path`` (relative to the repository, '/'-separated) matches a pattern of the
+    package (``a.b`` is the directory ``a/b``) it lies in."""
+    for package, patterns in package_data.items():
+        top = package.replace(".", "/") + "/"
+        if path.startswith(top):
+            rel = path[len(top):]
+            if any(fnmatch.fnmatch(rel, p) and rel.count("/") == p.count("/") for p in patterns):
+                return True
+    return False
 
 
 def test_package_data_covers_every_data_file():
-    with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
-        data = tomllib.load(f)["tool"]["setuptools"]["package-data"]
+    data = _package_data()
     missing = []
-    for package, patterns in data.items():
-        top = os.path.join(ROOT, package)
-        for dirpath, dirnames, files in os.walk(top):
+    for package in PACKAGES:
+        for dirpath, dirnames, files in os.walk(os.path.join(ROOT, package)):
             dirnames[:] = [d for d in dirnames if d != "__pycache__"]
             for name in files:
                 if name.endswith((".py", ".pyc")):
                     continue
-                rel = os.path.relpath(os.path.join(dirpath, name), top).replace(os.sep, "/")
-                if not any(fnmatch.fnmatch(rel, p) and rel.count("/") == p.count("/")
-                           for p in patterns):
-                    missing.append(f"{package}/{rel}")
-    assert not missing, f"not in package-data: {missing}"
+                path = os.path.relpath(os.path.join(dirpath, name), ROOT).replace(os.sep, "/")
+                if not _covered(path, data):
+                    missing.append(path)
+    assert not missing, f"not in [tool.setuptools.package-data]: {missing}"
 
 
-def test_every_package_with_data_is_listed():
-    with open(os.path.join(ROOT, "pyproject.toml"), "rb") as f:
-        data = tomllib.load(f)["tool"]["setuptools"]["package-data"]
-    for package in ("ernest", "baufix_kb", "furniture_kb", "knowledge_bases"):
-        top = os.path.join(ROOT, package)
-        has_data = any(not n.endswith((".py", ".pyc")) for d, _, ns in os.walk(top)
-                       if "__pycache__" not in d for n in ns)
-        assert not has_data or package in data, package
+def test_the_check_sees_a_missing_pattern():
+    assert _covered("baufix_kb/temporal/actions.yaml", {"baufix_kb.temporal": ["*.yaml"]})
+    assert not _covered("baufix_kb/temporal/actions.yaml", {"baufix_kb": ["*.yaml"]})
