@@ -616,7 +616,7 @@ class ModelDB:
         """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
         assignment bound; a stage-1 model at the top of the heap is searched."""
         import heapq
-        from ernest.matching import error_correcting_subgraph_match, subgraph_distance_lower_bound
+        from ernest.matching import MatchProblem
         heap = [(bound, 0, mid, model) for bound, mid, model in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
@@ -628,13 +628,13 @@ class ModelDB:
             bound, stage, mid, model = heapq.heappop(heap)
             if limit != math.inf and bound >= limit - 1e-9:
                 break  # every model left has a bound at least this: none can enter
-            if stage == 0:
-                refined = max(bound, subgraph_distance_lower_bound(model.graph, graph, **options))
-                heapq.heappush(heap, (refined, 1, mid, model))
+            if stage == 0:    # the cost tables, built once for the bound and the search
+                problem = MatchProblem(model.graph, graph, **options)
+                heapq.heappush(heap, (max(bound, problem.lower_bound()), 1, mid, (model, problem)))
                 continue
-            r = error_correcting_subgraph_match(
-                model.graph, graph, **options, time_budget=time_budget, max_nodes=max_nodes,
-                upper_bound=None if limit == math.inf else limit)
+            model, problem = model
+            r = problem.match(time_budget=time_budget, max_nodes=max_nodes,
+                              upper_bound=None if limit == math.inf else limit)
             if r is None:
                 continue  # proven: not below the current top
             similar.append(Recognition(model.id, model.name, "similar", r.distance,

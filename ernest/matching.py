@@ -28,7 +28,7 @@ from scipy.optimize import linear_sum_assignment
 __all__ = [
     "EditCosts", "MatchResult", "label_cost", "label_matcher", "is_isomorphic",
     "isomorphisms", "subgraph_isomorphisms", "is_subgraph_isomorphic",
-    "error_correcting_subgraph_match", "subgraph_distance_lower_bound",
+    "error_correcting_subgraph_match", "subgraph_distance_lower_bound", "MatchProblem",
     "brute_force_subgraph_match", "edit_cost",
 ]
 
@@ -291,25 +291,41 @@ class _Problem:
         np.fill_diagonal(ai, 0)
         offdiag = [ec[a, b] for a in range(1, L + 1) for b in range(1, L + 1) if a != b]
         self.c_eff = min([costs.edge_deletion] + offdiag)
-        self._pair_tables()
+        self._pairs = None     # the search's pair tables, built when a search needs them
         # deletion of a model vertex: cost of each incident edge
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
         self.step, self.quantum = _increments(costs, vs, ec, self.c_eff)
 
+    @property
+    def eout(self):
+        return self._pair_tables()[0]
+
+    @property
+    def ein(self):
+        return self._pair_tables()[1]
+
+    @property
+    def pair(self):
+        return self._pair_tables()[2]
+
     def _pair_tables(self):
-        """Per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label."""
+        """Per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
+        (``m * m * (L + 1)**2`` numbers: a lower bound alone does not need them)."""
+        if self._pairs is not None:
+            return self._pairs
         ec, ai, m, L1 = self.ec, self.ai, self.m, self.L + 1
         # eout[y][a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
         # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
-        self.eout = [ec[:, ai[:, y]] for y in range(m)]
-        self.ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
+        eout = [ec[:, ai[:, y]] for y in range(m)]
+        ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
         # directed: pair[y][a * (L + 1) + b, x] = eout[y][a, x] + ein[y][b, x] for the model
         # labels a = am[u, v], b = am[v, u]; one gather per assignment
         if self.directed:
-            self.pair = [(self.eout[y][:, None, :] + self.ein[y][None, :, :]).reshape(L1 * L1, m)
-                         for y in range(m)]
+            pair = [(eout[y][:, None, :] + ein[y][None, :, :]).reshape(L1 * L1, m) for y in range(m)]
         else:
-            self.pair = self.eout
+            pair = eout
+        self._pairs = (eout, ein, pair)
+        return self._pairs
 
 
 def _vertex_costs(model, input, weights, default_weight):
@@ -540,6 +556,7 @@ class _Search:
         return max(self._round(bound), 0.0)
 
     def run(self):
+        self.pair = self.p.pair      # (built here: a bound alone does not need it)
         st = self.root()
         # 1. with a budget, a greedy dive first (cheapest candidate at every level, pruned
         # by the caller's bound only): an incumbent to prune with and to fall back on.
@@ -653,7 +670,7 @@ class _Search:
         row_v = p.am[v, :]
         if y >= 0:
             idx = col_v * (p.L + 1) + row_v if p.directed else col_v
-            d = p.pair[y].take(idx, axis=0)
+            d = self.pair[y].take(idx, axis=0)
             parent = st
             st = st.copy(skip=("C", "Cb"))
             st.C = C = parent.C + d  # one pass instead of a copy and an addition
@@ -874,24 +891,62 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
     >>> r.distance, [op["op"] for op in r.operations]
     (1.0, ['delete_edge'])
     """
-    costs = costs or EditCosts()
-    p = _Problem(model, input, costs, weights, edge_weights, default_weight)
-    s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
-    if s.best_assign is None:
-        if not s.timed_out:
-            return None  # proven: nothing cheaper than upper_bound
-        # a budget ended the search before it found a match below upper_bound: the
-        # fallback dive's match (the distance is unknown, not proven >= upper_bound)
-        s.best_assign = s.greedy_assign[1] if s.greedy_assign else {}
-    best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
-    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
-    distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
-    alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
-                    for a in s.alternatives]
-    return MatchResult(distance=distance, mapping=mapping, operations=ops,
-                       exact=distance == 0 and not s.timed_out, partial=s.timed_out,
-                       alternatives=alternatives, nodes=s.nodes,
-                       lower_bound=min(distance, s.proven) if s.timed_out else distance)
+    return MatchProblem(model, input, costs, weights, edge_weights, default_weight).match(
+        time_budget=time_budget, upper_bound=upper_bound, max_alternatives=max_alternatives,
+        use_lsa=use_lsa, max_nodes=max_nodes)
+
+
+class MatchProblem:
+    """One (model, input) pair with its cost tables built once, for a lower bound of the
+    subgraph distance and then, if the bound leaves it in question, the search -- as a
+    model database ranks many models (:func:`subgraph_distance_lower_bound`,
+    :func:`error_correcting_subgraph_match` take the same arguments).
+
+    >>> a = nx.DiGraph([(1, 2, {"r": "x"})]); b = nx.DiGraph([(1, 2, {"r": "y"})])
+    >>> prepared = MatchProblem(a, b)
+    >>> prepared.lower_bound() > 0, prepared.match().distance
+    (True, 1.0)
+    """
+
+    def __init__(self, model: nx.Graph, input: nx.Graph, costs: EditCosts | None = None,
+                 weights: Mapping[str, float] | None = None,
+                 edge_weights: Mapping[str, float] | None = None, default_weight: float = 1.0):
+        self.model, self.input = model, input
+        self.costs = costs or EditCosts()
+        self.labels = (weights, edge_weights, default_weight)
+        self.problem = _Problem(model, input, self.costs, weights, edge_weights, default_weight)
+        self._bound = None
+
+    def lower_bound(self) -> float:
+        """The search's bound at its root (see :func:`subgraph_distance_lower_bound`)."""
+        if self._bound is None:
+            s = _Search(self.problem, None, None, 0, True)
+            self._bound = s.root_bound(s.root())
+        return self._bound
+
+    def match(self, time_budget: float | None = None, upper_bound: float | None = None,
+              max_alternatives: int = 0, use_lsa: bool = True,
+              max_nodes: int | None = None) -> MatchResult | None:
+        """The optimal error-correcting subgraph isomorphism (see
+        :func:`error_correcting_subgraph_match`)."""
+        model, input, costs, p = self.model, self.input, self.costs, self.problem
+        weights, edge_weights, default_weight = self.labels
+        s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
+        if s.best_assign is None:
+            if not s.timed_out:
+                return None  # proven: nothing cheaper than upper_bound
+            # a budget ended the search before it found a match below upper_bound: the
+            # fallback dive's match (the distance is unknown, not proven >= upper_bound)
+            s.best_assign = s.greedy_assign[1] if s.greedy_assign else {}
+        best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
+        mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
+        distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
+        alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
+                        for a in s.alternatives]
+        return MatchResult(distance=distance, mapping=mapping, operations=ops,
+                           exact=distance == 0 and not s.timed_out, partial=s.timed_out,
+                           alternatives=alternatives, nodes=s.nodes,
+                           lower_bound=min(distance, s.proven) if s.timed_out else distance)
 
 
 def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
@@ -912,9 +967,7 @@ def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
     >>> subgraph_distance_lower_bound(a, a), subgraph_distance_lower_bound(a, b) > 0
     (0.0, True)
     """
-    p = _Problem(model, input, costs or EditCosts(), weights, edge_weights, default_weight)
-    s = _Search(p, None, None, 0, True)
-    return s.root_bound(s.root())
+    return MatchProblem(model, input, costs, weights, edge_weights, default_weight).lower_bound()
 
 
 def brute_force_subgraph_match(model: nx.Graph, input: nx.Graph,
