@@ -1,26 +1,18 @@
-# The difficulty of a baufix detection task (thesis 6.2, Figs. 6.2-6.4, Tab. 6.1), as the
-# thesis' own worked example fixes it: x = (P, B, A, O) = (5, 1, 1.6, 0.19) fires exactly r9
-# (mu = (0.33, 1, 0.4, 0.468), alpha 0.33, easy) and r12 (mu = (0.33, 1, 0.3, 0.132),
-# alpha 0.132, medium) and gives D = 0.32 (tests/test_difficulty.py checks every number).
-# The corners of the sets are read off Figs. 6.2/6.3 where the text shows them and chosen
-# to reproduce those numbers elsewhere; the rule table is Tab. 6.1's rows (r1-r5), the two
-# rules of Fig. 6.4 (r9, r12) and, for every other combination, the consequence of the
-# score iP + iB + iA + iO (0 few/low, 1 some/mean, 2 many/high): 0 very easy, 1-2 easy,
-# 3-4 medium, 5-6 difficult, 7-8 very difficult (docs/evaluation.md). The shipped default
-# classifier (difficulty.yaml) is this file with its input sets fitted to training data
-# (`ernest evaluate --fit`).
+# The difficulty classifier (thesis 6.2): the rules and output sets of difficulty_thesis.yaml,
+# the input sets fitted by `ernest evaluate --fit` (docs/evaluation.md); `fit` says on what.
+# Written by ernest evaluate --fit; regenerate rather than edit.
 format: ernest-fuzzy-classifier
 version: 1
 name: baufix-difficulty
-description: Difficulty of assembly detection in a cluster of labeled regions (thesis 6.2), the sets of the worked example
+description: "Difficulty of assembly detection in a cluster of labeled regions (thesis 6.2), input sets fitted to a training set"
 method: {and: min, implication: clip, aggregation: max, defuzzification: centroid}
 inputs:
   P:
     description: number of visible parts in the cluster
     sets:
-      few: [[0, 1], [2, 1], [5, 0]]
-      some: [[4, 0], [7, 1], [9, 1], [12, 0]]
-      many: [[9, 0], [12, 1]]
+      few: [[2, 1], [8, 0]]
+      some: [[2, 0], [8, 1], [15, 0]]
+      many: [[8, 0], [15, 1]]
   B:
     description: number of visible bolts in the cluster
     sets:
@@ -30,15 +22,15 @@ inputs:
   A:
     description: mean number of adjacent objects of a part of the cluster
     sets:
-      few: [[0, 1], [1, 1], [2, 0]]
-      some: [[1, 0], [3, 1], [4, 0]]
-      many: [[3, 0], [5, 1]]
+      few: [[1.75, 1], [2.239, 0]]
+      some: [[1.75, 0], [2.239, 1], [2.934, 0]]
+      many: [[2.239, 0], [2.934, 1]]
   O:
-    description: mean degree of perspective occlusion, 1 - mean visibility
+    description: "mean degree of perspective occlusion, 1 - mean visibility"
     sets:
-      low: [[0, 1], [0.065, 1], [0.3, 0]]
-      mean: [[0.155, 0], [0.42, 1], [0.7, 0]]
-      high: [[0.42, 0], [0.7, 1]]
+      low: [[0.068, 1], [0.134, 0]]
+      mean: [[0.068, 0], [0.134, 1], [0.237, 0]]
+      high: [[0.134, 0], [0.237, 1]]
 output:
   name: D
   range: [0, 1]
@@ -49,18 +41,18 @@ output:
     difficult: [[0.5, 0], [0.75, 1], [1, 0]]
     very difficult: [[0.75, 0], [1, 1]]
 rules:
-  - {name: r1, when: {P: few, B: few, A: few, O: low}, then: very easy, note: "Tab. 6.1"}
-  - {name: r2, when: {P: few, B: few, A: few, O: mean}, then: easy, note: "Tab. 6.1"}
-  - {name: r3, when: {P: few, B: few, A: some, O: low}, then: easy, note: "Tab. 6.1"}
-  - {name: r4, when: {P: few, B: few, A: some, O: mean}, then: easy, note: "Tab. 6.1"}
-  - {name: r5, when: {P: few, B: some, A: few, O: low}, then: easy, note: "Tab. 6.1"}
+  - {name: r1, when: {P: few, B: few, A: few, O: low}, then: very easy}
+  - {name: r2, when: {P: few, B: few, A: few, O: mean}, then: easy}
+  - {name: r3, when: {P: few, B: few, A: some, O: low}, then: easy}
+  - {name: r4, when: {P: few, B: few, A: some, O: mean}, then: easy}
+  - {name: r5, when: {P: few, B: some, A: few, O: low}, then: easy}
   - {name: r6, when: {P: few, B: some, A: few, O: mean}, then: easy}
   - {name: r7, when: {P: few, B: some, A: some, O: low}, then: easy}
   - {name: r8, when: {P: few, B: some, A: some, O: mean}, then: medium}
-  - {name: r9, when: {P: some, B: few, A: [few, some], O: [low, mean]}, then: easy, note: "Fig. 6.4(a); covers the cell of r12 too"}
+  - {name: r9, when: {P: some, B: few, A: [few, some], O: [low, mean]}, then: easy}
   - {name: r10, when: {P: some, B: few, A: few, O: high}, then: medium}
   - {name: r11, when: {P: some, B: few, A: many, O: low}, then: medium}
-  - {name: r12, when: {P: some, B: few, A: some, O: mean}, then: medium, note: "Fig. 6.4(b)"}
+  - {name: r12, when: {P: some, B: few, A: some, O: mean}, then: medium}
   - {name: r13, when: {P: few, B: few, A: few, O: high}, then: easy}
   - {name: r14, when: {P: few, B: few, A: some, O: high}, then: medium}
   - {name: r15, when: {P: few, B: few, A: many, O: low}, then: easy}
@@ -128,3 +120,4 @@ rules:
   - {name: r77, when: {P: many, B: many, A: many, O: low}, then: difficult}
   - {name: r78, when: {P: many, B: many, A: many, O: mean}, then: very difficult}
   - {name: r79, when: {P: many, B: many, A: many, O: high}, then: very difficult}
+fit: {base: difficulty_thesis.yaml, training: {renderer: flat, seeds: [700000, 700059], presets: [easy, hard, medium, very-hard], size: [640, 480]}, series: [corrected, real], auc: 0.8313, auc_base: 0.789, levels: {P: [0.1, 0.5, 0.9], B: base, A: [0.4, 0.7, 0.95], O: [0.4, 0.7, 0.95]}, clusters: 219, failures: 43}

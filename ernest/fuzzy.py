@@ -43,6 +43,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
@@ -169,6 +170,29 @@ class FuzzyClassifier:
         total = float(merged.sum())
         value = float((grid * merged).sum() / total) if total > 0 else None
         return Classification({v.name: x[v.name] for v in self.inputs}, firing, value, grid, merged)
+
+    def values(self, xs: list) -> np.ndarray:
+        """The crisp value of every vector of ``xs`` (NaN where no rule fires), computed for
+        all at once; equal to ``classify(x).value`` for each."""
+        n = len(xs)
+        mus = {}
+        for v in self.inputs:
+            col = np.array([float(x[v.name]) for x in xs])
+            mus[v.name] = {s.name: np.interp(col, *zip(*s.points)) for s in v.sets}
+        grid, curves = _output_curves(self)
+        clip = {}
+        for r in self.rules:
+            when = dict(r.when)
+            per = [np.max([mus[v.name][s] for s in when.get(v.name, v.set_names())], axis=0) for v in self.inputs]
+            alpha = np.min(per, axis=0) if per else np.ones(n)
+            alpha = np.where(alpha > 0, alpha, 0.0)
+            clip[r.then] = np.maximum(clip.get(r.then, np.zeros(n)), alpha)
+        merged = np.zeros((n, len(grid)))
+        for name, a in clip.items():
+            np.maximum(merged, np.minimum(curves[name][None, :], a[:, None]), out=merged)
+        total = merged.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(total > 0, (merged * grid[None, :]).sum(axis=1) / total, np.nan)
 
     # -- writing --------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -342,11 +366,50 @@ def load_classifier(path) -> FuzzyClassifier:
     return parse_classifier(read_text(path, "fuzzy classifier file"), str(path))
 
 
+_PLAIN = re.compile(r"[A-Za-z][A-Za-z0-9_.-]*( [A-Za-z0-9_.-]+)*")
+_RESERVED = {"y", "n", "yes", "no", "true", "false", "on", "off", "null", "any"}
+
+
+def _scalar(v) -> str:
+    if isinstance(v, bool) or v is None:
+        return json.dumps(v)
+    if isinstance(v, (int, float)):
+        return json.dumps(_num(v))
+    v = str(v)
+    return v if _PLAIN.fullmatch(v) and v.lower() not in _RESERVED else json.dumps(v)
+
+
+def _flow(v) -> str:
+    """A value in YAML flow style (JSON-like, plain words where they are safe)."""
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_scalar(k)}: {_flow(x)}" for k, x in v.items()) + "}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_flow(x) for x in v) + "]"
+    return _scalar(v)
+
+
 def dump_classifier(clf: FuzzyClassifier, header: str = "") -> str:
-    """The YAML text of ``clf`` (inputs, sets and rules in their order), which
-    :func:`parse_classifier` reads back to an equal classifier."""
-    import yaml
+    """The YAML text of ``clf`` (inputs, sets and rules in their order, one set or rule a
+    line), which :func:`parse_classifier` reads back to an equal classifier."""
     d = clf.to_dict()
-    lines = [f"# {line}".rstrip() for line in header.splitlines()] if header else []
-    body = yaml.safe_dump(d, sort_keys=False, default_flow_style=None, width=110, allow_unicode=True)
-    return "\n".join(lines + [body]) if lines else body
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+    for key in ("format", "version", "name", "description"):
+        if key in d:
+            lines.append(f"{key}: {_scalar(d[key])}")
+    lines.append(f"method: {_flow(d['method'])}")
+    lines.append("inputs:")
+    for name, spec in d["inputs"].items():
+        lines.append(f"  {_scalar(name)}:")
+        if spec.get("description"):
+            lines.append(f"    description: {_scalar(spec['description'])}")
+        lines.append("    sets:")
+        lines += [f"      {_scalar(k)}: {_flow(pts)}" for k, pts in spec["sets"].items()]
+    out = d["output"]
+    lines += ["output:", f"  name: {_scalar(out['name'])}", f"  range: {_flow(out['range'])}", "  sets:"]
+    lines += [f"    {_scalar(k)}: {_flow(pts)}" for k, pts in out["sets"].items()]
+    lines.append("rules:")
+    lines += [f"  - {_flow(r)}" for r in d["rules"]]
+    for key, value in d.items():
+        if key not in ("format", "version", "name", "description", "method", "inputs", "output", "rules"):
+            lines.append(f"{_scalar(key)}: {_flow(value)}")
+    return "\n".join(lines) + "\n"
