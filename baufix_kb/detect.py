@@ -515,6 +515,8 @@ def _records(cr: ClusterResult, by_id: dict, index) -> tuple[list, list]:
     :func:`baufix_kb.plans.check_feasibility` faults)."""
     from .plans import check_feasibility
     records, errors = [], []
+    if cr.labeling:  # the plan names objects by the labels of this labeling (Fig. 3.25)
+        by_id = {k: (dict(r, label=cr.labeling[k]) if k in cr.labeling else r) for k, r in by_id.items()}
     for j, a in enumerate(cr.assemblies):
         try:
             rec = _assembly_record(a, by_id, f"c{index}_a{j}")

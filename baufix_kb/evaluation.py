@@ -105,10 +105,19 @@ def generated_specs(n: int, seed: int = TEST_SEED, renderer: str = "flat", prese
 def folder_specs(folder: str) -> list[SceneSpec]:
     """The labelled images of a folder: ``NAME.<image>`` with ``NAME.truth.json`` (the flat
     renderer's truth format) or with ``NAME.photo-truth.json`` and ``NAME.mask.png`` (the
-    photo truth format); images without truth are skipped. Sorted by name."""
+    photo truth format); or the layout of ``../shared/photos``: ``images/NAME.png``,
+    ``truth/NAME.json``, ``masks/NAME.png``. Images without truth are skipped. Sorted by name."""
     if not os.path.isdir(folder):
         raise InputError("not a folder", folder)
     out = []
+    images, truths, masks = (os.path.join(folder, d) for d in ("images", "truth", "masks"))
+    if os.path.isdir(images) and os.path.isdir(truths) and os.path.isdir(masks):
+        for f in sorted(os.listdir(images)):
+            stem, ext = os.path.splitext(f)
+            t, m = os.path.join(truths, stem + ".json"), os.path.join(masks, stem + ".png")
+            if ext.lower() in IMAGE_EXTS and os.path.isfile(t) and os.path.isfile(m):
+                out.append(SceneSpec(stem, "photo", image=os.path.join(images, f), truth=t, mask=m))
+        return out
     for f in sorted(os.listdir(folder)):
         stem, ext = os.path.splitext(f)
         if ext.lower() not in IMAGE_EXTS or stem.endswith(".mask") or f.startswith("."):
@@ -309,15 +318,27 @@ def _kb():
 
 
 def evaluate_scene(spec: SceneSpec, series=SERIES, classifier_path: str | None = None) -> list[dict]:
-    """The tasks of one scene in both series, as dicts (what a worker process returns)."""
+    """The tasks of one scene in both series, as dicts (what a worker process returns); an
+    analysis that fails with an internal error gives one ``{"scene", "series", "error"}``
+    record instead of its tasks (:func:`split_errors`)."""
     from .difficulty import classifier
     clf = classifier(classifier_path)
     scene = make_scene(spec)
     out = []
     for s in series:
         data = corrected_input(scene) if s == "corrected" else real_input(scene)
-        out += [asdict(t) for t in cluster_tasks(_kb(), data, scene, s, clf)]
+        try:
+            out += [asdict(t) for t in cluster_tasks(_kb(), data, scene, s, clf)]
+        except InputError:
+            raise
+        except Exception as exc:  # noqa: BLE001 -- a detector bug: reported, not fatal to the run
+            out.append({"scene": spec.name, "series": s, "error": f"{type(exc).__name__}: {exc}"})
     return out
+
+
+def split_errors(records: list[dict]) -> tuple[list[dict], list[dict]]:
+    """(tasks, errors): the analyses that raised (``{"scene", "series", "error"}``) apart."""
+    return [r for r in records if "error" not in r], [r for r in records if "error" in r]
 
 
 def evaluate_specs(specs, series=SERIES, classifier_path=None, jobs: int = 1, progress=None) -> list[dict]:

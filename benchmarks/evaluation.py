@@ -45,8 +45,12 @@ def accuracy(n: int, jobs: int, out: str) -> dict:
     tasks = ev.evaluate_specs(specs, ev.SERIES, None, jobs=jobs, progress=tick)
     wall = time.perf_counter() - t0
     print(" " * 40, file=sys.stderr, end="\r")
+    tasks, errors = ev.split_errors(tasks)
+    for e in errors:
+        print(f"internal error (not counted): {e['scene']} {e['series']}: {e['error']}")
     rows = ev.accuracy_table(tasks)
-    meta = {"scenes": n, "seeds": [ev.TEST_SEED, ev.TEST_SEED + n - 1], "jobs": jobs, "wall_s": round(wall, 1)}
+    meta = {"scenes": n, "seeds": [ev.TEST_SEED, ev.TEST_SEED + n - 1], "jobs": jobs, "wall_s": round(wall, 1),
+            "errors": errors}
     ev.write_table(rows, os.path.join(out, "evaluation.csv"), os.path.join(out, "evaluation.json"), meta, tasks)
     ev.plot_accuracy(rows, [os.path.join(out, "evaluation.png"), os.path.join(out, "evaluation.svg")],
                      title=f"Accuracy by difficulty, {n} flat test scenes (cf. thesis Fig. 6.5)")

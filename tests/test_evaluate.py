@@ -139,3 +139,22 @@ def test_evaluate_bad_inputs_end_with_one_line(tmp_path, capsys):
     assert main(["evaluate", "--data", str(tmp_path / "empty"), "-o", str(tmp_path / "o")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
     assert main(["evaluate", "--presets", "easy,nightmare", "-o", str(tmp_path / "o")]) == 2
+
+
+def test_plan_of_a_relabelled_region_uses_the_labeling():
+    """A region the recogniser calls UNKNOWN with the alternative BAR: the assembly found
+    under the BAR labeling is written with a BAR (it crashed with KeyError 'UNKNOWN')."""
+    from baufix_kb.detect import detect, summarize
+    from baufix_kb.mfg import plan_to_graph, same_assembly
+    from baufix_kb.plans import parse_plan
+    from baufix_kb.vision import render_scene, truth_to_regions
+    from ernest import load_kb
+    plan = "ASSEMBLY(HighestLevel) BOLT1[red] BAR1 () (BOLT1,a) () CUBE1[yellow] (BOLT1) () () ()"
+    _, truth = render_scene([plan], seed=4, size=(480, 360), loose=0)
+    data = truth_to_regions(truth)
+    bar = next(r for r in data["regions"] if r["label"] == "BAR")
+    bar.update(label="UNKNOWN", color="wood", confidence=0.5, alternatives=[["BAR", 0.5]])
+    s = summarize(data, detect(load_kb("baufix"), data))
+    found = [a for c in s["clusters"] for a in c["assemblies"]]
+    assert len(found) == 1 and "BAR1" in found[0]["plan"]
+    assert same_assembly(found[0]["_graph"], plan_to_graph(parse_plan(plan)))

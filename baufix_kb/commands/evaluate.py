@@ -81,9 +81,13 @@ def _evaluate(args) -> int:
         tasks = ev.evaluate_specs(specs, series, path, jobs=args.jobs, progress=bar)
     finally:
         bar.close()
+    tasks, errors = ev.split_errors(tasks)
+    if errors:
+        print(f"warning: {len(errors)} analyses failed with an internal error and are not counted, "
+              f"the first: {errors[0]['scene']} ({errors[0]['series']}): {errors[0]['error']}", file=sys.stderr)
     if not tasks:
         raise InputError(f"the test set has no clusters to judge ({len(specs)} scenes)")
-    meta = {"scenes": len(specs), "series": list(series), "classifier": os.path.abspath(path),
+    meta = {"scenes": len(specs), "series": list(series), "classifier": os.path.abspath(path), "errors": errors,
             "source": os.path.abspath(args.data) if args.data else
             {"renderer": args.renderer, "seeds": [seed, seed + len(specs) - 1],
              "presets": sorted({s.preset for s in specs}), "size": list(specs[0].size),
