@@ -10,9 +10,9 @@ inputs:
   P:
     description: number of visible parts in the cluster
     sets:
-      few: [[2, 1], [8, 0]]
-      some: [[2, 0], [8, 1], [15, 0]]
-      many: [[8, 0], [15, 1]]
+      few: [[4.4, 1], [9, 0]]
+      some: [[4.4, 0], [9, 1], [15, 0]]
+      many: [[9, 0], [15, 1]]
   B:
     description: number of visible bolts in the cluster
     sets:
@@ -22,9 +22,9 @@ inputs:
   A:
     description: mean number of adjacent objects of a part of the cluster
     sets:
-      few: [[1.75, 1], [2.239, 0]]
-      some: [[1.75, 0], [2.239, 1], [2.934, 0]]
-      many: [[2.239, 0], [2.934, 1]]
+      few: [[0, 1], [1, 1], [2, 0]]
+      some: [[1, 0], [3, 1], [4, 0]]
+      many: [[3, 0], [5, 1]]
   O:
     description: "mean degree of perspective occlusion, 1 - mean visibility"
     sets:
@@ -120,4 +120,4 @@ rules:
   - {name: r77, when: {P: many, B: many, A: many, O: low}, then: difficult}
   - {name: r78, when: {P: many, B: many, A: many, O: mean}, then: very difficult}
   - {name: r79, when: {P: many, B: many, A: many, O: high}, then: very difficult}
-fit: {base: difficulty_thesis.yaml, training: {renderer: flat, seeds: [700000, 700059], presets: [easy, hard, medium, very-hard], size: [640, 480]}, series: [corrected, real], auc: 0.8313, auc_base: 0.789, levels: {P: [0.1, 0.5, 0.9], B: base, A: [0.4, 0.7, 0.95], O: [0.4, 0.7, 0.95]}, clusters: 219, failures: 43}
+fit: {base: difficulty_thesis.yaml, training: {renderer: flat, seeds: [700000, 700059], presets: [easy, hard, medium, very-hard], size: [640, 480]}, series: [corrected, real], auc: 0.7943, auc_base: 0.7285, levels: {P: [0.3, 0.6, 0.9], B: base, A: base, O: [0.4, 0.7, 0.95]}, clusters: 219, failures: 24}

@@ -199,15 +199,15 @@ def _camera(scene: Scene):
 
 
 def corrected_input(scene: Scene) -> dict:
-    from . import photogeom
+    """The truth as recogniser output, with the truth's geometry (bolt heads and tips, holes;
+    as ``benchmarks/detection.py`` and ``benchmarks/photos.py`` give it). Not completed by
+    :func:`baufix_kb.photogeom.complete`: on flat truth regions that costs assemblies
+    (docs/evaluation.md)."""
     if scene.kind == "flat":
         from .vision import truth_to_regions
-        data = truth_to_regions(scene.truth)
-    else:
-        from .vision.phototruth import photo_truth_regions
-        data = photo_truth_regions(scene.truth, scene.mask.astype(np.uint8))
-    photogeom.complete(data, _camera(scene))
-    return data
+        return truth_to_regions(scene.truth)
+    from .vision.phototruth import photo_truth_regions
+    return photo_truth_regions(scene.truth, scene.mask.astype(np.uint8))
 
 
 def real_input(scene: Scene) -> dict:
@@ -436,7 +436,7 @@ def plot_accuracy(rows: list[dict], paths, series=SERIES, title: str | None = No
     ax.set_ylabel("average correctness")
     ax.set_title(title or "Detection accuracy by difficulty (cf. thesis Fig. 6.5)", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
+    ax.legend(loc="lower left", fontsize=8, title="grey: clusters per point", title_fontsize=7)
     fig.tight_layout()
     for p in paths:
         fig.savefig(p, dpi=120)
