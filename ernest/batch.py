@@ -177,6 +177,28 @@ def split_timings(data: Any, prefix: str = "") -> tuple[Any, dict]:
     return data, timings
 
 
+def relocate(data: Any, places: dict) -> Any:
+    """``data`` with every string that names a place of ``places`` (a private folder or
+    file of the worker) renamed: a file below the output folder by its path relative to
+    it, the input's temporary copy by the input's name.
+
+    >>> relocate({"files": ["/tmp/w/out/a.png"], "input": "/tmp/w/in/x.png"},
+    ...          {"/tmp/w/out": "", "/tmp/w/in/x.png": "x.png"})
+    {'files': ['a.png'], 'input': 'x.png'}
+    """
+    if isinstance(data, dict):
+        return {k: relocate(v, places) for k, v in data.items()}
+    if isinstance(data, list):
+        return [relocate(v, places) for v in data]
+    if isinstance(data, str):
+        for where, name in places.items():
+            if data == where:
+                return name
+            if data.startswith(where + os.sep) and not name:
+                return data[len(where) + 1:]
+    return data
+
+
 def _peak_mb() -> float:
     from .cliutil import _peak_mb
     return round(_peak_mb(), 1)
@@ -211,8 +233,8 @@ def run_task(task: Task) -> Outcome:
                 raise InputError("not a regular file", task.input)
             summary, _, _ = job_report(kb, path, out, dict(task.options), label=task.input,
                                        since=time.monotonic())
-            summary["files"] = sorted({os.path.relpath(f, out) for f in summary.get("files", [])}
-                                      | {TIMINGS} | ({"report.html"} if task.html else set()))
+            summary = relocate(summary, {out: "", path: task.input})
+            summary["files"] = sorted(set(summary.get("files", [])) | {TIMINGS})
             clean, timings = split_timings(summary)
             seconds = round(time.perf_counter() - start, 3)
             timings = {"wall_seconds": seconds, **timings}
@@ -299,6 +321,19 @@ def stored_row(out: str, name: str) -> dict:
     return row_of(summary, timings)
 
 
+def add_report(kb, out: str, name: str) -> None:
+    """``report.html`` into a complete result folder that has none (``--resume --html``
+    after a run without ``--html``)."""
+    import json
+    folder = os.path.join(out, name)
+    if os.path.lexists(os.path.join(folder, "report.html")):
+        return
+    with open(os.path.join(folder, "result.json"), encoding="utf-8") as fh:
+        result = json.load(fh)
+    from .htmlreport import write_input_report
+    write_input_report(kb, result, folder)
+
+
 def store_result(out: str, outcome: Outcome) -> None:
     """Write a worker's files into ``out/NAME/``: into a temporary folder first, renamed
     into place when every file is written. An old result folder is replaced; anything
@@ -339,6 +374,15 @@ def table_csv(rows: list[dict]) -> str:
     for r in rows:
         writer.writerow({c: r.get(c, "") for c in COLUMNS})
     return buf.getvalue()
+
+
+def pyarrow_available() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def write_table(out: str, rows: list[dict], parquet: bool = True) -> list[str]:

@@ -8,8 +8,11 @@ all of them apart from each other, and each frame draws the ones on the table th
 
 Difficulties: ``easy``, ``medium``, ``hard`` (the renderer's presets, distractor loose parts
 included) and ``hidden`` / ``hidden-medium`` -- the case of Fig. 3.21: in the last frame a
-small part of the finished assembly (a ring or rhomb-nut, chosen by the seed) is hidden by
-perspective occlusion (not drawn), so assembly detection alone cannot find it.
+small part of the finished assembly (a ring, chosen by the seed) is hidden by perspective
+occlusion: the last frame draws the assembly without it, the parts around it closed up, as
+a view where the bar in front hides it would show it. Assembly detection alone cannot find
+it. (A rhomb-nut ends its bolt's chain: without it the bolt is not part of an assembly at
+all, which the flat drawing cannot show; rhomb-nuts are not hidden.)
 
 >>> from baufix_kb.plans import parse_plan
 >>> seq = render_sequence([parse_plan("ASSEMBLY(HighestLevel) BOLT1 RING1 (BOLT1) CUBE1 (BOLT1) () () ()")],
@@ -35,7 +38,7 @@ from .construction import chain_ids, construction, poset_text
 DIFFICULTIES = {"easy": ("easy", False), "medium": ("medium", False), "hard": ("hard", False),
                 "hidden": ("easy", True), "hidden-medium": ("medium", True)}
 #: kinds that may be hidden in the last frame (Fig. 3.21)
-SMALL_KINDS = ("RING", "RNUT")
+SMALL_KINDS = ("RING",)
 RENDERERS = ("flat", "photo")
 FORMAT = "ernest-baufix-sequence"
 
@@ -153,7 +156,14 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
     s0 = R._scale([items[o] for o in busiest + distractors] + [items[f] for f in c.finals],
                   preset, w, h)
     cfg["overlap"] = 0.0
-    R._place(all_items, s0 * 0.85, cfg, rng, w, h)
+    s0 *= 0.85
+    for _attempt in range(6):        # objects must not touch: smaller until they do not
+        for it in all_items:
+            it.t = np.zeros(2)
+        R._place(all_items, s0, cfg, rng, w, h)
+        if not _touching(all_items, w, h, max(2, int(round(cfg["gap"] * min(w, h) / 960.0)))):
+            break
+        s0 *= 0.9
     images, truths = [], []
     last = len(frames_of) - 1
     for fi, (table, _step) in enumerate(frames_of):
@@ -161,14 +171,13 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
         for oid in table + distractors:
             it = items[oid]
             if fi == last and hidden and oid == hidden[0]:
-                it = copy.copy(it)
-                it.placed = [p for p in it.placed if p.name != hidden[1]]
+                it = _occluded(it, plans[int(oid[1:]) - 1], hidden[1])
                 it.oid = oid
             show.append(it)
         for k, it in enumerate(show):
             it.assembly = k
         frng = np.random.default_rng([int(seed), 1])
-        image, ids, full_masks, parts, clutter = R._paint(show, s0 * 0.85, cfg, frng, w, h)
+        image, ids, full_masks, parts, clutter = R._paint(show, s0, cfg, frng, w, h)
         out, quality = R._finish(image, cfg, np.random.default_rng([int(seed), 2, fi]), w, h, -1)
         specs = [type("S", (), {"text": "", "chains": {}})() for _ in show]
         t = R._truth(parts, ids, full_masks, show, specs, w, h, seed, preset, s0, clutter, quality)
@@ -179,6 +188,49 @@ def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
         images.append(out)
         truths.append(t)
     return images, truths
+
+
+def _touching(items, w, h, gap) -> bool:
+    """Whether any two items come closer than ``gap`` pixels (or leave the image)."""
+    import cv2
+    count = np.zeros((h, w), np.uint8)
+    kernel = np.ones((2 * gap + 1,) * 2, np.uint8)
+    for it in items:
+        polys = [it.to_image(q) for p in it.placed for q in p.polygons()]
+        pts = np.concatenate(polys)
+        if pts.min() < 0 or pts[:, 0].max() >= w or pts[:, 1].max() >= h:
+            return True
+        m = np.zeros((h, w), np.uint8)
+        for q in polys:
+            cv2.fillPoly(m, [np.round(q).astype(np.int32)], 1)
+        count += cv2.dilate(m, kernel)
+    return bool((count > 1).any())
+
+
+def without_part(plan, name):
+    """``plan`` without the one-hole part ``name`` (a ring between a bolt and the next part)."""
+    from dataclasses import replace
+    from baufix_kb.plans import Assembly, Plan
+
+    def drop(node):
+        if not isinstance(node, Assembly):
+            return node
+        return replace(node, bolt=drop(node.bolt),
+                       misc=tuple(drop(m) for m in node.misc if getattr(m, "name", None) != name),
+                       nut=drop(node.nut))
+    return Plan(drop(plan.root))
+
+
+def _occluded(item, plan, name):
+    """The item as it looks with part ``name`` hidden by perspective occlusion: drawn from
+    the plan without it (the parts around it close up), in the same pose."""
+    item = copy.copy(item)
+    colours = {p.name: p.colour for p in item.placed}
+    placed, _how = layout_drawing(spec_from_plan(without_part(plan, name)))
+    for p in placed:
+        p.colour = colours[p.name]
+    item.placed = placed
+    return item
 
 
 def _truth(c, plans, frames_of, frame_truths, hidden, seed, difficulty, renderer, size):
