@@ -164,9 +164,26 @@ def _label(d, names, hashable) -> tuple:
 def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
     """Multisets of the vertex and edge labels (weighted components only)."""
     from ernest.matching import _hashable
+    data = getattr(g, "data", None)
+    if data is not None:       # a stored model: its node-link dicts as they are
+        v = _label_counts(data["nodes"], vnames, ("id",))
+        e = _label_counts(data["edges"], enames, ("source", "target"))
+        if v is not None and e is not None:
+            return v, e
     v = Counter(_label(d, vnames, _hashable) for _, d in g.nodes(data=True))
     e = Counter(_label(d, enames, _hashable) for *_, d in g.edges(data=True))
     return v, e
+
+
+def _label_counts(items, names, keys) -> Counter | None:
+    """The multiset of the labels of node-link dicts, or None where a name is one of the
+    dicts' own ``keys`` or a value is not a scalar (the general path handles those)."""
+    if any(k in names for k in keys):
+        return None
+    labels = [tuple(map(d.get, names)) for d in items]
+    if not all(type(x) in _SCALARS for t in labels for x in t):
+        return None
+    return Counter(labels)
 
 
 def _within(a: Counter, b: Counter) -> bool:
