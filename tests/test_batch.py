@@ -233,3 +233,19 @@ def test_a_kb_without_batch_hooks_gives_the_same_files_on_every_run(tmp_path, ca
     assert str(tmp_path) not in result and "ernest-job-" not in result   # no private paths
     row = _table(outs[0])[0]
     assert (row["status"], row["clusters"], row["alpha"], row["D"]) == ("ok", "1", "", "")
+
+
+def test_dask_tasks_go_in_a_window_and_the_workers_see_the_shared_filesystem(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from ernest import batchrun
+    paths = [str(SCENES / n) for n in QUICK] + [str(tmp_path / "notes.txt")]
+    (tmp_path / "notes.txt").write_text("text")
+    tasks = [batch.Task("baufix", p, f"t{k}") for k, p in enumerate(paths)]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        assert batchrun.shared_filesystem(client, paths[0])
+        outcomes = list(batchrun.dask_outcomes(iter(tasks), client, window=1))
+    assert sorted(o.name for o in outcomes) == ["t0", "t1", "t2"]
+    errors = {o.name: o.row["error"] for o in outcomes}
+    assert errors["t0"] == errors["t1"] == "" and errors["t2"].startswith(paths[2] + ": ")
+    assert not batchrun._sees(paths[0], 1)
