@@ -187,6 +187,11 @@ def _analyze(args) -> int:
     batch = _batch_asked(args)
     if (batch or args.html) and not args.out:
         raise UsageError("a batch and --html need --out DIR" if batch else "--html needs --out DIR")
+    if args.html:
+        try:
+            import jinja2  # noqa: F401
+        except ImportError:
+            raise UsageError("--html needs Jinja2: pip install 'jinja2>=3.1'") from None
     kb = api.load_kb(args.kb, modules=args.module or ())
     reader_options = _reader_options(args)
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
