@@ -230,7 +230,8 @@ def run_task(task: Task) -> Outcome:
         try:
             kb = _kb(task.kb, task.kb_text, task.modules)
             if not os.path.isfile(path):
-                raise InputError("not a regular file", task.input)
+                raise InputError("not a regular file" if os.path.exists(path) else "no such file "
+                                 "(on this worker)", task.input)
             summary, _, _ = job_report(kb, path, out, dict(task.options), label=task.input,
                                        since=time.monotonic())
             summary = relocate(summary, {out: "", path: task.input})
