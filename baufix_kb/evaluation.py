@@ -512,3 +512,44 @@ def fit_classifier(tasks: list[dict], base, rounds: int = 2):
             "clusters": len(tasks),
             "failures": int(sum(failed))}
     return clf, info
+
+
+def plot_sets(clf, paths, x=None) -> None:
+    """The fuzzy sets of every input and of the output (thesis Figs. 6.2, 6.3), one panel
+    each; with a vector ``x`` its values marked and the merged output set of its firing rules
+    shaded (Fig. 6.4(c))."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    panels = list(clf.inputs) + [clf.output]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(6, 1.55 * len(panels)))
+    for ax, var in zip(axes, panels):
+        is_out = var is clf.output
+        xs = sorted({p[0] for s in var.sets for p in s.points})
+        lo, hi = (clf.output_range if is_out else (min(xs[0], 0.0), xs[-1] + 0.25 * (xs[-1] - xs[0] or 1)))
+        grid = np.linspace(lo, hi, 400)
+        for s in var.sets:
+            ax.plot(grid, [s.mu(g) for g in grid], lw=1.3, label=s.name)
+        if x is not None and not is_out:
+            ax.axvline(float(x[var.name]), color="k", lw=0.8, ls=":")
+        ax.set_ylim(0, 1.08)
+        ax.set_xlim(lo, hi)
+        ax.set_ylabel(var.name, rotation=0, labelpad=12)
+        if is_out:
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=5, frameon=False)
+        else:
+            ax.legend(fontsize=7, loc="center right", frameon=False)
+        ax.tick_params(labelsize=7)
+    if x is not None:
+        c = clf.classify(x)
+        if c.value is not None:
+            axes[-1].fill_between(c.grid, c.output, color="grey", alpha=0.4)
+            axes[-1].axvline(c.value, color="k", lw=1)
+            axes[-1].set_title(f"x = ({', '.join(f'{x[v.name]:g}' for v in clf.inputs)}): "
+                               + ", ".join(f"{f.rule} ({f.alpha:.3g}, {f.consequence})" for f in c.firing)
+                               + f"; D = {c.value:.2f}", fontsize=8)
+    fig.suptitle(f"fuzzy sets of {clf.name}", fontsize=9)
+    fig.tight_layout()
+    for p in paths:
+        fig.savefig(p, dpi=110)
+    plt.close(fig)

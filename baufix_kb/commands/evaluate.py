@@ -132,13 +132,15 @@ def _fit(args, base, tasks, meta, out) -> int:
             fh.write(text)
     except OSError as exc:
         raise InputError(f"cannot write: {exc.strerror or exc}", target) from None
+    sets = os.path.join(out, "difficulty_sets.png")
+    ev.plot_sets(clf, [sets])
     if args.json:
-        print(json.dumps({"classifier": target, **info}, indent=1))
+        print(json.dumps({"classifier": target, "sets": sets, **info}, indent=1))
     else:
         print(f"fitted on {info['clusters']} clusters ({info['failures']} failures): "
               f"AUC of D for failures {info['auc_base']:.3f} -> {info['auc']:.3f}; levels "
               + ", ".join(f"{k} {v}" for k, v in info["levels"].items()))
-        print(f"wrote {target}")
+        print(f"wrote {target}, {sets}")
     return 0
 
 
