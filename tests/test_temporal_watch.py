@@ -94,8 +94,9 @@ def fig321_sequence(tmp_path_factory):
 def test_watch_recovers_the_hidden_ring(fig321_sequence, tmp_path, capsys):
     d, files, seq = fig321_sequence
     out = tmp_path / "w"
+    mem = tmp_path / "mem.sqlite"
     assert main(["watch", *files, "--kb", "baufix", "--out", str(out), "--truth",
-                 str(d / "truth.json"), "--json"]) == 0
+                 str(d / "truth.json"), "--memory", str(mem), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     acts = [h["action"] for f in result["frames"] for h in f["hypotheses"]]
     true = [a["action"] for a in seq.truth["actions"]]
@@ -109,6 +110,12 @@ def test_watch_recovers_the_hidden_ring(fig321_sequence, tmp_path, capsys):
     from baufix_kb.mfg import graph_from_json
     g = graph_from_json(a["fused"]["mating_feature_graph"])
     assert same_assembly(g, plan_to_graph(parse_plan(FIG321)))
+    # the memory learnt the fused plan: the last frame is recognised without a parse
+    assert a["memory"]["hit"] is None and set(a["memory"]["entries"]) == {"clusters", "points", "plans", "graphs"}
+    assert main(["memory", "recognize", files[-1], "--memory", str(mem), "--json"]) == 0
+    recs = [r for r in json.loads(capsys.readouterr().out)["recognized"] if r["hit"]]
+    assert len(recs) == 1 and recs[0]["hit"] == "clusters" and not recs[0]["analysed"]
+    assert same_assembly(plan_to_graph(parse_plan(recs[0]["plan"])), plan_to_graph(parse_plan(FIG321)))
 
 
 def one_line(capsys, argv):
