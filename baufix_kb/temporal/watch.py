@@ -67,6 +67,7 @@ def watch(frames: list, kb=None, regions: list | None = None, rules=None, memory
     ``memory`` (optional): a :class:`~baufix_kb.temporal.memory.VisualMemory`; finished
     assemblies are looked up there before detection and registered after it.
     """
+    from .. import photogeom
     from ..vision.segmenter import segment_image
     check_frames(frames)
     model = SceneModel(rules or default_rules())
@@ -75,6 +76,8 @@ def watch(frames: list, kb=None, regions: list | None = None, rules=None, memory
     data_last = None
     for fi, image in enumerate(frames):
         data = regions[fi] if regions is not None else segment_image(image)
+        if fi == len(frames) - 1:
+            photogeom.complete(data, None)   # as the reader of analyze: bolt tips, cube holes, ...
         data_last = data
         objs = objects_of(data, fi)
         fired = []
