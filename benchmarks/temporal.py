@@ -4,8 +4,9 @@ Part 1 (fusion). N sequences (default 40) of one random planar assembly (1..3 bo
 at least one ring, rendered by ``render_sequence(difficulty="hidden")`` (a ring hidden in
 the last frame), go through ``watch``; an assembly counts as recovered if its mating
 feature graph is isomorphic to the truth's (colours where both know them): detection on
-the last frame alone, and fused with action detection. Seeds 950000 + k (the fusion was
-developed on seeds 700000 + k and checked on 900000 + k; the tests use seeds below 100).
+the last frame alone, and fused with action detection. Seeds 960000 + k (the fusion was
+developed on seeds 700000 + k and checked on 900000 + k and 950000 + k; the tests use seeds
+below 100).
 
 Part 2 (point-set matching). Interest-point sets of random planar assemblies
 (:func:`baufix_kb.temporal.points.points_from_truth`): pairs of the same assembly seen
@@ -51,7 +52,7 @@ def plans_with_ring(count, seed0, max_bolts=3):
     return out
 
 
-def fusion_part(kb, n, seed0=950000):
+def fusion_part(kb, n, seed0=960000):
     rows = []
     for k, text in enumerate(plans_with_ring(n, seed0)):
         seed = seed0 + k
@@ -237,11 +238,12 @@ def speed_part(kb, per_size, seed0=830000):
     against a full analysis (detection on the regions, plan, mating feature graph)."""
     from baufix_kb.detect import detect, summarize
     from baufix_kb.temporal.memory import VisualMemory
+    from baufix_kb.temporal.points import interest_points, vote
     from baufix_kb.planar import planar_plans
     rows = []
     print("speed: memory hit against full analysis (corrected input), medians")
     for n in range(1, 10):
-        hit_t, full_t, cl_t, hits = [], [], [], 0
+        hit_t, full_t, cl_t, pt_t, hits, dims = [], [], [], [], 0, []
         for k, plan in enumerate(planar_plans(n, per_size, seed=seed0 + n)):
             a = _cluster_regions(plan, seed0 + 100 * n + 2 * k, real=False)
             b = _cluster_regions(plan, seed0 + 100 * n + 2 * k + 1, real=False)
@@ -261,14 +263,22 @@ def speed_part(kb, per_size, seed0=830000):
             r = mem.recognize(b, analyze=None, register=False)
             hit_t.append(time.perf_counter() - t0)
             hits += r["hit"] in ("clusters", "points")
+            dims.append(r["hit"])
+            Pa, Pb = interest_points(a), interest_points(b)
+            t0 = time.perf_counter()
+            vote(Pa, Pb)
+            pt_t.append(time.perf_counter() - t0)
             mem.close()
         row = {"bolts": n, "full_ms": 1000 * statistics.median(full_t),
+               "points_ms": 1000 * statistics.median(pt_t), "hit_dimensions": dims,
                "hit_ms": 1000 * statistics.median(hit_t), "cluster_hit_ms": 1000 * statistics.median(cl_t),
                "hit_rate": hits / per_size}
         row["speedup"] = row["full_ms"] / max(row["hit_ms"], 1e-9)
         rows.append(row)
         print(f"  {n} bolts: analysis {row['full_ms']:8.1f} ms, memory hit {row['hit_ms']:6.2f} ms "
-              f"(cluster hit {row['cluster_hit_ms']:.2f} ms), {row['speedup']:6.1f}x, hits {row['hit_rate']:.0%}")
+              f"(cluster hit {row['cluster_hit_ms']:.2f} ms, point-set vote {row['points_ms']:.2f} ms), "
+              f"{row['speedup']:6.1f}x, hits {row['hit_rate']:.0%} "
+              f"({sum(d == 'points' for d in dims)} at the points)", flush=True)
     return rows
 
 

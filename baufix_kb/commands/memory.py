@@ -7,8 +7,9 @@ from ernest.errors import UsageError
 
 
 def _open(args, create=True):
-    from baufix_kb.temporal.memory import VisualMemory
-    return VisualMemory(args.memory, create=create)
+    from baufix_kb.temporal.memory import CALIBRATED, VisualMemory
+    return VisualMemory(args.memory, create=create,
+                        thresholds=CALIBRATED if getattr(args, "calibrated", False) else None)
 
 
 def _clusters(path):
@@ -151,6 +152,9 @@ def add_commands(cli) -> None:
         p.add_argument("--memory", required=True, metavar="MEM.sqlite", help="the visual memory file")
         if kb:
             p.add_argument("--kb", default="baufix", help="KB for the analysis (default baufix)")
+            p.add_argument("--calibrated", action="store_true",
+                           help="compare interest points with the calibrated thresholds instead of "
+                                "the thesis' (docs/temporal.md)")
         add_json(p)
 
     p = cli.command("add", "Analyse every assembly cluster of an image (or regions.json) and store "

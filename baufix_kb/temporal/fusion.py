@@ -71,14 +71,17 @@ def _labels(x, names) -> Counter:
     return Counter([names[x][0]])
 
 
-def _node_for(plan: Plan, bolt_colour, chain_labels: Counter, head_is_part: bool):
+def _node_for(plan: Plan, bolt_colour, chain_labels: Counter, head_is_part: bool, used=()):
     """The Assembly node whose bolt-part is the bolt of this chain: matched on colour and,
-    among equals, on how well its chain's labels agree."""
+    among equals, on how well its chain's labels agree; bolts another chain of the poset
+    took already (``used``) are not candidates."""
     best, score = None, None
     for node in plan.root.assemblies():
         if head_is_part != isinstance(node.bolt, Part):
             continue
         bolt = node.main_bolt()
+        if (bolt.name, head_is_part) in used:
+            continue
         if bolt_colour and bolt.color and bolt.color != bolt_colour:
             continue
         have = Counter(o.kind for o, _ in plan.chain(bolt.name))
@@ -145,12 +148,16 @@ def fuse(plan: Plan, chain: list, names: dict) -> tuple:
     missing = want - have
     if not missing:
         return plan, inserted, unresolved
+    used = set()
     for sub in _chains(chain):
         head = _head(sub)
         sub_labels = Counter([names[head][0]])
         for x in sub[1:]:
             sub_labels[names[x][0] if not isinstance(x, list) else "ASSEMBLY"] += 1
-        node = _node_for(plan, names[head][1], sub_labels, not isinstance(sub[0], list))
+        is_part = not isinstance(sub[0], list)
+        node = _node_for(plan, names[head][1], sub_labels, is_part, used)
+        if node is not None:
+            used.add((node.main_bolt().name, is_part))
         for i, x in enumerate(sub[1:], 1):
             if isinstance(x, list):
                 continue
@@ -182,7 +189,8 @@ def fuse(plan: Plan, chain: list, names: dict) -> tuple:
             part = Part(label, number, (Slot(bolt),), colour if colour else None)
             new_node = replace(target, misc=target.misc[:pos] + (part,) + target.misc[pos:])
             plan = Plan(_swap(plan.root, target, new_node), plan.file)
-            node = _node_for(plan, names[head][1], sub_labels, not isinstance(sub[0], list))
+            node = next(n for n in plan.root.assemblies() if n.main_bolt().name == bolt
+                        and isinstance(n.bolt, Part) == is_part)
             inserted.append({"part": part.name, "label": label, "bolt": bolt, "position": pos})
             missing[label] -= 1
     for label, n in missing.items():

@@ -45,7 +45,7 @@ from pathlib import Path
 
 from ernest.errors import InputError
 
-from .points import cluster_vector, interest_points, same_cluster, vote
+from .points import CALIBRATED, cluster_vector, interest_points, same_cluster, vote  # noqa: F401
 
 FORMAT = "ernest-visual-memory"
 SCHEMA_VERSION = 1
@@ -85,8 +85,9 @@ def parse_id(text: str) -> tuple:
 class VisualMemory:
     """A visual memory in the SQLite file ``path`` (created if missing; ``":memory:"``)."""
 
-    def __init__(self, path, create: bool = True):
+    def __init__(self, path, create: bool = True, thresholds: dict | None = None):
         self.path = str(path)
+        self.thresholds = thresholds
         if self.path != ":memory:":
             try:
                 st = os.stat(self.path)
@@ -194,7 +195,7 @@ class VisualMemory:
         for rid, text in self._rows("SELECT id, points FROM points WHERE n BETWEEN ? AND ? ORDER BY id",
                                     (int(0.7 * n), int(n / 0.7) + 1)):
             Q = [((x, y), t) for x, y, t in json.loads(text)]
-            if vote(Q, P)["same"]:
+            if vote(Q, P, self.thresholds)["same"]:
                 return rid
         return None
 

@@ -223,11 +223,20 @@ def type_count_match(P0, P1, share=TYPE_SHARE):
     return n >= share * n0, n / n0
 
 
-def vote(P0, P1) -> dict:
-    """The three cues and their 2-of-3 majority."""
-    gd, e = gradient_descent_match(P0, P1)
-    h, H = hausdorff_match(P0, P1)
-    tc, share = type_count_match(P0, P1)
+#: the thesis' thresholds (5.2) -- what the memory uses unless told otherwise
+THESIS = {"E": THETA_GD, "H": THETA_H, "share": TYPE_SHARE}
+#: thresholds estimated from 200 + 200 training pairs of rendered assemblies
+#: (``benchmarks/temporal.py``; the vote with ≤ 3 % false positives there)
+CALIBRATED = {"E": 0.00434, "H": 1.47, "share": 0.95}
+
+
+def vote(P0, P1, thresholds: dict | None = None) -> dict:
+    """The three cues and their 2-of-3 majority (``thresholds``: :data:`THESIS` by default,
+    or e.g. :data:`CALIBRATED`)."""
+    th = thresholds or THESIS
+    gd, e = gradient_descent_match(P0, P1, theta=th["E"])
+    h, H = hausdorff_match(P0, P1, theta=th["H"])
+    tc, share = type_count_match(P0, P1, share=th["share"])
     return {"gradient_descent": gd, "E": e, "hausdorff": h, "H": H, "type_count": tc,
             "share": share, "same": (gd + h + tc) >= 2}
 
