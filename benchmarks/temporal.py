@@ -4,9 +4,9 @@ Part 1 (fusion). N sequences (default 40) of one random planar assembly (1..3 bo
 at least one ring, rendered by ``render_sequence(difficulty="hidden")`` (a ring hidden in
 the last frame), go through ``watch``; an assembly counts as recovered if its mating
 feature graph is isomorphic to the truth's (colours where both know them): detection on
-the last frame alone, and fused with action detection. Seeds 960000 + k (the fusion was
-developed on seeds 700000 + k and checked on 900000 + k and 950000 + k; the tests use seeds
-below 100).
+the last frame alone, and fused with action detection. Seeds 970000 + k (the fusion was
+developed on seeds 700000 + k and checked on 900000 + k, 950000 + k and 960000 + k; the tests
+use seeds below 100).
 
 Part 2 (point-set matching). Interest-point sets of random planar assemblies
 (:func:`baufix_kb.temporal.points.points_from_truth`): pairs of the same assembly seen
@@ -52,7 +52,7 @@ def plans_with_ring(count, seed0, max_bolts=3):
     return out
 
 
-def fusion_part(kb, n, seed0=960000):
+def fusion_part(kb, n, seed0=970000):
     rows = []
     for k, text in enumerate(plans_with_ring(n, seed0)):
         seed = seed0 + k

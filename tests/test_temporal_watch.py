@@ -143,3 +143,15 @@ def test_doctests():
     from baufix_kb.temporal import actions, fusion, observe
     for mod in (actions, fusion, observe):
         assert doctest.testmod(mod).failed == 0, mod.__name__
+
+
+def test_fusion_gives_each_chain_its_own_bolt_of_one_colour():
+    detected = parse_plan("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
+                          "ASSEMBLY(ComplexNut) BOLT2[orange] CUBE1[blue] (BOLT2) () (BOLT1) ()")
+    names = {"o1": ("BOLT", "orange"), "r1": ("RING", "purple"), "b": ("BAR", "wood"),
+             "o2": ("BOLT", "orange"), "r2": ("RING", "purple"), "c": ("CUBE", "blue")}
+    fused, inserted, unresolved = fuse(detected, ["o1", "r1", "b", ["o2", "r2", "c"]], names)
+    assert [(i["part"], i["bolt"]) for i in inserted] == [("RING2", "BOLT2")] and not unresolved
+    truth = parse_plan("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
+                       "ASSEMBLY(ComplexNut) BOLT2[orange] RING2 (BOLT2) CUBE1[blue] (BOLT2) () (BOLT1) ()")
+    assert same_assembly(plan_to_graph(fused), plan_to_graph(truth))
