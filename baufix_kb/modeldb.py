@@ -287,17 +287,16 @@ def _exact_relation(model, graph, model_sigs, input_sigs, labels):
     multisets allow them."""
     from ernest.matching import is_isomorphic, subgraph_isomorphisms
     (mv, me), (vsig, esig) = model_sigs, input_sigs
-    mg = model.graph
     if mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
             and model.number_of_edges() == graph.number_of_edges():
-        if is_isomorphic(mg, graph, **labels):
-            return "identical", next(subgraph_isomorphisms(mg, graph, **labels))
+        if is_isomorphic(model.graph, graph, **labels):
+            return "identical", next(subgraph_isomorphisms(model.graph, graph, **labels))
     if _within(mv, vsig) and _within(me, esig):
-        mapping = next(subgraph_isomorphisms(mg, graph, **labels), None)
+        mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
         if mapping is not None:
             return "contains", mapping
     if _within(vsig, mv) and _within(esig, me):
-        inverse = next(subgraph_isomorphisms(graph, mg, **labels), None)
+        inverse = next(subgraph_isomorphisms(graph, model.graph, **labels), None)
         if inverse is not None:
             return "subassembly of", {m: i for i, m in inverse.items()}
     return None, None
@@ -617,7 +616,7 @@ class ModelDB:
         """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
         assignment bound; a stage-1 model at the top of the heap is searched."""
         import heapq
-        from ernest.matching import error_correcting_subgraph_match, subgraph_distance_lower_bound
+        from ernest.matching import MatchProblem
         heap = [(bound, 0, mid, model) for bound, mid, model in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
@@ -629,13 +628,13 @@ class ModelDB:
             bound, stage, mid, model = heapq.heappop(heap)
             if limit != math.inf and bound >= limit - 1e-9:
                 break  # every model left has a bound at least this: none can enter
-            if stage == 0:
-                refined = max(bound, subgraph_distance_lower_bound(model.graph, graph, **options))
-                heapq.heappush(heap, (refined, 1, mid, model))
+            if stage == 0:    # the cost tables, built once for the bound and the search
+                problem = MatchProblem(model.graph, graph, **options)
+                heapq.heappush(heap, (max(bound, problem.lower_bound()), 1, mid, (model, problem)))
                 continue
-            r = error_correcting_subgraph_match(
-                model.graph, graph, **options, time_budget=time_budget, max_nodes=max_nodes,
-                upper_bound=None if limit == math.inf else limit)
+            model, problem = model
+            r = problem.match(time_budget=time_budget, max_nodes=max_nodes,
+                              upper_bound=None if limit == math.inf else limit)
             if r is None:
                 continue  # proven: not below the current top
             similar.append(Recognition(model.id, model.name, "similar", r.distance,

@@ -165,7 +165,8 @@ def test_the_local_pool_and_a_dask_local_cluster_write_identical_files(tmp_path,
     pytest.importorskip("distributed")
     src = _folder(tmp_path, QUICK[1])
     runs = {}
-    for how in (["--jobs", "1"], ["--jobs", "2"], ["--dask", "local", "--jobs", "2"]):
+    # Dask with the inputs sent by value (scattered), the pools by path
+    for how in (["--jobs", "1"], ["--jobs", "2"], ["--dask", "local", "--jobs", "2", "--inputs-by", "value"]):
         out = tmp_path / "-".join(how)
         assert main(["analyze", str(src), "--kb", "baufix", "--out", str(out), *how]) == 0, \
             capsys.readouterr().err
@@ -220,3 +221,31 @@ def test_the_row_gives_mean_alpha_and_mean_difficulty_where_clusters_have_them()
     row = batch.row_of({"input": "t", "datasets": [{}, {}], "interpreted": False})
     assert (row["status"], row["clusters"], row["assemblies"], row["alpha"], row["D"]) == \
         ("none", 2, "", "", "")
+
+
+def test_a_kb_without_batch_hooks_gives_the_same_files_on_every_run(tmp_path, capsys):
+    scene = str(ROOT / "examples" / "furniture" / "two-tables.yaml")
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        assert main(["analyze", scene, "--kb", "furniture", "--out", str(out), "--jobs", "1"]) == 0
+    _same_files(*outs)
+    result = (outs[0] / "two-tables.yaml" / "result.json").read_text()
+    assert str(tmp_path) not in result and "ernest-job-" not in result   # no private paths
+    row = _table(outs[0])[0]
+    assert (row["status"], row["clusters"], row["alpha"], row["D"]) == ("ok", "1", "", "")
+
+
+def test_dask_tasks_go_in_a_window_and_the_workers_see_the_shared_filesystem(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from ernest import batchrun
+    paths = [str(SCENES / n) for n in QUICK] + [str(tmp_path / "notes.txt")]
+    (tmp_path / "notes.txt").write_text("text")
+    tasks = [batch.Task("baufix", p, f"t{k}") for k, p in enumerate(paths)]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        assert batchrun.shared_filesystem(client, paths[0])
+        outcomes = list(batchrun.dask_outcomes(iter(tasks), client, window=1))
+    assert sorted(o.name for o in outcomes) == ["t0", "t1", "t2"]
+    errors = {o.name: o.row["error"] for o in outcomes}
+    assert errors["t0"] == errors["t1"] == "" and errors["t2"].startswith(paths[2] + ": ")
+    assert not batchrun._sees(paths[0], 1)
