@@ -200,9 +200,8 @@ def _camera(scene: Scene):
 
 def corrected_input(scene: Scene) -> dict:
     """The truth as recogniser output, with the truth's geometry (bolt heads and tips, holes;
-    as ``benchmarks/detection.py`` and ``benchmarks/photos.py`` give it). Not completed by
-    :func:`baufix_kb.photogeom.complete`: on flat truth regions that costs assemblies
-    (docs/evaluation.md)."""
+    as ``benchmarks/detection.py`` and ``benchmarks/photos.py`` give it); what
+    :func:`baufix_kb.photogeom.complete` would add to it the truth already has."""
     if scene.kind == "flat":
         from .vision import truth_to_regions
         return truth_to_regions(scene.truth)

@@ -240,7 +240,10 @@ def complete(data: dict, P=None) -> dict:
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}
         f = _feats(r)
-        if "BOLT" in labels and (f.get("head") is None or f.get("tip") is None):
+        # corrected input with a head and no tip: the truth's principal axis is the bolt's
+        # line (geometry.bolt_line); a tip guessed from the neighbours would only be worse
+        guess_tip = f.get("tip") is None and not (measured and f.get("head") is not None)
+        if "BOLT" in labels and (f.get("head") is None or guess_tip):
             near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
                     and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
             bars = [q for q in near if q["label"] == "BAR"]

@@ -241,3 +241,28 @@ def test_bolt_touching_a_cube_points_at_its_centre():
     photogeom.complete({"regions": [bolt, cube]})
     d = geo.unit(np.subtract(bolt["features"]["tip"], bolt["features"]["head"]))
     assert float(np.dot(d, geo.unit([1, 1]))) > 0.99
+
+
+def test_complete_keeps_the_axis_of_corrected_flat_input():
+    """Flat truth regions give a bolt's head and its true principal axis; a tip guessed
+    from the neighbours turned bolts away from their objects (``ernest analyze`` on truth
+    regions of 30 hard scenes: 17 assemblies instead of 28)."""
+    import random as _random
+    from baufix_kb import photogeom
+    from baufix_kb.detect import detect, summarize
+    from baufix_kb.mfg import plan_to_graph, same_assembly
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.plans import parse_plan
+    from baufix_kb.vision import render_scene, truth_to_regions
+    from ernest import load_kb
+    kb = load_kb("knowledge_bases/baufix.yaml")
+    found = 0
+    for seed in range(600000, 600008):
+        _image, truth = render_scene([random_planar_plan(_random.Random(seed).randint(1, 6), seed)],
+                                     seed=seed, difficulty="hard")
+        data = photogeom.complete(truth_to_regions(truth), None)
+        assert all(r["features"].get("tip") is None for r in data["regions"] if r["label"] == "BOLT")
+        g = plan_to_graph(parse_plan(truth["assemblies"][0]["plan"]))
+        s = summarize(data, detect(kb, data))
+        found += any(same_assembly(a["_graph"], g) for c in s["clusters"] for a in c["assemblies"])
+    assert found >= 7
