@@ -42,7 +42,8 @@ window.addEventListener("load", function () {
 def _chromium(tmp_path, *args):
     cmd = [CHROMIUM, "--headless", "--disable-gpu", "--hide-scrollbars", "--no-first-run",
            "--force-device-scale-factor=1", f"--window-size={WIDTH},{HEIGHT}",
-           f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0", *args]
+           f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
+           "--run-all-compositor-stages-before-draw", "--virtual-time-budget=10000", *args]
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         cmd.insert(1, "--no-sandbox")   # Chromium refuses to run as root with its sandbox
     return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
