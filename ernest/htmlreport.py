@@ -108,16 +108,22 @@ def report_data(kb, result: dict) -> dict:
     return dict(comp.function(result, **dict(comp.args)) or {})
 
 
-def _picture(result: dict, data: dict) -> str | None:
+def _picture(result: dict, data: dict, folder: str) -> str | None:
+    """The input's picture: the one the KB's report data names, else the first PNG that
+    result.json lists, else the first PNG in the folder."""
     if data.get("picture"):
         return data["picture"]
-    return next((f for f in result.get("files", []) if f.lower().endswith(".png")), None)
+    listed = next((f for f in result.get("files", []) if f.lower().endswith(".png")), None)
+    if listed is None and os.path.isdir(folder):
+        listed = next((f for f in sorted(os.listdir(folder)) if f.lower().endswith(".png")), None)
+    return listed
 
 
 def input_report(kb, result: dict, folder: str) -> str:
     """The text of ``report.html`` for the result in ``folder`` (result.json as ``result``)."""
     data = report_data(kb, result)
-    picture = _read(folder, _picture(result, data))
+    name = _picture(result, data, folder)
+    picture = _read(folder, name)
     files = result.get("files", [])
     tree = None
     if "search_tree.svg" in files or "search_tree.dot" in files:
@@ -128,7 +134,7 @@ def input_report(kb, result: dict, folder: str) -> str:
     return _render("report.html.j2", input=result.get("input", ""), kb=result.get("kb", ""),
                    interpreted=bool(result.get("interpreted")), partial=bool(result.get("partial")),
                    facts=[(k, _cell(v)) for k, v in data.get("facts", [])],
-                   picture=data_uri(picture, _picture(result, data)) if picture else None,
+                   picture=data_uri(picture, name) if picture else None,
                    sections=sections, search_tree=tree if not data.get("search_tree_shown") else None,
                    result_text=text, result_bytes=len(text.encode("utf-8")))
 
@@ -207,7 +213,7 @@ def write_index(out: str, rows: list[dict], names: list[str], columns: tuple, kb
                 result = json.load(fh)
         except (OSError, ValueError):
             continue
-        data = _read(folder, _picture(result, report_data(kb, result)))
+        data = _read(folder, _picture(result, report_data(kb, result), folder))
         src = _thumbnail(data) if data else None
         if src:
             thumbs.append({"input": row["input"], "status": row["status"], "src": src,

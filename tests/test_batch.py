@@ -227,8 +227,11 @@ def test_a_kb_without_batch_hooks_gives_the_same_files_on_every_run(tmp_path, ca
     scene = str(ROOT / "examples" / "furniture" / "two-tables.yaml")
     outs = [tmp_path / "a", tmp_path / "b"]
     for out in outs:
-        assert main(["analyze", scene, "--kb", "furniture", "--out", str(out), "--jobs", "1"]) == 0
-    _same_files(*outs)
+        assert main(["analyze", scene, "--kb", "furniture", "--out", str(out), "--jobs", "1",
+                     "--html"]) == 0
+    _same_files(*outs)                                    # report.html included
+    page = (outs[0] / "two-tables.yaml" / "report.html").read_text()
+    assert 'id="picture"' in page and "data:image/png;base64," in page  # the scene drawing
     result = (outs[0] / "two-tables.yaml" / "result.json").read_text()
     assert str(tmp_path) not in result and "ernest-job-" not in result   # no private paths
     row = _table(outs[0])[0]
