@@ -33,9 +33,11 @@ def _table(out):
 
 
 def _tree(folder):
-    """Every file below ``folder`` but the batch's time-dependent ones."""
+    """Every file below ``folder`` but the batch's time-dependent ones (the table and the
+    index hold the seconds)."""
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*")
-                  if p.is_file() and p.name not in ("results.csv", "results.parquet", batch.TIMINGS))
+                  if p.is_file() and p.name not in ("results.csv", "results.parquet", "index.html",
+                                                       batch.TIMINGS))
 
 
 def _same_files(a, b):
