@@ -400,6 +400,8 @@ class Scene:
     image: np.ndarray | None = None
     path: str | None = None
     camera: np.ndarray | None = None
+    memory: str | None = None            # a visual memory file (--memory, docs/temporal.md)
+    recalled: dict = field(default_factory=dict)   # cluster index -> what the memory knew
 
 
 #: side files an input folder may hold next to its images (ground truth, instance masks, notes),
@@ -417,16 +419,20 @@ def is_input(path: str) -> bool:
     return not os.path.basename(path).lower().endswith(SIDE_FILES)
 
 
-def read_scene(path: str, camera: str | None = None) -> Scene:
+def read_scene(path: str, camera: str | None = None, memory: str | None = None) -> Scene:
     """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
     (``--camera``: JSON with ``P_mm``, :mod:`baufix_kb.viewcam`), checked before the input is
     read. The regions get the geometry of oblique views (:func:`baufix_kb.photogeom.complete`:
-    bolt head and tip, cube holes, bar holes) wherever the reader did not give it."""
+    bolt head and tip, cube holes, bar holes) wherever the reader did not give it. ``memory``
+    (``--memory``) a visual memory file, checked here (:mod:`baufix_kb.temporal.memory`)."""
     from . import photogeom, viewcam
     P = viewcam.read_camera(camera) if camera is not None else None
+    if memory is not None:
+        from .temporal.memory import VisualMemory
+        VisualMemory(memory).close()
     data, image = read_input(path)
     photogeom.complete(data, P)
-    return Scene(data, image, path, P)
+    return Scene(data, image, path, P, memory)
 
 
 def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Dataset:
@@ -436,8 +442,49 @@ def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Da
 
 
 def cluster_datasets(scene: Scene) -> list[Dataset]:
-    """Datasets hook: one dataset per cluster of labeled regions (3.2)."""
-    return [_cluster_dataset(scene.data, cluster, k) for k, cluster in enumerate(clusters_of(scene.data))]
+    """Datasets hook: one dataset per cluster of labeled regions (3.2). With a visual memory,
+    a cluster the memory recognises from its region cluster or interest points (thesis 5.1)
+    is not analysed again: what the memory knows of it goes into ``scene.recalled``."""
+    clusters = list(enumerate(clusters_of(scene.data)))
+    if scene.memory is not None:
+        from .temporal.memory import VisualMemory
+        by_id = {str(r["id"]): r for r in scene.data["regions"]}
+        mem = VisualMemory(scene.memory)
+        try:
+            keep = []
+            for k, cluster in clusters:
+                rec = mem.recognize([by_id[str(i)] for i in cluster], analyze=None, register=False)
+                if rec["hit"] is not None and rec["plan"] is not None:
+                    scene.recalled[k] = rec
+                else:
+                    keep.append((k, cluster))
+            clusters = keep
+        finally:
+            mem.close()
+    return [_cluster_dataset(scene.data, cluster, k) for k, cluster in clusters]
+
+
+def _remember(scene: Scene, summary: dict) -> list:
+    """Register what was analysed in the memory; the recalled and the new clusters."""
+    from .temporal.memory import PREFIX, VisualMemory
+    by_id = {str(r["id"]): r for r in scene.data["regions"]}
+    out = []
+    mem = VisualMemory(scene.memory)
+    try:
+        for k, rec in sorted(scene.recalled.items()):
+            out.append({"cluster": k, "hit": rec["hit"], "name": rec["name"], "plan": rec["plan"],
+                        "entries": {d: f"{PREFIX[d]}{v}" for d, v in rec["entries"].items()}})
+        for c in summary["clusters"]:
+            if not c["assemblies"]:
+                continue
+            best = max(c["assemblies"], key=lambda a: len(a["regions"]))
+            rec = mem.add([by_id[str(i)] for i in c["regions"]], best["_plan"],
+                          source=f"{scene.path}#{c['index']}")
+            out.append({"cluster": c["index"], "hit": None, "name": rec["name"], "plan": rec["plan"],
+                        "entries": {d: f"{PREFIX[d]}{v}" for d, v in rec["entries"].items()}})
+    finally:
+        mem.close()
+    return out
 
 
 def alternative_labelings(dataset: Dataset):
@@ -483,7 +530,8 @@ def detections_of(job) -> list[dict]:
             if t.index not in seen:
                 seen.add(t.index)
                 ranked.append(_cluster_result(t))
-        out.append({"index": o.index, "cluster": o.dataset.meta["cluster"], "ranked": ranked,
+        out.append({"index": o.dataset.meta.get("index", o.index), "cluster": o.dataset.meta["cluster"],
+                    "ranked": ranked,
                     "partial": o.partial, "skipped": o.skipped})
     return out
 
@@ -663,6 +711,12 @@ def write_report(job, out_dir: str | None) -> dict:
             lines.append(f"  {a['plan']}")
         for e in c.get("errors", []):
             lines.append(f"  (not a plan: {e})")
+    if scene.memory is not None:
+        result["memory"] = _remember(scene, summary)
+        for m in result["memory"]:
+            if m["hit"]:
+                lines.append(f"cluster {m['cluster']}: recognised from the memory ({m['hit']}"
+                             f"{', ' + m['name'] if m['name'] else ''}): {m['plan']}")
     result["files"] = files
     result["_text"] = "\n".join(lines)
     return result

@@ -170,6 +170,8 @@ def _reader_options(args) -> dict:
         reader_options[key.strip()] = value
     if args.camera is not None:
         reader_options["camera"] = args.camera
+    if getattr(args, "memory", None) is not None:
+        reader_options["memory"] = args.memory
     return reader_options
 
 
@@ -326,6 +328,8 @@ def add_commands(cli) -> None:
                    help="an option of the KB's reader (repeatable)")
     p.add_argument("--camera", metavar="FILE",
                    help="camera calibration for image input (same as --reader-option camera=FILE)")
+    p.add_argument("--memory", metavar="FILE",
+                   help="a memory of earlier results for the KB's reader (same as --reader-option memory=FILE)")
     g = p.add_argument_group("batches (docs/batch.md, docs/scaling.md)")
     g.add_argument("--jobs", type=bounded_int(1, 1024), default=None, metavar="N",
                    help="worker processes, also of --dask local (default: the CPU count)")

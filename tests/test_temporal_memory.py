@@ -190,3 +190,27 @@ def test_doctests():
     from baufix_kb.temporal import memory, points
     for mod in (memory, points):
         assert doctest.testmod(mod).failed == 0, mod.__name__
+
+
+def test_analyze_with_memory_does_not_parse_a_known_cluster_again(tmp_path, capsys):
+    from baufix_kb.vision import render_scene
+    from baufix_kb.vision.imageio import write_image
+    img, _t = render_scene([FIG321], seed=3, loose=1)
+    path = tmp_path / "a.png"
+    write_image(str(path), img)
+    mem = tmp_path / "m.sqlite"
+    assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(mem), "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    (found,) = [c for c in first["clusters"] if c["assemblies"]]
+    assert [m["hit"] for m in first["memory"]] == [None]
+    # exit 1: no cluster was parsed to an interpretation -- the assembly came from the memory
+    assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(mem), "--json"]) == 1
+    second = json.loads(capsys.readouterr().out)
+    assert found["index"] not in [c["index"] for c in second["clusters"]]      # not analysed
+    (m,) = second["memory"]
+    assert m["hit"] == "clusters" and m["cluster"] == found["index"]
+    assert m["plan"] == found["assemblies"][0]["plan"]
+    bad = tmp_path / "junk.sqlite"
+    bad.write_text("no database")
+    assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(bad)]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
