@@ -405,3 +405,15 @@ def test_bolt_axes_turned_towards_the_object_on_the_thread():
             errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
     assert len(errors) >= 40
     assert np.median(errors) < 3.5 and sum(e > 10 for e in errors) <= 3
+
+
+def test_bar_broken_at_its_holes_is_one_bar():
+    """At about 1.7 px/mm a hole's dark rim cuts a bar across; the blurred rim looks like
+    shadow, which between two long pieces counted as table -- the pieces stayed three bars
+    of 3 holes instead of one of 7."""
+    from baufix_kb.planar import random_planar_plan
+    image, truth = render_scene([random_planar_plan(9, 3)], seed=3, difficulty="easy", loose=0)
+    data = segment_image(image)
+    bar = next(p for p in truth["parts"] if p["name"] == "BAR2")
+    m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+    assert bar["holes"] == 7 and by[m[bar["id"]]]["features"]["bar_holes"] == 7

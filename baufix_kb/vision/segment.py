@@ -221,9 +221,12 @@ def _axis_of(mask, offset):
         4 * np.sqrt(max(lam[1], 0))
 
 
-def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True) -> bool:
+def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True, near=False) -> bool:
     """Whether the gap between pieces ``a`` and ``b`` is covered (by another part, its rim
-    or a hole) rather than open table: only then were they one bar."""
+    or a hole) rather than open table: only then were they one bar. With
+    ``shadow_is_table`` shadow in the gap counts as table, unless the pieces are ``near``
+    (a bar broken at a hole: the hole's blurred rim looks like shadow); open table never
+    bridges."""
     (_, (xa, ya, wa, ha), ma), (_, (xb, yb, wb, hb), mb) = comps[a][:3], comps[b][:3]
     x0, y0 = min(xa, xb), min(ya, yb)
     x1, y1 = max(xa + wa, xb + wb), max(ya + ha, yb + hb)
@@ -240,9 +243,11 @@ def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True) -> bool:
     if n == 0:
         return True
     sub = cls[y0:y1, x0:x1][bridge]
+    background = np.count_nonzero(sub == BACKGROUND)
+    if shadow_is_table and near:
+        return background <= 0.05 * n
     table = (sub == BACKGROUND) | (sub == SHADOW) if shadow_is_table else sub == BACKGROUND
-    open_table = np.count_nonzero(table)
-    return open_table <= 0.2 * n
+    return np.count_nonzero(table) <= 0.2 * n
 
 
 def _extent_along(comp, d):
@@ -370,7 +375,8 @@ def _join_direction(comps, geo, a, b, cls):
     # (between the small pieces of a bar broken at its holes, dim mixed pixels look
     # like shadow; between two long pieces, shadow in the gap is table)
     if off < 0.35 * width and -0.2 * width <= gap < hi_gap and (
-            cls is None or _bridge_is_occluded(comps, a, b, cls, shadow_is_table=long_a and long_b)):
+            cls is None or _bridge_is_occluded(comps, a, b, cls, shadow_is_table=long_a and long_b,
+                                               near=gap < 0.35 * width)):
         return d
     return None
 
