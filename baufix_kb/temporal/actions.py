@@ -128,7 +128,8 @@ def matches(c: Content, items: list) -> bool:
     return common >= max(1, 0.6 * size) and sum((seen - have).values()) <= max(1, size // 4)
 
 
-def _joined(a: Content, b: Content) -> Content:
+def joined(a: Content, b: Content) -> Content:
+    """What a hand holds after a Connect of ``a`` (the bolt-part) with ``b``."""
     closes = b.elementary and b.items[0][0] in NUT_KINDS or \
         (not b.elementary and not b.open_bolt and bool(set(b.labels()) & set(NUT_KINDS)))
     return Content(a.chain + [b.element()], a.items + b.items, a.open_bolt and not closes)
@@ -154,11 +155,11 @@ def c_holds_matching(model, env, h, x):
 
 def c_joined_matching(model, env, h1, h2, x):
     a, b = model.hands[env[h1]], model.hands[env[h2]]
-    return a is not None and b is not None and matches(_joined(a, b), env[x].items)
+    return a is not None and b is not None and matches(joined(a, b), env[x].items)
 
 
 def e_join(model, env, h1, h2):
-    model.hands[env[h1]] = _joined(model.hands[env[h1]], model.hands[env[h2]])
+    model.hands[env[h1]] = joined(model.hands[env[h1]], model.hands[env[h2]])
     model.hands[env[h2]] = None
     model.since[env[h2]] = None
 

@@ -45,7 +45,9 @@ from pathlib import Path
 
 from ernest.errors import InputError
 
-from .points import CALIBRATED, cluster_vector, interest_points, same_cluster, vote  # noqa: F401
+from .points import CALIBRATED, cluster_vector, interest_points, same_cluster, vote
+
+__all__ = ["VisualMemory", "parse_id", "DIMENSIONS", "PREFIX", "CALIBRATED", "FORMAT"]
 
 FORMAT = "ernest-visual-memory"
 SCHEMA_VERSION = 1

@@ -104,8 +104,8 @@ def render_sequence(plans: list, seed: int = 0, difficulty: str = "easy", size=(
     return Sequence(images, truth)
 
 
-def _item_specs(c, plans, rng):
-    """An AssemblySpec per table object (parts as one-part layouts), colours shared."""
+def _colours(plans, rng):
+    """{plan index: {part name: colour}}: one colour per part, wherever it lies."""
     colours = {}
     for k, plan in enumerate(plans):
         spec = spec_from_plan(plan)
@@ -116,7 +116,7 @@ def _item_specs(c, plans, rng):
 def _render_flat(c, plans, frames_of, hidden, rng, seed, preset, size, loose):
     w, h = int(size[0]), int(size[1])
     cfg = dict(R.DIFFICULTIES[preset])
-    colours = _item_specs(c, plans, rng)
+    colours = _colours(plans, rng)
     final_layout = {}
     for k, plan in enumerate(plans):
         placed, _how = layout_drawing(spec_from_plan(plan))

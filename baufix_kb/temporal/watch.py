@@ -15,7 +15,7 @@ from .actions import SceneModel, default_rules, poset_text
 from .construction import chain_ids
 from .fusion import fuse, plan_posets
 from .memory import PREFIX
-from .actions import matches, _joined
+from .actions import joined, matches
 from .observe import compare, merged, objects_of
 
 
@@ -53,7 +53,7 @@ def _one_object(model, came: list) -> list:
         return came
     held = [c for c in model.hands if c is not None]
     if len(held) == 2:
-        held.append(_joined(*held))
+        held.append(joined(*held))
     if any(matches(c, o.items) for c in held for o in came):
         return came
     whole = merged(came)
