@@ -93,3 +93,15 @@ def test_doctests():
     from baufix_kb.temporal import construction as C, sequence as S
     for mod in (C, S):
         assert doctest.testmod(mod).failed == 0, mod.__name__
+
+
+def test_photo_renderer_tiny():
+    pytest.importorskip("mitsuba")
+    seq = render_sequence([parse_plan("ASSEMBLY(HighestLevel) BOLT1 CUBE1 (BOLT1) () () ()")], seed=1,
+                          size=(64, 48), renderer="photo", samples=1)
+    t = json.loads(json.dumps(seq.truth))
+    check_sequence(t)
+    assert len(seq.frames) == 4 and seq.frames[0].shape == (48, 64, 3)
+    for f, expect in zip(t["frames"], replay(t)):
+        assert {p["object"] for p in f["parts"]} == expect      # the objects on the table, drawn
+    assert {p["name"] for p in t["frames"][-1]["parts"]} == {"BOLT1", "CUBE1"}
