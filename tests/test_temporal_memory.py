@@ -89,18 +89,19 @@ def test_cli_flow_and_bad_files(tmp_path, capsys):
     write_image(str(path), img)
     mem = tmp_path / "m.sqlite"
     assert main(["memory", "add", str(path), "--memory", str(mem), "--json"]) == 0
-    added = json.loads(capsys.readouterr().out)["added"]
+    added = check_schema("memory-add", json.loads(capsys.readouterr().out))["added"]
     assert len(added) == 1 and added[0]["plan"]
-    assert main(["memory", "name", added[0]["entries"]["plans"], "HECK", "--memory", str(mem)]) == 0
-    capsys.readouterr()
+    assert main(["memory", "name", added[0]["entries"]["plans"], "HECK", "--memory", str(mem), "--json"]) == 0
+    assert check_schema("memory-name", json.loads(capsys.readouterr().out))["id"] == "n1"
     assert main(["memory", "recognize", str(path), "--memory", str(mem), "--json"]) == 0
-    (rec,) = json.loads(capsys.readouterr().out)["recognized"]
+    (rec,) = check_schema("memory-recognize", json.loads(capsys.readouterr().out))["recognized"]
     assert rec["hit"] == "clusters" and rec["name"] == "HECK" and not rec["analysed"]
     assert main(["memory", "list", "--memory", str(mem), "--json"]) == 0
-    dims = json.loads(capsys.readouterr().out)["dimensions"]
+    dims = check_schema("memory-list", json.loads(capsys.readouterr().out))["dimensions"]
     assert [len(dims[d]) for d in ("clusters", "points", "plans", "graphs", "names")] == [1, 1, 1, 1, 1]
     assert main(["memory", "show", "n1", "--memory", str(mem), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["linked_below"] == ["g1", "s1", "i1", "c1"]
+    assert check_schema("memory-show", json.loads(capsys.readouterr().out))["linked_below"] == \
+        ["g1", "s1", "i1", "c1"]
     # bad files: one line, exit 2, nothing changed
     junk = tmp_path / "junk.sqlite"
     junk.write_bytes(b"this is not a database at all" * 10)
@@ -214,3 +215,14 @@ def test_analyze_with_memory_does_not_parse_a_known_cluster_again(tmp_path, caps
     bad.write_text("no database")
     assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(bad)]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def check_schema(name, data):
+    """``--json`` output against its published schema (docs/schemas/cli-NAME.json)."""
+    import jsonschema
+    from pathlib import Path
+    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "schemas" / f"cli-{name}.json").read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    assert next(iter(data)) == "version"
+    jsonschema.validate(data, schema)
+    return data

@@ -72,7 +72,7 @@ def test_cli_writes_frames_and_truth(tmp_path, capsys):
     out = tmp_path / "seq"
     assert main(["render-sequence", str(plan), "--out", str(out), "--seed", "2", "--size", "320x240",
                  "--json"]) == 0
-    summary = json.loads(capsys.readouterr().out)
+    summary = check_schema("render-sequence", json.loads(capsys.readouterr().out))
     truth = json.loads((out / "truth.json").read_text())
     assert len(summary["frames"]) == len(truth["frames"]) == 9
     assert all((out / f["file"]).exists() for f in truth["frames"])
@@ -105,3 +105,14 @@ def test_photo_renderer_tiny():
     for f, expect in zip(t["frames"], replay(t)):
         assert {p["object"] for p in f["parts"]} == expect      # the objects on the table, drawn
     assert {p["name"] for p in t["frames"][-1]["parts"]} == {"BOLT1", "CUBE1"}
+
+
+def check_schema(name, data):
+    """``--json`` output against its published schema (docs/schemas/cli-NAME.json)."""
+    import jsonschema
+    from pathlib import Path
+    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "schemas" / f"cli-{name}.json").read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    assert next(iter(data)) == "version"
+    jsonschema.validate(data, schema)
+    return data

@@ -97,7 +97,7 @@ def test_watch_recovers_the_hidden_ring(fig321_sequence, tmp_path, capsys):
     mem = tmp_path / "mem.sqlite"
     assert main(["watch", *files, "--kb", "baufix", "--out", str(out), "--truth",
                  str(d / "truth.json"), "--memory", str(mem), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
+    result = check_schema("watch", json.loads(capsys.readouterr().out))
     acts = [h["action"] for f in result["frames"] for h in f["hypotheses"]]
     true = [a["action"] for a in seq.truth["actions"]]
     assert acts == true                      # every pick, connect and place hypothesised
@@ -113,7 +113,8 @@ def test_watch_recovers_the_hidden_ring(fig321_sequence, tmp_path, capsys):
     # the memory learnt the fused plan: the last frame is recognised without a parse
     assert a["memory"]["hit"] is None and set(a["memory"]["entries"]) == {"clusters", "points", "plans", "graphs"}
     assert main(["memory", "recognize", files[-1], "--memory", str(mem), "--json"]) == 0
-    recs = [r for r in json.loads(capsys.readouterr().out)["recognized"] if r["hit"]]
+    recs = [r for r in check_schema("memory-recognize", json.loads(capsys.readouterr().out))["recognized"]
+            if r["hit"]]
     assert len(recs) == 1 and recs[0]["hit"] == "clusters" and not recs[0]["analysed"]
     assert same_assembly(plan_to_graph(parse_plan(recs[0]["plan"])), plan_to_graph(parse_plan(FIG321)))
 
@@ -155,3 +156,14 @@ def test_fusion_gives_each_chain_its_own_bolt_of_one_colour():
     truth = parse_plan("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
                        "ASSEMBLY(ComplexNut) BOLT2[orange] RING2 (BOLT2) CUBE1[blue] (BOLT2) () (BOLT1) ()")
     assert same_assembly(plan_to_graph(fused), plan_to_graph(truth))
+
+
+def check_schema(name, data):
+    """``--json`` output against its published schema (docs/schemas/cli-NAME.json)."""
+    import jsonschema
+    from pathlib import Path
+    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "schemas" / f"cli-{name}.json").read_text())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    assert next(iter(data)) == "version"
+    jsonschema.validate(data, schema)
+    return data
