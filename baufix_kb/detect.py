@@ -404,18 +404,39 @@ class Scene:
     image: np.ndarray | None = None
     path: str | None = None
     camera: np.ndarray | None = None
+    memory: str | None = None            # a visual memory file (--memory, docs/temporal.md)
+    recalled: dict = field(default_factory=dict)   # cluster index -> what the memory knew
 
 
-def read_scene(path: str, camera: str | None = None) -> Scene:
+#: side files an input folder may hold next to its images (ground truth, instance masks, notes),
+#: which a batch over the folder leaves out (docs/batch.md)
+SIDE_FILES = (".truth.json", ".photo-truth.json", ".mask.png", ".md")
+
+
+def is_input(path: str) -> bool:
+    """Inputs hook: a file of a folder is an input unless it is a side file
+    (:data:`SIDE_FILES`); anything else the reader cannot read is a failed input.
+
+    >>> [is_input(p) for p in ("a.png", "a.truth.json", "a.mask.png", "regions.json", "notes.txt")]
+    [True, False, False, True, True]
+    """
+    return not os.path.basename(path).lower().endswith(SIDE_FILES)
+
+
+def read_scene(path: str, camera: str | None = None, memory: str | None = None) -> Scene:
     """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
     (``--camera``: JSON with ``P_mm``, :mod:`baufix_kb.viewcam`), checked before the input is
     read. The regions get the geometry of oblique views (:func:`baufix_kb.photogeom.complete`:
-    bolt head and tip, cube holes, bar holes) wherever the reader did not give it."""
+    bolt head and tip, cube holes, bar holes) wherever the reader did not give it. ``memory``
+    (``--memory``) a visual memory file, checked here (:mod:`baufix_kb.temporal.memory`)."""
     from . import photogeom, viewcam
     P = viewcam.read_camera(camera) if camera is not None else None
+    if memory is not None:
+        from .temporal.memory import VisualMemory
+        VisualMemory(memory).close()
     data, image = read_input(path)
     photogeom.complete(data, P)
-    return Scene(data, image, path, P)
+    return Scene(data, image, path, P, memory)
 
 
 def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Dataset:
@@ -425,8 +446,49 @@ def _cluster_dataset(data: dict, cluster: list, index: int, labeling=None) -> Da
 
 
 def cluster_datasets(scene: Scene) -> list[Dataset]:
-    """Datasets hook: one dataset per cluster of labeled regions (3.2)."""
-    return [_cluster_dataset(scene.data, cluster, k) for k, cluster in enumerate(clusters_of(scene.data))]
+    """Datasets hook: one dataset per cluster of labeled regions (3.2). With a visual memory,
+    a cluster the memory recognises from its region cluster or interest points (thesis 5.1)
+    is not analysed again: what the memory knows of it goes into ``scene.recalled``."""
+    clusters = list(enumerate(clusters_of(scene.data)))
+    if scene.memory is not None:
+        from .temporal.memory import VisualMemory
+        by_id = {str(r["id"]): r for r in scene.data["regions"]}
+        mem = VisualMemory(scene.memory)
+        try:
+            keep = []
+            for k, cluster in clusters:
+                rec = mem.recognize([by_id[str(i)] for i in cluster], analyze=None, register=False)
+                if rec["hit"] is not None and rec["plan"] is not None:
+                    scene.recalled[k] = rec
+                else:
+                    keep.append((k, cluster))
+            clusters = keep
+        finally:
+            mem.close()
+    return [_cluster_dataset(scene.data, cluster, k) for k, cluster in clusters]
+
+
+def _remember(scene: Scene, summary: dict) -> list:
+    """Register what was analysed in the memory; the recalled and the new clusters."""
+    from .temporal.memory import PREFIX, VisualMemory
+    by_id = {str(r["id"]): r for r in scene.data["regions"]}
+    out = []
+    mem = VisualMemory(scene.memory)
+    try:
+        for k, rec in sorted(scene.recalled.items()):
+            out.append({"cluster": k, "hit": rec["hit"], "name": rec["name"], "plan": rec["plan"],
+                        "entries": {d: f"{PREFIX[d]}{v}" for d, v in rec["entries"].items()}})
+        for c in summary["clusters"]:
+            if not c["assemblies"]:
+                continue
+            best = max(c["assemblies"], key=lambda a: len(a["regions"]))
+            rec = mem.add([by_id[str(i)] for i in c["regions"]], best["_plan"],
+                          source=f"{scene.path}#{c['index']}")
+            out.append({"cluster": c["index"], "hit": None, "name": rec["name"], "plan": rec["plan"],
+                        "entries": {d: f"{PREFIX[d]}{v}" for d, v in rec["entries"].items()}})
+    finally:
+        mem.close()
+    return out
 
 
 def alternative_labelings(dataset: Dataset):
@@ -472,7 +534,8 @@ def detections_of(job) -> list[dict]:
             if t.index not in seen:
                 seen.add(t.index)
                 ranked.append(_cluster_result(t))
-        out.append({"index": o.index, "cluster": o.dataset.meta["cluster"], "ranked": ranked,
+        out.append({"index": o.dataset.meta.get("index", o.index), "cluster": o.dataset.meta["cluster"],
+                    "ranked": ranked,
                     "partial": o.partial, "skipped": o.skipped})
     return out
 
@@ -504,6 +567,8 @@ def _records(cr: ClusterResult, by_id: dict, index) -> tuple[list, list]:
     :func:`baufix_kb.plans.check_feasibility` faults)."""
     from .plans import check_feasibility
     records, errors = [], []
+    if cr.labeling:  # the plan names objects by the labels of this labeling (Fig. 3.25)
+        by_id = {k: (dict(r, label=cr.labeling[k]) if k in cr.labeling else r) for k, r in by_id.items()}
     for j, a in enumerate(cr.assemblies):
         try:
             rec = _assembly_record(a, by_id, f"c{index}_a{j}")
@@ -542,16 +607,21 @@ def _feasible_interpretation(det: dict, by_id: dict):
 
 
 def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = None,
-              deadline: float | None = None) -> dict:
+              deadline: float | None = None, classifier=None) -> dict:
     """The JSON-ready summary of the detections. An assembly whose plan the semantics
-    rejects is reported as an error of its cluster; the other clusters are not affected."""
+    rejects is reported as an error of its cluster; the other clusters are not affected.
+    Every cluster gets its ``difficulty`` (thesis 6.2, :mod:`baufix_kb.difficulty`; the
+    fuzzy ``classifier``, default ``baufix_kb/difficulty.yaml``)."""
     import time
+    from .difficulty import scene_difficulties
     by_id = {str(r["id"]): r for r in data["regions"]}
+    difficulties = scene_difficulties(data, [det["cluster"] for det in detections], classifier)
     clusters = []
-    for det in detections:
+    for det, difficulty in zip(detections, difficulties):
         if not det["ranked"]:  # the time budget ended before this cluster
             clusters.append({"index": det["index"], "regions": det["cluster"], "strategy": None,
                              "alpha": 0.0, "assembled": 0, "size": len(det["cluster"]), "partial": True,
+                             "difficulty": difficulty,
                              "search": {}, "assemblies": [], "labelings": [], "hypotheses": [],
                              "expectations": [], "_best": None})
             continue
@@ -565,6 +635,7 @@ def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = Non
             "assembled": best.assembled,
             "size": best.size,
             "partial": bool(best.result.partial or det.get("partial")),
+            "difficulty": difficulty,
             "search": best.result.stats,
             "assemblies": records,
             "labelings": [{"changed": {k: v for k, v in c.labeling.items()}, "alpha": round(c.alpha, 6),
@@ -637,12 +708,19 @@ def write_report(job, out_dir: str | None) -> dict:
         lines.append(f"{job.input}: no clusters of labeled regions, so no assemblies")
     for c in result["clusters"]:
         lines.append(f"cluster {c['index']}: {len(c['assemblies'])} assemblies, alpha {c['alpha']:.4g} "
-                     f"({c['assembled']}/{c['size']} objects, {c['strategy'] or '-'}"
+                     f"({c['assembled']}/{c['size']} objects, {c['strategy'] or '-'}, "
+                     f"difficulty {c['difficulty']['D']}"
                      f"{', partial' if c['partial'] else ''})")
         for a in c["assemblies"]:
             lines.append(f"  {a['plan']}")
         for e in c.get("errors", []):
             lines.append(f"  (not a plan: {e})")
+    if scene.memory is not None:
+        result["memory"] = _remember(scene, summary)
+        for m in result["memory"]:
+            if m["hit"]:
+                lines.append(f"cluster {m['cluster']}: recognised from the memory ({m['hit']}"
+                             f"{', ' + m['name'] if m['name'] else ''}): {m['plan']}")
     result["files"] = files
     result["_text"] = "\n".join(lines)
     return result

@@ -164,9 +164,26 @@ def _label(d, names, hashable) -> tuple:
 def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
     """Multisets of the vertex and edge labels (weighted components only)."""
     from ernest.matching import _hashable
+    data = getattr(g, "data", None)
+    if data is not None:       # a stored model: its node-link dicts as they are
+        v = _label_counts(data["nodes"], vnames, ("id",))
+        e = _label_counts(data["edges"], enames, ("source", "target"))
+        if v is not None and e is not None:
+            return v, e
     v = Counter(_label(d, vnames, _hashable) for _, d in g.nodes(data=True))
     e = Counter(_label(d, enames, _hashable) for *_, d in g.edges(data=True))
     return v, e
+
+
+def _label_counts(items, names, keys) -> Counter | None:
+    """The multiset of the labels of node-link dicts, or None where a name is one of the
+    dicts' own ``keys`` or a value is not a scalar (the general path handles those)."""
+    if any(k in names for k in keys):
+        return None
+    labels = [tuple(map(d.get, names)) for d in items]
+    if not all(type(x) in _SCALARS for t in labels for x in t):
+        return None
+    return Counter(labels)
 
 
 def _within(a: Counter, b: Counter) -> bool:
@@ -279,6 +296,27 @@ def _plain_to_graph(data) -> nx.DiGraph:
                                                  if k not in ("source", "target")})
                      for e in data["edges"])
     return g
+
+
+def _exact_relation(model, graph, model_sigs, input_sigs, labels):
+    """``("identical" | "contains" | "subassembly of", mapping)`` between a stored model and
+    the input graph, or ``(None, None)``; isomorphisms are only tried where the label
+    multisets allow them."""
+    from ernest.matching import is_isomorphic, subgraph_isomorphisms
+    (mv, me), (vsig, esig) = model_sigs, input_sigs
+    if mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
+            and model.number_of_edges() == graph.number_of_edges():
+        if is_isomorphic(model.graph, graph, **labels):
+            return "identical", next(subgraph_isomorphisms(model.graph, graph, **labels))
+    if _within(mv, vsig) and _within(me, esig):
+        mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
+        if mapping is not None:
+            return "contains", mapping
+    if _within(vsig, mv) and _within(esig, me):
+        inverse = next(subgraph_isomorphisms(graph, model.graph, **labels), None)
+        if inverse is not None:
+            return "subassembly of", {m: i for i, m in inverse.items()}
+    return None, None
 
 
 class _Stored:
@@ -557,10 +595,8 @@ class ModelDB:
             gives the best match it found, flagged ``partial`` (``exact`` False), with the
             proven ``lower_bound``.
         """
-        from ernest.matching import is_isomorphic, subgraph_isomorphisms
         config = config or default_config()
         labels = config.label_options()
-        n, e = graph.number_of_nodes(), graph.number_of_edges()
         found: list[Recognition] = []
         rest: list[tuple[float, int, _Stored]] = []
         models = self._stored()
@@ -576,22 +612,7 @@ class ModelDB:
             if key not in input_sigs:
                 input_sigs[key] = _signatures(graph, vnames, enames)
             vsig, esig = input_sigs[key]
-            relation, mapping = None, None
-            if mv == vsig and me == esig and model.number_of_nodes() == n \
-                    and model.number_of_edges() == e:
-                mg = model.graph
-                if is_isomorphic(mg, graph, **labels):
-                    relation = "identical"
-                    mapping = next(subgraph_isomorphisms(mg, graph, **labels))
-            if relation is None and _within(mv, vsig) and _within(me, esig):
-                mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
-                if mapping is not None:
-                    relation = "contains"
-            if relation is None and _within(vsig, mv) and _within(esig, me):
-                inverse = next(subgraph_isomorphisms(graph, model.graph, **labels), None)
-                if inverse is not None:
-                    relation = "subassembly of"
-                    mapping = {m: i for i, m in inverse.items()}
+            relation, mapping = _exact_relation(model, graph, (mv, me), (vsig, esig), labels)
             if relation is not None:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
                 continue
@@ -612,7 +633,7 @@ class ModelDB:
         """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
         assignment bound; a stage-1 model at the top of the heap is searched."""
         import heapq
-        from ernest.matching import error_correcting_subgraph_match, subgraph_distance_lower_bound
+        from ernest.matching import MatchProblem
         heap = [(bound, 0, mid, model) for bound, mid, model in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
@@ -624,13 +645,13 @@ class ModelDB:
             bound, stage, mid, model = heapq.heappop(heap)
             if limit != math.inf and bound >= limit - 1e-9:
                 break  # every model left has a bound at least this: none can enter
-            if stage == 0:
-                refined = max(bound, subgraph_distance_lower_bound(model.graph, graph, **options))
-                heapq.heappush(heap, (refined, 1, mid, model))
+            if stage == 0:    # the cost tables, built once for the bound and the search
+                problem = MatchProblem(model.graph, graph, **options)
+                heapq.heappush(heap, (max(bound, problem.lower_bound()), 1, mid, (model, problem)))
                 continue
-            r = error_correcting_subgraph_match(
-                model.graph, graph, **options, time_budget=time_budget, max_nodes=max_nodes,
-                upper_bound=None if limit == math.inf else limit)
+            model, problem = model
+            r = problem.match(time_budget=time_budget, max_nodes=max_nodes,
+                              upper_bound=None if limit == math.inf else limit)
             if r is None:
                 continue  # proven: not below the current top
             similar.append(Recognition(model.id, model.name, "similar", r.distance,

@@ -28,7 +28,7 @@ from scipy.optimize import linear_sum_assignment
 __all__ = [
     "EditCosts", "MatchResult", "label_cost", "label_matcher", "is_isomorphic",
     "isomorphisms", "subgraph_isomorphisms", "is_subgraph_isomorphic",
-    "error_correcting_subgraph_match", "subgraph_distance_lower_bound",
+    "error_correcting_subgraph_match", "subgraph_distance_lower_bound", "MatchProblem",
     "brute_force_subgraph_match", "edit_cost",
 ]
 
@@ -270,62 +270,17 @@ class _Problem:
         self.inodes = list(input.nodes)
         n, m = len(self.mnodes), len(self.inodes)
         self.n, self.m = n, m
-        midx = {v: i for i, v in enumerate(self.mnodes)}
-        iidx = {v: i for i, v in enumerate(self.inodes)}
-        # vertex substitution costs
-        vs = np.zeros((n, m))
-        names = set()
-        for _, d in model.nodes(data=True):
-            names.update(d)
-        for _, d in input.nodes(data=True):
-            names.update(d)
-        for name in sorted(names, key=str):
-            w = _weight(weights, name, default_weight)
-            if not w:
-                continue
-            codes: dict = {}
-            mv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
-                           for _, d in model.nodes(data=True)], dtype=np.int64)
-            iv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
-                           for _, d in input.nodes(data=True)], dtype=np.int64)
-            if n and m:
-                vs += w * (mv[:, None] != iv[None, :])
-        # edge labels: ids 1..L over the weighted components; 0 = no edge
+        vs = _vertex_costs(model, input, weights, default_weight)
         enames = set()
         for *_, d in model.edges(data=True):
             enames.update(d)
         for *_, d in input.edges(data=True):
             enames.update(d)
         self.enames = sorted((a for a in enames if _weight(edge_weights, a, default_weight)), key=str)
+        am, ai, keys = _edge_codes(model, input, self.mnodes, self.inodes, self.enames)
+        self.L = L = len(keys) - 1
         ew = [_weight(edge_weights, a, default_weight) for a in self.enames]
-        labels: dict = {}
-
-        def code(d):
-            key = tuple(_hashable(d.get(a)) for a in self.enames)
-            return labels.setdefault(key, len(labels) + 1)
-
-        am = np.zeros((n, n), dtype=np.int64)
-        ai = np.zeros((m, m), dtype=np.int64)
-        for u, v, d in model.edges(data=True):
-            am[midx[u], midx[v]] = code(d)
-            if not self.directed:
-                am[midx[v], midx[u]] = am[midx[u], midx[v]]
-        for x, y, d in input.edges(data=True):
-            ai[iidx[x], iidx[y]] = code(d)
-            if not self.directed:
-                ai[iidx[y], iidx[x]] = ai[iidx[x], iidx[y]]
-        L = len(labels)
-        self.L = L
-        keys = [None] * (L + 1)
-        for k, i in labels.items():
-            keys[i] = k
-        ec = np.zeros((L + 1, L + 1))
-        ec[0, 1:] = costs.edge_insertion
-        ec[1:, 0] = costs.edge_deletion
-        for a in range(1, L + 1):
-            for b in range(1, L + 1):
-                s = sum(w for w, p, q in zip(ew, keys[a], keys[b]) if p != q)
-                ec[a, b] = min(s, costs.edge_deletion + costs.edge_insertion)
+        ec = _edge_costs(keys, ew, costs)
         self.ec = ec
         self.am, self.ai = am, ai
         # self-loops belong to the vertex costs
@@ -336,35 +291,118 @@ class _Problem:
         np.fill_diagonal(ai, 0)
         offdiag = [ec[a, b] for a in range(1, L + 1) for b in range(1, L + 1) if a != b]
         self.c_eff = min([costs.edge_deletion] + offdiag)
-        # per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
-        # eout[y][a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
-        # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
-        self.eout = [ec[:, ai[:, y]] for y in range(m)]
-        self.ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
-        # directed: pair[y][a * (L + 1) + b, x] = eout[y][a, x] + ein[y][b, x] for the model
-        # labels a = am[u, v], b = am[v, u]; one gather per assignment
-        L1 = L + 1
-        if self.directed:
-            self.pair = [(self.eout[y][:, None, :] + self.ein[y][None, :, :]).reshape(L1 * L1, m)
-                         for y in range(m)]
-        else:
-            self.pair = self.eout
+        self._pairs = None     # the search's pair tables, built when a search needs them
         # deletion of a model vertex: cost of each incident edge
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
-        # smallest increment of the iterative deepening (the smallest positive cost)
-        units = [c for c in (costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion,
-                             float(vs[vs > 0].min()) if (vs > 0).any() else 0.0,
-                             self.c_eff) if c > 0]
-        self.step = min(units) if units else 1.0
-        # if every cost is a multiple of a quantum q, so is every distance: lower bounds
-        # round up to the next multiple (much stronger pruning with the thesis' costs)
-        base = [costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion]
-        base += [float(x) for x in np.unique(vs)] + [float(x) for x in np.unique(ec)]
-        self.quantum = 0.0
-        for q in (1.0, 0.5, 0.25, 0.125, 0.1, 0.05, 0.01):
-            if all(abs(b / q - round(b / q)) < 1e-9 for b in base):
-                self.quantum = q
-                break
+        self.step, self.quantum = _increments(costs, vs, ec, self.c_eff)
+
+    @property
+    def eout(self):
+        return self._pair_tables()[0]
+
+    @property
+    def ein(self):
+        return self._pair_tables()[1]
+
+    @property
+    def pair(self):
+        return self._pair_tables()[2]
+
+    def _pair_tables(self):
+        """Per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
+        (``m * m * (L + 1)**2`` numbers: a lower bound alone does not need them)."""
+        if self._pairs is not None:
+            return self._pairs
+        ec, ai, m, L1 = self.ec, self.ai, self.m, self.L + 1
+        # eout[y][a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
+        # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
+        eout = [ec[:, ai[:, y]] for y in range(m)]
+        ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
+        # directed: pair[y][a * (L + 1) + b, x] = eout[y][a, x] + ein[y][b, x] for the model
+        # labels a = am[u, v], b = am[v, u]; one gather per assignment
+        if self.directed:
+            pair = [(eout[y][:, None, :] + ein[y][None, :, :]).reshape(L1 * L1, m) for y in range(m)]
+        else:
+            pair = eout
+        self._pairs = (eout, ein, pair)
+        return self._pairs
+
+
+def _vertex_costs(model, input, weights, default_weight):
+    """vs[u, x]: the weighted label substitution cost of model vertex u onto input vertex x."""
+    n, m = model.number_of_nodes(), input.number_of_nodes()
+    vs = np.zeros((n, m))
+    names = set()
+    for _, d in model.nodes(data=True):
+        names.update(d)
+    for _, d in input.nodes(data=True):
+        names.update(d)
+    for name in sorted(names, key=str):
+        w = _weight(weights, name, default_weight)
+        if not w:
+            continue
+        codes: dict = {}
+        mv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
+                       for _, d in model.nodes(data=True)], dtype=np.int64)
+        iv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
+                       for _, d in input.nodes(data=True)], dtype=np.int64)
+        if n and m:
+            vs += w * (mv[:, None] != iv[None, :])
+    return vs
+
+
+def _edge_codes(model, input, mnodes, inodes, enames):
+    """Adjacency matrices of edge-label ids 1..L over the weighted components (0 = no
+    edge), and the label tuple of each id (``keys[0]`` is None)."""
+    midx = {v: i for i, v in enumerate(mnodes)}
+    iidx = {v: i for i, v in enumerate(inodes)}
+    labels: dict = {}
+
+    def code(d):
+        key = tuple(_hashable(d.get(a)) for a in enames)
+        return labels.setdefault(key, len(labels) + 1)
+
+    directed = model.is_directed()
+    am = np.zeros((len(mnodes), len(mnodes)), dtype=np.int64)
+    ai = np.zeros((len(inodes), len(inodes)), dtype=np.int64)
+    for graph, adj, idx in ((model, am, midx), (input, ai, iidx)):
+        for u, v, d in graph.edges(data=True):
+            adj[idx[u], idx[v]] = code(d)
+            if not directed:
+                adj[idx[v], idx[u]] = adj[idx[u], idx[v]]
+    keys = [None] * (len(labels) + 1)
+    for k, i in labels.items():
+        keys[i] = k
+    return am, ai, keys
+
+
+def _edge_costs(keys, ew, costs):
+    """ec[a, b]: the cost of model edge label a against input edge label b (0 = no edge)."""
+    L = len(keys) - 1
+    ec = np.zeros((L + 1, L + 1))
+    ec[0, 1:] = costs.edge_insertion
+    ec[1:, 0] = costs.edge_deletion
+    for a in range(1, L + 1):
+        for b in range(1, L + 1):
+            s = sum(w for w, p, q in zip(ew, keys[a], keys[b]) if p != q)
+            ec[a, b] = min(s, costs.edge_deletion + costs.edge_insertion)
+    return ec
+
+
+def _increments(costs, vs, ec, c_eff):
+    """The smallest increment of the iterative deepening (the smallest positive cost), and
+    the quantum q if every cost is a multiple of it (else 0): then so is every distance,
+    and lower bounds round up to the next multiple (much stronger pruning with the thesis'
+    costs)."""
+    units = [c for c in (costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion,
+                         float(vs[vs > 0].min()) if (vs > 0).any() else 0.0, c_eff) if c > 0]
+    step = min(units) if units else 1.0
+    base = [costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion]
+    base += [float(x) for x in np.unique(vs)] + [float(x) for x in np.unique(ec)]
+    for q in (1.0, 0.5, 0.25, 0.125, 0.1, 0.05, 0.01):
+        if all(abs(b / q - round(b / q)) < 1e-9 for b in base):
+            return step, q
+    return step, 0.0
 
 
 def _counts(adj, L):
@@ -518,6 +556,7 @@ class _Search:
         return max(self._round(bound), 0.0)
 
     def run(self):
+        self.pair = self.p.pair      # (built here: a bound alone does not need it)
         st = self.root()
         # 1. with a budget, a greedy dive first (cheapest candidate at every level, pruned
         # by the caller's bound only): an incumbent to prune with and to fall back on.
@@ -631,7 +670,7 @@ class _Search:
         row_v = p.am[v, :]
         if y >= 0:
             idx = col_v * (p.L + 1) + row_v if p.directed else col_v
-            d = p.pair[y].take(idx, axis=0)
+            d = self.pair[y].take(idx, axis=0)
             parent = st
             st = st.copy(skip=("C", "Cb"))
             st.C = C = parent.C + d  # one pass instead of a copy and an addition
@@ -852,24 +891,62 @@ def error_correcting_subgraph_match(model: nx.Graph, input: nx.Graph,
     >>> r.distance, [op["op"] for op in r.operations]
     (1.0, ['delete_edge'])
     """
-    costs = costs or EditCosts()
-    p = _Problem(model, input, costs, weights, edge_weights, default_weight)
-    s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
-    if s.best_assign is None:
-        if not s.timed_out:
-            return None  # proven: nothing cheaper than upper_bound
-        # a budget ended the search before it found a match below upper_bound: the
-        # fallback dive's match (the distance is unknown, not proven >= upper_bound)
-        s.best_assign = s.greedy_assign[1] if s.greedy_assign else {}
-    best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
-    mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
-    distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
-    alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
-                    for a in s.alternatives]
-    return MatchResult(distance=distance, mapping=mapping, operations=ops,
-                       exact=distance == 0 and not s.timed_out, partial=s.timed_out,
-                       alternatives=alternatives, nodes=s.nodes,
-                       lower_bound=min(distance, s.proven) if s.timed_out else distance)
+    return MatchProblem(model, input, costs, weights, edge_weights, default_weight).match(
+        time_budget=time_budget, upper_bound=upper_bound, max_alternatives=max_alternatives,
+        use_lsa=use_lsa, max_nodes=max_nodes)
+
+
+class MatchProblem:
+    """One (model, input) pair with its cost tables built once, for a lower bound of the
+    subgraph distance and then, if the bound leaves it in question, the search -- as a
+    model database ranks many models (:func:`subgraph_distance_lower_bound`,
+    :func:`error_correcting_subgraph_match` take the same arguments).
+
+    >>> a = nx.DiGraph([(1, 2, {"r": "x"})]); b = nx.DiGraph([(1, 2, {"r": "y"})])
+    >>> prepared = MatchProblem(a, b)
+    >>> prepared.lower_bound() > 0, prepared.match().distance
+    (True, 1.0)
+    """
+
+    def __init__(self, model: nx.Graph, input: nx.Graph, costs: EditCosts | None = None,
+                 weights: Mapping[str, float] | None = None,
+                 edge_weights: Mapping[str, float] | None = None, default_weight: float = 1.0):
+        self.model, self.input = model, input
+        self.costs = costs or EditCosts()
+        self.labels = (weights, edge_weights, default_weight)
+        self.problem = _Problem(model, input, self.costs, weights, edge_weights, default_weight)
+        self._bound = None
+
+    def lower_bound(self) -> float:
+        """The search's bound at its root (see :func:`subgraph_distance_lower_bound`)."""
+        if self._bound is None:
+            s = _Search(self.problem, None, None, 0, True)
+            self._bound = s.root_bound(s.root())
+        return self._bound
+
+    def match(self, time_budget: float | None = None, upper_bound: float | None = None,
+              max_alternatives: int = 0, use_lsa: bool = True,
+              max_nodes: int | None = None) -> MatchResult | None:
+        """The optimal error-correcting subgraph isomorphism (see
+        :func:`error_correcting_subgraph_match`)."""
+        model, input, costs, p = self.model, self.input, self.costs, self.problem
+        weights, edge_weights, default_weight = self.labels
+        s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
+        if s.best_assign is None:
+            if not s.timed_out:
+                return None  # proven: nothing cheaper than upper_bound
+            # a budget ended the search before it found a match below upper_bound: the
+            # fallback dive's match (the distance is unknown, not proven >= upper_bound)
+            s.best_assign = s.greedy_assign[1] if s.greedy_assign else {}
+        best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
+        mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
+        distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)
+        alternatives = [{p.mnodes[u]: p.inodes[x] for u, x in sorted(a.items()) if x >= 0}
+                        for a in s.alternatives]
+        return MatchResult(distance=distance, mapping=mapping, operations=ops,
+                           exact=distance == 0 and not s.timed_out, partial=s.timed_out,
+                           alternatives=alternatives, nodes=s.nodes,
+                           lower_bound=min(distance, s.proven) if s.timed_out else distance)
 
 
 def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
@@ -890,9 +967,7 @@ def subgraph_distance_lower_bound(model: nx.Graph, input: nx.Graph,
     >>> subgraph_distance_lower_bound(a, a), subgraph_distance_lower_bound(a, b) > 0
     (0.0, True)
     """
-    p = _Problem(model, input, costs or EditCosts(), weights, edge_weights, default_weight)
-    s = _Search(p, None, None, 0, True)
-    return s.root_bound(s.root())
+    return MatchProblem(model, input, costs, weights, edge_weights, default_weight).lower_bound()
 
 
 def brute_force_subgraph_match(model: nx.Graph, input: nx.Graph,

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 
 import cv2
+import networkx as nx
 import numpy as np
 
 from . import parts as P
@@ -39,6 +40,11 @@ from .classify import classify_region
 DARK, BACKGROUND, SHADOW, OTHER = 0, 1, 2, 3
 COLOUR_CLASSES = list(P.PALETTE)            # class 4 + i
 CLASS_NAMES = ["dark", "background", "shadow", "other"] + COLOUR_CLASSES
+#: the classes of colours that only small parts come in (RING: purple)
+SMALL_KINDS = ("RING",)
+SMALL_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
+                 if all(k in SMALL_KINDS for k, cs in P.KIND_COLOURS.items() if c in cs)
+                 and any(c in cs for cs in P.KIND_COLOURS.values())]
 BACKGROUND_LEVEL = 122.0
 #: colours farther than this (weighted Lab) from every prototype are of no kit colour
 FAR = 24.0
@@ -166,7 +172,12 @@ def components(cls: np.ndarray, min_area: int):
     """
     out = []
     kernel = np.ones((3, 3), np.uint8)
-    fg = cv2.morphologyEx((cls >= OTHER).astype(np.uint8), cv2.MORPH_OPEN, kernel)
+    for c in SMALL_CLASSES:
+        # a colour only small parts have (rings): seen whole only at a large scale, between
+        # the dark rims of a drawing its face may be a strip of a pixel or two -- no opening
+        _crop_components(cls == c, (0, 0), max(4, min_area // 6), c, out)
+    fg = cv2.morphologyEx(((cls >= OTHER) & ~np.isin(cls, SMALL_CLASSES)).astype(np.uint8),
+                          cv2.MORPH_OPEN, kernel)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
     for i in range(1, n):
         x, y, w, h, area = stats[i]
@@ -210,9 +221,12 @@ def _axis_of(mask, offset):
         4 * np.sqrt(max(lam[1], 0))
 
 
-def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True) -> bool:
+def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True, near=False) -> bool:
     """Whether the gap between pieces ``a`` and ``b`` is covered (by another part, its rim
-    or a hole) rather than open table: only then were they one bar."""
+    or a hole) rather than open table: only then were they one bar. With
+    ``shadow_is_table`` shadow in the gap counts as table, unless the pieces are ``near``
+    (a bar broken at a hole: the hole's blurred rim looks like shadow); open table never
+    bridges."""
     (_, (xa, ya, wa, ha), ma), (_, (xb, yb, wb, hb), mb) = comps[a][:3], comps[b][:3]
     x0, y0 = min(xa, xb), min(ya, yb)
     x1, y1 = max(xa + wa, xb + wb), max(ya + ha, yb + hb)
@@ -229,9 +243,11 @@ def _bridge_is_occluded(comps, a, b, cls, shadow_is_table=True) -> bool:
     if n == 0:
         return True
     sub = cls[y0:y1, x0:x1][bridge]
+    background = np.count_nonzero(sub == BACKGROUND)
+    if shadow_is_table and near:
+        return background <= 0.05 * n
     table = (sub == BACKGROUND) | (sub == SHADOW) if shadow_is_table else sub == BACKGROUND
-    open_table = np.count_nonzero(table)
-    return open_table <= 0.2 * n
+    return np.count_nonzero(table) <= 0.2 * n
 
 
 def _extent_along(comp, d):
@@ -307,87 +323,85 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
     if len(bars) < 2:
         return comps
     geo = {k: _axis_of(comps[k][2], comps[k][1][:2]) for k in bars}
-    parent = {k: k for k in bars}
     links = []
-
-    def find(k):
-        while parent[k] != k:
-            k = parent[k]
-        return k
     for i, a in enumerate(bars):
         for b in bars[i + 1:]:
-            ca, da, wa, la = geo[a]
-            cb, db, wb, lb = geo[b]
-            long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
-            if long_a and long_b:
-                # two long pieces: collinear, the gap between them covered (a hole, an
-                # occluder) -- two bars touching end to end leave table in the notches
-                # between their rounded ends
-                if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
-                    continue
-                d = da if la >= lb else db
-                width = max(wa, wb)
-                lo_gap = -0.2 * width
-            else:
-                # a short piece: a bar broken at a hole (at small scales only a pixel or two
-                # of wood is left beside a hole) or an end cut off by an occluder
-                v = cb - ca
-                u = v / max(np.linalg.norm(v), 1e-9)
-                if long_a or long_b:
-                    d = da if long_a else db
-                    if abs(float(np.dot(u, d))) < np.cos(np.radians(12)):
-                        continue
-                else:
-                    d = u
-                width = max(wa, wb)
-                lo_gap = -0.2 * width
-            v = cb - ca
-            off = abs(v[0] * d[1] - v[1] * d[0])
-            ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
-            gap = max(tb[0] - ta[1], ta[0] - tb[1])
-            hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
-            # (between the small pieces of a bar broken at its holes, dim mixed pixels look
-            # like shadow; between two long pieces, shadow in the gap is table)
-            if off < 0.35 * width and lo_gap <= gap < hi_gap and (
-                    cls is None or _bridge_is_occluded(comps, a, b, cls,
-                                                       shadow_is_table=long_a and long_b)):
-                parent[find(b)] = find(a)
+            d = _join_direction(comps, geo, a, b, cls)
+            if d is not None:
                 links.append((a, b, d))
-    groups = {}
-    for k in bars:
-        groups.setdefault(find(k), []).append(k)
+    joined = nx.Graph()
+    joined.add_nodes_from(bars)
+    joined.add_edges_from((a, b) for a, b, _ in links)
     final = []
-    for members in groups.values():
+    for members in sorted(sorted(c) for c in nx.connected_components(joined)):
         if len(members) > 1 and not _one_bar(comps, members, geo):
             final.extend(_split_group(members, links, comps, geo))
         else:
             final.append(members)
-    out = [c for k, c in enumerate(comps) if k not in parent]
+    out = [c for k, c in enumerate(comps) if k not in geo]
     for members in final:
-        if len(members) == 1:
-            out.append(comps[members[0]])
-            continue
-        x0 = min(comps[k][1][0] for k in members)
-        y0 = min(comps[k][1][1] for k in members)
-        x1 = max(comps[k][1][0] + comps[k][1][2] for k in members)
-        y1 = max(comps[k][1][1] + comps[k][1][3] for k in members)
-        union = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        holes = np.zeros_like(union)
-        for k in members:
-            x, y, w, h = comps[k][1]
-            piece = comps[k][2].astype(np.uint8)
-            filled = piece.copy()
-            cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-            cv2.drawContours(filled, cs, -1, 1, -1)
-            union[y - y0:y + h - y0, x - x0:x + w - x0] |= piece
-            holes[y - y0:y + h - y0, x - x0:x + w - x0] |= filled & (1 - piece)
-        pts = cv2.findNonZero(union)
-        hull = np.zeros_like(union)
-        cv2.fillConvexPoly(hull, cv2.convexHull(pts), 1)
-        merged = (hull & (1 - holes)).astype(bool)
-        # the pixels stay those seen; the shape features are those of the bridged bar
-        out.append((colour_class, (x0, y0, x1 - x0, y1 - y0), union.astype(bool), merged))
+        out.append(comps[members[0]] if len(members) == 1 else _bridged(comps, members, colour_class))
     return out
+
+
+def _join_direction(comps, geo, a, b, cls):
+    """The direction along which pieces ``a`` and ``b`` are one bar, or None."""
+    ca, da, wa, la = geo[a]
+    cb, db, wb, lb = geo[b]
+    long_a, long_b = la > 1.8 * wa, lb > 1.8 * wb
+    v = cb - ca
+    if long_a and long_b:
+        # two long pieces: collinear, the gap between them covered (a hole, an
+        # occluder) -- two bars touching end to end leave table in the notches
+        # between their rounded ends
+        if abs(float(np.dot(da, db))) < np.cos(np.radians(8)):
+            return None
+        d = da if la >= lb else db
+    else:
+        # a short piece: a bar broken at a hole (at small scales only a pixel or two
+        # of wood is left beside a hole) or an end cut off by an occluder
+        u = v / max(np.linalg.norm(v), 1e-9)
+        if long_a or long_b:
+            d = da if long_a else db
+            if abs(float(np.dot(u, d))) < np.cos(np.radians(12)):
+                return None
+        else:
+            d = u
+    width = max(wa, wb)
+    off = abs(v[0] * d[1] - v[1] * d[0])
+    ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
+    gap = max(tb[0] - ta[1], ta[0] - tb[1])
+    hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
+    # (between the small pieces of a bar broken at its holes, dim mixed pixels look
+    # like shadow; between two long pieces, shadow in the gap is table)
+    if off < 0.35 * width and -0.2 * width <= gap < hi_gap and (
+            cls is None or _bridge_is_occluded(comps, a, b, cls, shadow_is_table=long_a and long_b,
+                                               near=gap < 0.35 * width)):
+        return d
+    return None
+
+
+def _bridged(comps, members, colour_class):
+    """One entry for the pieces of a bar: the pixels seen, and the bridged mask (the convex
+    hull of the pieces without their holes) its shape features are measured on."""
+    x0 = min(comps[k][1][0] for k in members)
+    y0 = min(comps[k][1][1] for k in members)
+    x1 = max(comps[k][1][0] + comps[k][1][2] for k in members)
+    y1 = max(comps[k][1][1] + comps[k][1][3] for k in members)
+    union = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    holes = np.zeros_like(union)
+    for k in members:
+        x, y, w, h = comps[k][1]
+        piece = comps[k][2].astype(np.uint8)
+        filled = piece.copy()
+        cs, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(filled, cs, -1, 1, -1)
+        union[y - y0:y + h - y0, x - x0:x + w - x0] |= piece
+        holes[y - y0:y + h - y0, x - x0:x + w - x0] |= filled & (1 - piece)
+    hull = np.zeros_like(union)
+    cv2.fillConvexPoly(hull, cv2.convexHull(cv2.findNonZero(union)), 1)
+    merged = (hull & (1 - holes)).astype(bool)
+    return (colour_class, (x0, y0, x1 - x0, y1 - y0), union.astype(bool), merged)
 
 
 def region_features(mask: np.ndarray, offset) -> dict:
@@ -522,7 +536,6 @@ def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
 def clusters(region_ids, pairs) -> list:
     """Connected components of the adjacency graph, each a sorted list of ids, ordered by
     their smallest id."""
-    import networkx as nx
     graph = nx.Graph()
     graph.add_nodes_from(region_ids)
     graph.add_edges_from((a, b) for a, b in pairs if a in graph and b in graph)
@@ -553,8 +566,74 @@ def adjacency_radius(shape) -> int:
     return max(3, int(round(min(shape[:2]) / 480 * 5)))
 
 
-def assemble_regions(raw, shape) -> dict:
-    """Adjacency, clusters and the output dict from regions carrying ``_bbox``/``_mask``."""
+#: the most a bolt's axis is turned towards the contact with the object on its thread (deg)
+MAX_AXIS_TURN = 40.0
+
+
+def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
+    """Turn the axis of every bolt seen in an assembly (a "T": head and neck) towards the
+    middle of its contact with the object its neck enters.
+
+    A small T is nearly round, so its minor axis -- the direction :func:`bolt_geometry`
+    takes -- is a few pixels' guess; the object the thread goes into touches the neck
+    symmetrically about the axis, so the centre of the contact lies on it. The neighbour
+    whose contact is nearest the estimated direction (within :data:`MAX_AXIS_TURN`) is
+    taken; without one the estimate stays.
+    """
+    by_id = {r["id"]: r for r in raw}
+    for r in raw:
+        f = r.get("features") or {}
+        if r["label"] != "BOLT" or "direction" not in f or (
+                f.get("taper", 1.0) >= 1.6 and f.get("elongation", 1.0) >= 2.0):
+            continue                                   # a free bolt (a nail) has a sure axis
+        x, y, w, h = r["_bbox"]
+        ys, xs = np.nonzero(r["_mask"])
+        pts = np.stack([xs + x, ys + y], axis=1).astype(float)
+        c = pts.mean(axis=0)
+        d0 = np.asarray(f["direction"], float)
+        best, best_dot = None, np.cos(np.radians(MAX_AXIS_TURN))
+        for nid in neighbours.get(r["id"], []):
+            n = by_id[nid]
+            if n["label"] in ("SHADOW", "BOLT", "UNKNOWN"):
+                continue
+            contact = _contact(lab, pts, nid, radius)
+            if contact is None:
+                continue
+            u = contact - c
+            norm = float(np.hypot(*u))
+            if norm < 1e-6:
+                continue
+            u = u / norm
+            if float(u @ d0) > best_dot:
+                best, best_dot = u, float(u @ d0)
+        if best is None:
+            continue
+        t = (pts - c) @ best
+        head, tip = c + best * t.min() * 0.5, c + best * t.max()
+        f["head"], f["tip"] = _round([float(head[0]), float(head[1])]), _round([float(tip[0]), float(tip[1])])
+        f["direction"] = _round([float(best[0]), float(best[1])], 3)
+        r["axis"] = [f["head"], f["tip"]]
+
+
+def _contact(lab, pts, other: int, radius: int):
+    """The centre of the pixels of ``pts`` within ``radius`` of region ``other``, or None."""
+    h, w = lab.shape
+    xi = np.clip(pts[:, 0].astype(int), 0, w - 1)
+    yi = np.clip(pts[:, 1].astype(int), 0, h - 1)
+    x0, x1 = max(0, xi.min() - radius), min(w, xi.max() + radius + 1)
+    y0, y1 = max(0, yi.min() - radius), min(h, yi.max() + radius + 1)
+    near = cv2.dilate((lab[y0:y1, x0:x1] == other).astype(np.uint8),
+                      np.ones((2 * radius + 1, 2 * radius + 1), np.uint8))
+    sel = near[yi - y0, xi - x0].astype(bool)
+    if sel.sum() < 2:
+        return None
+    return pts[sel].mean(axis=0)
+
+
+def assemble_regions(raw, shape, refine_bolts: bool = False) -> dict:
+    """Adjacency, clusters and the output dict from regions carrying ``_bbox``/``_mask``;
+    with ``refine_bolts`` the axes of bolts in assemblies are refined from their contacts
+    (:func:`refine_bolt_axes`; made for top views, where the contact is the neck's)."""
     h, w = shape[:2]
     lab = _label_image(raw, (h, w))
     pairs = adjacency(lab, raw, adjacency_radius((h, w)))
@@ -564,6 +643,8 @@ def assemble_regions(raw, shape) -> dict:
     for a, b in pairs:
         neighbours[a].append(b)
         neighbours[b].append(a)
+    if refine_bolts:
+        refine_bolt_axes(raw, lab, neighbours, adjacency_radius((h, w)))
     regions = []
     for r in raw:
         out = {k: v for k, v in r.items() if not k.startswith("_")}
@@ -615,14 +696,15 @@ def segment_colour(image: np.ndarray) -> dict:
             continue
         colour = CLASS_NAMES[c] if c >= 4 else None
         f = region_features(bridged[0] if bridged else mask, bbox[:2])
-        if f["width"] < 3.5:          # a sliver along an edge, not an object
+        min_width = 1.0 if c in SMALL_CLASSES else 3.5
+        if f["width"] < min_width:          # a sliver along an edge, not an object
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
-        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f))
+        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width))
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
-    return assemble_regions(raw, (h, w))
+    return assemble_regions(raw, (h, w), refine_bolts=True)
 
 
 FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongation", "aspect",
@@ -630,7 +712,7 @@ FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongati
                 "skew_minor")
 
 
-def region_entry(label, colour, conf, alts, mask, bbox, features=None):
+def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width: float = 3.5):
     """One region of the output (with the private ``_bbox`` and ``_mask`` that
     :func:`assemble_regions` needs) from its label, colour, confidence, ranked
     ``alternatives`` [(label, p)], pixel mask (bbox crop) and bbox (x, y, w, h); bars get
@@ -638,7 +720,7 @@ def region_entry(label, colour, conf, alts, mask, bbox, features=None):
     are the shape features if already measured. None for a sliver (narrower than 3.5 px).
     """
     f = features if features is not None else region_features(mask, bbox[:2])
-    if f["width"] < 3.5:
+    if f["width"] < min_width:
         return None
     feats = {k: _round(f[k], 3) for k in FEATURE_KEYS}
     feats["hole_points"] = _round(f["hole_points"])
