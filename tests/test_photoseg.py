@@ -191,3 +191,23 @@ def test_an_edge_strip_between_two_parts_makes_no_part():
     r = regions_from_probabilities(cp, kp, (120, 160))
     assert sorted((x["label"], x["color"]) for x in r["regions"]) == [("CUBE", "green"), ("CUBE", "red")]
     assert len(r["regions"]) == 2
+
+
+def test_touching_fragments_of_one_colour_are_joined_when_unsure():
+    # one red part the net reads half as cube, half as bolt, unsure of both
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 40), slice(10, 25)), "CUBE", "red", p=0.5)
+    _paint(cp, kp, (slice(10, 40), slice(25, 40)), "BOLT", "red", p=0.45)
+    cp[CLASSES.index("BOLT"), 10:40, 10:25] = 0.4
+    cp[CLASSES.index("CUBE"), 10:40, 25:40] = 0.4
+    assert len(regions_from_probabilities(cp, kp, (120, 160), merge_conf=0)["regions"]) == 2
+    r = regions_from_probabilities(cp, kp, (120, 160), merge_conf=0.6)
+    (reg,) = r["regions"]
+    assert reg["label"] in ("CUBE", "BOLT") and reg["color"] == "red"
+    assert {reg["label"], reg["alternatives"][0][0]} == {"CUBE", "BOLT"}
+    assert abs(reg["area"] - 60 * 60) < 130
+    # a sure cube next to a sure bolt of the same colour stays two parts
+    cp2, kp2 = _probs(60, 80)
+    _paint(cp2, kp2, (slice(10, 40), slice(10, 25)), "CUBE", "red", p=0.9)
+    _paint(cp2, kp2, (slice(10, 40), slice(25, 40)), "BOLT", "red", p=0.9)
+    assert len(regions_from_probabilities(cp2, kp2, (120, 160), merge_conf=0.6)["regions"]) == 2

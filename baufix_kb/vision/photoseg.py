@@ -57,6 +57,11 @@ FLAT_THRESHOLD = 0.3
 #: an edge blob the part classes read as one class becomes a part of its own from this share
 #: of the fragment size (:func:`_edge_slivers`); 0 turns it off
 SLIVER_RATIO = 0.25
+#: touching fragments of one colour with different labels are joined when one of them is
+#: less sure of its label than this (:func:`_merge_unsure`); 0 turns it off. Off: at 0.6
+#: it gained 3 points of parts labelled on the val split, but lost 2 on the held-out seeds
+#: and 2.5 on the reference photos (docs/vision.md)
+MERGE_CONF = 0.0
 #: a region's class distribution (mean over its pixels) is softened by this temperature
 #: before its label, confidence and alternatives are read off it: the net is often
 #: confidently wrong (a bolt head read as a cube at 0.8), and the detector's labelings only
@@ -270,9 +275,73 @@ def _edge_slivers(part_cls: np.ndarray, cls: np.ndarray, inst: np.ndarray, info:
     return n
 
 
+def _merge_unsure(inst: np.ndarray, small_inst: np.ndarray, cp: np.ndarray, kp: np.ndarray,
+                  max_conf: float, min_contact: float = 0.2) -> np.ndarray:
+    """Join touching fragments of one part: two instances that touch directly (no edge or
+    table pixel between), have the same most likely colour and different labels, at least
+    one of them unsure (label confidence below ``max_conf``), sharing at least
+    ``min_contact`` of the smaller one's outline, are one part read as two (a bolt head
+    half "cube", half "bolt"). ``small_inst`` is ``inst`` on the grid of ``cp``/``kp``
+    (class and colour probabilities); returns the new instance map.
+
+    >>> cp = np.zeros((len(CLASSES), 4, 8), np.float32); kp = np.zeros((len(COLOURS), 4, 8), np.float32)
+    >>> cp[CLASSES.index("CUBE"), :, :4] = .5; cp[CLASSES.index("BOLT"), :, :4] = .4
+    >>> cp[CLASSES.index("BOLT"), :, 4:] = .5; cp[CLASSES.index("CUBE"), :, 4:] = .4
+    >>> kp[0] = 1                                      # all red
+    >>> inst = np.zeros((4, 8), np.int32); inst[:, :4] = 1; inst[:, 4:] = 2
+    >>> _merge_unsure(inst, inst, cp, kp, 0.6)[0].tolist()
+    [1, 1, 1, 1, 1, 1, 1, 1]
+    >>> kp[0, :, 4:] = 0; kp[3, :, 4:] = 1                # the right one green: two parts
+    >>> _merge_unsure(inst, inst, cp, kp, 0.6)[0].tolist()
+    [1, 1, 1, 1, 2, 2, 2, 2]
+    """
+    n = int(inst.max()) + 1
+    if n <= 2 or max_conf <= 0:
+        return inst
+    flat = small_inst.ravel()
+    cnt = np.bincount(flat, minlength=n).astype(np.float64)
+    pk = list(range(1, EDGE))
+    pcs = np.stack([np.bincount(flat, weights=cp[k].ravel(), minlength=n) for k in pk])
+    cols = np.stack([np.bincount(flat, weights=kp[c].ravel(), minlength=n) for c in range(kp.shape[0])])
+    tot = np.maximum(pcs.sum(axis=0), 1e-9)
+    conf = pcs.max(axis=0) / tot
+    top = pcs.argmax(axis=0)
+    colour = cols.argmax(axis=0)
+    outline = np.zeros(n, np.int64)
+    pairs = []
+    for a, b in ((inst[:, :-1], inst[:, 1:]), (inst[:-1, :], inst[1:, :])):
+        diff = a != b
+        outline += np.bincount(a[diff], minlength=n) + np.bincount(b[diff], minlength=n)
+        sel = diff & (a > 0) & (b > 0)
+        pairs.append(np.stack([np.minimum(a[sel], b[sel]), np.maximum(a[sel], b[sel])], axis=1))
+    pairs = np.concatenate(pairs).astype(np.int64)
+    if not len(pairs):
+        return inst
+    code, contact = np.unique(pairs[:, 0] * n + pairs[:, 1], return_counts=True)
+    parent = np.arange(n)
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    for c, k in sorted(zip(code.tolist(), contact.tolist()), key=lambda t: (-t[1], t[0])):
+        a, b = c // n, c % n
+        if cnt[a] == 0 or cnt[b] == 0 or top[a] == top[b] or colour[a] != colour[b]:
+            continue
+        if min(conf[a], conf[b]) >= max_conf or k < min_contact * min(outline[a], outline[b]):
+            continue
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    target = np.array([find(i) for i in range(n)])
+    return target[inst]
+
+
 def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False,
                                sliver_ratio: float = SLIVER_RATIO,
-                               temperature: float | None = None):
+                               temperature: float | None = None,
+                               merge_conf: float | None = None):
     """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
     probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W).
 
@@ -287,6 +356,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     """
     from .segment import assemble_regions, region_entry
     temperature = float(TEMPERATURE if temperature is None else temperature)
+    merge_conf = float(MERGE_CONF if merge_conf is None else merge_conf)
     H, W = shape[:2]
     sy, sx = cp.shape[1] / H, cp.shape[2] / W
     up = _upsample(cp, (H, W))
@@ -344,8 +414,12 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         inst[y0:y1, x0:x1] = sub
     raw = []
     pk = list(range(1, EDGE))
-    small_inst = inst[(np.arange(cp.shape[1]) / sy).astype(int)[:, None],
-                      (np.arange(cp.shape[2]) / sx).astype(int)[None, :]]
+    grid = ((np.arange(cp.shape[1]) / sy).astype(int)[:, None],
+            (np.arange(cp.shape[2]) / sx).astype(int)[None, :])
+    small_inst = inst[grid]
+    if merge_conf > 0:
+        inst = _merge_unsure(inst, small_inst, cp, kp, merge_conf)
+        small_inst = inst[grid]
     from scipy.ndimage import find_objects
     for k, sl in enumerate(find_objects(inst)):
         rid = k + 1
