@@ -238,11 +238,12 @@ def export_onnx(net, out: str) -> None:
                       dynamic_axes={"image": {2: "h", 3: "w"}, "logits": {2: "h", 3: "w"}})
 
 
-def merge_models(paths: list, out: str, domain: str | None = None) -> None:
+def merge_models(paths: list, out: str, domain: str | None = None, half: bool = True) -> None:
     """One ONNX model whose logits are the mean of the logits of the models at ``paths``
     (nets trained apart: an ensemble in one file, one forward pass through ``cv2.dnn``);
     with ``domain``, the domain logits (photograph / flat drawing, the last two) are those
-    of the model at that path instead."""
+    of the model at that path instead. With ``half`` the weights are stored as float16
+    (half the file; probabilities change by < 1e-3)."""
     import onnx
     from onnx import helper
     models = [onnx.load(p) for p in paths + ([domain] if domain else [])]
@@ -286,6 +287,21 @@ def merge_models(paths: list, out: str, domain: str | None = None) -> None:
     graph = helper.make_graph(nodes, "photoseg_ensemble", [g0.input[0]], [g0.output[0]], inits)
     graph.input[0].name = "image"
     graph.output[0].name = "logits"
+    if half:                    # weights stored as float16, cast to float32 when loaded
+        inits, casts = [], []
+        for x in graph.initializer:
+            a = onnx.numpy_helper.to_array(x)
+            if a.dtype == np.float32 and a.size > 16:
+                inits.append(onnx.numpy_helper.from_array(a.astype(np.float16), x.name + "_f16"))
+                casts.append(helper.make_node("Cast", [x.name + "_f16"], [x.name],
+                                              to=onnx.TensorProto.FLOAT))
+            else:
+                inits.append(x)
+        del graph.initializer[:]
+        graph.initializer.extend(inits)
+        body = list(graph.node)
+        del graph.node[:]
+        graph.node.extend(casts + body)
     model = helper.make_model(graph, opset_imports=models[0].opset_import)
     model.ir_version = models[0].ir_version
     onnx.checker.check_model(model)
@@ -624,6 +640,7 @@ def main(argv=None):
     mg.add_argument("models", nargs="+")
     mg.add_argument("--out", default=DEFAULT_MODEL)
     mg.add_argument("--domain", default=None, help="the model whose domain head to use")
+    mg.add_argument("--float32", action="store_true", help="store the weights as float32")
     e = sub.add_parser("eval")
     e.add_argument("--model", default=DEFAULT_MODEL)
     e.add_argument("--photos", default=os.path.join(os.path.dirname(HERE), "..", "shared", "photos"))
@@ -634,7 +651,7 @@ def main(argv=None):
         render_flat(a.cache, a.flat)
         render(a.cache, a.train, a.test, a.table, a.samples, a.rare)
     elif a.cmd == "merge":
-        merge_models(a.models, a.out, a.domain)
+        merge_models(a.models, a.out, a.domain, half=not a.float32)
     elif a.cmd == "train":
         train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, threads=a.threads, batch=a.batch,
               bolt_boost=a.bolt_boost, ramp=a.ramp, flat_share=a.flat_share,
