@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 from . import batch
+from .cliutil import progress_bar
 from .errors import UsageError
 
 #: how to install the optional extra the distributed runs need
@@ -145,16 +146,7 @@ class Progress:
 
     def __init__(self, total: int, done: int = 0):
         self.total, self.count = total, done
-        self.bar = None
-        if sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-                # no monitor thread: pool workers are forked from this process later
-                tqdm.monitor_interval = 0
-                self.bar = tqdm(total=total, initial=done, unit="input", file=sys.stderr,
-                                dynamic_ncols=True)
-            except ImportError:
-                pass
+        self.bar = progress_bar(total, "input", initial=done)
 
     def update(self, row: dict) -> None:
         self.count += 1

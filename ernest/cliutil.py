@@ -277,3 +277,18 @@ def time_limit(seconds: float | None, what: str, max_memory_mb: float = MAX_MEMO
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def progress_bar(total: int, unit: str, desc: str | None = None, initial: int = 0):
+    """A tqdm bar on stderr when stderr is a terminal, else None (the caller then prints a
+    plain line per item, which a log keeps readable)."""
+    if not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    # no monitor thread: pool workers may be forked from this process later
+    tqdm.monitor_interval = 0
+    return tqdm(total=total, initial=initial, unit=unit, desc=desc, file=sys.stderr,
+                dynamic_ncols=True, leave=False)

@@ -27,18 +27,21 @@ def _list(text: str, allowed, what: str) -> tuple:
 
 
 class _Progress:
-    """A progress bar on stderr (tqdm), or nothing."""
+    """A progress bar on stderr when it is a terminal, else a plain line per scene, or
+    nothing (``enabled`` False)."""
 
     def __init__(self, total: int, enabled: bool, what: str):
-        self.bar = None
-        if enabled and total:
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, desc=what, unit="scene", file=sys.stderr, leave=False,
-                            dynamic_ncols=True)
+        from ernest.cliutil import progress_bar
+        self.total, self.count, self.what = total, 0, what
+        self.enabled = enabled and bool(total)
+        self.bar = progress_bar(total, "scene", what) if self.enabled else None
 
     def __call__(self):
+        self.count += 1
         if self.bar is not None:
             self.bar.update(1)
+        elif self.enabled:
+            print(f"[{self.count}/{self.total}] {self.what}", file=sys.stderr, flush=True)
 
     def close(self):
         if self.bar is not None:
