@@ -713,6 +713,8 @@ def write_report(job, out_dir: str | None) -> dict:
             lines.append(f"  (not a plan: {e})")
     if scene.memory is not None:
         result["memory"] = _remember(scene, summary)
+        if any(m["hit"] for m in result["memory"]):
+            result["interpreted"] = True     # recalled assemblies count (exit status 0)
         for m in result["memory"]:
             if m["hit"]:
                 lines.append(f"cluster {m['cluster']}: recognised from the memory ({m['hit']}"

@@ -138,7 +138,8 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
     datasets, analyse their alternatives under the KB's control variants within one time
     budget, then write ``result.json``, the search tree and what the KB's ``report`` hook
     adds, and print a summary. Returns the exit status: 0 when some dataset was
-    interpreted, 1 when none was."""
+    interpreted (``interpreted`` of the summary, which the report hook may set), 1 when
+    none was."""
     from .job import check_input
     job_options(kb, options)  # a bad --strategy is refused before the input is looked at
     check_input(input_path)
@@ -162,4 +163,5 @@ def run_analysis_job(kb: KnowledgeBase, input_path: str, out_dir: str | None,
             solution = best.result.best if best else None
             for root in (solution.roots if solution else ()):
                 print(to_text(root))
-    return 0 if job.interpreted else 1
+    # (the report hook may know interpretations the searches did not make, e.g. recalled ones)
+    return 0 if summary.get("interpreted") else 1

@@ -204,8 +204,8 @@ def test_analyze_with_memory_does_not_parse_a_known_cluster_again(tmp_path, caps
     first = json.loads(capsys.readouterr().out)
     (found,) = [c for c in first["clusters"] if c["assemblies"]]
     assert [m["hit"] for m in first["memory"]] == [None]
-    # exit 1: no cluster was parsed to an interpretation -- the assembly came from the memory
-    assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(mem), "--json"]) == 1
+    # exit 0: no cluster was parsed, but the assembly recalled from the memory counts
+    assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(mem), "--json"]) == 0
     second = json.loads(capsys.readouterr().out)
     assert found["index"] not in [c["index"] for c in second["clusters"]]      # not analysed
     (m,) = second["memory"]
