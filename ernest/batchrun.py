@@ -192,7 +192,46 @@ def _tasks(settings: BatchSettings, kb, pending: list, by_value: bool) -> list:
 
 def run_batch(settings: BatchSettings, kb) -> int:
     """The batch of ``settings``: returns the exit status (module docstring)."""
-    from .cliutil import json_line, out_dir
+    names, rows, pending = _plan(settings, kb)
+    started = time.perf_counter()
+    client = None
+    by_value = settings.inputs_by == "value"
+    if settings.scheduler:
+        client = dask_client(settings.scheduler, settings.jobs)
+        if settings.inputs_by == "auto" and pending and settings.scheduler != "local":
+            by_value = not shared_filesystem(client, pending[0][0])
+    tasks = _tasks(settings, kb, pending, by_value)
+    progress = Progress(len(names), len(rows))
+    memory: dict[int, float] = {}
+    order = {name: k for k, name in enumerate(names)}
+
+    def table_rows():
+        return [rows[n] for n in sorted(rows, key=order.get)]
+    try:
+        outcomes = dask_outcomes(tasks, client) if client is not None else \
+            local_outcomes(tasks, settings.jobs)
+        _collect(settings, outcomes, rows, memory, progress, table_rows)
+    finally:
+        progress.close()
+        if rows:
+            batch.write_table(settings.out, table_rows())
+        if client is not None:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None and settings.scheduler == "local":
+                cluster.close()
+    final = table_rows()
+    if settings.html:
+        from .htmlreport import write_index
+        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)],
+                    columns=batch.COLUMNS, kb=kb)
+    return _summary(settings, final, memory, time.perf_counter() - started)
+
+
+def _plan(settings: BatchSettings, kb):
+    """The inputs' result names, the rows of those already complete (``--resume``) and
+    the ``(path, name)`` pairs left to analyse."""
+    from .cliutil import out_dir
     inputs = batch.find_inputs(settings.inputs, batch.accepts_of(kb))
     if not inputs:
         raise UsageError("no inputs: " + " ".join(settings.inputs))
@@ -208,63 +247,44 @@ def run_batch(settings: BatchSettings, kb) -> int:
                 batch.add_report(kb, settings.out, name)
         else:
             pending.append((path, name))
-    started = time.perf_counter()
-    client = None
-    by_value = settings.inputs_by == "value"
-    if settings.scheduler:
-        client = dask_client(settings.scheduler, settings.jobs)
-        if settings.inputs_by == "auto" and pending and settings.scheduler != "local":
-            by_value = not shared_filesystem(client, pending[0][0])
-    tasks = _tasks(settings, kb, pending, by_value)
-    progress = Progress(len(inputs), len(rows))
-    memory: dict[int, float] = {}
-    order = {name: k for k, name in enumerate(names)}
-    last_table = time.monotonic()
+    return names, rows, pending
 
-    def table_rows():
-        return [rows[n] for n in sorted(rows, key=order.get)]
-    try:
-        outcomes = dask_outcomes(tasks, client) if client is not None else \
-            local_outcomes(tasks, settings.jobs)
-        for outcome in outcomes:
-            row = outcome.row
-            if not row.get("error"):
-                try:
-                    batch.store_result(settings.out, outcome)
-                except (OSError, batch.ErnestError) as exc:
-                    row = {**row, "status": "error", "error": " ".join(str(exc).split())}
-            rows[outcome.name] = row
-            memory[outcome.pid] = max(memory.get(outcome.pid, 0.0), outcome.peak_mb)
-            progress.update(row)
-            if settings.json:
-                sys.stdout.write(json_line({"name": outcome.name, **{c: row.get(c, "") for c in batch.COLUMNS}})
-                                 + "\n")
-                sys.stdout.flush()
-            if time.monotonic() - last_table > 1.0:
-                batch.write_table(settings.out, table_rows(), parquet=False)
-                last_table = time.monotonic()
-    finally:
-        progress.close()
-        if rows:
-            batch.write_table(settings.out, table_rows())
-        if client is not None:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None and settings.scheduler == "local":
-                cluster.close()
-    final = table_rows()
+
+def _collect(settings: BatchSettings, outcomes, rows, memory, progress, table_rows) -> None:
+    """Store each outcome as it comes, with its row, progress and JSON line; the table is
+    rewritten at most once a second (and at the end, by the caller)."""
+    from .cliutil import json_line
+    last_table = time.monotonic()
+    for outcome in outcomes:
+        row = outcome.row
+        if not row.get("error"):
+            try:
+                batch.store_result(settings.out, outcome)
+            except (OSError, batch.ErnestError) as exc:
+                row = {**row, "status": "error", "error": " ".join(str(exc).split())}
+        rows[outcome.name] = row
+        memory[outcome.pid] = max(memory.get(outcome.pid, 0.0), outcome.peak_mb)
+        progress.update(row)
+        if settings.json:
+            sys.stdout.write(json_line({"name": outcome.name, **{c: row.get(c, "") for c in batch.COLUMNS}})
+                             + "\n")
+            sys.stdout.flush()
+        if time.monotonic() - last_table > 1.0:
+            batch.write_table(settings.out, table_rows(), parquet=False)
+            last_table = time.monotonic()
+
+
+def _summary(settings: BatchSettings, final: list, memory: dict, seconds: float) -> int:
+    """Print the batch's last line (or JSON object); return its exit status."""
+    from .cliutil import json_line
     failed = sum(1 for r in final if r["status"] == "error")
-    if settings.html:
-        from .htmlreport import write_index
-        write_index(settings.out, final, names=[n for n in sorted(rows, key=order.get)],
-                    columns=batch.COLUMNS, kb=kb)
     status = 0 if failed == 0 else (2 if failed == len(final) else 1)
     if settings.json:
         sys.stdout.write(json_line({"batch": {
             "inputs": len(final), "ok": sum(r["status"] == "ok" for r in final),
             "none": sum(r["status"] == "none" for r in final), "errors": failed,
             "resumed": sum(bool(r.get("resumed")) for r in final),
-            "seconds": round(time.perf_counter() - started, 3),
+            "seconds": round(seconds, 3),
             "peak_mb_per_worker": sorted(memory.values()), "out": settings.out,
             "exit": status}}) + "\n")
     else:
