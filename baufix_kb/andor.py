@@ -130,7 +130,7 @@ def canonical_subassembly(chains, orders, is_nut) -> tuple:
     for c in chains:
         for o in c:
             occ[o] = occ.get(o, 0) + 1
-    ordered = sorted(((len(c), tuple((is_nut[o], occ[o]) for o in c)), c) for c in chains)
+    ordered = sorted(((len(c), tuple([(is_nut[o], occ[o]) for o in c])), c) for c in chains)
     ren: dict = {}
     for _sig, c in ordered:
         for o in c:
@@ -140,8 +140,9 @@ def canonical_subassembly(chains, orders, is_nut) -> tuple:
         for o in seq:
             if o not in ren:
                 ren[o] = len(ren)
-    return (tuple(tuple(ren[o] for o in c) for _sig, c in ordered),
-            tuple(sorted(tuple(ren[o] for o in seq) for seq in orders)),
+    rename = ren.__getitem__
+    return (tuple(tuple(map(rename, c)) for _sig, c in ordered),
+            tuple(sorted(tuple(map(rename, seq)) for seq in orders)),
             tuple(sorted(ren[o] for o in ren if is_nut[o])))
 
 
@@ -206,6 +207,7 @@ class _FastCounter:
 
     def _decompositions(self, chains, orders):
         is_nut, mask = self.is_nut, self.mask
+        masked = [(d, mask(d)) for d in chains]     # once per subassembly, not per chain
         for c in chains:
             nut = c[-1]
             if not is_nut[nut]:
@@ -216,12 +218,12 @@ class _FastCounter:
                     j = i
                     break
             kept = c[:j + 1]
-            remaining = [d for d in chains if d is not c]
+            remaining = [dm for dm in masked if dm[0] is not c]
             if len(kept) > 1:
-                remaining.append(kept)
+                remaining.append((kept, mask(kept)))
             comps: list = []  # [mask, [chains]] pairwise disjoint
-            for d in remaining:
-                m, ch = mask(d), [d]
+            for d, m in remaining:
+                ch = [d]
                 rest = []
                 for cm, cch in comps:
                     if cm & m:
