@@ -40,14 +40,10 @@ def test_console_script_runs():
 
 
 def test_help_loads_no_heavy_module():
-    # the engine's commands and the baufix command modules of plans, matching, structures
-    # and vision (baufix_kb/commands/photo.py is checked by its own tests)
-    code = ("import sys, importlib; from ernest.cli import CommandLine; cli = CommandLine(); "
-            "import ernest.commands as c; c.add_commands(cli); "
-            "[importlib.import_module('baufix_kb.commands.' + m).add_commands(cli) "
-            "for m in ('match', 'plan', 'structures', 'vision')]; "
+    # the whole parser: the engine's commands and every command module found
+    code = ("import sys; from ernest.cli import build_parser; build_parser(); "
             "print(sorted(m for m in ('numpy', 'scipy', 'networkx', 'cv2', 'matplotlib', "
-            "'lark', 'jsonschema') if m in sys.modules))")
+            "'lark', 'jsonschema', 'jinja2', 'tqdm', 'dask', 'yaml', 'mitsuba') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"

@@ -104,7 +104,6 @@ def _render_photo(args) -> int:
 
 
 def add_commands(cli) -> None:
-    from baufix_kb.photo.textures import TABLES
     p = cli.command("render-photo", "Render baufix plans photo-realistically (Mitsuba 3), with an "
                     "instance mask and ground truth.")
     p.add_argument("plans", nargs="*", metavar="PLAN", help="plan files or plan text, one assembly each")
@@ -119,7 +118,10 @@ def add_commands(cli) -> None:
                         "hard light, textured table (default a)")
     p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480)")
     p.add_argument("--samples", type=int, metavar="N", help="samples per pixel (default 16)")
-    p.add_argument("--table", choices=sorted(TABLES), help="table material (default: random for the difficulty)")
+    # (the names are checked when rendering: the texture module is not imported for --help)
+    p.add_argument("--table", metavar="NAME",
+                   help="table material, e.g. 'grey cloth', 'wood', 'beige linen' (default: random "
+                        "for the difficulty; a wrong name lists them)")
     p.add_argument("--jpeg", type=int, metavar="Q",
                    help="JPEG quality to compress with (0: none; default: the difficulty's)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")

@@ -44,7 +44,7 @@ def _render_sequence(args) -> int:
 
 
 def add_commands(cli) -> None:
-    from baufix_kb.temporal.sequence import DIFFICULTIES, RENDERERS
+    from baufix_kb.temporal.presets import DIFFICULTIES, RENDERERS
     p = cli.command("render-sequence",
                     "Draw the frames of a two-handed construction of the given plans, with ground truth.")
     p.add_argument("plans", nargs="*", metavar="PLAN.txt", help="plan files, one assembly each")

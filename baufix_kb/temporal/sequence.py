@@ -33,13 +33,10 @@ from ..vision import render as R
 from ..vision.layout import layout_drawing
 from ..vision.plan_adapter import spec_from_plan
 from .construction import chain_ids, construction, poset_text
+from .presets import DIFFICULTIES, RENDERERS
 
-#: difficulty -> (renderer preset, hide a small part in the last frame)
-DIFFICULTIES = {"easy": ("easy", False), "medium": ("medium", False), "hard": ("hard", False),
-                "hidden": ("easy", True), "hidden-medium": ("medium", True)}
 #: kinds that may be hidden in the last frame (Fig. 3.21)
 SMALL_KINDS = ("RING",)
-RENDERERS = ("flat", "photo")
 FORMAT = "ernest-baufix-sequence"
 
 
