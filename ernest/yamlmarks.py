@@ -182,7 +182,9 @@ class _DocumentBuilder:
             if "could not determine a constructor" in str(exc.problem):
                 raise self.err(f"unknown YAML tag {tag!r}", event.start_mark) from None
             raise self.err(f"bad {_short_tag(tag)} value: {_one_line(exc.problem)}", event.start_mark) from None
-        except (ValueError, TypeError, OverflowError, ArithmeticError, yaml.YAMLError):
+        except (ValueError, TypeError, OverflowError, ArithmeticError, AttributeError, yaml.YAMLError):
+            # (PyYAML's !!timestamp constructor fails with AttributeError on a value its
+            # pattern does not match)
             raise self.err(f"bad {_short_tag(tag)} value {event.value[:40]!r}", event.start_mark) from None
         if isinstance(value, (bytes, bytearray)):
             raise self.err("binary (!!binary) values are not supported", event.start_mark)

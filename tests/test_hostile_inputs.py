@@ -36,6 +36,8 @@ def one_line_error(capfd, argv, status=2):
     ("a: !!int abc\n", ":1:4:", "bad !!int value 'abc'"),
     ("a: !!float x\n", ":1:4:", "bad !!float value"),
     ("a: !!timestamp 2001-13-45\n", ":1:4:", "bad !!timestamp value"),
+    ("a: !!timestamp hello\n", ":1:4:", "bad !!timestamp value"),      # (AttributeError in PyYAML)
+    ("!!timestamp 2001-13-45\nscene: x\n", ":1:1:", "bad !!timestamp value"),
     ("? !!set {a, b}\n: 1\n", ":1:3:", "mapping key must be a scalar"),
     ("!foo x: 1\n", ":1:1:", "unknown YAML tag '!foo'"),
     ("a: !foo x\n", ":1:4:", "unknown YAML tag '!foo'"),
