@@ -354,17 +354,56 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     >>> [(x["label"], x["color"], x["area"]) for x in r["regions"]]
     [('CUBE', 'red', 400)]
     """
-    from .segment import assemble_regions, region_entry
+    from .segment import assemble_regions
     temperature = float(TEMPERATURE if temperature is None else temperature)
     merge_conf = float(MERGE_CONF if merge_conf is None else merge_conf)
     H, W = shape[:2]
     sy, sx = cp.shape[1] / H, cp.shape[2] / W
-    up = _upsample(cp, (H, W))
+    cls, up_parts = _pixel_classes(_upsample(cp, (H, W)))
+    scale = (W * H) / float(640 * 480)
+    min_area = max(12, int(round(60 * scale)))
+    inst, info, n = _instances(cls)
+    min_keep = max(min_area, int(round(250 * scale)))
+    inst = _absorb_fragments(inst, n, min_keep)
+    if sliver_ratio > 0:
+        n = _edge_slivers(up_parts, cls, inst, info, n, max(min_area, int(round(sliver_ratio * min_keep))))
+    del up_parts
+    _grow_into_free(cls, inst, scale)
+    grid = ((np.arange(cp.shape[1]) / sy).astype(int)[:, None],
+            (np.arange(cp.shape[2]) / sx).astype(int)[None, :])
+    small_inst = inst[grid]
+    if merge_conf > 0:
+        inst = _merge_unsure(inst, small_inst, cp, kp, merge_conf)
+        small_inst = inst[grid]
+    from scipy.ndimage import find_objects
+    raw = []
+    for k, sl in enumerate(find_objects(inst)):
+        if sl is not None:
+            e = _region(inst, small_inst, k + 1, sl, cp, kp, (sy, sx), min_area, temperature)
+            if e is not None:
+                raw.append(e)
+    raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
+    for i, r in enumerate(raw):
+        r["id"] = i + 1
+    out = assemble_regions(raw, (H, W))
+    if return_classes:              # the class of every pixel as the regions label it
+        labmap = np.zeros((H, W), np.uint8)
+        for r in raw:
+            x, y, w, h = r["_bbox"]
+            labmap[y:y + h, x:x + w][r["_mask"]] = CLASSES.index(r["label"])
+        return out, labmap
+    return out
+
+
+def _pixel_classes(up):
+    """Per pixel the most probable class (of all) and the most probable part class, from
+    the upsampled probabilities (argmax channel by channel: fast, little memory)."""
+    H, W = up.shape[1:]
     cls = np.zeros((H, W), np.uint8)
     best = up[0].copy()
-    up_parts = np.ones((H, W), np.uint8)               # argmax over the part classes only
+    up_parts = np.ones((H, W), np.uint8)
     best_part = up[1].copy()
-    for k in range(1, len(up)):                        # argmax, channel by channel (fast)
+    for k in range(1, len(up)):
         better = up[k] > best
         cls[better] = k
         np.maximum(best, up[k], out=best)
@@ -372,12 +411,15 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
             better = up[k] > best_part
             up_parts[better] = k
             np.maximum(best_part, up[k], out=best_part)
-    del up, best, best_part
-    scale = (W * H) / float(640 * 480)
-    min_area = max(12, int(round(60 * scale)))
-    # instances: components of every part class (EDGE and table separate them)
+    return cls, up_parts
+
+
+def _instances(cls):
+    """Instances: the components of every part class (EDGE and the table separate them);
+    ``(instance image, class of each instance, next free id)``."""
+    H, W = cls.shape
     inst = np.zeros((H, W), np.int32)
-    info = []                                          # per instance: its class
+    info = []
     n = 1
     kernel = np.ones((3, 3), np.uint8)
     for k in range(1, EDGE):
@@ -392,80 +434,67 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         inst[sel] = lab[sel] + (n - 1)
         info.extend([k] * (cnt - 1))
         n += cnt - 1
-    min_keep = max(min_area, int(round(250 * scale)))
-    inst = _absorb_fragments(inst, n, min_keep)
-    if sliver_ratio > 0:
-        n = _edge_slivers(up_parts, cls, inst, info, n, max(min_area, int(round(sliver_ratio * min_keep))))
-    del up_parts
-    # edge (and opened-away) pixels of a part go to the nearest instance within a few pixels
+    return inst, info, n
+
+
+def _grow_into_free(cls, inst, scale) -> None:
+    """Edge (and opened-away) pixels of a part go to the nearest instance within a few
+    pixels (in place; on the part of the image that holds parts)."""
+    H, W = cls.shape
     free = (cls > 0) & (inst == 0)
+    if not (free.any() and inst.any()):
+        return
     rows, cols = np.nonzero((cls > 0).any(axis=1))[0], np.nonzero((cls > 0).any(axis=0))[0]
-    if free.any() and inst.any():           # (on the part of the image that holds parts)
-        m = 4
-        y0, y1 = max(0, rows[0] - m), min(H, rows[-1] + m + 1)
-        x0, x1 = max(0, cols[0] - m), min(W, cols[-1] + m + 1)
-        sub = np.ascontiguousarray(inst[y0:y1, x0:x1])
-        dist, near = cv2.distanceTransformWithLabels((sub == 0).astype(np.uint8), cv2.DIST_L2, 3,
-                                                     labelType=cv2.DIST_LABEL_PIXEL)
-        ids = np.concatenate([[0], sub[sub > 0]]).astype(np.int32)
-        owner = ids[near]
-        grow = free[y0:y1, x0:x1] & (dist <= max(2.0, 3.0 * np.sqrt(scale)))
-        sub[grow] = owner[grow]
-        inst[y0:y1, x0:x1] = sub
-    raw = []
+    m = 4
+    y0, y1 = max(0, rows[0] - m), min(H, rows[-1] + m + 1)
+    x0, x1 = max(0, cols[0] - m), min(W, cols[-1] + m + 1)
+    sub = np.ascontiguousarray(inst[y0:y1, x0:x1])
+    dist, near = cv2.distanceTransformWithLabels((sub == 0).astype(np.uint8), cv2.DIST_L2, 3,
+                                                 labelType=cv2.DIST_LABEL_PIXEL)
+    ids = np.concatenate([[0], sub[sub > 0]]).astype(np.int32)
+    owner = ids[near]
+    grow = free[y0:y1, x0:x1] & (dist <= max(2.0, 3.0 * np.sqrt(scale)))
+    sub[grow] = owner[grow]
+    inst[y0:y1, x0:x1] = sub
+
+
+def _region(inst, small_inst, rid, sl, cp, kp, step, min_area, temperature):
+    """The region entry of instance ``rid`` (bounding slices ``sl``): its label from the
+    mean class probabilities over its pixels, the runner-ups as alternatives, its colour;
+    None if it is smaller than ``min_area`` or a sliver."""
+    from .segment import region_entry
+    sy, sx = step
+    mask = inst[sl] == rid
+    if int(mask.sum()) < min_area:
+        return None
+    y0, y1, x0, x1 = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
+    sel = small_inst == rid
+    if sel.sum() < 2:
+        ys, xs = np.nonzero(mask)
+        yy = np.clip(((ys + y0) * sy).astype(int), 0, cp.shape[1] - 1)
+        xx = np.clip(((xs + x0) * sx).astype(int), 0, cp.shape[2] - 1)
+        pc, pcol = cp[:, yy, xx].mean(axis=1), kp[:, yy, xx].mean(axis=1)
+    else:
+        pc, pcol = cp[:, sel].mean(axis=1), kp[:, sel].mean(axis=1)
     pk = list(range(1, EDGE))
-    grid = ((np.arange(cp.shape[1]) / sy).astype(int)[:, None],
-            (np.arange(cp.shape[2]) / sx).astype(int)[None, :])
-    small_inst = inst[grid]
-    if merge_conf > 0:
-        inst = _merge_unsure(inst, small_inst, cp, kp, merge_conf)
-        small_inst = inst[grid]
-    from scipy.ndimage import find_objects
-    for k, sl in enumerate(find_objects(inst)):
-        rid = k + 1
-        if sl is None:
-            continue
-        mask = inst[sl] == rid
-        area = int(mask.sum())
-        if area < min_area:
-            continue
-        y0, y1, x0, x1 = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
-        sel = small_inst == rid
-        if sel.sum() < 2:
-            ys, xs = np.nonzero(mask)
-            yy = np.clip(((ys + y0) * sy).astype(int), 0, cp.shape[1] - 1)
-            xx = np.clip(((xs + x0) * sx).astype(int), 0, cp.shape[2] - 1)
-            pc, pcol = cp[:, yy, xx].mean(axis=1), kp[:, yy, xx].mean(axis=1)
-        else:
-            pc, pcol = cp[:, sel].mean(axis=1), kp[:, sel].mean(axis=1)
-        pp = pc[pk] / max(float(pc[pk].sum()), 1e-9)
-        if temperature != 1.0:          # softened: the runner-up becomes a live alternative
-            pp = np.maximum(pp, 1e-9) ** (1.0 / temperature)
-            pp = pp / float(pp.sum())
-        order = np.argsort(-pp, kind="stable")
-        label = CLASSES[pk[order[0]]]
-        conf = float(pp[order[0]])
-        # the runner-up always, a third label when it has some weight
-        alts = [(CLASSES[pk[j]], float(pp[j])) for k, j in enumerate(order[1:3])
-                if k == 0 or pp[j] >= 0.05]
-        colour = kind_colour(label, pcol)
-        e = region_entry(label, colour, conf, alts, mask, (int(x0), int(y0), int(x1 - x0), int(y1 - y0)))
-        if e is not None:
-            e["features"]["color_confidence"] = round(float(pcol[COLOURS.index(colour)] /
-                                                           max(float(pcol.sum()), 1e-9)), 3)
-            other = {a: kind_colour(a, pcol) for a, _ in alts if a in ("BOLT", "CUBE")}
-            other = {a: c for a, c in other.items() if c != colour}
-            if other:                   # the colour a relabelled region would have
-                e["features"]["alt_colors"] = other
-            raw.append(e)
-    raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
-    for i, r in enumerate(raw):
-        r["id"] = i + 1
-    out = assemble_regions(raw, (H, W))
-    if return_classes:              # the class of every pixel as the regions label it
-        labmap = np.zeros((H, W), np.uint8)
-        for r in raw:
-            x, y, w, h = r["_bbox"]
-            labmap[y:y + h, x:x + w][r["_mask"]] = CLASSES.index(r["label"])
-        return out, labmap
-    return out
+    pp = pc[pk] / max(float(pc[pk].sum()), 1e-9)
+    if temperature != 1.0:          # softened: the runner-up becomes a live alternative
+        pp = np.maximum(pp, 1e-9) ** (1.0 / temperature)
+        pp = pp / float(pp.sum())
+    order = np.argsort(-pp, kind="stable")
+    label = CLASSES[pk[order[0]]]
+    conf = float(pp[order[0]])
+    # the runner-up always, a third label when it has some weight
+    alts = [(CLASSES[pk[j]], float(pp[j])) for k, j in enumerate(order[1:3])
+            if k == 0 or pp[j] >= 0.05]
+    colour = kind_colour(label, pcol)
+    e = region_entry(label, colour, conf, alts, mask, (int(x0), int(y0), int(x1 - x0), int(y1 - y0)))
+    if e is None:
+        return None
+    e["features"]["color_confidence"] = round(float(pcol[COLOURS.index(colour)] /
+                                                   max(float(pcol.sum()), 1e-9)), 3)
+    other = {a: kind_colour(a, pcol) for a, _ in alts if a in ("BOLT", "CUBE")}
+    other = {a: c for a, c in other.items() if c != colour}
+    if other:                   # the colour a relabelled region would have
+        e["features"]["alt_colors"] = other
+    return e
