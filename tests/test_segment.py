@@ -417,3 +417,14 @@ def test_bar_broken_at_its_holes_is_one_bar():
     bar = next(p for p in truth["parts"] if p["name"] == "BAR2")
     m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
     assert bar["holes"] == 7 and by[m[bar["id"]]]["features"]["bar_holes"] == 7
+
+
+def test_adjacency_of_any_region_ids():
+    """Pair codes used to be ``lo * 10**6 + hi``: an id of a million made a pair with 0
+    (an internal error on a truth file with such ids, found by the fuzz run)."""
+    from baufix_kb.vision.segment import adjacency
+    lab = np.zeros((20, 30), np.int32)
+    lab[5:15, 2:10] = 1
+    lab[5:15, 11:20] = 1_000_000
+    lab[5:15, 21:28] = 7
+    assert adjacency(lab, radius=2) == [(1, 1_000_000), (7, 1_000_000)]

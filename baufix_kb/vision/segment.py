@@ -522,14 +522,15 @@ def adjacency(label_image: np.ndarray, regions=None, radius: int = 5) -> list:
     owner = ids[near]
     owner[dist > radius] = 0
     pairs = set()
+    base = int(owner.max()) + 1          # pair codes lo * base + hi (any id, int64)
     for a, b in ((owner[:, :-1], owner[:, 1:]), (owner[:-1, :], owner[1:, :]),
                  (owner[:-1, :-1], owner[1:, 1:]), (owner[:-1, 1:], owner[1:, :-1])):
         sel = (a != b) & (a > 0) & (b > 0)
         if sel.any():
             lo = np.minimum(a[sel], b[sel]).astype(np.int64)
             hi = np.maximum(a[sel], b[sel]).astype(np.int64)
-            for code in np.unique(lo * 1_000_000 + hi):
-                pairs.add((int(code // 1_000_000), int(code % 1_000_000)))
+            for code in np.unique(lo * base + hi):
+                pairs.add((int(code // base), int(code % base)))
     return sorted(pairs)
 
 
