@@ -468,15 +468,10 @@ class _Search:
         self.use_lsa = use_lsa
         self.greedy = False
         self.bound = upper_bound if upper_bound is not None else math.inf
-        am, ai = p.am, p.ai
+        am = p.am
         n = p.n
         self.star = bool(p.L) and p.c_eff > 0
         abool = am > 0
-        # neighbour lists: model in-/out-neighbours of v, input in-/out-neighbours of y
-        self.m_in = [np.flatnonzero(am[:, v]) for v in range(n)]
-        self.m_out = [np.flatnonzero(am[v, :]) for v in range(n)]
-        self.i_in = [np.flatnonzero(ai[:, y]) for y in range(p.m)]
-        self.i_out = [np.flatnonzero(ai[y, :]) for y in range(p.m)]
         # per-edge star charges k_e, per-vertex minima over out-/in-edges
         if p.costs.charge_incident_edges:
             K = np.where(abool, p.c_eff, 0.0)
@@ -556,7 +551,14 @@ class _Search:
         return max(self._round(bound), 0.0)
 
     def run(self):
-        self.pair = self.p.pair      # (built here: a bound alone does not need it)
+        # (built here: a bound alone needs neither the pair tables nor the neighbour lists)
+        p = self.p
+        self.pair = p.pair
+        # neighbour lists: model in-/out-neighbours of v, input in-/out-neighbours of y
+        self.m_in = [np.flatnonzero(p.am[:, v]) for v in range(p.n)]
+        self.m_out = [np.flatnonzero(p.am[v, :]) for v in range(p.n)]
+        self.i_in = [np.flatnonzero(p.ai[:, y]) for y in range(p.m)]
+        self.i_out = [np.flatnonzero(p.ai[y, :]) for y in range(p.m)]
         st = self.root()
         # 1. with a budget, a greedy dive first (cheapest candidate at every level, pruned
         # by the caller's bound only): an incumbent to prune with and to fall back on.
