@@ -140,24 +140,13 @@ def flat_plans(seed: int) -> list[str]:
     return [random_planar_plan(rng.randint(1, 6), seed * 7 + j) for j in range(count)]
 
 
-def flat_mask(truth: dict) -> np.ndarray:
-    """The flat truth's visible polygons as an instance mask (later parts on top)."""
-    import cv2
-    h, w = truth["image"]["height"], truth["image"]["width"]
-    mask = np.zeros((h, w), np.int32)
-    for p in sorted(truth["parts"], key=lambda q: q.get("z", 0)):
-        poly = np.asarray(p.get("polygon") or [], np.int32).reshape(-1, 2)
-        if len(poly) >= 3:
-            cv2.fillPoly(mask, [poly], int(p["id"]))
-    return mask
-
-
 def make_scene(spec: SceneSpec) -> Scene:
     """Render or read the scene of ``spec``."""
     if spec.image is not None:
         return _read_scene(spec)
     if spec.renderer == "flat":
         from .vision import render_scene
+        from .vision.truth import flat_mask
         image, truth = render_scene(flat_plans(spec.seed), seed=spec.seed, size=tuple(spec.size),
                                     difficulty=spec.preset)
         return Scene(spec.name, image, truth, flat_mask(truth), "flat")
@@ -174,6 +163,7 @@ def _read_scene(spec: SceneSpec) -> Scene:
     truth = read_json(spec.truth, "truth file")
     if spec.renderer == "flat":
         from .jsonfiles import check_truth
+        from .vision.truth import flat_mask
         try:
             check_truth(truth)
         except InputError as exc:

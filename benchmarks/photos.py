@@ -108,22 +108,12 @@ def six_scenes(photos: str):
 def flat_scenes(n: int, difficulty: str, seed0: int):
     from baufix_kb.planar import random_planar_plan
     from baufix_kb.vision import render_scene
+    from baufix_kb.vision.truth import flat_mask
     for k in range(n):
         seed = seed0 + k
         text = random_planar_plan(random.Random(seed).randint(1, 6), seed)
         image, truth = render_scene([text], seed=seed, difficulty=difficulty)
         yield f"flat-{seed}", image, flat_mask(truth), truth
-
-
-def flat_mask(truth) -> np.ndarray:
-    """The flat truth's visible polygons as an instance mask (later parts on top)."""
-    h, w = truth["image"]["height"], truth["image"]["width"]
-    mask = np.zeros((h, w), np.int32)
-    for p in sorted(truth["parts"], key=lambda q: q.get("z", 0)):
-        poly = np.asarray(p.get("polygon") or [], np.int32).reshape(-1, 2)
-        if len(poly) >= 3:
-            cv2.fillPoly(mask, [poly], int(p["id"]))
-    return mask
 
 
 # ----------------------------------------------------------------------------- measures

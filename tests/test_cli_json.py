@@ -6,22 +6,16 @@ from pathlib import Path
 import jsonschema
 import pytest
 
+from cli_schemas import schema
 from ernest.cli import main
 from ernest.cliutil import JSON_VERSION
 
 ROOT = Path(__file__).resolve().parents[1]
-SCHEMAS = ROOT / "docs" / "schemas"
 PLANS = ROOT / "examples" / "baufix" / "plans"
 STEREO = ROOT / "examples" / "baufix" / "stereo"
 SCENES = ROOT / "examples" / "baufix" / "scenes"
 FIG44 = str(PLANS / "fig4-4b.txt")
 GRAMMAR = "S -> NP VP\nNP -> det n | n\nVP -> v NP | v\n"
-
-
-def schema(name):
-    s = json.loads((SCHEMAS / f"cli-{name}.json").read_text())
-    jsonschema.Draft202012Validator.check_schema(s)
-    return s
 
 
 def run_json(capsys, argv, status=0):

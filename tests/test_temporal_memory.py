@@ -16,6 +16,7 @@ from baufix_kb.temporal.points import (cluster_vector, gradient_descent_match, h
                                        interest_points, same_cluster, type_count_match, vote)
 from ernest.cli import main
 from ernest.errors import InputError
+from cli_schemas import check_schema
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIG321 = ("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
@@ -215,14 +216,3 @@ def test_analyze_with_memory_does_not_parse_a_known_cluster_again(tmp_path, caps
     bad.write_text("no database")
     assert main(["analyze", str(path), "--kb", "baufix", "--memory", str(bad)]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
-
-
-def check_schema(name, data):
-    """``--json`` output against its published schema (docs/schemas/cli-NAME.json)."""
-    import jsonschema
-    from pathlib import Path
-    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "schemas" / f"cli-{name}.json").read_text())
-    jsonschema.Draft202012Validator.check_schema(schema)
-    assert next(iter(data)) == "version"
-    jsonschema.validate(data, schema)
-    return data

@@ -8,6 +8,7 @@ from baufix_kb.plans import parse_plan
 from baufix_kb.temporal.construction import chain_ids, construction, poset_text
 from baufix_kb.temporal.sequence import render_sequence
 from ernest.cli import main
+from cli_schemas import check_schema
 
 FIG321 = ("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
           "ASSEMBLY(ComplexNut) BOLT2[blue] CUBE1 (BOLT2) () (BOLT1) ()")
@@ -105,14 +106,3 @@ def test_photo_renderer_tiny():
     for f, expect in zip(t["frames"], replay(t)):
         assert {p["object"] for p in f["parts"]} == expect      # the objects on the table, drawn
     assert {p["name"] for p in t["frames"][-1]["parts"]} == {"BOLT1", "CUBE1"}
-
-
-def check_schema(name, data):
-    """``--json`` output against its published schema (docs/schemas/cli-NAME.json)."""
-    import jsonschema
-    from pathlib import Path
-    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "schemas" / f"cli-{name}.json").read_text())
-    jsonschema.Draft202012Validator.check_schema(schema)
-    assert next(iter(data)) == "version"
-    jsonschema.validate(data, schema)
-    return data

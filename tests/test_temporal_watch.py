@@ -11,6 +11,7 @@ from baufix_kb.temporal.fusion import fuse, plan_posets
 from baufix_kb.temporal.sequence import render_sequence
 from baufix_kb.vision.imageio import write_image
 from ernest.cli import main
+from cli_schemas import check_schema
 
 FIG321 = ("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
           "ASSEMBLY(ComplexNut) BOLT2[blue] CUBE1 (BOLT2) () (BOLT1) ()")
@@ -156,14 +157,3 @@ def test_fusion_gives_each_chain_its_own_bolt_of_one_colour():
     truth = parse_plan("ASSEMBLY(HighestLevel) BOLT1[orange] RING1 (BOLT1) BAR1 (BOLT1,a) () () "
                        "ASSEMBLY(ComplexNut) BOLT2[orange] RING2 (BOLT2) CUBE1[blue] (BOLT2) () (BOLT1) ()")
     assert same_assembly(plan_to_graph(fused), plan_to_graph(truth))
-
-
-def check_schema(name, data):
-    """``--json`` output against its published schema (docs/schemas/cli-NAME.json)."""
-    import jsonschema
-    from pathlib import Path
-    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "schemas" / f"cli-{name}.json").read_text())
-    jsonschema.Draft202012Validator.check_schema(schema)
-    assert next(iter(data)) == "version"
-    jsonschema.validate(data, schema)
-    return data

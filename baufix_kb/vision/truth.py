@@ -89,3 +89,14 @@ def truth_to_regions(truth: dict) -> dict:
     out = assemble_regions(raw, (h, w))
     out["source"] = "truth"
     return out
+
+
+def flat_mask(truth: dict) -> np.ndarray:
+    """The flat truth's visible polygons as an instance mask (later parts on top)."""
+    h, w = truth["image"]["height"], truth["image"]["width"]
+    mask = np.zeros((h, w), np.int32)
+    for p in sorted(truth["parts"], key=lambda q: q.get("z", 0)):
+        poly = np.asarray(p.get("polygon") or [], np.int32).reshape(-1, 2)
+        if len(poly) >= 3:
+            cv2.fillPoly(mask, [poly], int(p["id"]))
+    return mask
