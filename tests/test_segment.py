@@ -428,3 +428,62 @@ def test_adjacency_of_any_region_ids():
     lab[5:15, 11:20] = 1_000_000
     lab[5:15, 21:28] = 7
     assert adjacency(lab, radius=2) == [(1, 1_000_000), (7, 1_000_000)]
+
+
+def _small_scale_parts(seeds, n=8):
+    """Per kind: (truth parts at least 90 % visible, found with the right label -- bars also
+    with the right number of holes) over scenes of ``n`` three-bolt assemblies in 640x480
+    (about 1.0 px/mm)."""
+    from collections import Counter
+    from baufix_kb.geometry import holes_of
+    from baufix_kb.planar import random_planar_plan
+    total, right = Counter(), Counter()
+    for seed in seeds:
+        plans = [random_planar_plan(3, 7000 + seed * 10 + j) for j in range(n)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        assert truth["scale"] < 1.2
+        data = segment_image(image)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        for p in truth["parts"]:
+            if p["visible_fraction"] < 0.9:
+                continue
+            r = by.get(m.get(p["id"]))
+            total[p["label"]] += 1
+            right[p["label"]] += r is not None and r["label"] == p["label"] and (
+                p["label"] != "BAR" or holes_of(r) == p["holes"])
+    return total, right
+
+
+def test_small_parts_and_bars_at_one_pixel_per_mm():
+    """Eight assemblies in 640x480 draw at about 1.0 px/mm, where the renderer's dark
+    outline (at least 2 px) is most of a small part. A rhomb-nut's face is a rhombus of
+    20-40 pixels, below the area limit made for the other parts (before: 3 of 19 found);
+    a ring's face is gone, its outline keeps its purple hue (before: 3 of 14); a bar broken
+    at a hole leaves a gap of half to nearly a width between its pieces (before: 23 of 28
+    bars with the right number of holes)."""
+    total, right = _small_scale_parts((7, 8, 9))
+    assert (total["RNUT"], total["RING"], total["BAR"]) == (19, 14, 28)
+    assert right["RNUT"] >= 11 and right["RING"] >= 7 and right["BAR"] >= 26
+    assert right["CUBE"] == total["CUBE"] and right["BOLT"] >= total["BOLT"] - 4
+
+
+def test_small_faces_next_to_a_large_face_of_their_colour_are_dropped():
+    """A few pixels of orange alone may be a rhomb-nut's face (at 1 px/mm); the same few
+    pixels beside a large orange part are a piece of it (at 2.7 px/mm two spurious nuts
+    between two large ones broke a parse)."""
+    from baufix_kb.vision.segment import SMALL_FACE_CLASSES, drop_fragments
+    c = SMALL_FACE_CLASSES[0]
+    big = (c, (100, 100, 40, 20), np.ones((20, 40), bool))
+    near = (c, (120, 123, 5, 4), np.ones((4, 5), bool))       # 3 px below the large face
+    alone = (c, (300, 300, 5, 4), np.ones((4, 5), bool))
+    other = (c + 1, (120, 123, 5, 4), np.ones((4, 5), bool))  # another colour: kept
+    kept = drop_fragments([big, near, alone, other], (480, 640), 40, 5)
+    assert [k[1] for k in kept] == [big[1], alone[1], other[1]]
+
+
+def test_ring_found_as_its_outline():
+    """At about 1 px/mm a ring (5 mm deep) is all outline: dark pixels of purple hue."""
+    img = np.full((240, 320, 3), (122, 110, 98), np.uint8)
+    cv2.ellipse(img, (100, 100), (10, 3), 30, 0, 360, (38, 15, 34), -1)
+    r = segment_image(img)
+    assert [(x["label"], x["color"]) for x in r["regions"]] == [("RING", "purple")]

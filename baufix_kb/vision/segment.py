@@ -45,10 +45,18 @@ SMALL_KINDS = ("RING",)
 SMALL_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
                  if all(k in SMALL_KINDS for k, cs in P.KIND_COLOURS.items() if c in cs)
                  and any(c in cs for cs in P.KIND_COLOURS.values())]
+#: the colours of the rhomb-nut (orange): at small scales its face between its dark outline is
+#: a rhombus of a few dozen pixels, so regions of these colours may be smaller
+SMALL_FACE_KINDS = ("RNUT",)
+SMALL_FACE_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
+                      if any(c in P.KIND_COLOURS[k] for k in SMALL_FACE_KINDS)]
+#: the least area of such a region, as a fraction of the least area of any other
+SMALL_FACE = 0.45
 BACKGROUND_LEVEL = 122.0
 #: colours farther than this (weighted Lab) from every prototype are of no kit colour
 FAR = 24.0
 _BG = np.array((122, 110, 98), np.float32)
+RIM_RESCUE = True
 
 
 def normalize_illumination(image: np.ndarray) -> np.ndarray:
@@ -154,6 +162,60 @@ def classify_pixels(norm: np.ndarray) -> np.ndarray:
     return cls
 
 
+#: the colours the rims of small parts are looked for in (the colours rhomb-nuts and rings
+#: come in): where such a part is drawn at a small scale, its face is a few pixels between
+#: its dark outline, and the part is found as its outline
+RIM_KINDS = ("RING",)
+RIM_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
+               if any(c in P.KIND_COLOURS[k] for k in RIM_KINDS)]
+#: how far (in chromaticity, the sum-normalised BGR) a dark pixel may lie from the nearest
+#: kit colour to count as that colour's outline
+RIM_CHROMA = 0.08
+#: dark pixels darker than this carry no colour (holes, the deepest part of a rim)
+RIM_MIN_VALUE = 30
+
+
+def rim_colours(norm: np.ndarray, cls: np.ndarray) -> np.ndarray:
+    """The colour class of every dark pixel that is a darker shade of a kit colour (an
+    outline keeps its part's chromaticity), 0 elsewhere.
+
+    Grey (the table in shadow, holes) is a prototype too, so that dark pixels between a
+    colour and grey stay unclassed.
+
+    >>> import numpy as np
+    >>> img = np.zeros((3, 3, 3), np.uint8); img[:] = (34, 14, 34)     # dark purple
+    >>> cl = np.zeros((3, 3), np.uint8)                                   # all DARK
+    >>> CLASS_NAMES[int(rim_colours(img, cl)[1, 1])]
+    'purple'
+    """
+    img = cv2.medianBlur(norm, 3).astype(np.float32)
+    tot = img.sum(axis=2) + 1.0
+    chroma = img / tot[:, :, None]
+    protos = [np.array(P.PALETTE[c], np.float32) for c in COLOUR_CLASSES] + [_BG]
+    protos = np.array([q / q.sum() for q in protos], np.float32)
+    d = ((chroma[:, :, None, :] - protos[None, None]) ** 2).sum(axis=-1)
+    best = d.argmin(axis=2)
+    ok = (cls == DARK) & (best < len(COLOUR_CLASSES)) & (img.max(axis=2) >= RIM_MIN_VALUE) \
+        & (np.sqrt(d.min(axis=2)) < RIM_CHROMA)
+    return np.where(ok, best + 4, 0).astype(np.uint8)
+
+
+def rim_components(cls, rims, taken, min_area: int, out) -> None:
+    """Regions of the small parts' colours (:data:`RIM_CLASSES`) found as their face and
+    outline together, where the face alone was too small to be a region: pixels of the
+    colour or of its outline (:func:`rim_colours`), away from the regions of that colour
+    already found (``taken``: class image of them)."""
+    kernel = np.ones((3, 3), np.uint8)
+    for c in RIM_CLASSES:
+        m = ((cls == c) | (rims == c)).astype(np.uint8)
+        if not m.any():
+            continue
+        near = cv2.dilate((taken == c).astype(np.uint8), kernel, iterations=2)
+        m &= 1 - near
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kernel)
+        _crop_components(m, (0, 0), min_area, c, out)
+
+
 def _crop_components(mask, offset, min_area, c, out):
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=4)
     for i in range(1, n):
@@ -178,16 +240,19 @@ def components(cls: np.ndarray, min_area: int):
         _crop_components(cls == c, (0, 0), max(4, min_area // 6), c, out)
     fg = cv2.morphologyEx(((cls >= OTHER) & ~np.isin(cls, SMALL_CLASSES)).astype(np.uint8),
                           cv2.MORPH_OPEN, kernel)
+    small = max(4, int(min_area * SMALL_FACE))
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
     for i in range(1, n):
         x, y, w, h, area = stats[i]
-        if area < min_area:
+        if area < small:
             continue
         inside = lab[y:y + h, x:x + w] == i
         sub = np.where(inside, cls[y:y + h, x:x + w], 255)
         present, counts = np.unique(sub[inside], return_counts=True)
         for c, cnt in zip(present, counts):
             need = min_area * (3 if c == OTHER else 1)
+            if c in SMALL_FACE_CLASSES:
+                need = small
             if cnt < need:
                 continue
             m = sub == c
@@ -201,6 +266,32 @@ def components(cls: np.ndarray, min_area: int):
         sh = cv2.morphologyEx(sh, cv2.MORPH_OPEN, kernel)
         _crop_components(sh, (0, 0), 4 * min_area, SHADOW, out)
     return out
+
+
+def drop_fragments(comps, shape, min_area: int, radius: int) -> list:
+    """Drop the small faces (:data:`SMALL_FACE_CLASSES`, smaller than ``min_area``) that lie
+    within ``radius`` of a larger region of their colour: there they are a piece of it, or
+    the sliver between two such parts, not a small part of their own (at a large scale
+    every part's face is large)."""
+    small = [k for k, c in enumerate(comps) if c[0] in SMALL_FACE_CLASSES and c[2].sum() < min_area]
+    if not small:
+        return comps
+    big = np.zeros(shape, np.uint8)
+    for c, (x, y, w, h), mask, *_ in comps:
+        if c in SMALL_FACE_CLASSES and mask.sum() >= min_area:
+            big[y:y + h, x:x + w][mask] = c
+    drop = set()
+    for k in small:
+        c, (x, y, w, h), mask = comps[k][:3]
+        x0, y0 = max(0, x - radius), max(0, y - radius)
+        zone = big[y0:y + h + radius, x0:x + w + radius] == c
+        if zone.any():
+            grown = np.zeros_like(zone)
+            grown[y - y0:y - y0 + h, x - x0:x - x0 + w] = mask
+            grown = cv2.dilate(grown.astype(np.uint8), np.ones((2 * radius + 1,) * 2, np.uint8)) > 0
+            if (grown & zone).any():
+                drop.add(k)
+    return [c for k, c in enumerate(comps) if k not in drop]
 
 
 def principal_axis(mom) -> tuple[float, float, np.ndarray, np.ndarray]:
@@ -344,6 +435,12 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
     return out
 
 
+#: pieces of a bar closer than this (in bar widths) may be one bar broken at a hole: at
+#: small scales a hole (half the bar's width across) and its blurred rim leave a gap of up
+#: to about a width, mixed pixels that look like shadow, and no open table
+NEAR_GAP = 0.9
+
+
 def _join_direction(comps, geo, a, b, cls):
     """The direction along which pieces ``a`` and ``b`` are one bar, or None."""
     ca, da, wa, la = geo[a]
@@ -376,7 +473,7 @@ def _join_direction(comps, geo, a, b, cls):
     # like shadow; between two long pieces, shadow in the gap is table)
     if off < 0.35 * width and -0.2 * width <= gap < hi_gap and (
             cls is None or _bridge_is_occluded(comps, a, b, cls, shadow_is_table=long_a and long_b,
-                                               near=gap < 0.35 * width)):
+                                               near=gap < NEAR_GAP * width)):
         return d
     return None
 
@@ -686,6 +783,12 @@ def segment_colour(image: np.ndarray) -> dict:
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
     comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
+    comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)))
+    if RIM_RESCUE:
+        taken = np.zeros(cls.shape, np.uint8)
+        for c, (x, y, bw, bh), mask, *_ in comps:
+            taken[y:y + bh, x:x + bw][mask] = c
+        rim_components(cls, rim_colours(norm, cls), taken, min_area, comps)
     for c, bbox, mask, *bridged in comps:
         if c == SHADOW:
             f = shadow_features(mask, bbox[:2])
