@@ -487,3 +487,50 @@ def test_ring_found_as_its_outline():
     cv2.ellipse(img, (100, 100), (10, 3), 30, 0, 360, (38, 15, 34), -1)
     r = segment_image(img)
     assert [(x["label"], x["color"]) for x in r["regions"]] == [("RING", "purple")]
+
+
+def _rings_scene(two: bool, broken: bool):
+    """Rings at about 1 px/mm: dark purple outlines with a strip of face (or two pieces)."""
+    img = np.full((480, 640, 3), (122, 110, 98), np.uint8)
+    ys = (100, 106) if two else (100,)
+    for cy in ys:
+        cv2.ellipse(img, (200, cy), (10, 3), 0, 0, 360, (38, 15, 34), -1)
+    for cy in ys:
+        if broken:
+            cv2.rectangle(img, (193, cy - 1), (197, cy), (165, 60, 150), -1)
+            cv2.rectangle(img, (203, cy - 1), (207, cy), (165, 60, 150), -1)
+        else:
+            cv2.rectangle(img, (194, cy - 1), (206, cy), (165, 60, 150), -1)
+    return [(x["label"], round(x["center"][1])) for x in segment_image(img)["regions"]]
+
+
+def test_rings_side_by_side_are_two_one_ring_in_pieces_is_one():
+    """Two rings on one bolt touch with their outlines: one region of outline holding two
+    strips of face, too stout for one ring, is split between them (before: one region);
+    a ring whose face is seen in two pieces stays one ring (the pieces alone were two)."""
+    assert _rings_scene(True, False) == [("RING", 100), ("RING", 106)]
+    assert _rings_scene(False, True) == [("RING", 100)]
+
+
+def test_round_bolt_axes_come_from_their_contact():
+    """A bolt in an assembly seen as a nearly round blob (elongation below 1.3) has no
+    axis of its own: its skew pointed the wrong way for 6 of 70 bolts on these scenes
+    (more than 30 degrees off), and the contact with the object on its thread was then
+    too far from the guess to turn it."""
+    from baufix_kb import geometry as geo
+    from baufix_kb.planar import random_planar_plan
+    errors = []
+    for seed in (3, 13, 18):
+        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        data, exact = segment_image(image), truth_to_regions(truth)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        tby = {r.get("truth_id", r["id"]): r for r in exact["regions"]}
+        for p in truth["parts"]:
+            r = by.get(m.get(p["id"]))
+            if p["label"] != "BOLT" or r is None or r["label"] != "BOLT" or p["id"] not in tby:
+                continue
+            d, t = geo.bolt_line(r).direction, geo.bolt_line(tby[p["id"]]).direction
+            errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
+    assert len(errors) >= 60
+    assert sum(e > 30 for e in errors) <= 1

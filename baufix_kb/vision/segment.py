@@ -200,20 +200,70 @@ def rim_colours(norm: np.ndarray, cls: np.ndarray) -> np.ndarray:
     return np.where(ok, best + 4, 0).astype(np.uint8)
 
 
-def rim_components(cls, rims, taken, min_area: int, out) -> None:
-    """Regions of the small parts' colours (:data:`RIM_CLASSES`) found as their face and
-    outline together, where the face alone was too small to be a region: pixels of the
-    colour or of its outline (:func:`rim_colours`), away from the regions of that colour
-    already found (``taken``: class image of them)."""
+def rim_components(comps, cls, rims, min_area: int) -> list:
+    """``comps`` with the regions of the small parts' colours (:data:`RIM_CLASSES`) found
+    as their face and outline together (pixels of the colour or of its outline,
+    :func:`rim_colours`) where the face alone was too small to be a region: such a region
+    takes the place of the slivers of face it holds; one that holds a region of its
+    colour of ``min_area`` or more (a part at a larger scale) is not made."""
     kernel = np.ones((3, 3), np.uint8)
+    out = list(comps)
     for c in RIM_CLASSES:
         m = ((cls == c) | (rims == c)).astype(np.uint8)
         if not m.any():
             continue
-        near = cv2.dilate((taken == c).astype(np.uint8), kernel, iterations=2)
-        m &= 1 - near
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kernel)
-        _crop_components(m, (0, 0), min_area, c, out)
+        found = []
+        _crop_components(m, (0, 0), min_area, c, found)
+        for new in found:
+            x, y, w, h = new[1]
+            inside = []
+            for k, old in enumerate(out):
+                if old[0] != c:
+                    continue
+                ox, oy, ow, oh = old[1]
+                x0, y0, x1, y1 = max(x, ox), max(y, oy), min(x + w, ox + ow), min(y + h, oy + oh)
+                if x0 < x1 and y0 < y1 and (new[2][y0 - y:y1 - y, x0 - x:x1 - x]
+                                            & old[2][y0 - oy:y1 - oy, x0 - ox:x1 - ox]).any():
+                    inside.append(k)
+            if any(out[k][2].sum() >= min_area for k in inside):
+                continue
+            parts = _split_by_faces(new, [out[k] for k in inside], min_area // 2)
+            out = [o for k, o in enumerate(out) if k not in inside] + parts
+    return out
+
+
+#: a ring is 18 by 5 mm; two side by side on a bolt, 18 by 10, are less elongated than this
+MAX_RINGS_ELONGATION = 2.5
+
+
+def _split_by_faces(comp, faces, min_area: int) -> list:
+    """A region of face and outline holding two or more slivers of face split among them,
+    every pixel to the nearest sliver, if it is too stout for one ring (rings side by side
+    on a bolt: their outlines touch; :data:`MAX_RINGS_ELONGATION`); kept whole if a piece
+    would be smaller than ``min_area``."""
+    c, (x, y, w, h), mask = comp[:3]
+    if len(faces) < 2 or _axis_of(mask, (0, 0))[3] > MAX_RINGS_ELONGATION * _axis_of(mask, (0, 0))[2]:
+        return [comp]
+    seeds = np.zeros((h, w), np.int32)
+    for i, (_, (fx, fy, fw, fh), fm, *_) in enumerate(faces):
+        x0, y0, x1, y1 = max(x, fx), max(y, fy), min(x + w, fx + fw), min(y + h, fy + fh)
+        if x0 < x1 and y0 < y1:
+            seeds[y0 - y:y1 - y, x0 - x:x1 - x][fm[y0 - fy:y1 - fy, x0 - fx:x1 - fx]] = i + 1
+    src = (seeds == 0).astype(np.uint8)
+    _, near = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_PIXEL)
+    ids = np.concatenate([[0], seeds[seeds > 0]])
+    owner = ids[near]
+    pieces = []
+    for i in range(1, len(faces) + 1):
+        pm = mask & (owner == i)
+        if pm.any():
+            ys, xs = np.nonzero(pm)
+            pieces.append((c, (x + int(xs.min()), y + int(ys.min()), int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1),
+                           pm[ys.min():ys.max() + 1, xs.min():xs.max() + 1]))
+    if len(pieces) < 2 or min(p[2].sum() for p in pieces) < min_area:
+        return [comp]
+    return pieces
 
 
 def _crop_components(mask, offset, min_area, c, out):
@@ -666,6 +716,9 @@ def adjacency_radius(shape) -> int:
 
 #: the most a bolt's axis is turned towards the contact with the object on its thread (deg)
 MAX_AXIS_TURN = 40.0
+#: a bolt region less elongated than this is nearly round: its moment axes and its skew are
+#: no guide, and the contact decides its axis alone
+ROUND_BOLT = 1.3
 
 
 def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
@@ -689,7 +742,8 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
         pts = np.stack([xs + x, ys + y], axis=1).astype(float)
         c = pts.mean(axis=0)
         d0 = np.asarray(f["direction"], float)
-        best, best_dot = None, np.cos(np.radians(MAX_AXIS_TURN))
+        turn = MAX_AXIS_TURN if f.get("elongation", 2.0) >= ROUND_BOLT else 180.0
+        best, best_dot = None, np.cos(np.radians(turn)) - 1e-9
         for nid in neighbours.get(r["id"], []):
             n = by_id[nid]
             if n["label"] in ("SHADOW", "BOLT", "UNKNOWN"):
@@ -785,10 +839,7 @@ def segment_colour(image: np.ndarray) -> dict:
     comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
     comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)))
     if RIM_RESCUE:
-        taken = np.zeros(cls.shape, np.uint8)
-        for c, (x, y, bw, bh), mask, *_ in comps:
-            taken[y:y + bh, x:x + bw][mask] = c
-        rim_components(cls, rim_colours(norm, cls), taken, min_area, comps)
+        comps = rim_components(comps, cls, rim_colours(norm, cls), min_area)
     for c, bbox, mask, *bridged in comps:
         if c == SHADOW:
             f = shadow_features(mask, bbox[:2])
