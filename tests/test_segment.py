@@ -534,3 +534,30 @@ def test_round_bolt_axes_come_from_their_contact():
             errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
     assert len(errors) >= 60
     assert sum(e > 30 for e in errors) <= 1
+
+
+def test_bar_ends_beyond_the_last_hole_belong_to_the_bar():
+    """At about 1 px/mm the hole nearest a bar's end cuts the end off: a piece of wood of
+    a dozen pixels, below the area limit, was lost, the bar seen half a pitch short and its
+    holes shifted by about half a pitch (before: 7 of 27 bars with every hole within a
+    third of a pitch of the truth)."""
+    from baufix_kb.geometry import holes_of
+    from baufix_kb.planar import random_planar_plan
+    n = good = 0
+    for seed in (7, 8, 9):
+        plans = [random_planar_plan(3, 7000 + seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        data = segment_image(image)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        for p in truth["parts"]:
+            r = by.get(m.get(p["id"]))
+            if p["label"] != "BAR" or p["visible_fraction"] < 0.9 or r is None \
+                    or r["label"] != "BAR" or holes_of(r) != p["holes"]:
+                continue
+            th, fh = np.array(p["features"]["holes"]), np.array(r["features"]["hole_positions"])
+            pitch = np.linalg.norm(th[1] - th[0])
+            err = min(np.linalg.norm(th - fh, axis=1).max(),
+                      np.linalg.norm(th[::-1] - fh, axis=1).max()) / pitch
+            n += 1
+            good += err < 0.35
+    assert n >= 25 and good >= 18

@@ -52,6 +52,10 @@ SMALL_FACE_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
                       if any(c in P.KIND_COLOURS[k] for k in SMALL_FACE_KINDS)]
 #: the least area of such a region, as a fraction of the least area of any other
 SMALL_FACE = 0.45
+WOOD = 4 + COLOUR_CLASSES.index("wood")
+#: the least area of a piece of a bar (joined to the rest of it, or dropped), as a fraction
+#: of the least area of a region
+BAR_PIECE = 0.25
 BACKGROUND_LEVEL = 122.0
 #: colours farther than this (weighted Lab) from every prototype are of no kit colour
 FAR = 24.0
@@ -303,6 +307,8 @@ def components(cls: np.ndarray, min_area: int):
             need = min_area * (3 if c == OTHER else 1)
             if c in SMALL_FACE_CLASSES:
                 need = small
+            elif c == WOOD:
+                need = max(4, int(min_area * BAR_PIECE))
             if cnt < need:
                 continue
             m = sub == c
@@ -837,6 +843,9 @@ def segment_colour(image: np.ndarray) -> dict:
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
     comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
+    # pieces of wood too small to be a bar count only as part of one (the end of a bar
+    # beyond its last hole, cut off by the hole at small scales)
+    comps = [c for c in comps if not (c[0] == WOOD and len(c) == 3 and c[2].sum() < min_area)]
     comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)))
     if RIM_RESCUE:
         comps = rim_components(comps, cls, rim_colours(norm, cls), min_area)
