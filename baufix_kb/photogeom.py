@@ -47,6 +47,11 @@ BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
 #: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
 #: an inserted one shows its 8 mm head and perhaps a tip beyond its nut)
 FREE_SHAFT_MM = 21.0
+#: without a camera, a bolt region at least this much longer (along its axis) than wide
+#: shows its shaft (:func:`shaft_shows`)
+FREE_SHAFT_RATIO = 1.3
+#: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
+PHOTO_SOURCE = "photo segmenter"
 
 
 def _feats(r) -> dict:
@@ -184,6 +189,25 @@ def bolt_towards(bolt, point) -> tuple[list, list] | None:
     return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
 
 
+def shaft_shows(region, head, tip) -> bool:
+    """Without a camera: does a bolt region show its shaft? Its extent along the bolt's axis
+    (``head`` to ``tip``) is at least :data:`FREE_SHAFT_RATIO` times its extent across (the
+    head's diameter, 18 mm, in any view where the axis is parallel to the table; an inserted
+    bolt shows its 8 mm head and a short neck, a loose one 28 mm or more).
+
+    >>> r = {"polygon": [[0, 0], [40, 0], [40, 12], [0, 12]], "axis": [[0, 6], [40, 6]]}
+    >>> shaft_shows(r, [2, 6], [40, 6]), shaft_shows(r, [20, 0], [20, 12])
+    (True, False)
+    """
+    pts = _pixels(region)
+    if pts is None:
+        return False
+    d = geo.unit(np.asarray(tip, float) - np.asarray(head, float))
+    along = float(np.ptp(pts @ d)) + 1
+    across = float(np.ptp(pts @ np.array([-d[1], d[0]]))) + 1
+    return along >= FREE_SHAFT_RATIO * across
+
+
 def visible_length_mm(head, tip, P) -> float:
     """How long the visible bolt is from its head to its tip, in millimetres on a plane
     at the height of a bolt lying on the table (the axis horizontal)."""
@@ -236,6 +260,9 @@ def complete(data: dict, P=None) -> dict:
     """Fill in the geometry of oblique views (module docstring); returns ``data``."""
     regions = data.get("regions") or []
     measured = data.get("source") in ("truth", "photo truth")   # corrected input: keep its holes
+    # a camera image without a camera file (the photo segmenter's regions; they alone give
+    # ``color_confidence``, kept when ``ernest segment`` names the image as the source)
+    photo = data.get("source") == PHOTO_SOURCE
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}
@@ -260,6 +287,9 @@ def complete(data: dict, P=None) -> dict:
             f.setdefault("tip", tip)
         if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:
             f["free_shaft"] = visible_length_mm(f["head"], f["tip"], P) >= FREE_SHAFT_MM
+        elif ("BOLT" in labels and (photo or "color_confidence" in f) and f.get("free_shaft") is None
+              and f.get("head") is not None and f.get("tip") is not None):
+            f["free_shaft"] = shaft_shows(r, f["head"], f["tip"])
         if "BAR" in labels and P is not None and not measured:
             try:
                 f["bar_holes"], f["hole_positions"] = bar_holes_mm(r, P)
@@ -270,6 +300,8 @@ def complete(data: dict, P=None) -> dict:
         f = _feats(r)
         if r["label"] != "CUBE" and "CUBE" not in {a for a, _ in (r.get("alternatives") or [])}:
             continue
+        if r["label"] == "BAR" and f.get("hole_positions"):
+            continue                 # a bar's own holes, not a cube's (an alternative)
         if f.get("hole_positions") and len(f["hole_positions"]) == 4:
             continue
         near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id

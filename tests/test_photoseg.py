@@ -200,8 +200,8 @@ def test_touching_fragments_of_one_colour_are_joined_when_unsure():
     _paint(cp, kp, (slice(10, 40), slice(25, 40)), "BOLT", "red", p=0.45)
     cp[CLASSES.index("BOLT"), 10:40, 10:25] = 0.4
     cp[CLASSES.index("CUBE"), 10:40, 25:40] = 0.4
-    assert len(regions_from_probabilities(cp, kp, (120, 160), merge_conf=0)["regions"]) == 2
-    r = regions_from_probabilities(cp, kp, (120, 160), merge_conf=0.6)
+    assert len(regions_from_probabilities(cp, kp, (120, 160), merge_conf=0, boundary_edge=0)["regions"]) == 2
+    r = regions_from_probabilities(cp, kp, (120, 160), merge_conf=0.6, boundary_edge=0)
     (reg,) = r["regions"]
     assert reg["label"] in ("CUBE", "BOLT") and reg["color"] == "red"
     assert {reg["label"], reg["alternatives"][0][0]} == {"CUBE", "BOLT"}
@@ -210,4 +210,5 @@ def test_touching_fragments_of_one_colour_are_joined_when_unsure():
     cp2, kp2 = _probs(60, 80)
     _paint(cp2, kp2, (slice(10, 40), slice(10, 25)), "CUBE", "red", p=0.9)
     _paint(cp2, kp2, (slice(10, 40), slice(25, 40)), "BOLT", "red", p=0.9)
-    assert len(regions_from_probabilities(cp2, kp2, (120, 160), merge_conf=0.6)["regions"]) == 2
+    assert len(regions_from_probabilities(cp2, kp2, (120, 160), merge_conf=0.6,
+                                          boundary_edge=0)["regions"]) == 2

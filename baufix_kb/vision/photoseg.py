@@ -62,6 +62,12 @@ SLIVER_RATIO = 0.25
 #: it gained 3 points of parts labelled on the val split, but lost 2 on the held-out seeds
 #: and 2.5 on the reference photos (docs/vision.md)
 MERGE_CONF = 0.0
+#: touching instances are one part read as two (a bolt head half "bolt", half "cube") when the
+#: network's ``EDGE`` probability along their common border is below this on average and
+#: their colour distributions agree (:func:`_merge_by_boundary`); 0 turns it off
+BOUNDARY_EDGE = 0.2
+#: ... and the Bhattacharyya coefficient of their mean colour distributions is at least this
+BOUNDARY_COLOUR = 0.9
 #: a region's class distribution (mean over its pixels) is softened by this temperature
 #: before its label, confidence and alternatives are read off it: the net is often
 #: confidently wrong (a bolt head read as a cube at 0.8), and the detector's labelings only
@@ -338,10 +344,82 @@ def _merge_unsure(inst: np.ndarray, small_inst: np.ndarray, cp: np.ndarray, kp: 
     return target[inst]
 
 
+def _merge_by_boundary(inst: np.ndarray, small_inst: np.ndarray, edge: np.ndarray,
+                       kp: np.ndarray, max_edge: float, min_colour: float,
+                       min_contact: float = 0.1) -> np.ndarray:
+    """Join instances that are fragments of one part: two instances that touch (4-neighbours
+    in ``inst``), where the network's ``EDGE`` probability (``edge``, on the grid of
+    ``inst``) along their common border is below ``max_edge`` on average -- the net sees no
+    boundary between two parts there -- and whose mean colour distributions (``kp`` on the
+    grid of ``small_inst``) have a Bhattacharyya coefficient of at least ``min_colour``, over
+    a border of at least ``min_contact`` of the smaller one's outline. Pairs are joined
+    weakest border first (union-find); the label is then voted over the union. Returns the
+    new instance map.
+
+    >>> inst = np.zeros((4, 8), np.int32); inst[:, :4] = 1; inst[:, 4:] = 2
+    >>> edge = np.zeros((4, 8), np.float32)
+    >>> kp = np.zeros((len(COLOURS), 4, 8), np.float32); kp[0] = 1      # all red
+    >>> _merge_by_boundary(inst, inst, edge, kp, 0.3, 0.8)[0].tolist()
+    [1, 1, 1, 1, 1, 1, 1, 1]
+    >>> edge[:, 3:5] = 0.9                                # the net sees a boundary
+    >>> _merge_by_boundary(inst, inst, edge, kp, 0.3, 0.8)[0].tolist()
+    [1, 1, 1, 1, 2, 2, 2, 2]
+    >>> edge[:] = 0; kp[0, :, 4:] = 0; kp[3, :, 4:] = 1      # the right one green
+    >>> _merge_by_boundary(inst, inst, edge, kp, 0.3, 0.8)[0].tolist()
+    [1, 1, 1, 1, 2, 2, 2, 2]
+    """
+    n = int(inst.max()) + 1
+    if n <= 2 or max_edge <= 0:
+        return inst
+    outline = np.zeros(n, np.int64)
+    codes, weights = [], []
+    for (a, b), (ea, eb) in (((inst[:, :-1], inst[:, 1:]), (edge[:, :-1], edge[:, 1:])),
+                             ((inst[:-1, :], inst[1:, :]), (edge[:-1, :], edge[1:, :]))):
+        diff = a != b
+        outline += np.bincount(a[diff], minlength=n) + np.bincount(b[diff], minlength=n)
+        sel = diff & (a > 0) & (b > 0)
+        lo, hi = np.minimum(a[sel], b[sel]).astype(np.int64), np.maximum(a[sel], b[sel]).astype(np.int64)
+        codes.append(lo * n + hi)
+        weights.append(np.maximum(ea[sel], eb[sel]).astype(np.float64))
+    code = np.concatenate(codes)
+    if not len(code):
+        return inst
+    uniq, inv, contact = np.unique(code, return_inverse=True, return_counts=True)
+    mean_edge = np.bincount(inv, weights=np.concatenate(weights)) / contact
+    flat = small_inst.ravel()
+    cnt = np.maximum(np.bincount(flat, minlength=n).astype(np.float64), 1e-9)
+    cols = np.stack([np.bincount(flat, weights=kp[c].ravel(), minlength=n) for c in range(kp.shape[0])])
+    cols = cols / np.maximum(cols.sum(axis=0, keepdims=True), 1e-9)
+    parent = np.arange(n)
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    for j in sorted(range(len(uniq)), key=lambda j: (mean_edge[j], int(uniq[j]))):
+        if mean_edge[j] >= max_edge:
+            break
+        a, b = int(uniq[j] // n), int(uniq[j] % n)
+        if cnt[a] < 1 or cnt[b] < 1:
+            continue
+        if contact[j] < min_contact * min(outline[a], outline[b]):
+            continue
+        if float(np.sqrt(cols[:, a] * cols[:, b]).sum()) < min_colour:
+            continue
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    target = np.array([find(i) for i in range(n)])
+    return target[inst]
+
+
 def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False,
                                sliver_ratio: float = SLIVER_RATIO,
                                temperature: float | None = None,
-                               merge_conf: float | None = None):
+                               merge_conf: float | None = None,
+                               boundary_edge: float | None = None,
+                               boundary_colour: float | None = None):
     """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
     probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W).
 
@@ -357,9 +435,14 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     from .segment import assemble_regions
     temperature = float(TEMPERATURE if temperature is None else temperature)
     merge_conf = float(MERGE_CONF if merge_conf is None else merge_conf)
+    boundary_edge = float(BOUNDARY_EDGE if boundary_edge is None else boundary_edge)
+    boundary_colour = float(BOUNDARY_COLOUR if boundary_colour is None else boundary_colour)
     H, W = shape[:2]
     sy, sx = cp.shape[1] / H, cp.shape[2] / W
-    cls, up_parts = _pixel_classes(_upsample(cp, (H, W)))
+    up = _upsample(cp, (H, W))
+    cls, up_parts = _pixel_classes(up)
+    up_edge = up[EDGE].copy()
+    del up
     scale = (W * H) / float(640 * 480)
     min_area = max(12, int(round(60 * scale)))
     inst, info, n = _instances(cls)
@@ -372,6 +455,9 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     grid = ((np.arange(cp.shape[1]) / sy).astype(int)[:, None],
             (np.arange(cp.shape[2]) / sx).astype(int)[None, :])
     small_inst = inst[grid]
+    if boundary_edge > 0:
+        inst = _merge_by_boundary(inst, small_inst, up_edge, kp, boundary_edge, boundary_colour)
+        small_inst = inst[grid]
     if merge_conf > 0:
         inst = _merge_unsure(inst, small_inst, cp, kp, merge_conf)
         small_inst = inst[grid]
@@ -386,6 +472,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     for i, r in enumerate(raw):
         r["id"] = i + 1
     out = assemble_regions(raw, (H, W))
+    out["source"] = "photo segmenter"     # photogeom.PHOTO_SOURCE: the oblique views' geometry
     if return_classes:              # the class of every pixel as the regions label it
         labmap = np.zeros((H, W), np.uint8)
         for r in raw:
@@ -458,6 +545,19 @@ def _grow_into_free(cls, inst, scale) -> None:
     inst[y0:y1, x0:x1] = sub
 
 
+def _principal_axis(mask: np.ndarray, offset) -> list:
+    """The two ends of the principal axis of a pixel mask (image coordinates)."""
+    ys, xs = np.nonzero(mask)
+    pts = np.stack([xs + offset[0] + 0.5, ys + offset[1] + 0.5], axis=1).astype(float)
+    c = pts.mean(axis=0)
+    if len(pts) < 3:
+        return [[round(float(c[0]), 2), round(float(c[1]), 2)]] * 2
+    _, v = np.linalg.eigh(np.cov((pts - c).T))
+    t = (pts - c) @ v[:, 1]
+    return [[round(float(x), 2) for x in c + v[:, 1] * float(t.min())],
+            [round(float(x), 2) for x in c + v[:, 1] * float(t.max())]]
+
+
 def _region(inst, small_inst, rid, sl, cp, kp, step, min_area, temperature):
     """The region entry of instance ``rid`` (bounding slices ``sl``): its label from the
     mean class probabilities over its pixels, the runner-ups as alternatives, its colour;
@@ -491,6 +591,10 @@ def _region(inst, small_inst, rid, sl, cp, kp, step, min_area, temperature):
     e = region_entry(label, colour, conf, alts, mask, (int(x0), int(y0), int(x1 - x0), int(y1 - y0)))
     if e is None:
         return None
+    if label == "BOLT":             # the flat view's head and tip (a "T" seen from above) are
+        for k in ("head", "tip", "direction"):   # wrong in oblique views: photogeom.complete
+            e["features"].pop(k, None)           # finds them from the neighbours and camera
+        e["axis"] = _principal_axis(mask, (int(x0), int(y0)))
     e["features"]["color_confidence"] = round(float(pcol[COLOURS.index(colour)] /
                                                    max(float(pcol.sum()), 1e-9)), 3)
     other = {a: kind_colour(a, pcol) for a, _ in alts if a in ("BOLT", "CUBE")}

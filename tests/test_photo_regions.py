@@ -1,0 +1,119 @@
+"""Region formation on photographs: fragments of one part joined where the network sees no
+boundary, the geometry of oblique views left to photogeom, photo-01 end to end."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from baufix_kb import photogeom
+from baufix_kb.vision import photoseg
+from baufix_kb.vision.photoseg import CLASSES, COLOURS, EDGE, regions_from_probabilities
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+EXAMPLES = os.path.join(HERE, "..", "examples", "baufix")
+
+
+def _probs(h, w):
+    cp = np.zeros((len(CLASSES), h, w), np.float32)
+    cp[0] = 1.0
+    kp = np.full((len(COLOURS), h, w), 0.01, np.float32)
+    return cp, kp
+
+
+def _paint(cp, kp, sl, label, colour, p=0.6, second=None):
+    cp[:, sl[0], sl[1]] = (1 - p) / (len(CLASSES) - 1)
+    cp[CLASSES.index(label), sl[0], sl[1]] = p
+    if second:
+        cp[CLASSES.index(second), sl[0], sl[1]] = 1 - p - 0.02
+        cp[0, sl[0], sl[1]] = 0.02
+    if colour:
+        kp[:, sl[0], sl[1]] = 0.01
+        kp[COLOURS.index(colour), sl[0], sl[1]] = 1.0
+
+
+def _head(edge_p=None, right_colour="red"):
+    """A red bolt head read two thirds BOLT, one third CUBE (photo-01's failure)."""
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 40), slice(10, 30)), "BOLT", "red", second="CUBE")
+    _paint(cp, kp, (slice(10, 40), slice(30, 40)), "CUBE", right_colour, second="BOLT")
+    if edge_p is not None:               # the net sees a boundary between the two
+        cp[:, 10:40, 29:31] = (1 - edge_p) / (len(CLASSES) - 1)
+        cp[EDGE, 10:40, 29:31] = edge_p
+    return cp, kp
+
+
+def test_fragments_of_one_part_with_no_boundary_between_are_one_region():
+    cp, kp = _head()
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    (reg,) = r["regions"]
+    assert (reg["label"], reg["color"]) == ("BOLT", "red")
+    assert reg["alternatives"][0][0] == "CUBE" and reg["confidence"] < 0.6
+    assert abs(reg["area"] - 60 * 60) < 130
+    # turned off: two regions, as before
+    assert len(regions_from_probabilities(cp, kp, (120, 160), boundary_edge=0)["regions"]) == 2
+
+
+def test_fragments_stay_apart_where_the_net_sees_an_edge_or_the_colours_differ():
+    cp, kp = _head(edge_p=0.7)
+    assert len(regions_from_probabilities(cp, kp, (120, 160))["regions"]) == 2
+    cp, kp = _head(right_colour="blue")
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    assert sorted((x["label"], x["color"]) for x in r["regions"]) == [("BOLT", "red"), ("CUBE", "blue")]
+
+
+def test_photo_bolts_get_head_and_tip_from_their_neighbours_not_the_flat_view():
+    # a bolt head seen side-on (taller than wide) left of a cube, an edge between them
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 40), slice(10, 18)), "BOLT", "red", p=0.9)
+    _paint(cp, kp, (slice(10, 40), slice(20, 50)), "CUBE", "yellow", p=0.9)
+    cp[:, 10:40, 18:20] = 0.01
+    cp[EDGE, 10:40, 18:20] = 0.92
+    r = regions_from_probabilities(cp, kp, (120, 160))
+    assert r["source"] == photogeom.PHOTO_SOURCE
+    bolt = next(x for x in r["regions"] if x["label"] == "BOLT")
+    assert "head" not in bolt["features"] and "tip" not in bolt["features"]
+    photogeom.complete(r)
+    f = bolt["features"]
+    assert f["tip"][0] > f["head"][0] + 5 and abs(f["tip"][1] - f["head"][1]) < 3   # towards the cube
+    assert f["free_shaft"] is False                # a head alone shows no shaft
+
+
+def test_shaft_shows_without_a_camera_only_for_photo_regions():
+    long_bolt = {"id": 1, "label": "BOLT", "center": [20, 6], "axis": [[0, 6], [40, 6]],
+                 "polygon": [[0, 0], [40, 0], [40, 12], [0, 12]],
+                 "features": {"head": [2, 6], "tip": [40, 6]}, "adjacent": []}
+    data = {"source": photogeom.PHOTO_SOURCE, "regions": [json.loads(json.dumps(long_bolt))]}
+    photogeom.complete(data)
+    assert data["regions"][0]["features"]["free_shaft"] is True
+    data = {"regions": [json.loads(json.dumps(long_bolt))]}        # a flat drawing: the KB's ratio
+    photogeom.complete(data)
+    assert "free_shaft" not in data["regions"][0]["features"]
+
+
+def test_a_bar_with_a_cube_alternative_keeps_its_holes():
+    holes = [[10.0, 5.0], [30.0, 5.0], [50.0, 5.0]]
+    data = {"regions": [
+        {"id": 1, "label": "BAR", "alternatives": [["CUBE", 0.1]], "center": [30, 5],
+         "axis": [[0, 5], [60, 5]], "area": 600,
+         "features": {"bar_holes": 3, "hole_positions": [list(h) for h in holes]}, "adjacent": []}]}
+    photogeom.complete(data)
+    assert data["regions"][0]["features"]["hole_positions"] == holes
+
+
+@pytest.mark.skipif(not os.path.exists(photoseg.MODEL_PATH), reason="no model file")
+def test_photo_01_gives_its_assembly_with_the_readmes_command():
+    """examples/baufix/photo-01.png through the reader of ``ernest analyze IMAGE --kb baufix``
+    (no camera): the truth's assembly is found (mating feature graphs isomorphic)."""
+    from ernest import load_kb
+    from baufix_kb.detect import detect, read_scene, summarize
+    from baufix_kb.mfg import plan_to_graph, same_assembly
+    from baufix_kb.plans import parse_plan
+    with open(os.path.join(EXAMPLES, "photo-01.photo-truth.json"), encoding="utf-8") as fh:
+        truth = json.load(fh)
+    kb = load_kb("baufix")
+    data = read_scene(os.path.join(EXAMPLES, "photo-01.png")).data
+    s = summarize(data, detect(kb, data), kb)
+    found = [a["_graph"] for c in s["clusters"] for a in c["assemblies"]]
+    (want,) = truth["assemblies"]
+    assert any(same_assembly(g, plan_to_graph(parse_plan(want["plan"]))) for g in found)
