@@ -50,6 +50,11 @@ FREE_SHAFT_MM = 21.0
 #: without a camera, a bolt region at least this much longer (along its axis) than wide
 #: shows its shaft (:func:`shaft_shows`)
 FREE_SHAFT_RATIO = 1.3
+#: with a camera, a region the photo segmenter calls CUBE (BOLT its alternative) smaller than
+#: this (mm², :func:`small_cube_is_a_bolt`) is a bolt head: measured on the tuning renders
+#: and photographs, visible cubes 475-1508 mm² (5-95 %), bolts 70-700, and of CUBE-labelled
+#: regions under 250 mm² 9 bolt heads, 2 cubes (mostly hidden), 11 spurious; 0 turns it off
+CUBE_MIN_MM2 = 250.0
 #: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
 PHOTO_SOURCE = "photo segmenter"
 
@@ -256,6 +261,51 @@ def bar_holes_mm(bar, P) -> tuple[int, list[list[float]]]:
     return n, [[round(float(x), 2) for x in q] for q in viewcam.project(P, pts)]
 
 
+def area_mm2(region, P) -> float:
+    """The region's area in square millimetres at the height of a cube's or bolt's centre
+    (the image scale of the horizontal plane at 10 mm there)."""
+    s = viewcam.px_per_mm(P, geo.center(region), 10.0)
+    return float(region.get("area") or 0) / max(s * s, 1e-9)
+
+
+def small_cube_is_a_bolt(region, P) -> bool:
+    """With a camera: a region labelled CUBE, with BOLT among its alternatives, too small for
+    a cube (under :data:`CUBE_MIN_MM2`) is a bolt head (a head seen side-on, 18 × 8 mm, is
+    what the network reads as a cube face). Relabels ``region`` in place (the CUBE reading
+    becomes its first alternative, the colour the one a bolt would have); True if it did.
+
+    >>> P = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 1]]          # 2 px per mm, from above
+    >>> r = {"label": "CUBE", "color": "red", "confidence": 0.5, "center": [10, 10],
+    ...      "alternatives": [["BOLT", 0.4]], "area": 600, "features": {}}
+    >>> small_cube_is_a_bolt(r, P), r["label"], r["alternatives"]      # 150 mm²
+    (True, 'BOLT', [['CUBE', 0.5]])
+    >>> r = dict(r, label="CUBE", area=4000, alternatives=[["BOLT", 0.4]])
+    >>> small_cube_is_a_bolt(r, P), r["label"]                         # 1000 mm²
+    (False, 'CUBE')
+    """
+    alts = [(str(a), float(p)) for a, p in (region.get("alternatives") or [])]
+    if region.get("label") != "CUBE" or "BOLT" not in {a for a, _ in alts}:
+        return False
+    if area_mm2(region, P) >= CUBE_MIN_MM2:
+        return False
+    p_bolt = next(p for a, p in alts if a == "BOLT")
+    region["alternatives"] = [["CUBE", float(region.get("confidence") or 0)]] + \
+        [[a, p] for a, p in alts if a != "BOLT"]
+    region["confidence"] = p_bolt
+    f = _feats(region)
+    alt_colors = dict(f.get("alt_colors") or {})
+    colour = alt_colors.pop("BOLT", region.get("color"))
+    if colour != region.get("color"):
+        alt_colors["CUBE"] = region.get("color")
+    if alt_colors:
+        f["alt_colors"] = alt_colors
+    else:
+        f.pop("alt_colors", None)
+    region["label"], region["color"] = "BOLT", colour
+    f.pop("hole_positions", None)
+    return True
+
+
 def complete(data: dict, P=None) -> dict:
     """Fill in the geometry of oblique views (module docstring); returns ``data``."""
     regions = data.get("regions") or []
@@ -263,6 +313,10 @@ def complete(data: dict, P=None) -> dict:
     # a camera image without a camera file (the photo segmenter's regions; they alone give
     # ``color_confidence``, kept when ``ernest segment`` names the image as the source)
     photo = data.get("source") == PHOTO_SOURCE
+    if P is not None and not measured and CUBE_MIN_MM2 > 0:
+        for r in regions:
+            if photo or "color_confidence" in _feats(r):
+                small_cube_is_a_bolt(r, P)
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}

@@ -117,3 +117,31 @@ def test_photo_01_gives_its_assembly_with_the_readmes_command():
     found = [a["_graph"] for c in s["clusters"] for a in c["assemblies"]]
     (want,) = truth["assemblies"]
     assert any(same_assembly(g, plan_to_graph(parse_plan(want["plan"]))) for g in found)
+
+
+def _cube_region(area, photo=True):
+    f = {"color_confidence": 0.9, "alt_colors": {"BOLT": "orange"}} if photo else {}
+    side = float(np.sqrt(area))
+    return {"id": 1, "label": "CUBE", "color": "red", "confidence": 0.5,
+            "alternatives": [["BOLT", 0.4], ["FELLY", 0.1]], "center": [100.0, 100.0],
+            "axis": [[100 - side / 2, 100.0], [100 + side / 2, 100.0]], "area": area,
+            "polygon": [[100 - side / 2, 100 - side / 2], [100 + side / 2, 100 - side / 2],
+                        [100 + side / 2, 100 + side / 2], [100 - side / 2, 100 + side / 2]],
+            "features": f, "adjacent": []}
+
+
+def test_with_a_camera_a_cube_too_small_for_a_cube_is_a_bolt_head():
+    P = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0, 1.0]]        # 2 px per mm, from above
+    data = {"regions": [_cube_region(4 * 150)]}                   # 150 mm²: a bolt head
+    photogeom.complete(data, P)
+    r = data["regions"][0]
+    assert (r["label"], r["color"], r["confidence"]) == ("BOLT", "orange", 0.4)
+    assert r["alternatives"][0] == ["CUBE", 0.5] and r["features"]["alt_colors"] == {"CUBE": "red"}
+    assert r["features"]["head"] and r["features"]["tip"]         # a bolt's geometry now
+    for reg in (_cube_region(4 * 800), _cube_region(4 * 150, photo=False)):
+        data = {"regions": [reg]}                                 # a cube; corrected input
+        photogeom.complete(data, P)
+        assert data["regions"][0]["label"] == "CUBE"
+    data = {"regions": [_cube_region(4 * 150)]}                   # no camera: no scale
+    photogeom.complete(data)
+    assert data["regions"][0]["label"] == "CUBE"
