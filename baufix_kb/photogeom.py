@@ -51,10 +51,15 @@ FREE_SHAFT_MM = 21.0
 #: shows its shaft (:func:`shaft_shows`)
 FREE_SHAFT_RATIO = 1.3
 #: with a camera, a region the photo segmenter calls CUBE (BOLT its alternative) smaller than
-#: this (mm², :func:`small_cube_is_a_bolt`) is a bolt head: measured on the tuning renders
+#: this (mm², :func:`relabel_by_size`) is a bolt head: measured on the tuning renders
 #: and photographs, visible cubes 475-1508 mm² (5-95 %), bolts 70-700, and of CUBE-labelled
 #: regions under 250 mm² 9 bolt heads, 2 cubes (mostly hidden), 11 spurious; 0 turns it off
 CUBE_MIN_MM2 = 250.0
+#: ... and a region labelled BOLT larger than this (mm²), not lying free, less sure than
+#: BOLT_MAX_CONF, is its first alternative if that is CUBE or FELLY (measured on the same
+#: set: such regions 8 cubes and 4 fellies, 1 bolt); 0 turns it off
+BOLT_MAX_MM2 = 600.0
+BOLT_MAX_CONF = 0.65
 #: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
 PHOTO_SOURCE = "photo segmenter"
 
@@ -268,42 +273,63 @@ def area_mm2(region, P) -> float:
     return float(region.get("area") or 0) / max(s * s, 1e-9)
 
 
-def small_cube_is_a_bolt(region, P) -> bool:
-    """With a camera: a region labelled CUBE, with BOLT among its alternatives, too small for
-    a cube (under :data:`CUBE_MIN_MM2`) is a bolt head (a head seen side-on, 18 × 8 mm, is
-    what the network reads as a cube face). Relabels ``region`` in place (the CUBE reading
-    becomes its first alternative, the colour the one a bolt would have); True if it did.
-
-    >>> P = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 1]]          # 2 px per mm, from above
-    >>> r = {"label": "CUBE", "color": "red", "confidence": 0.5, "center": [10, 10],
-    ...      "alternatives": [["BOLT", 0.4]], "area": 600, "features": {}}
-    >>> small_cube_is_a_bolt(r, P), r["label"], r["alternatives"]      # 150 mm²
-    (True, 'BOLT', [['CUBE', 0.5]])
-    >>> r = dict(r, label="CUBE", area=4000, alternatives=[["BOLT", 0.4]])
-    >>> small_cube_is_a_bolt(r, P), r["label"]                         # 1000 mm²
-    (False, 'CUBE')
-    """
+def _relabel(region, label: str) -> None:
+    """Give ``region`` its alternative ``label`` (in place): the old reading becomes its first
+    alternative, the colour the one the new kind would have (``features.alt_colors``, else
+    the old colour if the kind comes in it, else the kind's only colour)."""
+    from .vision.parts import KIND_COLOURS
     alts = [(str(a), float(p)) for a, p in (region.get("alternatives") or [])]
-    if region.get("label") != "CUBE" or "BOLT" not in {a for a, _ in alts}:
-        return False
-    if area_mm2(region, P) >= CUBE_MIN_MM2:
-        return False
-    p_bolt = next(p for a, p in alts if a == "BOLT")
-    region["alternatives"] = [["CUBE", float(region.get("confidence") or 0)]] + \
-        [[a, p] for a, p in alts if a != "BOLT"]
-    region["confidence"] = p_bolt
+    p_new = next(p for a, p in alts if a == label)
+    old, old_colour = region["label"], region.get("color")
+    region["alternatives"] = [[old, float(region.get("confidence") or 0)]] + \
+        [[a, p] for a, p in alts if a != label]
+    region["confidence"] = p_new
     f = _feats(region)
     alt_colors = dict(f.get("alt_colors") or {})
-    colour = alt_colors.pop("BOLT", region.get("color"))
-    if colour != region.get("color"):
-        alt_colors["CUBE"] = region.get("color")
+    kinds = KIND_COLOURS.get(label, ())
+    colour = alt_colors.pop(label, old_colour if (old_colour in kinds or not kinds) else kinds[0])
+    if colour != old_colour and old in ("BOLT", "CUBE"):
+        alt_colors[old] = old_colour
     if alt_colors:
         f["alt_colors"] = alt_colors
     else:
         f.pop("alt_colors", None)
-    region["label"], region["color"] = "BOLT", colour
-    f.pop("hole_positions", None)
-    return True
+    region["label"], region["color"] = label, colour
+    for k in ("hole_positions", "head", "tip", "direction", "bar_holes", "free_shaft"):
+        f.pop(k, None)
+
+
+def relabel_by_size(region, P) -> str | None:
+    """With a camera, sizes the network cannot see (it works at one scale) decide between
+    readings it confuses; returns the new label or None (``region`` changed in place):
+
+    - a region labelled CUBE, BOLT among its alternatives, smaller than :data:`CUBE_MIN_MM2`
+      is a bolt head (a head seen side-on, 18 × 8 mm, read as a cube face);
+    - a region labelled BOLT that is not a bolt lying free (:func:`is_nail`), larger than
+      :data:`BOLT_MAX_MM2` and not sure of it (confidence below :data:`BOLT_MAX_CONF`), whose
+      first alternative is CUBE or FELLY, is that (a bolt in an assembly shows its head,
+      Ø18 mm, and a short neck).
+
+    >>> P = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 1]]          # 2 px per mm, from above
+    >>> r = {"label": "CUBE", "color": "red", "confidence": 0.5, "center": [10, 10],
+    ...      "alternatives": [["BOLT", 0.4]], "area": 600, "features": {}}
+    >>> relabel_by_size(r, P), r["label"], r["alternatives"]      # 150 mm²
+    ('BOLT', 'BOLT', [['CUBE', 0.5]])
+    >>> r = dict(r, label="CUBE", area=4000, alternatives=[["BOLT", 0.4]])
+    >>> relabel_by_size(r, P), r["label"]                         # 1000 mm²
+    (None, 'CUBE')
+    """
+    alts = [str(a) for a, _ in (region.get("alternatives") or [])]
+    if CUBE_MIN_MM2 > 0 and region.get("label") == "CUBE" and "BOLT" in alts \
+            and area_mm2(region, P) < CUBE_MIN_MM2:
+        _relabel(region, "BOLT")
+        return "BOLT"
+    if BOLT_MAX_MM2 > 0 and region.get("label") == "BOLT" and alts and alts[0] in ("CUBE", "FELLY") \
+            and float(region.get("confidence") or 0) < BOLT_MAX_CONF \
+            and area_mm2(region, P) > BOLT_MAX_MM2 and not is_nail(region):
+        _relabel(region, alts[0])
+        return alts[0]
+    return None
 
 
 def complete(data: dict, P=None) -> dict:
@@ -313,10 +339,10 @@ def complete(data: dict, P=None) -> dict:
     # a camera image without a camera file (the photo segmenter's regions; they alone give
     # ``color_confidence``, kept when ``ernest segment`` names the image as the source)
     photo = data.get("source") == PHOTO_SOURCE
-    if P is not None and not measured and CUBE_MIN_MM2 > 0:
+    if P is not None and not measured:
         for r in regions:
             if photo or "color_confidence" in _feats(r):
-                small_cube_is_a_bolt(r, P)
+                relabel_by_size(r, P)
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}

@@ -145,3 +145,18 @@ def test_with_a_camera_a_cube_too_small_for_a_cube_is_a_bolt_head():
     data = {"regions": [_cube_region(4 * 150)]}                   # no camera: no scale
     photogeom.complete(data)
     assert data["regions"][0]["label"] == "CUBE"
+
+
+def test_with_a_camera_a_large_unsure_bolt_is_its_cube_or_felly_alternative():
+    P = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0, 1.0]]
+    reg = _cube_region(4 * 900)                                   # 900 mm², square: no nail
+    reg.update(label="BOLT", color="red", confidence=0.45, alternatives=[["FELLY", 0.35], ["CUBE", 0.2]])
+    data = {"regions": [reg]}
+    photogeom.complete(data, P)
+    r = data["regions"][0]
+    assert (r["label"], r["color"]) == ("FELLY", "red") and r["alternatives"][0] == ["BOLT", 0.45]
+    reg = _cube_region(4 * 900)
+    reg.update(label="BOLT", color="red", confidence=0.8, alternatives=[["CUBE", 0.2]])   # sure
+    data = {"regions": [reg]}
+    photogeom.complete(data, P)
+    assert data["regions"][0]["label"] == "BOLT"
