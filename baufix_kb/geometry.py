@@ -139,7 +139,10 @@ def cube_side(region, line: Line) -> int:
     order, as projected into a photograph): the hole whose direction from the centre is
     nearest the direction towards the bolt head -- right under perspective, where angles in
     the image are not angles on the table. Else the direction towards the head, counted in
-    quarter turns from the region's principal axis (a top view)."""
+    quarter turns from the direction of the cube's sides (:func:`side_angle`; a square's
+    principal axis is any direction, and two bolts at 90 degrees counted from an axis near
+    45 degrees to the sides could fall into one quarter), or from the region's principal
+    axis where it has no outline (a top view)."""
     f = region.get("features") or {}
     holes = f.get("hole_positions")
     d = np.asarray(line.direction)
@@ -148,11 +151,33 @@ def cube_side(region, line: Line) -> int:
         c = pts.mean(axis=0)
         score = [float(np.dot(unit(p - c), -d)) for p in pts]
         return int(max(range(4), key=lambda k: (score[k], -k)))
-    a0, a1 = (np.asarray(p, float) for p in region["axis"])
-    base = math.atan2(a1[1] - a0[1], a1[0] - a0[0])
+    base = side_angle(region.get("polygon"))
+    if base is None:
+        a0, a1 = (np.asarray(p, float) for p in region["axis"])
+        base = math.atan2(a1[1] - a0[1], a1[0] - a0[0])
     come_from = math.atan2(-d[1], -d[0])  # direction from the cube towards the bolt head
     k = round((come_from - base) / (math.pi / 2)) % 4
     return int(k)
+
+
+def side_angle(polygon) -> float | None:
+    """The direction (radians, modulo 90 degrees) of the sides of a square outline: the
+    mean of the edge directions taken four times, weighted by edge length; None without
+    an outline or for one with no such direction (a circle).
+
+    >>> round(math.degrees(side_angle([[0, 0], [10, 1], [9, 11], [-1, 10]])), 1)
+    5.7
+    """
+    if not polygon or len(polygon) < 3:
+        return None
+    pts = np.asarray(polygon, float).reshape(-1, 2)
+    e = np.roll(pts, -1, axis=0) - pts
+    length = np.hypot(e[:, 0], e[:, 1])
+    theta = np.arctan2(e[:, 1], e[:, 0])
+    s, c = float((length * np.sin(4 * theta)).sum()), float((length * np.cos(4 * theta)).sum())
+    if math.hypot(s, c) < 0.2 * float(length.sum()):
+        return None
+    return math.atan2(s, c) / 4
 
 
 def side_of(region, line: "Line") -> int:

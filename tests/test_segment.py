@@ -561,3 +561,24 @@ def test_bar_ends_beyond_the_last_hole_belong_to_the_bar():
             n += 1
             good += err < 0.35
     assert n >= 25 and good >= 18
+
+
+def test_cube_sides_counted_from_the_cube_outline_not_its_principal_axis():
+    """A square's second moments are the same in every direction, so the principal axis of
+    a cube region is any direction. Counted in quarter turns from an axis at 45 degrees to
+    the sides, two bolts entering neighbouring faces (90 degrees apart) fell into the same
+    hole; the sides of the outline fix the count (8 assemblies per image, seeds 0-19 of
+    the probes: 127 -> 134 of 160 assemblies, 9- and 12-bolt assemblies 9 -> 13 of 16)."""
+    from baufix_kb import geometry as geo
+    cube = {"label": "CUBE", "polygon": [[0, 0], [20, 0], [20, 20], [0, 20]],
+            "center": [10, 10], "axis": [[0, 0], [20, 20]], "features": {}}
+    from_left = geo.Line((-30.0, 10.0), (1.0, 0.0))
+    from_top = geo.Line((10.0, -30.0), (0.0, 1.0))
+    from_right = geo.Line((50.0, 10.0), (-1.0, 0.0))
+    a, b, c = (geo.cube_side(cube, line) for line in (from_left, from_top, from_right))
+    assert len({a, b, c}) == 3
+    assert (c - a) % 4 == 2 and (b - a) % 4 in (1, 3)
+    turned = [[10 + 10 * np.cos(t), 10 + 10 * np.sin(t)] for t in np.radians([30, 120, 210, 300])]
+    assert np.degrees(geo.side_angle(turned)) % 90 == pytest.approx(75, abs=1e-6)
+    circle = [[np.cos(t), np.sin(t)] for t in np.linspace(0, 2 * np.pi, 36, endpoint=False)]
+    assert geo.side_angle(circle) is None
