@@ -582,3 +582,25 @@ def test_cube_sides_counted_from_the_cube_outline_not_its_principal_axis():
     assert np.degrees(geo.side_angle(turned)) % 90 == pytest.approx(75, abs=1e-6)
     circle = [[np.cos(t), np.sin(t)] for t in np.linspace(0, 2 * np.pi, 36, endpoint=False)]
     assert geo.side_angle(circle) is None
+
+
+def test_size_gives_a_small_orange_bolt_the_rhomb_nut_as_alternative():
+    """At about 1 px/mm a rhomb-nut's face can look like a bolt's T (and a bolt's like a
+    rhombus); the image's own bolts, all with heads of one size, tell them apart: the
+    labeling with the other reading is then tried too (8 assemblies per image, seeds 0-19
+    of the probes: 134 -> 136 of 160)."""
+    from baufix_kb.vision.segment import size_alternatives
+
+    def reg(label, colour, area, conf=0.95, alts=()):
+        return {"label": label, "color": colour, "area": area, "confidence": conf,
+                "alternatives": [list(a) for a in alts]}
+    raw = [reg("BOLT", c, 80) for c in ("red", "blue", "yellow", "green")]
+    raw += [reg("BOLT", "orange", 35), reg("RNUT", "orange", 75), reg("RNUT", "orange", 36),
+            reg("BOLT", "red", 35), reg("BOLT", "orange", 78)]
+    size_alternatives(raw)
+    alts = [[a for a, _ in r["alternatives"]] for r in raw[4:]]
+    assert alts == [["RNUT"], ["BOLT"], [], [], []]
+    assert raw[4]["confidence"] == pytest.approx(0.6)
+    few = [reg("BOLT", "red", 80), reg("BOLT", "orange", 30)]
+    size_alternatives(few)                  # fewer than three sure bolts: no scale
+    assert few[1]["alternatives"] == []

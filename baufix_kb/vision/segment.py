@@ -865,10 +865,41 @@ def segment_colour(image: np.ndarray) -> dict:
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
         raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width))
+    size_alternatives(raw)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
     return assemble_regions(raw, (h, w), refine_bolts=True)
+
+
+#: a bolt region smaller than this fraction of the image's typical bolt may be a rhomb-nut,
+#: a rhomb-nut not smaller than it a bolt: every bolt head of the kit is the same size, and
+#: a rhomb-nut's face is about half a bolt's
+SIZE_DOUBT = 0.7
+#: the probability the other reading then gets
+SIZE_ALTERNATIVE = 0.4
+
+
+def size_alternatives(raw) -> None:
+    """Where colour and shape cannot tell a bolt from a rhomb-nut (orange, a few dozen
+    pixels at small scales), the size can: an orange bolt well below the median size of
+    the image's sure bolts gets the rhomb-nut as an alternative, an orange rhomb-nut not
+    well below it the bolt (so that the analysis tries both labelings, thesis 3.3.3)."""
+    sizes = [r["area"] for r in raw if r["label"] == "BOLT" and r["confidence"] >= 0.9]
+    if len(sizes) < 3:
+        return
+    typical = float(np.median(sizes))
+    other = {"BOLT": "RNUT", "RNUT": "BOLT"}
+    for r in raw:
+        alt = other.get(r["label"])
+        if alt is None or r["color"] not in P.KIND_COLOURS[alt]:
+            continue
+        small = r["area"] < SIZE_DOUBT * typical
+        if (r["label"] == "BOLT") != small or any(a == alt for a, _ in r["alternatives"]):
+            continue
+        r["confidence"] = round(min(float(r["confidence"]), 1.0 - SIZE_ALTERNATIVE), 3)
+        r["alternatives"] = sorted([[a, p] for a, p in r["alternatives"]] + [[alt, SIZE_ALTERNATIVE]],
+                                   key=lambda a: -a[1])
 
 
 FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongation", "aspect",
