@@ -604,3 +604,41 @@ def test_size_gives_a_small_orange_bolt_the_rhomb_nut_as_alternative():
     few = [reg("BOLT", "red", 80), reg("BOLT", "orange", 30)]
     size_alternatives(few)                  # fewer than three sure bolts: no scale
     assert few[1]["alternatives"] == []
+
+
+def test_bolts_and_nuts_at_the_smallest_scale():
+    """At 0.9 px/mm (eight assemblies in 640x480, the renderer's smallest scale) a bolt's
+    face is 25-45 pixels and a rhomb-nut's 10-18, below the area limit of the larger parts
+    (before: 27 of 48 bolts and 5 of 16 nuts); small faces count only with their dark
+    outline around them, so slivers of larger parts make no regions."""
+    from collections import Counter
+    from baufix_kb.planar import random_planar_plan
+    total, right = Counter(), Counter()
+    for seed in (24, 25):
+        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        assert truth["scale"] < 0.95
+        data = segment_image(image)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        for p in truth["parts"]:
+            if p["visible_fraction"] >= 0.9:
+                r = by.get(m.get(p["id"]))
+                total[p["label"]] += 1
+                right[p["label"]] += r is not None and r["label"] == p["label"]
+    assert (total["BOLT"], total["RNUT"]) == (48, 16)
+    assert right["BOLT"] >= 40 and right["RNUT"] >= 6
+    assert right["BAR"] == total["BAR"] and right["CUBE"] == total["CUBE"]
+
+
+def test_small_faces_without_an_outline_are_no_parts():
+    """A few pixels of a kit colour on open table (a sliver, not a part drawn with its
+    outline) make no region; the same pixels inside a dark outline are a rhomb-nut."""
+    from baufix_kb.vision.segment import SMALL_FACE_CLASSES, _outlined, DARK, BACKGROUND
+    cls = np.full((40, 40), BACKGROUND, np.uint8)
+    c = SMALL_FACE_CLASSES[0]
+    comp = (c, (15, 18, 8, 3), np.ones((3, 8), bool))
+    cls[18:21, 15:23] = c
+    assert not _outlined(cls, comp)
+    cls[15:24, 12:26] = DARK
+    cls[18:21, 15:23] = c
+    assert _outlined(cls, comp)

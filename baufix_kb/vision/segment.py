@@ -47,11 +47,11 @@ SMALL_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
                  and any(c in cs for cs in P.KIND_COLOURS.values())]
 #: the colours of the rhomb-nut (orange): at small scales its face between its dark outline is
 #: a rhombus of a few dozen pixels, so regions of these colours may be smaller
-SMALL_FACE_KINDS = ("RNUT",)
+SMALL_FACE_KINDS = ("RNUT", "BOLT")
 SMALL_FACE_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
                       if any(c in P.KIND_COLOURS[k] for k in SMALL_FACE_KINDS)]
 #: the least area of such a region, as a fraction of the least area of any other
-SMALL_FACE = 0.45
+SMALL_FACE = 0.3
 WOOD = 4 + COLOUR_CLASSES.index("wood")
 #: the least area of a piece of a bar (joined to the rest of it, or dropped), as a fraction
 #: of the least area of a region
@@ -177,6 +177,8 @@ RIM_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in COLOUR_CLASSES
 RIM_CHROMA = 0.08
 #: dark pixels darker than this carry no colour (holes, the deepest part of a rim)
 RIM_MIN_VALUE = 30
+#: the least area of a small part found as its outline, as a fraction of the least area of a region
+RIM_AREA = 0.6
 
 
 def rim_colours(norm: np.ndarray, cls: np.ndarray) -> np.ndarray:
@@ -218,7 +220,7 @@ def rim_components(comps, cls, rims, min_area: int) -> list:
             continue
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kernel)
         found = []
-        _crop_components(m, (0, 0), min_area, c, found)
+        _crop_components(m, (0, 0), max(4, int(min_area * RIM_AREA)), c, found)
         for new in found:
             x, y, w, h = new[1]
             inside = []
@@ -324,11 +326,12 @@ def components(cls: np.ndarray, min_area: int):
     return out
 
 
-def drop_fragments(comps, shape, min_area: int, radius: int) -> list:
+def drop_fragments(comps, shape, min_area: int, radius: int, cls=None) -> list:
     """Drop the small faces (:data:`SMALL_FACE_CLASSES`, smaller than ``min_area``) that lie
     within ``radius`` of a larger region of their colour: there they are a piece of it, or
     the sliver between two such parts, not a small part of their own (at a large scale
-    every part's face is large)."""
+    every part's face is large); with the pixel classes ``cls``, also those not outlined
+    (:func:`_outlined`)."""
     small = [k for k, c in enumerate(comps) if c[0] in SMALL_FACE_CLASSES and c[2].sum() < min_area]
     if not small:
         return comps
@@ -339,6 +342,9 @@ def drop_fragments(comps, shape, min_area: int, radius: int) -> list:
     drop = set()
     for k in small:
         c, (x, y, w, h), mask = comps[k][:3]
+        if cls is not None and not _outlined(cls, comps[k]):
+            drop.add(k)
+            continue
         x0, y0 = max(0, x - radius), max(0, y - radius)
         zone = big[y0:y + h + radius, x0:x + w + radius] == c
         if zone.any():
@@ -348,6 +354,24 @@ def drop_fragments(comps, shape, min_area: int, radius: int) -> list:
             if (grown & zone).any():
                 drop.add(k)
     return [c for k, c in enumerate(comps) if k not in drop]
+
+
+#: the least share of dark pixels around a small face: a small part is drawn with its dark
+#: outline all round, a sliver of a larger part's face lies beside other colours or table
+OUTLINED = 0.4
+
+
+def _outlined(cls, comp) -> bool:
+    """Whether the pixels just around a face (two pixels wide) are mostly dark
+    (:data:`OUTLINED`)."""
+    _, (x, y, w, h), mask = comp[:3]
+    H, W = cls.shape
+    x0, y0, x1, y1 = max(0, x - 3), max(0, y - 3), min(W, x + w + 3), min(H, y + h + 3)
+    m = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    m[y - y0:y - y0 + h, x - x0:x - x0 + w] = mask
+    ring = (cv2.dilate(m, np.ones((5, 5), np.uint8)) > 0) & (m == 0)
+    sub = cls[y0:y1, x0:x1][ring]
+    return sub.size > 0 and np.count_nonzero(sub == DARK) >= OUTLINED * sub.size
 
 
 def principal_axis(mom) -> tuple[float, float, np.ndarray, np.ndarray]:
@@ -846,7 +870,7 @@ def segment_colour(image: np.ndarray) -> dict:
     # pieces of wood too small to be a bar count only as part of one (the end of a bar
     # beyond its last hole, cut off by the hole at small scales)
     comps = [c for c in comps if not (c[0] == WOOD and len(c) == 3 and c[2].sum() < min_area)]
-    comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)))
+    comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)), cls)
     if RIM_RESCUE:
         comps = rim_components(comps, cls, rim_colours(norm, cls), min_area)
     for c, bbox, mask, *bridged in comps:
