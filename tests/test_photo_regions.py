@@ -160,3 +160,35 @@ def test_with_a_camera_a_large_unsure_bolt_is_its_cube_or_felly_alternative():
     data = {"regions": [reg]}
     photogeom.complete(data, P)
     assert data["regions"][0]["label"] == "BOLT"
+
+
+def _two_colour_block(right_bgr):
+    """A block the net reads all as one green cube (BOLT second), left green, right
+    ``right_bgr`` in the image; (cp, kp, image) at 120×160."""
+    cp, kp = _probs(60, 80)
+    _paint(cp, kp, (slice(10, 50), slice(10, 60)), "CUBE", "green", p=0.65, second="BOLT")
+    image = np.full((120, 160, 3), 90, np.uint8)               # a grey table
+    image[20:100, 20:80] = (40, 170, 40)                         # green (BGR)
+    image[20:100, 80:120] = right_bgr
+    image[20:100, 20:120] = (image[20:100, 20:120] * np.linspace(0.7, 1.0, 100)[None, :, None]).astype(np.uint8)
+    return cp, kp, image
+
+
+def test_the_images_hue_splits_a_bolt_head_off_the_cube_the_net_merged_it_with():
+    cp, kp, image = _two_colour_block((200, 90, 30))             # blue on the right
+    r = regions_from_probabilities(cp, kp, (120, 160), image=image)
+    got = sorted((x["label"], x["color"]) for x in r["regions"])
+    assert got == [("BOLT", "blue"), ("CUBE", "green")]
+    bolt = next(x for x in r["regions"] if x["label"] == "BOLT")
+    assert abs(bolt["area"] - 80 * 40) < 300 and bolt["alternatives"][0][0] == "CUBE"
+    from baufix_kb.jsonfiles import check_regions
+    check_regions(r)
+    # without the image, or turned off: one region, as before
+    assert len(regions_from_probabilities(cp, kp, (120, 160))["regions"]) == 1
+    assert len(regions_from_probabilities(cp, kp, (120, 160), image=image, hue_split=0)["regions"]) == 1
+
+
+def test_one_colour_under_shading_is_not_split_by_hue():
+    cp, kp, image = _two_colour_block((40, 170, 40))             # green all over, shaded
+    r = regions_from_probabilities(cp, kp, (120, 160), image=image)
+    assert [(x["label"], x["color"]) for x in r["regions"]] == [("CUBE", "green")]

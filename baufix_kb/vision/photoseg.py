@@ -68,6 +68,14 @@ MERGE_CONF = 0.0
 BOUNDARY_EDGE = 0.2
 #: ... and the Bhattacharyya coefficient of their mean colour distributions is at least this
 BOUNDARY_COLOUR = 0.9
+#: the image's own hue splits a region that holds two parts of different colours (a blue
+#: bolt head inside the region of the green cube it enters: the network gives both the
+#: cube's class and colour) where its saturated pixels form two hue peaks at least this far
+#: apart (OpenCV hue, 0-180) with a valley between (:func:`_split_by_hue`); 0 turns it off
+HUE_SPLIT = 15
+#: the kit's colours as hue (OpenCV, 0-180), medians over training renders (train cache,
+#: saturated pixels of each truth part): for the colour of a part split off by hue
+KIT_HUES = {"red": 0.7, "orange": 6.0, "yellow": 22.0, "green": 60.0, "blue": 117.0, "purple": 144.0}
 #: a region's class distribution (mean over its pixels) is softened by this temperature
 #: before its label, confidence and alternatives are read off it: the net is often
 #: confidently wrong (a bolt head read as a cube at 0.8), and the detector's labelings only
@@ -156,7 +164,7 @@ class PhotoSegmenter:
         """The ``regions.json`` dict of a camera image (and, with ``return_classes``, the
         class index of every pixel by the label of its region, 0 outside regions)."""
         cp, kp, _ = self.probabilities(image)
-        return regions_from_probabilities(cp, kp, image.shape[:2], return_classes)
+        return regions_from_probabilities(cp, kp, image.shape[:2], return_classes, image=image)
 
 
 def _softmax(z: np.ndarray) -> np.ndarray:
@@ -414,12 +422,151 @@ def _merge_by_boundary(inst: np.ndarray, small_inst: np.ndarray, edge: np.ndarra
     return target[inst]
 
 
+def _hue_dist(a, b):
+    d = np.abs(np.asarray(a, float) - np.asarray(b, float)) % 180.0
+    return np.minimum(d, 180.0 - d)
+
+
+def _hue_peaks(hue: np.ndarray, min_sep: float, min_px: int):
+    """The two hue peaks of ``hue`` (OpenCV hue of saturated pixels) when there are two at
+    least ``min_sep`` apart, the second holding at least ``min_px`` pixels within 10 of it, and
+    a valley between (below a quarter of the second peak); else None.
+
+    >>> h = np.r_[np.full(300, 22), np.full(120, 117), np.full(30, 110)]
+    >>> [round(x) for x in _hue_peaks(h, 15, 50)]
+    [22, 117]
+    >>> _hue_peaks(np.r_[np.full(300, 22), np.full(200, 16)], 15, 50) is None
+    True
+    """
+    if len(hue) < 2 * min_px:
+        return None
+    hist = np.bincount((hue.astype(int) // 2) % 90, minlength=90).astype(float)
+    sm = hist + 0.5 * (np.roll(hist, 1) + np.roll(hist, -1))
+    centres = np.arange(90) * 2.0 + 1.0
+    p1 = int(np.argmax(sm))
+    far = _hue_dist(centres, centres[p1]) >= min_sep
+    if not far.any():
+        return None
+    cand = np.where(far, sm, -1.0)
+    p2 = int(np.argmax(cand))
+    mass2 = hist[_hue_dist(centres, centres[p2]) <= 10].sum()
+    if mass2 < min_px:
+        return None
+    # the shorter arc between the peaks must dip
+    step = 1 if (p2 - p1) % 90 <= 45 else -1
+    arc = [(p1 + step * k) % 90 for k in range(1, (step * (p2 - p1)) % 90)]
+    if not arc or min(sm[a] for a in arc) >= 0.25 * sm[p2]:
+        return None
+    # peak positions refined as the mean hue near them
+    def refine(p):
+        near = hue[_hue_dist(hue, centres[p]) <= 6].astype(float)
+        ang = np.angle(np.mean(np.exp(2j * np.pi * near / 180.0))) / (2 * np.pi) * 180.0
+        return float(ang % 180.0)
+    return refine(p1), refine(p2)
+
+
+def _split_by_hue(inst: np.ndarray, image: np.ndarray, n: int, min_keep: int, min_sep: float,
+                  colour_of=None):
+    """Split instances holding two parts of different colours by the image's hue (in place):
+    the saturated pixels of an instance of at least ``2 * min_keep`` pixels go to the nearer
+    of two hue peaks (:func:`_hue_peaks`), the others to the nearest of those. The instance
+    keeps the peak nearer the hue of its colour (``colour_of(id)``, the network's; else the
+    larger peak); the largest 4-connected piece of the other, if at least ``min_keep`` pixels,
+    joins a touching instance of its hue (the rest of that part) or becomes a new instance.
+    Returns ``(next free id, {new id: (hue of the new piece, old id, hue of the rest)})``."""
+    from scipy.ndimage import find_objects
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+    H, W = inst.shape
+    split = {}
+    kernel = np.ones((3, 3), np.uint8)
+    objs = find_objects(inst)
+    for k, sl in enumerate(objs):
+        if sl is None:
+            continue
+        rid = k + 1
+        m = inst[sl] == rid
+        if int(m.sum()) < 2 * min_keep:
+            continue
+        h, sat, val = hsv[sl][..., 0], hsv[sl][..., 1], hsv[sl][..., 2]
+        ok = m & (sat >= 70) & (val >= 40)
+        peaks = _hue_peaks(h[ok], min_sep, min_keep)
+        if peaks is None:
+            continue
+        h1, h2 = peaks
+        own = KIT_HUES.get(colour_of(rid)) if colour_of is not None else None
+        if own is not None and _hue_dist(h2, own) < _hue_dist(h1, own):
+            h1, h2 = h2, h1
+        two = np.zeros(m.shape, np.uint8)           # 1: the instance's own hue, 2: the other
+        hv = h[ok].astype(float)
+        two[ok] = np.where(_hue_dist(hv, h2) < _hue_dist(hv, h1), 2, 1)
+        rest = m & (two == 0)
+        if rest.any():
+            _, near = cv2.distanceTransformWithLabels((two == 0).astype(np.uint8), cv2.DIST_L2, 3,
+                                                      labelType=cv2.DIST_LABEL_PIXEL)
+            ids = np.concatenate([[0], two[two > 0]]).astype(np.uint8)
+            two[rest] = ids[near[rest]]
+        two[~m] = 0
+        cnt, lab, stats, _ = cv2.connectedComponentsWithStats((two == 2).astype(np.uint8), connectivity=4)
+        if cnt <= 1:
+            continue
+        j = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        if int(stats[j, cv2.CC_STAT_AREA]) < min_keep or int((m & (lab != j)).sum()) < min_keep:
+            continue
+        piece = lab == j
+        # a touching instance of the piece's hue: the rest of that part
+        y0, x0 = max(0, sl[0].start - 1), max(0, sl[1].start - 1)
+        y1, x1 = min(H, sl[0].stop + 1), min(W, sl[1].stop + 1)
+        big = np.zeros((y1 - y0, x1 - x0), bool)
+        big[sl[0].start - y0:sl[0].stop - y0, sl[1].start - x0:sl[1].stop - x0] = piece
+        ring = cv2.dilate(big.astype(np.uint8), kernel).astype(bool) & ~big
+        nb = inst[y0:y1, x0:x1][ring]
+        nb = nb[(nb > 0) & (nb != rid)]
+        target = None
+        if len(nb):
+            hb, sb, vb = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+            for q, _c in sorted(zip(*np.unique(nb, return_counts=True)), key=lambda t: (-t[1], t[0])):
+                qs = objs[int(q) - 1] if int(q) <= len(objs) else None
+                if qs is None:
+                    continue
+                qm = (inst[qs] == q) & (sb[qs] >= 70) & (vb[qs] >= 40)
+                if int(qm.sum()) < 5:
+                    continue
+                ang = np.angle(np.mean(np.exp(2j * np.pi * hb[qs][qm].astype(float) / 180.0)))
+                if float(_hue_dist(ang / (2 * np.pi) * 180.0 % 180.0, h2)) <= 8.0:
+                    target = int(q)
+                    break
+        sub = inst[sl]
+        if target is not None:
+            sub[piece] = target
+            continue
+        sub[piece] = n
+        split[n] = (h2, rid, h1)
+        n += 1
+    return n, split
+
+
+def _hue_colour(hue: float, ref_hue: float, ref_colour: str) -> str | None:
+    """The kit colour of a part of hue ``hue``, next to a part of hue ``ref_hue`` and colour
+    ``ref_colour`` (the lighting's hue shift measured on that part and taken off).
+
+    >>> _hue_colour(115, 64, "green"), _hue_colour(2, 29, "yellow")
+    ('blue', 'red')
+    """
+    shift = 0.0
+    if ref_colour in KIT_HUES:
+        shift = float(((ref_hue - KIT_HUES[ref_colour] + 90.0) % 180.0) - 90.0)
+    h = (hue - shift) % 180.0
+    return min(KIT_HUES, key=lambda c: (float(_hue_dist(h, KIT_HUES[c])), c))
+
+
 def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_classes=False,
                                sliver_ratio: float = SLIVER_RATIO,
                                temperature: float | None = None,
                                merge_conf: float | None = None,
                                boundary_edge: float | None = None,
-                               boundary_colour: float | None = None):
+                               boundary_colour: float | None = None,
+                               image: np.ndarray | None = None,
+                               hue_split: float | None = None):
     """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
     probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W).
 
@@ -437,6 +584,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     merge_conf = float(MERGE_CONF if merge_conf is None else merge_conf)
     boundary_edge = float(BOUNDARY_EDGE if boundary_edge is None else boundary_edge)
     boundary_colour = float(BOUNDARY_COLOUR if boundary_colour is None else boundary_colour)
+    hue_split = float(HUE_SPLIT if hue_split is None else hue_split)
     H, W = shape[:2]
     sy, sx = cp.shape[1] / H, cp.shape[2] / W
     up = _upsample(cp, (H, W))
@@ -461,13 +609,28 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     if merge_conf > 0:
         inst = _merge_unsure(inst, small_inst, cp, kp, merge_conf)
         small_inst = inst[grid]
+    hue_parts = {}
+    if hue_split > 0 and image is not None and image.shape[:2] == (H, W):
+        flat_inst = small_inst.ravel()
+        cnt_k = max(int(inst.max()) + 1, 1)
+        cols = np.stack([np.bincount(flat_inst, weights=kp[c].ravel(), minlength=cnt_k)[:cnt_k]
+                         for c in range(kp.shape[0])])
+        _, hue_parts = _split_by_hue(inst, image, int(inst.max()) + 1, min_keep, hue_split,
+                                     lambda i: COLOURS[int(cols[:, i].argmax())] if i < cnt_k else None)
+        if hue_parts:
+            small_inst = inst[grid]
     from scipy.ndimage import find_objects
     raw = []
     for k, sl in enumerate(find_objects(inst)):
         if sl is not None:
             e = _region(inst, small_inst, k + 1, sl, cp, kp, (sy, sx), min_area, temperature)
             if e is not None:
+                e["_inst"] = k + 1
                 raw.append(e)
+    if hue_parts:
+        _relabel_hue_parts(raw, hue_parts)
+    for e in raw:
+        e.pop("_inst", None)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
@@ -480,6 +643,33 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
             labmap[y:y + h, x:x + w][r["_mask"]] = CLASSES.index(r["label"])
         return out, labmap
     return out
+
+
+def _relabel_hue_parts(raw: list, hue_parts: dict) -> None:
+    """Parts split off by hue (:func:`_split_by_hue`) take the colour their hue says (the
+    network gave them their neighbour's), and, read as the same kind as the part they were
+    split from, their alternative BOLT when they have one: what sticks out of a cube or a bar
+    in another colour is a bolt head."""
+    by_inst = {e["_inst"]: e for e in raw}
+    for new, (h2, old, h1) in hue_parts.items():
+        e, o = by_inst.get(new), by_inst.get(old)
+        if e is None or o is None:
+            continue
+        alts = [(a, p) for a, p in e["alternatives"]]
+        if e["label"] == o["label"] and e["label"] != "BOLT" and any(a == "BOLT" for a, _ in alts):
+            pb = next(p for a, p in alts if a == "BOLT")
+            e["alternatives"] = [[e["label"], e["confidence"]]] + [[a, p] for a, p in alts if a != "BOLT"]
+            e["label"], e["confidence"] = "BOLT", pb
+            e["features"].pop("hole_positions", None)
+            e["features"].pop("bar_holes", None)
+            e["features"].pop("alt_colors", None)
+        colour = _hue_colour(h2, h1, o["color"])
+        kinds = P.KIND_COLOURS.get(e["label"], COLOURS)
+        if colour in kinds:
+            if colour in ("red", "orange") and "red" in kinds and "orange" in kinds:
+                colour = e["color"] if e["color"] in ("red", "orange") else colour
+            e["color"] = colour
+        e["features"]["hue_split"] = True
 
 
 def _pixel_classes(up):
