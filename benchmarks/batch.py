@@ -5,6 +5,8 @@ of 1-4 bolts each, easy, seeds 500000 + i).
 
 Each configuration is one ``ernest analyze`` process (``--json``), timed from outside:
 
+- one worker twice: with the default threads (every core for its image library) and with
+  one thread, as each of two workers has;
 - throughput: scenes / wall-clock seconds of the whole command (start-up included), and
   without the start-up overhead (scenes / (wall - start-up): the rate of a long batch);
 - start-up overhead: the wall-clock time of the same command on two inputs that fail at
@@ -37,8 +39,11 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
+#: the first three are the issue's; "1 worker, 1 thread" gives the worker the same threads
+#: as each of two workers (the default of --threads is the CPU count / --jobs)
 CONFIGS = {"pool, 1 worker": ["--jobs", "1"], "pool, 2 workers": ["--jobs", "2"],
-           "Dask LocalCluster, 2 workers": ["--dask", "local", "--jobs", "2"]}
+           "Dask LocalCluster, 2 workers": ["--dask", "local", "--jobs", "2"],
+           "pool, 1 worker, 1 thread": ["--jobs", "1", "--threads", "1"]}
 
 
 def render_scenes(folder: str, n: int) -> None:
@@ -108,7 +113,7 @@ def main() -> None:
     outs = {}
     for r in range(args.repeat):   # rounds interleave the configurations (a shared machine's load drifts)
         for name, options in CONFIGS.items():
-            overhead, _, _, _ = run(failing, os.path.join(work, "overhead-" + options[1]), options)
+            overhead, _, _, _ = run(failing, os.path.join(work, "overhead-" + "-".join(options)), options)
             out = os.path.join(work, "out-" + "-".join(o.strip("-") for o in options))
             shutil.rmtree(out, ignore_errors=True)
             wall, batch, load, cpu = run(scenes, out, options)
@@ -122,12 +127,13 @@ def main() -> None:
     med = statistics.median
     rates = {k: args.n / med(v) for k, v in walls.items()}
     steady = {k: args.n / max(med(walls[k]) - med(overheads[k]), 1e-9) for k in CONFIGS}
-    one, two, dask = (rates[k] for k in CONFIGS)
+    one, two, dask, single = (rates[k] for k in CONFIGS)
     what = "median of {} rounds".format(args.repeat) if args.repeat > 1 else "one run"
-    print(f"({what}) speed-up 1 → 2 workers: {two / one:.2f}× (aim ≥ 1.8×); "
+    print(f"({what}) speed-up 1 → 2 workers: {two / one:.2f}× against 1 worker with every "
+          f"core's threads, {two / single:.2f}× against 1 worker of 1 thread (aim ≥ 1.8×); "
           f"Dask / pool: {dask / two:.2f} (aim ≥ 0.9)")
-    s1, s2, sd = (steady[k] for k in CONFIGS)
-    print(f"without start-up: speed-up {s2 / s1:.2f}×, Dask / pool {sd / s2:.2f}")
+    s1, s2, sd, ss = (steady[k] for k in CONFIGS)
+    print(f"without start-up: speed-up {s2 / s1:.2f}× and {s2 / ss:.2f}×, Dask / pool {sd / s2:.2f}")
     first, *others = outs.values()
     print("result folders identical byte for byte:", all(same_tree(first, o) for o in others))
     if not args.keep:

@@ -132,6 +132,7 @@ class Task:
     modules: tuple = ()
     options: tuple = ()
     html: bool = False
+    threads: int = 0      # threads of the worker's native libraries; 0 leaves them alone
 
 
 @dataclass
@@ -210,12 +211,25 @@ def _message(exc: BaseException, where: str, label: str) -> str:
     return text.replace(where, label) if where != label else text
 
 
+def limit_threads(threads: int) -> None:
+    """Give OpenCV's thread pool at most ``threads`` threads (0: leave it alone).
+
+    N single-threaded workers on N cores beat N workers whose libraries each start a
+    thread per core and compete for the same cores (docs/batch.md, "Threads").
+    """
+    if threads > 0:
+        import cv2
+        if cv2.getNumThreads() != threads:
+            cv2.setNumThreads(threads)
+
+
 def run_task(task: Task) -> Outcome:
     """Run the job of one input in a private temporary folder and return its row and files.
     Never raises for a bad input: its one-line error is the row's ``error``."""
     import tempfile
     from .api import job_report
     from .cliutil import json_text
+    limit_threads(task.threads)
     start = time.perf_counter()
     row = {"input": task.input, "status": "error"}
     with tempfile.TemporaryDirectory(prefix="ernest-job-") as tmp:

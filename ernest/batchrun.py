@@ -27,6 +27,7 @@ class BatchSettings:
     inputs: list
     out: str
     jobs: int = 1
+    threads: int = 0                 # per worker (``--threads``); 0 leaves the libraries' default
     resume: bool = False
     html: bool = False
     json: bool = False
@@ -62,6 +63,9 @@ def local_outcomes(tasks, jobs: int):
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
     first = tasks[0]
+    # Forked workers inherit the thread setting; OpenCV can hang when a forked child
+    # resizes the thread pool its parent started, so the parent sets it first.
+    batch.limit_threads(first.threads)
     try:  # forked workers inherit the loaded KB
         batch._kb(first.kb, first.kb_text, first.modules)
     except Exception:  # noqa: BLE001 - the task reports it
@@ -187,7 +191,7 @@ def _tasks(settings: BatchSettings, kb, pending: list, by_value: bool) -> list:
                 data = fh.read()
         where = os.path.abspath(path) if settings.scheduler and not by_value else path
         yield batch.Task(settings.kb, path, name, where, data, kb_text,
-                         tuple(settings.modules), options, settings.html)
+                         tuple(settings.modules), options, settings.html, settings.threads)
 
 
 def run_batch(settings: BatchSettings, kb) -> int:

@@ -203,13 +203,20 @@ def _analyze(args) -> int:
         from .batchrun import BatchSettings, run_batch
         api.job_options(kb, options)  # a bad --strategy is one line, before any input runs
         jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
+        threads = args.threads
+        if threads is None:  # a remote cluster's workers keep their own setting
+            threads = 0 if args.scheduler else max(1, (os.cpu_count() or 1) // jobs)
         settings = BatchSettings(kb=args.kb, inputs=list(args.input), out=args.out, jobs=jobs,
+                                 threads=threads,
                                  resume=args.resume, html=args.html, json=args.json,
                                  scheduler=args.scheduler or args.dask, inputs_by=args.inputs_by,
                                  modules=tuple(args.module or ()),
                                  options={k: v for k, v in options.items() if v is not None})
         return run_batch(settings, kb)
     (input_path,) = args.input
+    if args.threads:
+        from .batch import limit_threads
+        limit_threads(args.threads)
     if args.out:
         out_dir(args.out)
     if not args.json:
@@ -333,6 +340,9 @@ def add_commands(cli) -> None:
     g = p.add_argument_group("batches (docs/batch.md, docs/scaling.md)")
     g.add_argument("--jobs", type=bounded_int(1, 1024), default=None, metavar="N",
                    help="worker processes, also of --dask local (default: the CPU count)")
+    g.add_argument("--threads", type=bounded_int(1, 1024), default=None, metavar="N",
+                   help="threads of each worker's image library (default: the CPU count / --jobs; "
+                        "with --scheduler: the workers' own)")
     g.add_argument("--resume", action="store_true",
                    help="skip inputs whose result folder in --out is complete")
     g.add_argument("--html", action="store_true",

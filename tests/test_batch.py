@@ -254,3 +254,25 @@ def test_dask_tasks_go_in_a_window_and_the_workers_see_the_shared_filesystem(tmp
     errors = {o.name: o.row["error"] for o in outcomes}
     assert errors["t0"] == errors["t1"] == "" and errors["t2"].startswith(paths[2] + ": ")
     assert not batchrun._sees(paths[0], 1)
+
+
+def test_threads_limit_the_workers_image_library_and_leave_results_alone(tmp_path, monkeypatch):
+    import cv2
+    from ernest import batchrun
+    before = cv2.getNumThreads()
+    seen = []
+    real = batch.run_task
+    monkeypatch.setattr(batch, "run_task", lambda t: (seen.append(t.threads), real(t))[1])
+    try:
+        src = _folder(tmp_path)
+        main(["analyze", str(src), "--kb", "baufix", "--out", str(tmp_path / "a"), "--jobs", "1",
+              "--threads", "1"])
+        assert seen == [1] and cv2.getNumThreads() == 1
+        cv2.setNumThreads(before)
+        main(["analyze", str(src), "--kb", "baufix", "--out", str(tmp_path / "b"), "--jobs", "1"])
+        assert seen[-1] == max(1, (os.cpu_count() or 1))  # the default: the CPU count / --jobs
+        _same_files(tmp_path / "a", tmp_path / "b")
+        settings = batchrun.BatchSettings(kb="baufix", inputs=[str(src)], out=str(tmp_path / "c"))
+        assert settings.threads == 0          # the API's default leaves the library alone
+    finally:
+        cv2.setNumThreads(before)
