@@ -49,26 +49,35 @@ class Costs:
 
     def pending_need(self, stack: Sequence[Frame]) -> int:
         """Least number of further primitives the pending parts of ``stack`` need."""
-        need = 0
-        top = stack[-1] if stack else None
-        for frame in stack:
+        if not stack:
+            return 0
+        top = stack[-1]
+        return sum(self._frame_need(f)[f is top] for f in stack)
+
+    def _frame_need(self, frame: Frame) -> tuple[int, int]:
+        """What ``frame`` still needs below the top of a stack and at its top (cached on the
+        frame: the search asks again for every state that shares it)."""
+        cached = frame.__dict__.get("_need")
+        if cached is None:
             needs = self._needs(frame.concept, frame.modality)
-            counts = None
+            counts: dict = {}
+            for i, _ in frame.bound:
+                counts[i] = counts.get(i, 0) + 1
+            below = at_top = 0
             for idx in frame.agenda:
                 lo, each = needs[idx]
                 if lo == 0:
                     continue
-                if counts is None:
-                    counts = {}
-                    for i, _ in frame.bound:
-                        counts[i] = counts.get(i, 0) + 1
                 have = counts.get(idx, 0)
-                if idx == frame.agenda[0] and frame is not top and have < lo:
-                    # the frame above fills this part; its own needs count instead
-                    have += 1
                 if have < lo:
-                    need += (lo - have) * each
-        return need
+                    at_top += (lo - have) * each
+                if idx == frame.agenda[0] and have < lo:
+                    have += 1   # below the top, the frame above fills this part
+                if have < lo:
+                    below += (lo - have) * each
+            cached = (below, at_top)
+            object.__setattr__(frame, "_need", cached)
+        return cached
 
     def _needs(self, concept: str, modality: int) -> list[tuple[int, int]]:
         """Per part link of a modality: its minimum count and the least primitives each needs."""

@@ -8,7 +8,6 @@ checked against the hook's contract (:mod:`ernest.state`).
 """
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Mapping
 
 from .control import Control
@@ -208,7 +207,7 @@ class Rules:
                                    for s in self.kb.specializations(link.concept)):
                 out.extend(self.expand(state, link.concept, waiting=idx))
         if have >= link.min:
-            done = replace(frame, agenda=frame.agenda[1:])
+            done = frame.evolve(agenda=frame.agenda[1:])
             out.append(self.new_state(state, stack=state.stack[:-1] + (done,), rule="skip",
                                       concept=frame.concept,
                                       detail=f"no (more) {link.role}"))
@@ -259,7 +258,7 @@ class Rules:
             agenda = frame.agenda
             if link.max is not None and frame.count(idx) + 1 >= link.max:
                 agenda = agenda[1:]
-            new_frame = replace(frame, bound=bound, agenda=agenda, notes=notes)
+            new_frame = frame.evolve(bound=bound, agenda=agenda, notes=notes)
             s = self.new_state(state, roots=roots, stack=state.stack[:-1] + (new_frame,),
                                used=state.used | inst.primitives,
                                examined=state.examined | inst.primitives,
@@ -347,7 +346,7 @@ class Rules:
             agenda = below.agenda
             if link.max is not None and below.count(frame.waiting) + 1 >= link.max:
                 agenda = agenda[1:]
-            new_below = replace(below, bound=below.bound + ((frame.waiting, inst),), agenda=agenda)
+            new_below = below.evolve(bound=below.bound + ((frame.waiting, inst),), agenda=agenda)
             return [self.new_state(state, stack=rest[:-1] + (new_below,), cost=cost,
                                    rule="instantiate", concept=inst.concept,
                                    detail=f"{inst.concept} as {link.role} of {below.concept}")] + delivered
@@ -376,7 +375,7 @@ class Rules:
         agenda = frame.agenda
         if link.max is not None and frame.count(idx) + 1 >= link.max:
             agenda = agenda[1:]
-        new_frame = replace(frame, bound=frame.bound + ((idx, inst),), agenda=agenda)
+        new_frame = frame.evolve(bound=frame.bound + ((idx, inst),), agenda=agenda)
         return self.new_state(waiter, stack=waiter.stack[:-1] + (new_frame,),
                               used=waiter.used | inst.primitives, examined=waiter.examined | inst.primitives,
                               cost=waiter.cost + cost, rule="chart", concept=inst.concept,

@@ -54,6 +54,26 @@ class Frame:
                 return v
         return default
 
+    def evolve(self, **changes) -> "Frame":
+        """This frame with ``changes``: :func:`dataclasses.replace` without its generic
+        field handling (the search makes a frame per link; replace was a tenth of a parse)."""
+        new = object.__new__(Frame)
+        fields = {k: v for k, v in self.__dict__.items() if k[0] != "_"}  # not the caches
+        fields.update(changes)
+        new.__dict__.update(fields)
+        return new
+
+    def signature(self):
+        """What makes two frames interchangeable for the search (cached)."""
+        cached = self.__dict__.get("_signature")
+        if cached is None:
+            bound = tuple((i, (x.concept, x.primitives) if self.packed else x.signature())
+                          for i, x in self.bound)
+            cached = (self.concept, self.modality, bound, self.agenda, self.waiting,
+                      repr(self.notes) if self.notes else "")
+            object.__setattr__(self, "_signature", cached)
+        return cached
+
     @property
     def primitives(self) -> frozenset[str]:
         cached = self.__dict__.get("_primitives")
@@ -89,11 +109,12 @@ class State:
         return frozenset().union(*(f.primitives for f in self.stack)) if self.stack else frozenset()
 
     def signature(self):
-        return (tuple(sorted((r.signature() for r in self.roots), key=repr)),
-                tuple((f.concept, f.modality,
-                       tuple((i, (x.concept, x.primitives) if f.packed else x.signature()) for i, x in f.bound),
-                       f.agenda, f.waiting, repr(f.notes)) for f in self.stack),
-                self.examined, self.fresh_root)
+        roots = self.roots
+        if len(roots) > 1:  # the roots as a multiset
+            roots = tuple(sorted((r.signature() for r in roots), key=repr))
+        else:
+            roots = tuple(r.signature() for r in roots)
+        return (roots, tuple(f.signature() for f in self.stack), self.examined, self.fresh_root)
 
 
 @dataclass
