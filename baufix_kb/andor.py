@@ -196,7 +196,7 @@ class _FastCounter:
         for parts in self._decompositions(*sub):
             prod = 1
             for p in parts:
-                if p is not None:
+                if p is not None and (p[1] or len(p[0]) > 1):  # one chain alone: 1 structure
                     prod *= self._count(p)
                     if not prod:
                         break
@@ -279,10 +279,16 @@ class _FastCounter:
                 sub_orders = []
                 for seq in (c, *orders):
                     restricted = tuple(o for o in seq if cm >> o & 1)
-                    if len(restricted) > 1 and not any(
-                            _subsequence(restricted, d) for d in cch):
+                    if len(restricted) < 2:
+                        continue
+                    rm = 0
+                    for o in restricted:
+                        rm |= 1 << o
+                    # implied by a chain that holds all its objects in this order; the
+                    # masks rule out most chains before the order is looked at
+                    if not any(rm & ~mask(d) == 0 and _subsequence(restricted, d) for d in cch):
                         sub_orders.append(restricted)
-                parts.append((cch, tuple(sorted(set(sub_orders)))))
+                parts.append((cch, tuple(sorted(set(sub_orders))) if sub_orders else ()))
             yield parts
 
 
