@@ -47,6 +47,21 @@ BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
 #: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
 #: an inserted one shows its 8 mm head and perhaps a tip beyond its nut)
 FREE_SHAFT_MM = 21.0
+#: without a camera, a bolt region at least this much longer (along its axis) than wide
+#: shows its shaft (:func:`shaft_shows`)
+FREE_SHAFT_RATIO = 1.3
+#: with a camera, a region the photo segmenter calls CUBE (BOLT its alternative) smaller than
+#: this (mm², :func:`relabel_by_size`) is a bolt head: measured on the tuning renders
+#: and photographs, visible cubes 475-1508 mm² (5-95 %), bolts 70-700, and of CUBE-labelled
+#: regions under 250 mm² 9 bolt heads, 2 cubes (mostly hidden), 11 spurious; 0 turns it off
+CUBE_MIN_MM2 = 250.0
+#: ... and a region labelled BOLT larger than this (mm²), not lying free, less sure than
+#: BOLT_MAX_CONF, is its first alternative if that is CUBE or FELLY (measured on the same
+#: set: such regions 8 cubes and 4 fellies, 1 bolt); 0 turns it off
+BOLT_MAX_MM2 = 600.0
+BOLT_MAX_CONF = 0.65
+#: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
+PHOTO_SOURCE = "photo segmenter"
 
 
 def _feats(r) -> dict:
@@ -184,6 +199,25 @@ def bolt_towards(bolt, point) -> tuple[list, list] | None:
     return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
 
 
+def shaft_shows(region, head, tip) -> bool:
+    """Without a camera: does a bolt region show its shaft? Its extent along the bolt's axis
+    (``head`` to ``tip``) is at least :data:`FREE_SHAFT_RATIO` times its extent across (the
+    head's diameter, 18 mm, in any view where the axis is parallel to the table; an inserted
+    bolt shows its 8 mm head and a short neck, a loose one 28 mm or more).
+
+    >>> r = {"polygon": [[0, 0], [40, 0], [40, 12], [0, 12]], "axis": [[0, 6], [40, 6]]}
+    >>> shaft_shows(r, [2, 6], [40, 6]), shaft_shows(r, [20, 0], [20, 12])
+    (True, False)
+    """
+    pts = _pixels(region)
+    if pts is None:
+        return False
+    d = geo.unit(np.asarray(tip, float) - np.asarray(head, float))
+    along = float(np.ptp(pts @ d)) + 1
+    across = float(np.ptp(pts @ np.array([-d[1], d[0]]))) + 1
+    return along >= FREE_SHAFT_RATIO * across
+
+
 def visible_length_mm(head, tip, P) -> float:
     """How long the visible bolt is from its head to its tip, in millimetres on a plane
     at the height of a bolt lying on the table (the axis horizontal)."""
@@ -232,10 +266,83 @@ def bar_holes_mm(bar, P) -> tuple[int, list[list[float]]]:
     return n, [[round(float(x), 2) for x in q] for q in viewcam.project(P, pts)]
 
 
+def area_mm2(region, P) -> float:
+    """The region's area in square millimetres at the height of a cube's or bolt's centre
+    (the image scale of the horizontal plane at 10 mm there)."""
+    s = viewcam.px_per_mm(P, geo.center(region), 10.0)
+    return float(region.get("area") or 0) / max(s * s, 1e-9)
+
+
+def _relabel(region, label: str) -> None:
+    """Give ``region`` its alternative ``label`` (in place): the old reading becomes its first
+    alternative, the colour the one the new kind would have (``features.alt_colors``, else
+    the old colour if the kind comes in it, else the kind's only colour)."""
+    from .vision.parts import KIND_COLOURS
+    alts = [(str(a), float(p)) for a, p in (region.get("alternatives") or [])]
+    p_new = next(p for a, p in alts if a == label)
+    old, old_colour = region["label"], region.get("color")
+    region["alternatives"] = [[old, float(region.get("confidence") or 0)]] + \
+        [[a, p] for a, p in alts if a != label]
+    region["confidence"] = p_new
+    f = _feats(region)
+    alt_colors = dict(f.get("alt_colors") or {})
+    kinds = KIND_COLOURS.get(label, ())
+    colour = alt_colors.pop(label, old_colour if (old_colour in kinds or not kinds) else kinds[0])
+    if colour != old_colour and old in ("BOLT", "CUBE"):
+        alt_colors[old] = old_colour
+    if alt_colors:
+        f["alt_colors"] = alt_colors
+    else:
+        f.pop("alt_colors", None)
+    region["label"], region["color"] = label, colour
+    for k in ("hole_positions", "head", "tip", "direction", "bar_holes", "free_shaft"):
+        f.pop(k, None)
+
+
+def relabel_by_size(region, P) -> str | None:
+    """With a camera, sizes the network cannot see (it works at one scale) decide between
+    readings it confuses; returns the new label or None (``region`` changed in place):
+
+    - a region labelled CUBE, BOLT among its alternatives, smaller than :data:`CUBE_MIN_MM2`
+      is a bolt head (a head seen side-on, 18 × 8 mm, read as a cube face);
+    - a region labelled BOLT that is not a bolt lying free (:func:`is_nail`), larger than
+      :data:`BOLT_MAX_MM2` and not sure of it (confidence below :data:`BOLT_MAX_CONF`), whose
+      first alternative is CUBE or FELLY, is that (a bolt in an assembly shows its head,
+      Ø18 mm, and a short neck).
+
+    >>> P = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 1]]          # 2 px per mm, from above
+    >>> r = {"label": "CUBE", "color": "red", "confidence": 0.5, "center": [10, 10],
+    ...      "alternatives": [["BOLT", 0.4]], "area": 600, "features": {}}
+    >>> relabel_by_size(r, P), r["label"], r["alternatives"]      # 150 mm²
+    ('BOLT', 'BOLT', [['CUBE', 0.5]])
+    >>> r = dict(r, label="CUBE", area=4000, alternatives=[["BOLT", 0.4]])
+    >>> relabel_by_size(r, P), r["label"]                         # 1000 mm²
+    (None, 'CUBE')
+    """
+    alts = [str(a) for a, _ in (region.get("alternatives") or [])]
+    if CUBE_MIN_MM2 > 0 and region.get("label") == "CUBE" and "BOLT" in alts \
+            and area_mm2(region, P) < CUBE_MIN_MM2:
+        _relabel(region, "BOLT")
+        return "BOLT"
+    if BOLT_MAX_MM2 > 0 and region.get("label") == "BOLT" and alts and alts[0] in ("CUBE", "FELLY") \
+            and float(region.get("confidence") or 0) < BOLT_MAX_CONF \
+            and area_mm2(region, P) > BOLT_MAX_MM2 and not is_nail(region):
+        _relabel(region, alts[0])
+        return alts[0]
+    return None
+
+
 def complete(data: dict, P=None) -> dict:
     """Fill in the geometry of oblique views (module docstring); returns ``data``."""
     regions = data.get("regions") or []
     measured = data.get("source") in ("truth", "photo truth")   # corrected input: keep its holes
+    # a camera image without a camera file (the photo segmenter's regions; they alone give
+    # ``color_confidence``, kept when ``ernest segment`` names the image as the source)
+    photo = data.get("source") == PHOTO_SOURCE
+    if P is not None and not measured:
+        for r in regions:
+            if photo or "color_confidence" in _feats(r):
+                relabel_by_size(r, P)
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}
@@ -260,6 +367,9 @@ def complete(data: dict, P=None) -> dict:
             f.setdefault("tip", tip)
         if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:
             f["free_shaft"] = visible_length_mm(f["head"], f["tip"], P) >= FREE_SHAFT_MM
+        elif ("BOLT" in labels and (photo or "color_confidence" in f) and f.get("free_shaft") is None
+              and f.get("head") is not None and f.get("tip") is not None):
+            f["free_shaft"] = shaft_shows(r, f["head"], f["tip"])
         if "BAR" in labels and P is not None and not measured:
             try:
                 f["bar_holes"], f["hole_positions"] = bar_holes_mm(r, P)
@@ -270,6 +380,8 @@ def complete(data: dict, P=None) -> dict:
         f = _feats(r)
         if r["label"] != "CUBE" and "CUBE" not in {a for a, _ in (r.get("alternatives") or [])}:
             continue
+        if r["label"] == "BAR" and f.get("hole_positions"):
+            continue                 # a bar's own holes, not a cube's (an alternative)
         if f.get("hole_positions") and len(f["hole_positions"]) == 4:
             continue
         near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
