@@ -157,6 +157,19 @@ def is_nail(region) -> bool:
     return length >= 1.3 * width and max(w0, w1) >= 1.6 * min(w0, w1)
 
 
+def nail_length_mm(region, P) -> float:
+    """The length in millimetres of a bolt region's principal axis (at the height of a bolt
+    lying on the table): a loose bolt is at least 28 mm long, so a small region that
+    happens to taper is no bolt lying free (its shape says nothing at a few dozen pixels)."""
+    pts = _pixels(region)
+    if pts is None:
+        return 0.0
+    c = pts.mean(axis=0)
+    _, v = np.linalg.eigh(np.cov((pts - c).T))
+    t = (pts - c) @ v[:, 1]
+    return visible_length_mm(c + v[:, 1] * float(t.min()), c + v[:, 1] * float(t.max()), P)
+
+
 def bolt_across_bar(bolt, bar, P) -> tuple[list, list] | None:
     """(head, tip) of a bolt that touches a bar in an assembly: its axis is horizontal and
     square to the bar (it goes through one of the bar's holes), pointing towards the bar."""
@@ -355,11 +368,12 @@ def complete(data: dict, P=None) -> dict:
                     and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
             bars = [q for q in near if q["label"] == "BAR"]
             ends = None
-            if P is not None and bars and not is_nail(r):
+            nail = is_nail(r) and (P is None or nail_length_mm(r, P) >= FREE_SHAFT_MM)
+            if P is not None and bars and not nail:
                 bar = max(bars, key=lambda q: (float(q.get("area") or 0), str(q["id"])))
                 ends = bolt_across_bar(r, bar, P)
             cubes = [q for q in near if q["label"] == "CUBE"]
-            if ends is None and cubes and not is_nail(r):
+            if ends is None and cubes and not nail:
                 cube = min(cubes, key=lambda q: (float(np.linalg.norm(geo.center(q) - geo.center(r))), str(q["id"])))
                 ends = bolt_towards(r, geo.center(cube))
             head, tip = ends or bolt_ends(r, near)

@@ -192,3 +192,22 @@ def test_one_colour_under_shading_is_not_split_by_hue():
     cp, kp, image = _two_colour_block((40, 170, 40))             # green all over, shaded
     r = regions_from_probabilities(cp, kp, (120, 160), image=image)
     assert [(x["label"], x["color"]) for x in r["regions"]] == [("CUBE", "green")]
+
+
+def test_a_small_tapering_bolt_region_next_to_a_bar_is_no_loose_bolt():
+    """With a camera, a few dozen pixels that happen to taper (a bolt head, 6 mm of it
+    visible) are not a bolt lying free: its axis is square to the bar it touches."""
+    P = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0, 1.0]]        # 2 px per mm, from above
+    bolt = {"id": 1, "label": "BOLT", "color": "red", "center": [46.0, 30.0],
+            "polygon": [[40, 26], [52, 29], [52, 31], [40, 34]],    # 12 px long, tapering
+            "axis": [[40, 30], [52, 30]], "area": 70, "features": {"color_confidence": 0.9},
+            "adjacent": [2]}
+    bar = {"id": 2, "label": "BAR", "color": "wood", "center": [50.0, 43.0],
+           "polygon": [[0, 40], [100, 40], [100, 46], [0, 46]], "axis": [[0, 43], [100, 43]],
+           "area": 600, "features": {"color_confidence": 0.9}, "adjacent": [1]}
+    assert photogeom.is_nail(bolt)                                  # its shape alone says "loose"
+    data = {"regions": [bolt, bar]}
+    photogeom.complete(data, P)
+    f = data["regions"][0]["features"]
+    assert f["tip"][1] > f["head"][1] + 2 and abs(f["tip"][0] - f["head"][0]) < 1   # towards the bar
+    assert f["free_shaft"] is False
