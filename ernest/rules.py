@@ -51,7 +51,8 @@ class Chart:
         self.waiters: dict = {}
         self.done: dict = {}
         self.seen: dict = {}
-        self._sound: dict[str, bool] = {}
+        # soundness depends on the KB alone: kept with it, not rechecked per analysis
+        self._sound: dict[str, bool] = kb.__dict__.setdefault("_chart_sound", {})
 
     def pure(self, concept: str) -> bool:
         """A concept of syntax only (no attributes, restrictions, judgment): its modified
@@ -179,18 +180,38 @@ class Rules:
                     frame.created_pending == now_pending and frame.origin == "top-down":
                 self.prune(state, "expand", concept, "cycle: the same concept again with nothing gained")
                 return []
-        for cname in self.kb.specializations(concept):
-            c = self.kb.concepts[cname]
-            for m, mod in enumerate(c.modalities):
-                frame = Frame(cname, m, agenda=tuple(range(len(mod.parts))), waiting=waiting,
-                              origin="top-down", created_used=now_used, created_pending=now_pending,
-                              created_cost=state.cost, memo=key,
-                              packed=key is not None and self.chart.pure(cname) and self.control.k_best == 1)
-                detail = mod.name or " ".join(p.concept for p in mod.parts)
-                s = self.new_state(state, stack=state.stack + (frame,), rule="expand",
-                                   concept=cname, detail=f"modality {m + 1}: {detail}")
-                out.append(s)
+        for cname, m, agenda, detail in self._modalities(concept):
+            frame = Frame(cname, m, agenda=agenda, waiting=waiting,
+                          origin="top-down", created_used=now_used, created_pending=now_pending,
+                          created_cost=state.cost, memo=key,
+                          packed=key is not None and self.chart.pure(cname) and self.control.k_best == 1)
+            s = self.new_state(state, stack=state.stack + (frame,), rule="expand",
+                               concept=cname, detail=detail)
+            out.append(s)
         return out
+
+    def _modalities(self, concept: str) -> list[tuple]:
+        """(concept, modality, agenda, detail) of every modality of ``concept`` and its
+        specializations, in KB order (kept with the KB: every expansion asks for them)."""
+        cache = self.kb.__dict__.setdefault("_expansions", {})
+        out = cache.get(concept)
+        if out is None:
+            out = []
+            for cname in self.kb.specializations(concept):
+                for m, mod in enumerate(self.kb.concepts[cname].modalities):
+                    detail = mod.name or " ".join(p.concept for p in mod.parts)
+                    out.append((cname, m, tuple(range(len(mod.parts))), f"modality {m + 1}: {detail}"))
+            cache[concept] = out
+        return out
+
+    def _expandable(self, concept: str) -> bool:
+        """Whether ``concept`` or a specialization has modalities to expand."""
+        cache = self.kb.__dict__.setdefault("_expandable", {})
+        ok = cache.get(concept)
+        if ok is None:
+            ok = cache[concept] = any(not self.kb.concepts[s].is_primitive
+                                      for s in self.kb.specializations(concept))
+        return ok
 
     def work_on_focus(self, state: State) -> list[State]:
         frame = state.focus
@@ -203,8 +224,7 @@ class Rules:
         have = frame.count(idx)
         if link.max is None or have < link.max:
             out.extend(self.link(state, frame, idx, link))
-            if link.expand and any(not self.kb.concepts[s].is_primitive
-                                   for s in self.kb.specializations(link.concept)):
+            if link.expand and self._expandable(link.concept):
                 out.extend(self.expand(state, link.concept, waiting=idx))
         if have >= link.min:
             done = frame.evolve(agenda=frame.agenda[1:])
