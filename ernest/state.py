@@ -105,8 +105,12 @@ class State:
         return self.stack[-1] if self.stack else None
 
     def tree_primitives(self) -> frozenset[str]:
-        """Primitives bound in the modified concepts under construction."""
-        return frozenset().union(*(f.primitives for f in self.stack)) if self.stack else frozenset()
+        """Primitives bound in the modified concepts under construction (cached)."""
+        cached = self.__dict__.get("_tree_primitives")
+        if cached is None:
+            cached = frozenset().union(*(f.primitives for f in self.stack)) if self.stack else frozenset()
+            object.__setattr__(self, "_tree_primitives", cached)
+        return cached
 
     def signature(self):
         roots = self.roots
