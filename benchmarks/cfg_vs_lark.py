@@ -8,7 +8,7 @@ both in this process. Prints the median time per string of each and the ratio.
 
 With ``--lengths``: for each length L, random grammars with one word of length about L
 (a random derivation) and one random string of length L each, the peers alternating per
-string; then ``S -> S S | a`` accepting a^n and rejecting a^n b. Prints median times, the
+string (the least of ``--repeat`` runs each: a shared machine's noise only adds); then ``S -> S S | a`` accepting a^n and rejecting a^n b. Prints median times, the
 median per-string ratio, agreement, and the growth exponent (least squares on log-log).
 """
 from __future__ import annotations
@@ -86,12 +86,17 @@ def by_length(args):
             parser = lark_parser(g)
             cands = [_word_near(g, rng, L), [rng.choice("abc") for _ in range(L)]]
             for k, word in enumerate(w for w in cands if w):
-                if k % 2 == 0:
-                    ours, a = _time(lambda: analyze(kb, Dataset.from_tokens(word), **budget).accepted)
-                    theirs, b = _time(lambda: _lark_ok(parser, word))
-                else:
-                    theirs, b = _time(lambda: _lark_ok(parser, word))
-                    ours, a = _time(lambda: analyze(kb, Dataset.from_tokens(word), **budget).accepted)
+                a = b = float("inf")
+                for r in range(args.repeat):  # the least of R runs each, alternating
+                    if (k + r) % 2 == 0:
+                        ours, ta = _time(lambda: analyze(kb, Dataset.from_tokens(word), **budget).accepted)
+                        theirs, tb = _time(lambda: _lark_ok(parser, word))
+                    else:
+                        theirs, tb = _time(lambda: _lark_ok(parser, word))
+                        ours, ta = _time(lambda: analyze(kb, Dataset.from_tokens(word), **budget).accepted)
+                    a, b = min(a, ta), min(b, tb)
+                    if ta > 1.0:
+                        break  # a slow string: once is enough
                 te.append(a)
                 tl.append(b)
                 ratios.append(a / max(b, 1e-9))
@@ -130,6 +135,8 @@ def main(argv=None):
     ap.add_argument("--max-len", type=int, default=8)
     ap.add_argument("--lengths", type=int, nargs="*", default=None)
     ap.add_argument("--budget", type=float, default=30.0, help="seconds per string (engine)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="with --lengths: runs of each peer per string, the least counts (default 3)")
     args = ap.parse_args(argv)
     if args.lengths:
         return by_length(args)
