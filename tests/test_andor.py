@@ -556,3 +556,26 @@ def test_counting_budget_gives_a_lower_bound():
         assert ok == (n == exact) or (ok is False and n <= exact)
     assert count_structures_within(a, 1) == (0, False)
     assert count_structures_within(a, 10 ** 6) == (exact, True)
+
+
+def test_plan_random_buildable_gives_plans_that_render_draws(tmp_path, capsys):
+    """Seed 4242 draws, among six 3-bolt plans, one with two cubes on neighbouring bar holes
+    on the same side (they would interpenetrate); --buildable draws again instead."""
+    assert main(["plan", "random", "--bolts", "3", "--count", "6", "--seed", "4242"]) == 0
+    combinatorial = capsys.readouterr().out.splitlines()
+    assert main(["plan", "random", "--bolts", "3", "--count", "6", "--seed", "4242",
+                 "--buildable"]) == 0
+    buildable = capsys.readouterr().out.splitlines()
+    assert len(buildable) == 6 and buildable != combinatorial
+    refused = 0
+    for k, plan in enumerate(combinatorial + buildable):
+        f = tmp_path / f"p{k}.txt"
+        f.write_text(plan + "\n")
+        status = main(["render", str(f), "-o", str(tmp_path / f"p{k}.png")])
+        err = capsys.readouterr().err
+        if k >= 6:
+            assert status == 0, err
+        elif status:
+            refused += 1
+            assert status == 2 and "cannot be built in 3-D" in err and "would" in err
+    assert refused >= 1

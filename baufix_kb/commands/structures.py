@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 import sys
 
+from ernest.errors import UsageError
 from ernest.cliutil import (MAX_COUNT, add_json, add_max_seconds, add_out,
                             bounded_int, json_line, print_json, time_limit, write_text)
 
@@ -20,6 +21,8 @@ DEFAULT_SECONDS = 60.0
 MAX_RANDOM_BOLTS = 100
 #: Most plans ``plan random`` prints in one call.
 MAX_RANDOM_COUNT = 100_000
+#: Most assemblies ``plan random`` draws for one plan that can be built.
+MAX_DRAWS = 200
 
 
 def _assembly(path: str):
@@ -83,6 +86,20 @@ def _andor(args) -> int:
     return 0
 
 
+def drawable(plan_text: str) -> bool:
+    """Whether the renderers can build ``plan_text`` (:func:`~baufix_kb.vision.layout.layout_drawing`:
+    flat, or in 3-D with the kit's sizes). Some combinatorially feasible plans cannot be
+    built: two cubes on neighbouring holes of a bar on the same side would interpenetrate,
+    as would a bolt that must lie on two axes (docs/baufix-parts.md)."""
+    from ..vision.layout import LayoutError, layout_drawing
+    from ..vision.plan_adapter import spec_from_text
+    try:
+        layout_drawing(spec_from_text(plan_text))
+    except LayoutError:
+        return False
+    return True
+
+
 def _random(args) -> int:
     import random
     from ..andor import assembly_plan, count_structures
@@ -90,8 +107,14 @@ def _random(args) -> int:
     rng = random.Random(args.seed)
     with time_limit(args.max_seconds, f"plan random --bolts {args.bolts}"):
         for _ in range(args.count):
-            a = random_assembly(args.bolts, rng)
-            plan = assembly_plan(a)
+            for _draw in range(MAX_DRAWS):
+                a = random_assembly(args.bolts, rng)
+                plan = assembly_plan(a)
+                if not args.buildable or drawable(plan):
+                    break
+            else:
+                raise UsageError(f"plan random --bolts {args.bolts} --buildable: no assembly "
+                                 f"that can be built in {MAX_DRAWS} draws")
             if args.json:
                 print(json_line({"plan": plan, "structures": count_structures(a)}))
             else:
@@ -158,6 +181,9 @@ def add_commands(cli) -> None:
                    help="how many (default 1)")
     p.add_argument("--seed", type=bounded_int(0, 2**63 - 1), default=0,
                    help="random seed (default 0)")
+    p.add_argument("--buildable", action="store_true",
+                   help="only plans the kit's parts can build, as `ernest render` draws them "
+                        "(drawn again otherwise; slow beyond about 10 bolts)")
     add_json(p, help="one JSON object a line: the plan and its number of structures "
                      "(counting is exponential: mind --max-seconds)")
     _budget(p)
