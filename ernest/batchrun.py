@@ -90,13 +90,36 @@ def dask_client(address: str, workers: int):
         raise UsageError(f"--scheduler and --dask need Dask: {DASK_HINT}") from None
     import logging
     if address == "local":
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.ERROR)
+        with _forked_workers():
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                               processes=True, dashboard_address=None,
+                                               silence_logs=logging.ERROR)
         return distributed.Client(cluster)
     try:
         return distributed.Client(address, timeout="20s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise UsageError(f"--scheduler {address}: cannot connect: {' '.join(str(exc).split())}") from None
+
+
+def _forked_workers():
+    """Start a LocalCluster's workers from a fork server that has imported the engine and
+    the registered domain modules, instead of Dask's default of a fresh interpreter per
+    worker that imports them all again (about a second each; docs/scaling.md). Where the
+    user configured another method, or fork servers are missing, it changes nothing."""
+    import contextlib
+    import multiprocessing
+    import dask
+    key = "distributed.worker.multiprocessing-method"
+    if dask.config.get(key, "spawn") != "spawn" or \
+            "forkserver" not in multiprocessing.get_all_start_methods():
+        return contextlib.nullcontext()
+    from distributed.utils import get_mp_context
+    from .domains import registered_domains
+    config = dask.config.set({key: "forkserver"})
+    get_mp_context()  # Dask sets its own preload list once; ours replaces it after that
+    modules = ["distributed", "ernest.batch", "ernest.api", *sorted(set(registered_domains().values()))]
+    multiprocessing.get_context("forkserver").set_forkserver_preload(modules)
+    return config
 
 
 def _sees(path: str, size: int) -> bool:
