@@ -27,6 +27,7 @@ class BatchSettings:
     inputs: list
     out: str
     jobs: int = 1
+    threads: int = 0                 # per worker (``--threads``); 0 leaves the libraries' default
     resume: bool = False
     html: bool = False
     json: bool = False
@@ -62,6 +63,9 @@ def local_outcomes(tasks, jobs: int):
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
     first = tasks[0]
+    # Forked workers inherit the thread setting; OpenCV can hang when a forked child
+    # resizes the thread pool its parent started, so the parent sets it first.
+    batch.limit_threads(first.threads)
     try:  # forked workers inherit the loaded KB
         batch._kb(first.kb, first.kb_text, first.modules)
     except Exception:  # noqa: BLE001 - the task reports it
@@ -86,13 +90,36 @@ def dask_client(address: str, workers: int):
         raise UsageError(f"--scheduler and --dask need Dask: {DASK_HINT}") from None
     import logging
     if address == "local":
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.ERROR)
+        with _forked_workers():
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                               processes=True, dashboard_address=None,
+                                               silence_logs=logging.ERROR)
         return distributed.Client(cluster)
     try:
         return distributed.Client(address, timeout="20s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise UsageError(f"--scheduler {address}: cannot connect: {' '.join(str(exc).split())}") from None
+
+
+def _forked_workers():
+    """Start a LocalCluster's workers from a fork server that has imported the engine and
+    the registered domain modules, instead of Dask's default of a fresh interpreter per
+    worker that imports them all again (about a second each; docs/scaling.md). Where the
+    user configured another method, or fork servers are missing, it changes nothing."""
+    import contextlib
+    import multiprocessing
+    import dask
+    key = "distributed.worker.multiprocessing-method"
+    if dask.config.get(key, "spawn") != "spawn" or \
+            "forkserver" not in multiprocessing.get_all_start_methods():
+        return contextlib.nullcontext()
+    from distributed.utils import get_mp_context
+    from .domains import registered_domains
+    config = dask.config.set({key: "forkserver"})
+    get_mp_context()  # Dask sets its own preload list once; ours replaces it after that
+    modules = ["distributed", "ernest.batch", "ernest.api", *sorted(set(registered_domains().values()))]
+    multiprocessing.get_context("forkserver").set_forkserver_preload(modules)
+    return config
 
 
 def _sees(path: str, size: int) -> bool:
@@ -187,7 +214,7 @@ def _tasks(settings: BatchSettings, kb, pending: list, by_value: bool) -> list:
                 data = fh.read()
         where = os.path.abspath(path) if settings.scheduler and not by_value else path
         yield batch.Task(settings.kb, path, name, where, data, kb_text,
-                         tuple(settings.modules), options, settings.html)
+                         tuple(settings.modules), options, settings.html, settings.threads)
 
 
 def run_batch(settings: BatchSettings, kb) -> int:
