@@ -145,6 +145,13 @@ def _names(graphs, vertices: bool, config: MatchConfig, extra=()) -> list:
     weights = config.weights if vertices else config.edge_weights
     names = set(extra)
     for g in graphs:
+        data = getattr(g, "data", None)
+        if data is not None:  # a stored model: the keys of its node-link dicts
+            own = ("id",) if vertices else ("source", "target")
+            for d in data["nodes" if vertices else "edges"]:
+                names.update(d)
+            names.difference_update(k for k in own if k not in extra)
+            continue
         for *_, d in (g.nodes(data=True) if vertices else g.edges(data=True)):
             names.update(d)
     return [a for a in sorted(names, key=str) if _weight(weights, a, config.default_weight)]
