@@ -321,35 +321,62 @@ def _merge_unsure(inst: np.ndarray, small_inst: np.ndarray, cp: np.ndarray, kp: 
     conf = pcs.max(axis=0) / tot
     top = pcs.argmax(axis=0)
     colour = cols.argmax(axis=0)
-    outline = np.zeros(n, np.int64)
-    pairs = []
-    for a, b in ((inst[:, :-1], inst[:, 1:]), (inst[:-1, :], inst[1:, :])):
-        diff = a != b
-        outline += np.bincount(a[diff], minlength=n) + np.bincount(b[diff], minlength=n)
-        sel = diff & (a > 0) & (b > 0)
-        pairs.append(np.stack([np.minimum(a[sel], b[sel]), np.maximum(a[sel], b[sel])], axis=1))
-    pairs = np.concatenate(pairs).astype(np.int64)
-    if not len(pairs):
+    outline, codes, _ = _borders(inst, n)
+    if not len(codes):
         return inst
-    code, contact = np.unique(pairs[:, 0] * n + pairs[:, 1], return_counts=True)
-    parent = np.arange(n)
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-    for c, k in sorted(zip(code.tolist(), contact.tolist()), key=lambda t: (-t[1], t[0])):
+    code, contact = np.unique(codes, return_counts=True)
+    joined = []
+    for c, k in zip(code.tolist(), contact.tolist()):
         a, b = c // n, c % n
         if cnt[a] == 0 or cnt[b] == 0 or top[a] == top[b] or colour[a] != colour[b]:
             continue
         if min(conf[a], conf[b]) >= max_conf or k < min_contact * min(outline[a], outline[b]):
             continue
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    target = np.array([find(i) for i in range(n)])
-    return target[inst]
+        joined.append((a, b))
+    return _joined(n, joined)[inst]
+
+
+def _borders(inst: np.ndarray, n: int, edge: np.ndarray | None = None):
+    """The borders of the instances of ``inst`` (``n`` ids, 0 the background): per instance
+    the pixel sides on its outline (next to another id, the background's too), and per pair of 4-neighbour
+    pixels of two instances the code ``lo * n + hi`` of the pair -- with the larger
+    ``edge`` probability of the two pixels where ``edge`` is given.
+
+    >>> inst = np.array([[1, 1, 2], [0, 2, 2]])
+    >>> outline, codes, _ = _borders(inst, 3)
+    >>> outline.tolist(), codes.tolist()
+    ([2, 3, 3], [5, 5])
+    """
+    outline = np.zeros(n, np.int64)
+    codes, weights = [], []
+    for da, db in (((slice(None), slice(None, -1)), (slice(None), slice(1, None))),
+                   ((slice(None, -1), slice(None)), (slice(1, None), slice(None)))):
+        a, b = inst[da], inst[db]
+        diff = a != b
+        outline += np.bincount(a[diff], minlength=n) + np.bincount(b[diff], minlength=n)
+        sel = diff & (a > 0) & (b > 0)
+        lo, hi = np.minimum(a[sel], b[sel]).astype(np.int64), np.maximum(a[sel], b[sel]).astype(np.int64)
+        codes.append(lo * n + hi)
+        if edge is not None:
+            weights.append(np.maximum(edge[da][sel], edge[db][sel]).astype(np.float64))
+    return outline, np.concatenate(codes), np.concatenate(weights) if edge is not None else None
+
+
+def _joined(n: int, pairs) -> np.ndarray:
+    """Per id of ``n``, the least id it is joined to through ``pairs`` (connected components).
+
+    >>> _joined(5, [(3, 1), (4, 3)]).tolist()
+    [0, 1, 2, 1, 1]
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    if not pairs:
+        return np.arange(n)
+    a, b = np.array(pairs).T
+    _, comp = connected_components(coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n)), directed=False)
+    least = np.full(n, n)
+    np.minimum.at(least, comp, np.arange(n))
+    return least[comp]
 
 
 def _merge_by_boundary(inst: np.ndarray, small_inst: np.ndarray, edge: np.ndarray,
@@ -379,35 +406,19 @@ def _merge_by_boundary(inst: np.ndarray, small_inst: np.ndarray, edge: np.ndarra
     n = int(inst.max()) + 1
     if n <= 2 or max_edge <= 0:
         return inst
-    outline = np.zeros(n, np.int64)
-    codes, weights = [], []
-    for (a, b), (ea, eb) in (((inst[:, :-1], inst[:, 1:]), (edge[:, :-1], edge[:, 1:])),
-                             ((inst[:-1, :], inst[1:, :]), (edge[:-1, :], edge[1:, :]))):
-        diff = a != b
-        outline += np.bincount(a[diff], minlength=n) + np.bincount(b[diff], minlength=n)
-        sel = diff & (a > 0) & (b > 0)
-        lo, hi = np.minimum(a[sel], b[sel]).astype(np.int64), np.maximum(a[sel], b[sel]).astype(np.int64)
-        codes.append(lo * n + hi)
-        weights.append(np.maximum(ea[sel], eb[sel]).astype(np.float64))
-    code = np.concatenate(codes)
+    outline, code, weight = _borders(inst, n, edge)
     if not len(code):
         return inst
     uniq, inv, contact = np.unique(code, return_inverse=True, return_counts=True)
-    mean_edge = np.bincount(inv, weights=np.concatenate(weights)) / contact
+    mean_edge = np.bincount(inv, weights=weight) / contact
     flat = small_inst.ravel()
     cnt = np.maximum(np.bincount(flat, minlength=n).astype(np.float64), 1e-9)
     cols = np.stack([np.bincount(flat, weights=kp[c].ravel(), minlength=n) for c in range(kp.shape[0])])
     cols = cols / np.maximum(cols.sum(axis=0, keepdims=True), 1e-9)
-    parent = np.arange(n)
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-    for j in sorted(range(len(uniq)), key=lambda j: (mean_edge[j], int(uniq[j]))):
+    joined = []
+    for j in range(len(uniq)):
         if mean_edge[j] >= max_edge:
-            break
+            continue
         a, b = int(uniq[j] // n), int(uniq[j] % n)
         if cnt[a] < 1 or cnt[b] < 1:
             continue
@@ -415,11 +426,8 @@ def _merge_by_boundary(inst: np.ndarray, small_inst: np.ndarray, edge: np.ndarra
             continue
         if float(np.sqrt(cols[:, a] * cols[:, b]).sum()) < min_colour:
             continue
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    target = np.array([find(i) for i in range(n)])
-    return target[inst]
+        joined.append((a, b))
+    return _joined(n, joined)[inst]
 
 
 def _hue_dist(a, b):
