@@ -3,9 +3,10 @@ bolts, cubes and bars in a photograph (docs/vision.md, *Photographs*).
 
 :func:`complete` fills in, for every region that lacks it,
 
-- a bolt's ``head`` and ``tip``: from its shape (:func:`bolt_ends`), or with a camera, for a
-  bolt touching a bar, square to the bar on the table (:func:`bolt_across_bar`); else for a
-  bolt touching a cube, towards the cube's centre (:func:`bolt_towards`);
+- a bolt's ``head`` and ``tip``: for a bolt touching a cube, towards the cube's centre
+  (:func:`bolt_towards`; it enters the cube, so this holds in any view and pose); else with
+  a camera, for a bolt touching a bar, square to the nearest bar on the table
+  (:func:`bolt_across_bar`); else from its shape (:func:`bolt_ends`);
 - a cube's ``hole_positions``: its four holes around the vertical, turned to the bolt next
   to it (every bolt of a cube enters by a face, so the cube is square to its bolts); with a
   camera they are projected from the table plane at the cube's centre height, so that
@@ -168,6 +169,21 @@ def nail_length_mm(region, P) -> float:
     _, v = np.linalg.eigh(np.cov((pts - c).T))
     t = (pts - c) @ v[:, 1]
     return visible_length_mm(c + v[:, 1] * float(t.min()), c + v[:, 1] * float(t.max()), P)
+
+
+def _segment_distance(point, bar) -> float:
+    """Image distance from ``point`` to the bar's axis segment: a bolt in a bar's hole sits on
+    that segment; a bar it only touches in the image (one lying behind or beside it) runs
+    past at a distance.
+
+    >>> _segment_distance([5, 3], {"axis": [[0, 0], [10, 0]]}), _segment_distance([14, 0], {"axis": [[0, 0], [10, 0]]})
+    (3.0, 4.0)
+    """
+    a0, a1 = (np.asarray(p, float) for p in bar["axis"])
+    p = np.asarray(point, float)
+    d = a1 - a0
+    t = float(np.clip(np.dot(p - a0, d) / max(float(np.dot(d, d)), 1e-9), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a0 + t * d)))
 
 
 def bolt_across_bar(bolt, bar, P) -> tuple[list, list] | None:
@@ -369,13 +385,17 @@ def complete(data: dict, P=None) -> dict:
             bars = [q for q in near if q["label"] == "BAR"]
             ends = None
             nail = is_nail(r) and (P is None or nail_length_mm(r, P) >= FREE_SHAFT_MM)
-            if P is not None and bars and not nail:
-                bar = max(bars, key=lambda q: (float(q.get("area") or 0), str(q["id"])))
-                ends = bolt_across_bar(r, bar, P)
+            # a cube it touches first: the bolt enters it, and its centre lies on the bolt's
+            # axis in any view (also a bolt standing upright through a bar lying flat, or
+            # one lying along a bar); square to a bar only holds for a horizontal bolt
+            # through a bar on edge, and a bar touched in the image need not be its bar
             cubes = [q for q in near if q["label"] == "CUBE"]
-            if ends is None and cubes and not nail:
+            if cubes and not nail:
                 cube = min(cubes, key=lambda q: (float(np.linalg.norm(geo.center(q) - geo.center(r))), str(q["id"])))
                 ends = bolt_towards(r, geo.center(cube))
+            if ends is None and P is not None and bars and not nail:
+                bar = min(bars, key=lambda q: (round(_segment_distance(geo.center(r), q), 3), str(q["id"])))
+                ends = bolt_across_bar(r, bar, P)
             head, tip = ends or bolt_ends(r, near)
             f.setdefault("head", head)
             f.setdefault("tip", tip)
