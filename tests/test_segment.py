@@ -384,14 +384,13 @@ def test_rings_found_at_small_scales():
     assert total == 10 and found >= 4          # (before: 0 of 10)
 
 
-def test_bolt_axes_turned_towards_the_object_on_the_thread():
-    """Small bolts seen in an assembly are nearly round Ts whose minor axis is a guess; the
-    contact with the object the neck enters fixes the axis (before: 9 of 48 bolts more than
-    10 degrees off, median 5.2 degrees)."""
+def _bolt_axis_errors(seeds) -> list:
+    """Degrees between each segmented bolt's axis and its truth's, on 8 random 3-bolt
+    assemblies per seed (bolts found and labelled BOLT only)."""
     from baufix_kb import geometry as geo
     from baufix_kb.planar import random_planar_plan
     errors = []
-    for seed in (20, 21):
+    for seed in seeds:
         plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
         image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
         data, exact = segment_image(image), truth_to_regions(truth)
@@ -403,6 +402,14 @@ def test_bolt_axes_turned_towards_the_object_on_the_thread():
                 continue
             d, t = geo.bolt_line(r).direction, geo.bolt_line(tby[p["id"]]).direction
             errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
+    return errors
+
+
+def test_bolt_axes_turned_towards_the_object_on_the_thread():
+    """Small bolts seen in an assembly are nearly round Ts whose minor axis is a guess; the
+    contact with the object the neck enters fixes the axis (before: 9 of 48 bolts more than
+    10 degrees off, median 5.2 degrees)."""
+    errors = _bolt_axis_errors((20, 21))
     assert len(errors) >= 40
     assert np.median(errors) < 3.5 and sum(e > 10 for e in errors) <= 3
 
@@ -517,21 +524,7 @@ def test_round_bolt_axes_come_from_their_contact():
     axis of its own: its skew pointed the wrong way for 6 of 70 bolts on these scenes
     (more than 30 degrees off), and the contact with the object on its thread was then
     too far from the guess to turn it."""
-    from baufix_kb import geometry as geo
-    from baufix_kb.planar import random_planar_plan
-    errors = []
-    for seed in (3, 13, 18):
-        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
-        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
-        data, exact = segment_image(image), truth_to_regions(truth)
-        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
-        tby = {r.get("truth_id", r["id"]): r for r in exact["regions"]}
-        for p in truth["parts"]:
-            r = by.get(m.get(p["id"]))
-            if p["label"] != "BOLT" or r is None or r["label"] != "BOLT" or p["id"] not in tby:
-                continue
-            d, t = geo.bolt_line(r).direction, geo.bolt_line(tby[p["id"]]).direction
-            errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
+    errors = _bolt_axis_errors((3, 13, 18))
     assert len(errors) >= 60
     assert sum(e > 30 for e in errors) <= 1
 
