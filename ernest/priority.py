@@ -45,7 +45,8 @@ class Costs:
         self.resolution = control.cost_resolution
         # every solution either keeps a tree or leaves a primitive unexplained
         self.estimate = min(self.root_cost, self.unexplained_cost) if total else 0.0
-        self._need_cache: dict = {}
+        # depends on the KB alone: kept with it, not rebuilt per analysis
+        self._need_cache: dict = kb.__dict__.setdefault("_part_needs", {})
 
     def pending_need(self, stack: Sequence[Frame]) -> int:
         """Least number of further primitives the pending parts of ``stack`` need."""
