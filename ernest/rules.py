@@ -235,7 +235,6 @@ class Rules:
 
     def candidates(self, state: State, frame: Frame, link: PartLink) -> list[Candidate]:
         comp = self.hook("candidates", frame.concept)
-        tree_prims = state.tree_primitives()
         if comp is None:
             items = [pid for pid in self.order if pid not in state.used]
         else:
@@ -245,14 +244,16 @@ class Rules:
         for item in items:
             cand = item if isinstance(item, Candidate) else Candidate(item)
             if isinstance(cand.item, Instance):
-                if cand.item.primitives & tree_prims or not self.kb.is_a(cand.item.concept, link.concept):
+                if cand.item.primitives & state.tree_primitives() or \
+                        not self.kb.is_a(cand.item.concept, link.concept):
                     continue
             else:
                 p = self.primitives.get(cand.item)
                 if p is None:
                     raise HookContractError(f"{comp.function_name}: candidate hook offered unknown "
                                             f"primitive {cand.item!r}")
-                if p.id in tree_prims or (p.id in state.used and not self.conjoin):
+                # without conjoin, what the trees under construction hold is used
+                if p.id in state.used if not self.conjoin else p.id in state.tree_primitives():
                     continue
                 if not self.kb.is_a(cand.concept or p.concept, link.concept):
                     continue
