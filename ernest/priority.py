@@ -52,8 +52,11 @@ class Costs:
         """Least number of further primitives the pending parts of ``stack`` need."""
         if not stack:
             return 0
-        top = stack[-1]
-        return sum(self._frame_need(f)[f is top] for f in stack)
+        need = 0
+        for f in stack:  # (a loop, not sum over a generator: this runs for every state)
+            need += (f.__dict__.get("_need") or self._frame_need(f))[0]
+        top = self._frame_need(stack[-1])
+        return need - top[0] + top[1]
 
     def _frame_need(self, frame: Frame) -> tuple[int, int]:
         """What ``frame`` still needs below the top of a stack and at its top (cached on the

@@ -111,22 +111,27 @@ def best_first(initial, rules, costs, tree: SearchTree, budget: Budget, k_best: 
     best_partial: State | None = None
     dead_ends: list[State] = []
 
+    record = tree.record  # (the tree calls are skipped, not made, when it is off: a hot loop)
+
     def push(s: State):
         nonlocal generated, merged
         generated += 1
         if not costs.feasible(s):
-            tree.add(s, "pruned", "needs more primitives than remain")
+            if record:
+                tree.add(s, "pruned", "needs more primitives than remain")
             return
         if merge:
             sig = s.signature()
             if sig in seen:
                 merged += 1
-                tree.add(s, "pruned", "equivalent to an earlier state")
+                if record:
+                    tree.add(s, "pruned", "equivalent to an earlier state")
                 return
             seen.add(sig)
         goal = rules.is_goal(s)
         f = costs.goal_cost(s) if goal else costs.priority(s)
-        tree.add(s, "open", f=round(f, 6))
+        if record:
+            tree.add(s, "open", f=round(f, 6))
         heapq.heappush(heap, (costs.key(f), -len(s.used), -s.depth, next(seq), goal, f, s))
 
     for s in initial:
@@ -147,7 +152,8 @@ def best_first(initial, rules, costs, tree: SearchTree, budget: Budget, k_best: 
                 break
             continue
         expanded += 1
-        tree.mark(state, status="expanded")
+        if record:
+            tree.mark(state, status="expanded")
         if not state.stack and (best_partial is None or (len(state.used), -state.cost, -state.id) >
                                 (len(best_partial.used), -best_partial.cost, -best_partial.id)):
             best_partial = state

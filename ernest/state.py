@@ -117,8 +117,8 @@ class State:
         if len(roots) > 1:  # the roots as a multiset
             roots = tuple(sorted((r.signature() for r in roots), key=repr))
         else:
-            roots = tuple(r.signature() for r in roots)
-        return (roots, tuple(f.signature() for f in self.stack), self.examined, self.fresh_root)
+            roots = tuple([r.signature() for r in roots])
+        return (roots, tuple([f.signature() for f in self.stack]), self.examined, self.fresh_root)
 
 
 @dataclass
