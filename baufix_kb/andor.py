@@ -207,8 +207,19 @@ class _FastCounter:
 
     def _decompositions(self, chains, orders):
         is_nut, mask = self.is_nut, self.mask
-        masked = [(d, mask(d)) for d in chains]     # once per subassembly, not per chain
-        for c in chains:
+        # the components of the chains before and after each one, once per subassembly:
+        # those without chain x are then prefix[x] and suffix[x + 1] merged (a few
+        # components), instead of every other chain merged one by one for every x
+        prefix, comps = [[]], []
+        for d in chains:
+            comps = _merged(comps, mask(d), [d])
+            prefix.append(comps)
+        suffix, comps = [[]], []
+        for d in reversed(chains):
+            comps = _merged(comps, mask(d), [d])
+            suffix.append(comps)
+        suffix.reverse()
+        for x, c in enumerate(chains):
             nut = c[-1]
             if not is_nut[nut]:
                 continue
@@ -218,21 +229,13 @@ class _FastCounter:
                     j = i
                     break
             kept = c[:j + 1]
-            remaining = [dm for dm in masked if dm[0] is not c]
+            comps = prefix[x]  # [mask, [chains]] pairwise disjoint
+            for cm, cch in suffix[x + 1]:
+                comps = _merged(comps, cm, cch)
             if len(kept) > 1:
-                remaining.append((kept, mask(kept)))
-            comps: list = []  # [mask, [chains]] pairwise disjoint
-            for d, m in remaining:
-                ch = [d]
-                rest = []
-                for cm, cch in comps:
-                    if cm & m:
-                        m |= cm
-                        ch += cch
-                    else:
-                        rest.append((cm, cch))
-                rest.append((m, ch))
-                comps = rest
+                comps = _merged(comps, mask(kept), [kept])
+            else:
+                comps = list(comps)  # (comp_of below appends to it)
 
             def comp_of(o):
                 bit = 1 << o
@@ -290,6 +293,21 @@ class _FastCounter:
                         sub_orders.append(restricted)
                 parts.append((cch, tuple(sorted(set(sub_orders))) if sub_orders else ()))
             yield parts
+
+
+def _merged(comps: list, m: int, ch: list) -> list:
+    """Pairwise disjoint components ``[(mask, chains)]`` with a part of mask ``m`` holding
+    ``ch`` added (joined to every component it meets; a new list, ``comps`` unchanged)."""
+    ch = list(ch)
+    rest = []
+    for cm, cch in comps:
+        if cm & m:
+            m |= cm
+            ch += cch
+        else:
+            rest.append((cm, cch))
+    rest.append((m, ch))
+    return rest
 
 
 def _subsequence(short, long) -> bool:
