@@ -87,26 +87,21 @@ class Control:
         given = {k: v for k, v in options.items() if v is not None}
         if not given:
             return self
-        # every analysis of a benchmark or a batch asks for the same options again
+        for key, value in given.items():
+            if key not in _SETTINGS or key == "variants":
+                raise UsageError(f"unknown control option {key!r}")
+            problem = _check_value(key, value)
+            if problem:
+                raise UsageError(f"--{key.replace('_', '-')}: {problem}")
+        # every analysis of a benchmark or a batch asks for the same options again (valid
+        # values are scalars, so they make a key)
         made = self.__dict__.setdefault("_with_options", {})
         key = tuple(sorted(given.items()))
-        try:
-            return made[key]
-        except (KeyError, TypeError):  # (TypeError: an unhashable value, checked below)
-            pass
-        for key_, value in given.items():
-            if key_ not in _SETTINGS or key_ == "variants":
-                raise UsageError(f"unknown control option {key_!r}")
-            problem = _check_value(key_, value)
-            if problem:
-                raise UsageError(f"--{key_.replace('_', '-')}: {problem}")
-        out = replace(self, **given)
-        try:
-            if len(made) < 64:
-                made[key] = out
-        except TypeError:
-            pass
-        return out
+        if key not in made:
+            if len(made) >= 64:
+                return replace(self, **given)
+            made[key] = replace(self, **given)
+        return made[key]
 
     def variant(self, name: str) -> Variant:
         for v in self.variants:

@@ -155,9 +155,15 @@ class KnowledgeBase:
         """True when ``name`` is ``general`` or one of its specializations."""
         return general in self.generalizations(name)
 
+    def memo(self, name: str) -> dict:
+        """A dict kept with this KB for what the search derives from it alone (its
+        concepts, hooks and control), so that each analysis does not derive it again.
+        A KB made from this one with :func:`dataclasses.replace` starts with none."""
+        return self.__dict__.setdefault("_memo_" + name, {})
+
     def specializations(self, general: str) -> list[str]:
         """``general`` and every concept that specializes it, in KB order."""
-        cache = self.__dict__.setdefault("_specs", {})
+        cache = self.memo("specializations")
         if general not in cache:
             cache[general] = [c for c in self.concepts if self.is_a(c, general)]
         return cache[general]

@@ -46,17 +46,16 @@ class Costs:
         # every solution either keeps a tree or leaves a primitive unexplained
         self.estimate = min(self.root_cost, self.unexplained_cost) if total else 0.0
         # depends on the KB alone: kept with it, not rebuilt per analysis
-        self._need_cache: dict = kb.__dict__.setdefault("_part_needs", {})
+        self._need_cache: dict = kb.memo("part_needs")
 
     def pending_need(self, stack: Sequence[Frame]) -> int:
         """Least number of further primitives the pending parts of ``stack`` need."""
         if not stack:
             return 0
         need = 0
-        for f in stack:  # (a loop, not sum over a generator: this runs for every state)
+        for f in stack[:-1]:  # (a loop, not sum over a generator: this runs for every state)
             need += (f.__dict__.get("_need") or self._frame_need(f))[0]
-        top = self._frame_need(stack[-1])
-        return need - top[0] + top[1]
+        return need + self._frame_need(stack[-1])[1]
 
     def _frame_need(self, frame: Frame) -> tuple[int, int]:
         """What ``frame`` still needs below the top of a stack and at its top (cached on the

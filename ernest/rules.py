@@ -52,7 +52,7 @@ class Chart:
         self.done: dict = {}
         self.seen: dict = {}
         # soundness depends on the KB alone: kept with it, not rechecked per analysis
-        self._sound: dict[str, bool] = kb.__dict__.setdefault("_chart_sound", {})
+        self._sound: dict[str, bool] = kb.memo("chart_sound")
 
     def pure(self, concept: str) -> bool:
         """A concept of syntax only (no attributes, restrictions, judgment): its modified
@@ -193,7 +193,7 @@ class Rules:
     def _modalities(self, concept: str) -> list[tuple]:
         """(concept, modality, agenda, detail) of every modality of ``concept`` and its
         specializations, in KB order (kept with the KB: every expansion asks for them)."""
-        cache = self.kb.__dict__.setdefault("_expansions", {})
+        cache = self.kb.memo("expansions")
         out = cache.get(concept)
         if out is None:
             out = []
@@ -206,7 +206,7 @@ class Rules:
 
     def _expandable(self, concept: str) -> bool:
         """Whether ``concept`` or a specialization has modalities to expand."""
-        cache = self.kb.__dict__.setdefault("_expandable", {})
+        cache = self.kb.memo("expandable")
         ok = cache.get(concept)
         if ok is None:
             ok = cache[concept] = any(not self.kb.concepts[s].is_primitive
