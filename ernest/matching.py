@@ -29,7 +29,7 @@ __all__ = [
     "EditCosts", "MatchResult", "label_cost", "label_matcher", "is_isomorphic",
     "isomorphisms", "subgraph_isomorphisms", "is_subgraph_isomorphic",
     "error_correcting_subgraph_match", "subgraph_distance_lower_bound", "MatchProblem",
-    "brute_force_subgraph_match", "edit_cost",
+    "brute_force_subgraph_match", "edit_cost", "GraphLabels",
 ]
 
 _EPS = 1e-9
@@ -259,25 +259,83 @@ def is_subgraph_isomorphic(model: nx.Graph, input: nx.Graph, **kwargs) -> bool:
 
 # --------------------------------------------------------------------------- error-correcting
 
-class _Problem:
-    """Integer-coded cost tables of one (model, input) pair."""
+class GraphLabels:
+    """A graph's vertices, edges and label components as the cost tables read them, read
+    once: a model database ranks many models against one input, and the input's labels
+    need not be read again for each (pass the same ``GraphLabels`` to every
+    :class:`MatchProblem`). The graph must not change while it is in use.
 
-    def __init__(self, model, input, costs, weights, edge_weights, default_weight):
+    >>> g = nx.DiGraph([(1, 2, {"r": "x"})]); nx.set_node_attributes(g, {1: "a"}, "t")
+    >>> labels = GraphLabels(g)
+    >>> labels.values("t"), labels.edge_keys(("r",))
+    ([('a',), (None,)], [('x',)])
+    """
+
+    def __init__(self, graph: nx.Graph):
+        self.graph = graph
+        self.directed = graph.is_directed()
+        self.multigraph = graph.is_multigraph()
+        self.nodes = list(graph.nodes)
+        self.node_data = [d for _, d in graph.nodes(data=True)]
+        index = {v: i for i, v in enumerate(self.nodes)}
+        edges = list(graph.edges(data=True))
+        self.edge_data = [d for *_, d in edges]
+        self.heads = np.array([index[u] for u, _, _ in edges], dtype=np.int64)
+        self.tails = np.array([index[v] for _, v, _ in edges], dtype=np.int64)
+        self.node_names = {a for d in self.node_data for a in d}
+        self.edge_names = {a for d in self.edge_data for a in d}
+        self._values: dict = {}
+        self._keys: dict = {}
+
+    def __len__(self) -> int:
+        return len(self.nodes)
+
+    def is_directed(self) -> bool:
+        return self.directed
+
+    def is_multigraph(self) -> bool:
+        return self.multigraph
+
+    def values(self, names) -> list:
+        """Per vertex, the tuple of its (hashable) values of ``names`` (a name or a tuple)."""
+        names = (names,) if isinstance(names, str) else tuple(names)
+        got = self._values.get(names)
+        if got is None:
+            got = self._values[names] = [tuple(_hashable(d.get(a)) for a in names)
+                                         for d in self.node_data]
+        return got
+
+    def edge_keys(self, names) -> list:
+        """Per edge, the tuple of its (hashable) values of ``names``."""
+        names = tuple(names)
+        got = self._keys.get(names)
+        if got is None:
+            got = self._keys[names] = [tuple(_hashable(d.get(a)) for a in names)
+                                       for d in self.edge_data]
+        return got
+
+
+def _labels(graph) -> GraphLabels:
+    return graph if isinstance(graph, GraphLabels) else GraphLabels(graph)
+
+
+class _Problem:
+    """Integer-coded cost tables of one (model, input) pair (each a :class:`GraphLabels`)."""
+
+    def __init__(self, model: GraphLabels, input: GraphLabels, costs, weights, edge_weights,
+                 default_weight):
+        model, input = _labels(model), _labels(input)
         _check_kinds(model, input)
-        self.directed = model.is_directed()
+        self.directed = model.directed
         self.costs = costs
-        self.mnodes = list(model.nodes)
-        self.inodes = list(input.nodes)
+        self.mnodes = model.nodes
+        self.inodes = input.nodes
         n, m = len(self.mnodes), len(self.inodes)
         self.n, self.m = n, m
         vs = _vertex_costs(model, input, weights, default_weight)
-        enames = set()
-        for *_, d in model.edges(data=True):
-            enames.update(d)
-        for *_, d in input.edges(data=True):
-            enames.update(d)
+        enames = model.edge_names | input.edge_names
         self.enames = sorted((a for a in enames if _weight(edge_weights, a, default_weight)), key=str)
-        am, ai, keys = _edge_codes(model, input, self.mnodes, self.inodes, self.enames)
+        am, ai, keys = _edge_codes(model, input, self.enames)
         self.L = L = len(keys) - 1
         ew = [_weight(edge_weights, a, default_weight) for a in self.enames]
         ec = _edge_costs(keys, ew, costs)
@@ -292,87 +350,83 @@ class _Problem:
         offdiag = [ec[a, b] for a in range(1, L + 1) for b in range(1, L + 1) if a != b]
         self.c_eff = min([costs.edge_deletion] + offdiag)
         self._pairs = None     # the search's pair tables, built when a search needs them
+        self._root = None      # the search's root state, built once
         # deletion of a model vertex: cost of each incident edge
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
         self.step, self.quantum = _increments(costs, vs, ec, self.c_eff)
 
     @property
     def eout(self):
-        return self._pair_tables()[0]
+        return [self._pair_tables(y)[0] for y in range(self.m)]
 
     @property
     def ein(self):
-        return self._pair_tables()[1]
+        return [self._pair_tables(y)[1] for y in range(self.m)] if self.directed else None
 
     @property
     def pair(self):
-        return self._pair_tables()[2]
+        return [self.pair_table(y) for y in range(self.m)]
 
-    def _pair_tables(self):
-        """Per input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
-        (``m * m * (L + 1)**2`` numbers: a lower bound alone does not need them)."""
-        if self._pairs is not None:
-            return self._pairs
+    def pair_table(self, y):
+        """The cost table of the pairs (u, v) x (x, y) by model label (below)."""
+        return self._pair_tables(y)[2]
+
+    def _pair_tables(self, y):
+        """For input vertex y: cost tables of the pairs (u, v) x (x, y) by model label
+        (``m * (L + 1)**2`` numbers each, built when a search first assigns a model vertex
+        to y: a lower bound alone does not need them)."""
+        if self._pairs is None:
+            self._pairs = [None] * self.m
+        got = self._pairs[y]
+        if got is not None:
+            return got
         ec, ai, m, L1 = self.ec, self.ai, self.m, self.L + 1
-        # eout[y][a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
-        # ein[y][a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
-        eout = [ec[:, ai[:, y]] for y in range(m)]
-        ein = [ec[:, ai[y, :]] for y in range(m)] if self.directed else None
-        # directed: pair[y][a * (L + 1) + b, x] = eout[y][a, x] + ein[y][b, x] for the model
-        # labels a = am[u, v], b = am[v, u]; one gather per assignment
-        if self.directed:
-            pair = [(eout[y][:, None, :] + ein[y][None, :, :]).reshape(L1 * L1, m) for y in range(m)]
-        else:
-            pair = eout
-        self._pairs = (eout, ein, pair)
-        return self._pairs
+        # eout[a, x] = ec[a, ai[x, y]]  (model edge u->v of label a, input x->y)
+        # ein[a, x]  = ec[a, ai[y, x]]  (model edge v->u, input y->x)
+        eout = ec[:, ai[:, y]]
+        ein = ec[:, ai[y, :]] if self.directed else None
+        # directed: pair[a * (L + 1) + b, x] = eout[a, x] + ein[b, x] for the model labels
+        # a = am[u, v], b = am[v, u]; one gather per assignment
+        pair = (eout[:, None, :] + ein[None, :, :]).reshape(L1 * L1, m) if self.directed else eout
+        got = self._pairs[y] = (eout, ein, pair)
+        return got
 
 
-def _vertex_costs(model, input, weights, default_weight):
+def _codes(model_values, input_values):
+    """Integer codes of two lists of hashable values (equal values, equal codes)."""
+    codes: dict = {}
+    mv = np.array([codes.setdefault(v, len(codes)) for v in model_values], dtype=np.int64)
+    iv = np.array([codes.setdefault(v, len(codes)) for v in input_values], dtype=np.int64)
+    return mv, iv, codes
+
+
+def _vertex_costs(model: GraphLabels, input: GraphLabels, weights, default_weight):
     """vs[u, x]: the weighted label substitution cost of model vertex u onto input vertex x."""
-    n, m = model.number_of_nodes(), input.number_of_nodes()
+    n, m = len(model), len(input)
     vs = np.zeros((n, m))
-    names = set()
-    for _, d in model.nodes(data=True):
-        names.update(d)
-    for _, d in input.nodes(data=True):
-        names.update(d)
-    for name in sorted(names, key=str):
+    if not (n and m):
+        return vs
+    for name in sorted(model.node_names | input.node_names, key=str):
         w = _weight(weights, name, default_weight)
-        if not w:
-            continue
-        codes: dict = {}
-        mv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
-                       for _, d in model.nodes(data=True)], dtype=np.int64)
-        iv = np.array([codes.setdefault(_hashable(d.get(name)), len(codes))
-                       for _, d in input.nodes(data=True)], dtype=np.int64)
-        if n and m:
+        if w:
+            mv, iv, _ = _codes(model.values(name), input.values(name))
             vs += w * (mv[:, None] != iv[None, :])
     return vs
 
 
-def _edge_codes(model, input, mnodes, inodes, enames):
+def _edge_codes(model: GraphLabels, input: GraphLabels, enames):
     """Adjacency matrices of edge-label ids 1..L over the weighted components (0 = no
     edge), and the label tuple of each id (``keys[0]`` is None)."""
-    midx = {v: i for i, v in enumerate(mnodes)}
-    iidx = {v: i for i, v in enumerate(inodes)}
-    labels: dict = {}
-
-    def code(d):
-        key = tuple(_hashable(d.get(a)) for a in enames)
-        return labels.setdefault(key, len(labels) + 1)
-
-    directed = model.is_directed()
-    am = np.zeros((len(mnodes), len(mnodes)), dtype=np.int64)
-    ai = np.zeros((len(inodes), len(inodes)), dtype=np.int64)
-    for graph, adj, idx in ((model, am, midx), (input, ai, iidx)):
-        for u, v, d in graph.edges(data=True):
-            adj[idx[u], idx[v]] = code(d)
-            if not directed:
-                adj[idx[v], idx[u]] = adj[idx[u], idx[v]]
+    mk, ik, labels = _codes(model.edge_keys(enames), input.edge_keys(enames))
+    am = np.zeros((len(model), len(model)), dtype=np.int64)
+    ai = np.zeros((len(input), len(input)), dtype=np.int64)
+    for g, adj, k in ((model, am, mk), (input, ai, ik)):
+        adj[g.heads, g.tails] = k + 1
+        if not model.directed:
+            adj[g.tails, g.heads] = k + 1
     keys = [None] * (len(labels) + 1)
-    for k, i in labels.items():
-        keys[i] = k
+    for key, i in labels.items():
+        keys[i + 1] = key
     return am, ai, keys
 
 
@@ -408,10 +462,21 @@ def _increments(costs, vs, ec, c_eff):
 def _counts(adj, L):
     """counts[u, l] = number of edges u->* with label l (column 0 unused)."""
     n = adj.shape[0]
-    out = np.zeros((n, L + 1), dtype=np.int64)
-    for lab in range(1, L + 1):
-        out[:, lab] = (adj == lab).sum(axis=1)
+    flat = (np.arange(n)[:, None] * (L + 1) + adj).ravel()
+    out = np.bincount(flat, minlength=n * (L + 1)).reshape(n, L + 1)
+    out[:, 0] = 0
     return out
+
+
+def _neighbours(adj):
+    """``(ins, outs)``: per vertex ``v``, ``flatnonzero(adj[:, v])`` and
+    ``flatnonzero(adj[v, :])`` (one pass over the matrix instead of one per vertex)."""
+    n = adj.shape[0]
+    lists = []
+    for a in (adj.T, adj):
+        rows, cols = np.nonzero(a)
+        lists.append(np.split(cols, np.cumsum(np.bincount(rows, minlength=n))[:-1]) if n else [])
+    return lists[0], lists[1]
 
 
 class _State:
@@ -506,7 +571,13 @@ class _Search:
         return False
 
     def root(self) -> _State:
-        """The search's root node."""
+        """The search's root node (built once per problem: it depends on the problem
+        alone, and the search only reads it, every child being a copy)."""
+        if self.p._root is None:
+            self.p._root = self._root()
+        return self.p._root
+
+    def _root(self) -> _State:
         p = self.p
         n, m = p.n, p.m
         st = _State()
@@ -553,12 +624,12 @@ class _Search:
     def run(self):
         # (built here: a bound alone needs neither the pair tables nor the neighbour lists)
         p = self.p
-        self.pair = p.pair
+        self.pair_table = p.pair_table
         # neighbour lists: model in-/out-neighbours of v, input in-/out-neighbours of y
-        self.m_in = [np.flatnonzero(p.am[:, v]) for v in range(p.n)]
-        self.m_out = [np.flatnonzero(p.am[v, :]) for v in range(p.n)]
-        self.i_in = [np.flatnonzero(p.ai[:, y]) for y in range(p.m)]
-        self.i_out = [np.flatnonzero(p.ai[y, :]) for y in range(p.m)]
+        self.m_in, self.m_out = _neighbours(p.am)
+        self.i_in, self.i_out = _neighbours(p.ai)
+        if self.star:
+            self._star_tables()
         st = self.root()
         # 1. with a budget, a greedy dive first (cheapest candidate at every level, pruned
         # by the caller's bound only): an incumbent to prune with and to fall back on.
@@ -672,7 +743,7 @@ class _Search:
         row_v = p.am[v, :]
         if y >= 0:
             idx = col_v * (p.L + 1) + row_v if p.directed else col_v
-            d = self.pair[y].take(idx, axis=0)
+            d = self.pair_table(y).take(idx, axis=0)
             parent = st
             st = st.copy(skip=("C", "Cb"))
             st.C = C = parent.C + d  # one pass instead of a copy and an addition
@@ -697,41 +768,78 @@ class _Search:
             st.Ceb += de
         if self.star:
             charged = p.costs.charge_incident_edges
-            U = self.m_in[v]
+            # the model's edges u->v (and v->w) leave the free part: per end, one matchable
+            # edge of that label fewer (tables by vertex, built once per search)
+            U, lu, fu, ku = self._model_tab(v, 0)
             if len(U):
-                lu = col_v[U]
-                dec = st.IOoT[lu] >= st.MOo[U, lu][:, None]
-                Cb[U] = Cb[U] + (0.5 * self.kout[U])[:, None] * (dec - 1.0)
-                st.MOo[U, lu] = st.MOo[U, lu] - 1
+                MOo = st.MOo.reshape(-1)
+                dec = st.IOoT[lu] >= MOo[fu][:, None]
+                Cb[U] += ku * (dec - 1.0)
+                MOo[fu] -= 1
                 if charged:
                     st.Ceb[U] -= self.half_ed
             if p.directed:
-                W = self.m_out[v]
+                W, lw, fw, kw = self._model_tab(v, 1)
                 if len(W):
-                    lw = row_v[W]
-                    dec = st.IOiT[lw] >= st.MOi[W, lw][:, None]
-                    Cb[W] = Cb[W] + (0.5 * self.kin[W])[:, None] * (dec - 1.0)
-                    st.MOi[W, lw] = st.MOi[W, lw] - 1
+                    MOi = st.MOi.reshape(-1)
+                    dec = st.IOiT[lw] >= MOi[fw][:, None]
+                    Cb[W] += kw * (dec - 1.0)
+                    MOi[fw] -= 1
                     if charged:
                         st.Ceb[W] -= self.half_ed
             if not charged:
                 st.Ceb += 0.5 * (self.K[:, v] + self.K[v, :]) if p.directed \
                     else 0.5 * self.K[:, v]
             if y >= 0:
-                X = self.i_in[y]
+                X, lx, fx = self._input_tab(y, 0)
                 if len(X):
-                    lx = p.ai[X, y]
-                    dec = st.MOo[:, lx] >= st.IOoT[lx, X][None, :]
-                    Cb[:, X] = Cb[:, X] + (0.5 * self.kout)[:, None] * dec
-                    st.IOoT[lx, X] = st.IOoT[lx, X] - 1
+                    IOoT = st.IOoT.reshape(-1)
+                    dec = st.MOo[:, lx] >= IOoT[fx][None, :]
+                    Cb[:, X] += self.kout_col * dec
+                    IOoT[fx] -= 1
                 if p.directed:
-                    Z = self.i_out[y]
+                    Z, lz, fz = self._input_tab(y, 1)
                     if len(Z):
-                        lz = p.ai[y, Z]
-                        dec = st.MOi[:, lz] >= st.IOiT[lz, Z][None, :]
-                        Cb[:, Z] = Cb[:, Z] + (0.5 * self.kin)[:, None] * dec
-                        st.IOiT[lz, Z] = st.IOiT[lz, Z] - 1
+                        IOiT = st.IOiT.reshape(-1)
+                        dec = st.MOi[:, lz] >= IOiT[fz][None, :]
+                        Cb[:, Z] += self.kin_col * dec
+                        IOiT[fz] -= 1
         return st
+
+    def _star_tables(self):
+        """Tables of the star updates, filled per vertex when first needed (a proof often
+        takes a few dozen nodes and touches few vertices): per model vertex v its
+        in-neighbours U, the labels of u->v, their flat indices into ``MOo`` and half their
+        charges as a column, and the same for out-neighbours; per input vertex y its
+        in-neighbours X, the labels of x->y and their flat indices into ``IOoT``, and the
+        same for out-neighbours."""
+        self.kout_col = (0.5 * self.kout)[:, None]
+        self.kin_col = (0.5 * self.kin)[:, None]
+        self._tabs = ({}, {}, {}, {})
+
+    def _model_tab(self, v, out):
+        tab = self._tabs[out]
+        got = tab.get(v)
+        if got is None:
+            p = self.p
+            if out:
+                U, lab, k = self.m_out[v], p.am[v, self.m_out[v]], self.kin
+            else:
+                U, lab, k = self.m_in[v], p.am[self.m_in[v], v], self.kout
+            got = tab[v] = (U, lab, U * (p.L + 1) + lab, (0.5 * k[U])[:, None])
+        return got
+
+    def _input_tab(self, y, out):
+        tab = self._tabs[2 + out]
+        got = tab.get(y)
+        if got is None:
+            p = self.p
+            if out:
+                X, lab = self.i_out[y], p.ai[y, self.i_out[y]]
+            else:
+                X, lab = self.i_in[y], p.ai[self.i_in[y], y]
+            got = tab[y] = (X, lab, lab * p.m + X)
+        return got
 
     def _solution(self, g, assign):
         if self.greedy and self.greedy_assign is None:
@@ -913,7 +1021,8 @@ class MatchProblem:
     def __init__(self, model: nx.Graph, input: nx.Graph, costs: EditCosts | None = None,
                  weights: Mapping[str, float] | None = None,
                  edge_weights: Mapping[str, float] | None = None, default_weight: float = 1.0):
-        self.model, self.input = model, input
+        model, input = _labels(model), _labels(input)
+        self.model, self.input = model.graph, input.graph
         self.costs = costs or EditCosts()
         self.labels = (weights, edge_weights, default_weight)
         self.problem = _Problem(model, input, self.costs, weights, edge_weights, default_weight)
