@@ -234,71 +234,59 @@ def _multiset_bound(mg, mv, me, vsig, esig, vnames, enames, graph, config) -> fl
     return max(vb, eb)
 
 
-_NONE = type(None)
+def _is_id(v) -> bool:
+    return (isinstance(v, str) and 1 <= len(v) <= 200) or \
+        (isinstance(v, int) and not isinstance(v, bool))
 
 
-def _ids_ok(ids: list) -> bool:
-    """Every value an id of the graph schema: a string of 1-200 characters or an integer
-    (not a bool)."""
-    kinds = set(map(type, ids))
-    if not kinds <= {str, int}:
-        return False
-    return str not in kinds or all(1 <= len(i) <= 200 for i in ids if type(i) is str)
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and -1e7 <= v <= 1e7
 
 
-def _nums_ok(values) -> bool:
-    return set(map(type, values)) <= {int, float} and all(-1e7 <= c <= 1e7 for c in values)
-
-
-def _node_values_ok(nodes: list) -> bool:
-    """The node attributes the graph schema types: object and feature strings, holes
-    None or 0-1000, color None or a string, xy None or two numbers."""
-    for key, kinds in (("object", {str}), ("feature", {str}), ("holes", {_NONE, int}),
-                       ("color", {_NONE, str}), ("xy", {_NONE, list})):
-        values = [v[key] for v in nodes if key in v]
-        if not values:
-            continue
-        if not set(map(type, values)) <= kinds:
-            return False
-        if key == "holes" and not all(0 <= h <= 1000 for h in values if h is not None):
-            return False
-        if key == "xy" and not all(len(xy) == 2 and _nums_ok(xy) for xy in values if xy is not None):
-            return False
-    return True
+_NODE_CHECKS = {
+    "id": _is_id,
+    "object": lambda v: isinstance(v, str),
+    "feature": lambda v: isinstance(v, str),
+    "holes": lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool)
+                                     and 0 <= v <= 1000),
+    "color": lambda v: v is None or isinstance(v, str),
+    "xy": lambda v: v is None or (isinstance(v, list) and len(v) == 2
+                                  and all(_is_num(c) for c in v)),
+}
 
 
 def _plain_graph(data) -> bool:
-    """True if ``data`` (as :func:`json.loads` gives it: plain dicts, lists and scalars)
-    certainly passes :func:`~baufix_kb.jsonfiles.check_graph` (what the database writes
-    does): the same checks as the graph schema, in bulk by type, much faster than the
-    generic validator. Anything else goes through ``check_graph`` for its message."""
-    if type(data) is not dict or data.get("directed", True) is not True \
+    """True if ``data`` certainly passes :func:`~baufix_kb.jsonfiles.check_graph` (what
+    the database writes does): the same checks as the graph schema, by hand, ~100x faster
+    than the generic validator. Anything else goes through ``check_graph`` for its message."""
+    if not isinstance(data, dict) or data.get("directed", True) is not True \
             or data.get("multigraph", False) is not False \
-            or type(data.get("graph", {})) is not dict:
+            or not isinstance(data.get("graph", {}), dict):
         return False
     nodes, edges = data.get("nodes"), data.get("edges")
-    if type(nodes) is not list or type(edges) is not list or len(nodes) > 100000 \
+    if not isinstance(nodes, list) or not isinstance(edges, list) or len(nodes) > 100000 \
             or len(edges) > 1000000:
         return False
-    if not set(map(type, nodes)) <= {dict} or not set(map(type, edges)) <= {dict}:
+    ids = set()
+    for v in nodes:
+        if not isinstance(v, dict) or "id" not in v:
+            return False
+        for key, check in _NODE_CHECKS.items():
+            if key in v and not check(v[key]):
+                return False
+        ids.add(str(v["id"]))
+    if len(ids) != len(nodes):
         return False
-    if not all("id" in v for v in nodes):
-        return False
-    ids = [v["id"] for v in nodes]
-    if not _ids_ok(ids) or not _node_values_ok(nodes):
-        return False
-    names = set(map(str, ids))
-    if len(names) != len(nodes):
-        return False
-    sources = [e.get("source") for e in edges]
-    targets = [e.get("target") for e in edges]
-    if not _ids_ok(sources) or not _ids_ok(targets):
-        return False
-    if not set(type(e["relation"]) for e in edges if "relation" in e) <= {str}:
-        return False
-    pairs = list(zip(map(str, sources), map(str, targets)))
-    return {a for pair in pairs for a in pair} <= names and len(set(pairs)) == len(pairs) \
-        and all(a != b for a, b in pairs)
+    pairs = set()
+    for e in edges:
+        if not isinstance(e, dict) or not _is_id(e.get("source")) or not _is_id(e.get("target")) \
+                or ("relation" in e and not isinstance(e["relation"], str)):
+            return False
+        pair = (str(e["source"]), str(e["target"]))
+        if pair[0] not in ids or pair[1] not in ids or pair[0] == pair[1] or pair in pairs:
+            return False
+        pairs.add(pair)
+    return True
 
 
 def _plain_to_graph(data) -> nx.DiGraph:
