@@ -219,6 +219,7 @@ class _FastCounter:
             comps = _merged(comps, mask(d), [d])
             suffix.append(comps)
         suffix.reverse()
+        order_masks = [(seq, mask(seq)) for seq in orders]
         for x, c in enumerate(chains):
             nut = c[-1]
             if not is_nut[nut]:
@@ -255,6 +256,7 @@ class _FastCounter:
                 if k not in order and k != n:
                     order.append(k)
             order.append(n)
+            seqs = [(c, mask(c))] + order_masks
             rank = {k: r for r, k in enumerate(order)}
             ok = True
             for seq in (c, *orders):
@@ -280,16 +282,17 @@ class _FastCounter:
                     continue
                 cch = tuple(sorted(cch))
                 sub_orders = []
-                for seq in (c, *orders):
+                chain_masks = None
+                for seq, sm in seqs:
+                    rm = sm & cm  # the objects of seq in this part
+                    if not rm & (rm - 1):
+                        continue  # fewer than two
                     restricted = tuple(o for o in seq if cm >> o & 1)
-                    if len(restricted) < 2:
-                        continue
-                    rm = 0
-                    for o in restricted:
-                        rm |= 1 << o
+                    if chain_masks is None:
+                        chain_masks = [(mask(d), d) for d in cch]
                     # implied by a chain that holds all its objects in this order; the
                     # masks rule out most chains before the order is looked at
-                    if not any(rm & ~mask(d) == 0 and _subsequence(restricted, d) for d in cch):
+                    if not any(not rm & ~dm and _subsequence(restricted, d) for dm, d in chain_masks):
                         sub_orders.append(restricted)
                 parts.append((cch, tuple(sorted(set(sub_orders))) if sub_orders else ()))
             yield parts
