@@ -145,12 +145,8 @@ def _names(graphs, vertices: bool, config: MatchConfig, extra=()) -> list:
     weights = config.weights if vertices else config.edge_weights
     names = set(extra)
     for g in graphs:
-        data = getattr(g, "data", None)
-        if data is not None:  # a stored model: the keys of its node-link dicts
-            own = ("id",) if vertices else ("source", "target")
-            for d in data["nodes" if vertices else "edges"]:
-                names.update(d)
-            names.difference_update(k for k in own if k not in extra)
+        if isinstance(g, _Stored):  # a stored model: the keys of its node-link dicts
+            names |= g.keys(vertices)
             continue
         for *_, d in (g.nodes(data=True) if vertices else g.edges(data=True)):
             names.update(d)
@@ -171,6 +167,12 @@ def _label(d, names, hashable) -> tuple:
 def _signatures(g, vnames, enames) -> tuple[Counter, Counter]:
     """Multisets of the vertex and edge labels (weighted components only)."""
     from ernest.matching import _hashable
+    if isinstance(g, _Stored):
+        return g.signatures(vnames, enames)
+    return _graph_signatures(g, vnames, enames, _hashable)
+
+
+def _graph_signatures(g, vnames, enames, _hashable):
     data = getattr(g, "data", None)
     if data is not None:       # a stored model: its node-link dicts as they are
         v = _label_counts(data["nodes"], vnames, ("id",))
@@ -226,7 +228,9 @@ def _multiset_bound(mg, mv, me, vsig, esig, vnames, enames, graph, config) -> fl
     costs = config.costs
     vb = _excess_cost(mv, vsig, vnames, config.weights, config.default_weight,
                       costs.vertex_deletion)
-    degree = max((d for _, d in mg.degree()), default=1) or 1
+    degree = mg.max_degree() if isinstance(mg, _Stored) else \
+        max((d for _, d in mg.degree()), default=1)
+    degree = degree or 1
     per_edge = costs.edge_deletion
     if not costs.charge_incident_edges:
         per_edge = min(per_edge, costs.vertex_deletion / degree)
@@ -333,12 +337,51 @@ class _Stored:
 
     def __init__(self, mid, name, data=None, graph=None):
         self.id, self.name, self.data, self._graph = mid, name, data, graph
+        self._labels = None
+        self._memo: dict = {}  # what recognition derives from the model alone, kept with it
 
     @property
     def graph(self) -> nx.DiGraph:
         if self._graph is None:
             self._graph = _plain_to_graph(self.data)
         return self._graph
+
+    @property
+    def labels(self):
+        """The model's :class:`~ernest.matching.GraphLabels` (read once)."""
+        if self._labels is None:
+            from ernest.matching import GraphLabels
+            self._labels = GraphLabels(self.graph)
+        return self._labels
+
+    def keys(self, vertices: bool) -> set:
+        """The attribute names of the model's vertices (or edges)."""
+        got = self._memo.get(("keys", vertices))
+        if got is None:
+            got = set()
+            if self.data is None:
+                for *_, d in (self._graph.nodes(data=True) if vertices else self._graph.edges(data=True)):
+                    got.update(d)
+            else:
+                for d in self.data["nodes" if vertices else "edges"]:
+                    got.update(d)
+                got.difference_update(("id",) if vertices else ("source", "target"))
+            self._memo[("keys", vertices)] = got
+        return got
+
+    def signatures(self, vnames, enames) -> tuple[Counter, Counter]:
+        key = ("signatures", tuple(vnames), tuple(enames))
+        got = self._memo.get(key)
+        if got is None:
+            from ernest.matching import _hashable
+            got = self._memo[key] = _graph_signatures(self, vnames, enames, _hashable)
+        return got
+
+    def max_degree(self) -> int:
+        got = self._memo.get("max_degree")
+        if got is None:
+            got = self._memo["max_degree"] = max((d for _, d in self.degree()), default=1)
+        return got
 
     def nodes(self, data=True):
         if self.data is None:
@@ -380,6 +423,7 @@ class ModelDB:
 
     def __init__(self, path):
         self.path = str(path)
+        self._stored_cache = None  # (version, models): see _stored
         if self.path != ":memory:":
             p = Path(self.path)
             if p.is_dir():
@@ -535,7 +579,18 @@ class ModelDB:
 
     def _stored(self) -> list[_Stored]:
         """All models, by id, for recognition (graphs built lazily; a row that fails the
-        fast check goes through :meth:`_row_model` and its messages)."""
+        fast check goes through :meth:`_row_model` and its messages). Kept, with what
+        recognition derived from each model alone, until the database changes: this
+        connection's own changes (``total_changes``) or a commit by another
+        (``PRAGMA data_version``)."""
+        version = (self.conn.total_changes, self._rows("PRAGMA data_version")[0][0])
+        if self._stored_cache is not None and self._stored_cache[0] == version:
+            return self._stored_cache[1]
+        out = self._read_stored()
+        self._stored_cache = (version, out)
+        return out
+
+    def _read_stored(self) -> list[_Stored]:
         out = []
         for row in self._rows("SELECT id, name, graph, source, created FROM models ORDER BY id"):
             mid, name, text = row[0], row[1], row[2]
@@ -654,7 +709,7 @@ class ModelDB:
             if limit != math.inf and bound >= limit - 1e-9:
                 break  # every model left has a bound at least this: none can enter
             if stage == 0:    # the cost tables, built once for the bound and the search
-                problem = MatchProblem(model.graph, input_labels, **options)
+                problem = MatchProblem(model.labels, input_labels, **options)
                 heapq.heappush(heap, (max(bound, problem.lower_bound()), 1, mid, (model, problem)))
                 continue
             model, problem = model

@@ -27,6 +27,7 @@ left empty, ``--sizes``):
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import statistics
 import time
@@ -183,43 +184,52 @@ def baufix_graph(bolts: int, seed: int):
 
 
 def run_recognition(db_sizes, reps, check_nodes, seed=0):
-    """Median seconds of ``ModelDB.recognize`` (thesis costs, top 10, default node budget)
-    per database size and probe kind; agreement with a 20x budget where both are proven."""
+    """Seconds of ``ModelDB.recognize`` (thesis costs, top 10, default node budget) per
+    database size and probe kind: the first call on a freshly opened database (it reads
+    every model) and the median of ``reps`` calls after it (the models read are kept until
+    the database changes); agreement with a 20x budget where both are proven."""
+    import tempfile
     from baufix_kb.modeldb import DEFAULT_MAX_NODES, ModelDB, default_config
     config = default_config()
     graphs = [baufix_graph(3 + k % 8, seed * 100000 + 1000 + k) for k in range(max(db_sizes))]
     rows = []
-    for size in db_sizes:
-        db = ModelDB(":memory:")
-        for g in graphs[:size]:
-            db.add(g)
-        probes = {"identical": graphs[min(7, size - 1)],
-                  "fresh 6 bolts": baufix_graph(6, seed * 100000 + 99),
-                  "fresh 10 bolts": baufix_graph(10, seed * 100000 + 98)}
-        for kind, probe in probes.items():
-            times, ranked = [], None
-            for _ in range(reps):
-                t0 = time.perf_counter()
-                ranked = db.recognize(probe, config, top=10, max_nodes=DEFAULT_MAX_NODES)
-                times.append(time.perf_counter() - t0)
-            proven = sum(r.exact for r in ranked)
-            same = "-"
-            if check_nodes:
-                t0 = time.perf_counter()
-                check = db.recognize(probe, config, top=10, max_nodes=check_nodes)
-                t_check = time.perf_counter() - t0
-                equal = [(r.distance, r.relation) for r in ranked] == \
-                    [(r.distance, r.relation) for r in check]
-                if all(r.exact for r in ranked) and all(r.exact for r in check):
-                    same = "yes" if equal else "NO"
-                else:
-                    same = (f"{'equal' if equal else 'differs'}, "
-                            f"{sum(r.exact for r in check)}/10 proven at {check_nodes}: "
-                            + " ".join(f"{r.distance:g}" for r in check))
-            else:
-                t_check = float("nan")
-            rows.append((size, kind, len(probe), statistics.median(times), proven, len(ranked),
-                         same, t_check, [r.distance for r in ranked]))
+    with tempfile.TemporaryDirectory() as tmp:
+        for size in db_sizes:
+            path = os.path.join(tmp, f"models-{size}.sqlite")
+            with ModelDB(path) as db:
+                for g in graphs[:size]:
+                    db.add(g)
+            probes = {"identical": graphs[min(7, size - 1)],
+                      "fresh 6 bolts": baufix_graph(6, seed * 100000 + 99),
+                      "fresh 10 bolts": baufix_graph(10, seed * 100000 + 98)}
+            for kind, probe in probes.items():
+                with ModelDB(path) as db:
+                    t0 = time.perf_counter()
+                    ranked = db.recognize(probe, config, top=10, max_nodes=DEFAULT_MAX_NODES)
+                    cold = time.perf_counter() - t0
+                    times = []
+                    for _ in range(reps):
+                        t0 = time.perf_counter()
+                        again = db.recognize(probe, config, top=10, max_nodes=DEFAULT_MAX_NODES)
+                        times.append(time.perf_counter() - t0)
+                        assert [(r.id, r.distance) for r in again] == [(r.id, r.distance) for r in ranked]
+                    proven = sum(r.exact for r in ranked)
+                    same = "-"
+                    t_check = float("nan")
+                    if check_nodes:
+                        t0 = time.perf_counter()
+                        check = db.recognize(probe, config, top=10, max_nodes=check_nodes)
+                        t_check = time.perf_counter() - t0
+                        equal = [(r.distance, r.relation) for r in ranked] == \
+                            [(r.distance, r.relation) for r in check]
+                        if all(r.exact for r in ranked) and all(r.exact for r in check):
+                            same = "yes" if equal else "NO"
+                        else:
+                            same = (f"{'equal' if equal else 'differs'}, "
+                                    f"{sum(r.exact for r in check)}/10 proven at {check_nodes}: "
+                                    + " ".join(f"{r.distance:g}" for r in check))
+                rows.append((size, kind, len(probe), cold, statistics.median(times), proven,
+                             len(ranked), same, t_check, [r.distance for r in ranked]))
     return rows
 
 
@@ -268,12 +278,12 @@ def main(argv=None):
     ap.add_argument("--large-reps", type=int, default=5)
     args = ap.parse_args(argv)
     if args.issue12:
-        print("| models | probe | vertices | recognize (ms) | proven | returned | same as 20x budget | 20x budget (ms) | distances |")
-        print("|---|---|---|---|---|---|---|---|---|")
-        for size, kind, nv, t, proven, k, same, tc, ds in run_recognition(
+        print("| models | probe | vertices | first call (ms) | later calls (ms) | proven | returned | same as 20x budget | 20x budget (ms) | distances |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for size, kind, nv, cold, t, proven, k, same, tc, ds in run_recognition(
                 args.db_sizes, max(1, args.reps), args.check_nodes, args.seed):
-            print(f"| {size} | {kind} | {nv} | {t * 1e3:.0f} | {proven}/{k} | {k} | {same} | "
-                  f"{tc * 1e3:.0f} | {' '.join(f'{d:g}' for d in ds)} |")
+            print(f"| {size} | {kind} | {nv} | {cold * 1e3:.0f} | {t * 1e3:.0f} | {proven}/{k} | {k} | "
+                  f"{same} | {tc * 1e3:.0f} | {' '.join(f'{d:g}' for d in ds)} |")
         tn, to, same, reps, nodes, worst = run_large(args.large_reps, args.previous, args.seed)
         print(f"\n160 -> 240 vertices, thesis costs, median of {reps}: {tn * 1e3:.0f} ms "
               f"(max {worst * 1e3:.0f} ms, median {nodes:.0f} nodes); previous "

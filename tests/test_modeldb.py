@@ -52,6 +52,24 @@ def test_relations(db):
     assert other in [r.id for r in ranked]
 
 
+def test_recognition_sees_every_change(db, tmp_path):
+    """The models read for recognition are kept between calls, but never outlive a change:
+    this connection's additions and names, and another connection's commits."""
+    full = db.add(graph(FULL))
+    assert [r.relation for r in db.recognize(graph(SUB))] == ["subassembly of"]
+    sub = db.add(graph(SUB))
+    assert [(r.id, r.relation) for r in db.recognize(graph(SUB))] == \
+        [(sub, "identical"), (full, "subassembly of")]
+    db.name(sub, "yellow part")
+    assert db.recognize(graph(SUB))[0].name == "yellow part"
+    with ModelDB(tmp_path / "models.sqlite") as other:   # a second writer
+        other_id = other.add(graph(OTHER))
+        other.name(full, "renamed elsewhere")
+    ranked = db.recognize(graph(OTHER))
+    assert ranked[0].id == other_id and ranked[0].relation == "identical"
+    assert {r.id: r.name for r in db.recognize(graph(SUB))}[full] == "renamed elsewhere"
+
+
 def test_top_k_with_bounds_matches_exhaustive(db):
     plans = [FULL, SUB, RECOLOURED, OTHER,
              "ASSEMBLY(HighestLevel) BOLT1[red] CUBE1[yellow] (BOLT1) () () ()",
