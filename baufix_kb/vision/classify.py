@@ -53,7 +53,7 @@ def _scores(label: str, f: dict) -> float:
         tee = (_gauss(e, math.log(1.46), 0.12) + _gauss(sol, 0.84, 0.05)
                + _gauss(ext, 0.61, 0.05))
         nail = (_gauss(e, math.log(6.0), 0.5) + _gauss(sol, 0.59, 0.06)
-                + _gauss(ext, 0.39, 0.06) + _gauss(tp, math.log(2.67), 0.25))
+                + _gauss(ext, 0.39, 0.06) + _gauss(tp, math.log(2.67), 0.15))
         return max(dome, tee, nail) - (HOLE_PENALTY if holes else 0.0)
     if label == "RNUT":
         return (_gauss(e, math.log(2.2), 0.15) + _gauss(min(sol, 0.95), 0.95, 0.04)

@@ -150,6 +150,28 @@ def _lut():
     return _LUT
 
 
+#: how dark a face's outline is where it blurs into the face (a fraction of the face colour)
+RIM_SHADE = 0.35
+_RIM_OF = None
+
+
+def rim_class(c: int) -> int:
+    """The pixel class a kit colour's outline falls into where it blurs into the face
+    (:data:`RIM_SHADE` of the colour): orange and yellow darken into wood, blue into shadow,
+    green stays green. :data:`DARK` for the classes that are no kit colour.
+
+    >>> CLASS_NAMES[rim_class(COLOUR_CLASSES.index("orange") + 4)]
+    'wood'
+    """
+    global _RIM_OF
+    if _RIM_OF is None:
+        cols = np.array([P.PALETTE[n] for n in COLOUR_CLASSES], np.float32) * RIM_SHADE
+        q = cols.astype(np.int32)
+        idx = ((q[:, 0] >> 3) << 10) | ((q[:, 1] >> 3) << 5) | (q[:, 2] >> 3)
+        _RIM_OF = {4 + i: int(k) for i, k in enumerate(_lut()[idx])}
+    return _RIM_OF.get(int(c), DARK)
+
+
 def classify_pixels(norm: np.ndarray) -> np.ndarray:
     """Per-pixel class index (:data:`CLASS_NAMES`) of an illumination-normalised image."""
     img = cv2.medianBlur(norm if norm.dtype == np.uint8 else
@@ -305,6 +327,10 @@ def components(cls: np.ndarray, min_area: int):
         inside = lab[y:y + h, x:x + w] == i
         sub = np.where(inside, cls[y:y + h, x:x + w], 255)
         present, counts = np.unique(sub[inside], return_counts=True)
+        face = _small_face(present, counts, area, min_area)
+        if face is not None:
+            out.append((face, (int(x), int(y), int(w), int(h)), inside))
+            continue
         for c, cnt in zip(present, counts):
             need = min_area * (3 if c == OTHER else 1)
             if c in SMALL_FACE_CLASSES:
@@ -324,6 +350,25 @@ def components(cls: np.ndarray, min_area: int):
         sh = cv2.morphologyEx(sh, cv2.MORPH_OPEN, kernel)
         _crop_components(sh, (0, 0), 4 * min_area, SHADOW, out)
     return out
+
+
+#: the least share of a small part's own colour in an area of it and its outline's colour
+SMALL_FACE_SHARE = 0.4
+
+
+def _small_face(present, counts, area: int, min_area: int):
+    """The colour of a small outlined area (below ``min_area``) that holds only a small-face
+    colour (:data:`SMALL_FACE_CLASSES`) and its :func:`rim_class` (at 0.9 px/mm a rhomb-nut's
+    face is a dozen orange pixels in as many of its outline blurred to wood), or None."""
+    if area >= min_area or len(present) < 2:
+        return None
+    share = dict(zip((int(c) for c in present), (int(n) for n in counts)))
+    for c in SMALL_FACE_CLASSES:
+        rim = rim_class(c)
+        if c in share and rim != DARK and set(share) <= {c, rim, OTHER} \
+                and share[c] >= SMALL_FACE_SHARE * area:
+            return c
+    return None
 
 
 def drop_fragments(comps, shape, min_area: int, radius: int, cls=None) -> list:
@@ -362,8 +407,8 @@ OUTLINED = 0.4
 
 
 def _outlined(cls, comp) -> bool:
-    """Whether the pixels just around a face (two pixels wide) are mostly dark
-    (:data:`OUTLINED`)."""
+    """Whether the pixels just around a face (two pixels wide) are mostly dark or of its
+    colour's :func:`rim_class` (:data:`OUTLINED`)."""
     _, (x, y, w, h), mask = comp[:3]
     H, W = cls.shape
     x0, y0, x1, y1 = max(0, x - 3), max(0, y - 3), min(W, x + w + 3), min(H, y + h + 3)
@@ -371,7 +416,8 @@ def _outlined(cls, comp) -> bool:
     m[y - y0:y - y0 + h, x - x0:x - x0 + w] = mask
     ring = (cv2.dilate(m, np.ones((5, 5), np.uint8)) > 0) & (m == 0)
     sub = cls[y0:y1, x0:x1][ring]
-    return sub.size > 0 and np.count_nonzero(sub == DARK) >= OUTLINED * sub.size
+    rim = rim_class(comp[0])
+    return sub.size > 0 and np.count_nonzero((sub == DARK) | (sub == rim)) >= OUTLINED * sub.size
 
 
 def principal_axis(mom) -> tuple[float, float, np.ndarray, np.ndarray]:
@@ -902,6 +948,14 @@ def segment_colour(image: np.ndarray) -> dict:
 SIZE_DOUBT = 0.7
 #: the probability the other reading then gets
 SIZE_ALTERNATIVE = 0.4
+#: an orange bolt smaller than this fraction of the typical bolt is read as a rhomb-nut first
+#: (the bolt kept as the alternative): a bolt's head alone is larger (in the 8-per-image
+#: drawings the smallest orange bolt was 0.54 of the typical one, 27 of 42 orange "bolts"
+#: below 0.7 were rhomb-nuts, all those below 0.5)
+SIZE_SWAP = 0.5
+#: a bolt region longer than this many times its width shows its shaft (a loose bolt): not
+#: a measure of the head's size (the knowledge base's ``max_free_shaft_ratio``)
+FREE_SHAFT = 2.2
 
 
 def size_alternatives(raw) -> None:
@@ -909,7 +963,9 @@ def size_alternatives(raw) -> None:
     pixels at small scales), the size can: an orange bolt well below the median size of
     the image's sure bolts gets the rhomb-nut as an alternative, an orange rhomb-nut not
     well below it the bolt (so that the analysis tries both labelings, thesis 3.3.3)."""
-    sizes = [r["area"] for r in raw if r["label"] == "BOLT" and r["confidence"] >= 0.9]
+    # the sure bolts that show a head and a neck ("T"), not a loose bolt's whole shaft
+    sizes = [r["area"] for r in raw if r["label"] == "BOLT" and r["confidence"] >= 0.9
+             and r["features"]["elongation"] < FREE_SHAFT]
     if len(sizes) < 3:
         return
     typical = float(np.median(sizes))
@@ -919,6 +975,13 @@ def size_alternatives(raw) -> None:
         if alt is None or r["color"] not in P.KIND_COLOURS[alt]:
             continue
         small = r["area"] < SIZE_DOUBT * typical
+        if r["label"] == "BOLT" and r["area"] < SIZE_SWAP * typical:
+            nut = region_entry(alt, r["color"], 1.0 - SIZE_ALTERNATIVE, [("BOLT", SIZE_ALTERNATIVE)],
+                               r["_mask"], r["_bbox"])
+            if nut is not None:
+                r.clear()
+                r.update(nut)
+                continue
         if (r["label"] == "BOLT") != small or any(a == alt for a, _ in r["alternatives"]):
             continue
         r["confidence"] = round(min(float(r["confidence"]), 1.0 - SIZE_ALTERNATIVE), 3)
