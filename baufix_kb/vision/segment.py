@@ -565,6 +565,9 @@ def merge_collinear(comps, colour_class: int, cls=None) -> list:
 #: small scales a hole (half the bar's width across) and its blurred rim leave a gap of up
 #: to about a width, mixed pixels that look like shadow, and no open table
 NEAR_GAP = 0.9
+#: the widest gap (in bar widths) between a short piece of a bar and the next: a hole with
+#: its blurred rim, at 0.9 px/mm 7 px across a face 8 px wide
+SHORT_GAP = 1.0
 
 
 def _join_direction(comps, geo, a, b, cls):
@@ -594,7 +597,7 @@ def _join_direction(comps, geo, a, b, cls):
     off = abs(v[0] * d[1] - v[1] * d[0])
     ta, tb = _extent_along(comps[a], d), _extent_along(comps[b], d)
     gap = max(tb[0] - ta[1], ta[0] - tb[1])
-    hi_gap = 1.5 * width if long_a and long_b else 0.8 * width
+    hi_gap = 1.5 * width if long_a and long_b else SHORT_GAP * width
     # (between the small pieces of a bar broken at its holes, dim mixed pixels look
     # like shadow; between two long pieces, shadow in the gap is table)
     if off < 0.35 * width and -0.2 * width <= gap < hi_gap and (
