@@ -581,22 +581,62 @@ def test_size_gives_a_small_orange_bolt_the_rhomb_nut_as_alternative():
     """At about 1 px/mm a rhomb-nut's face can look like a bolt's T (and a bolt's like a
     rhombus); the image's own bolts, all with heads of one size, tell them apart: the
     labeling with the other reading is then tried too (8 assemblies per image, seeds 0-19
-    of the probes: 134 -> 136 of 160)."""
+    of the probes: 134 -> 136 of 160); below half the typical size the rhomb-nut is read
+    first. Loose bolts (their whole shaft seen) do not set the typical size."""
+    import cv2
     from baufix_kb.vision.segment import size_alternatives
 
-    def reg(label, colour, area, conf=0.95, alts=()):
+    def reg(label, colour, area, conf=0.95, alts=(), elongation=1.4):
         return {"label": label, "color": colour, "area": area, "confidence": conf,
-                "alternatives": [list(a) for a in alts]}
+                "alternatives": [list(a) for a in alts], "features": {"elongation": elongation}}
     raw = [reg("BOLT", c, 80) for c in ("red", "blue", "yellow", "green")]
-    raw += [reg("BOLT", "orange", 35), reg("RNUT", "orange", 75), reg("RNUT", "orange", 36),
+    raw += [reg("BOLT", "orange", 45), reg("RNUT", "orange", 75), reg("RNUT", "orange", 36),
             reg("BOLT", "red", 35), reg("BOLT", "orange", 78)]
+    nut = np.zeros((5, 9), np.uint8)
+    cv2.fillConvexPoly(nut, np.array([[0, 2], [4, 0], [8, 2], [4, 4]], np.int32), 1)
+    assert nut.sum() < 40
+    small = dict(reg("BOLT", "orange", int(nut.sum())), _mask=nut.astype(bool), _bbox=(50, 60, 9, 5))
+    raw += [small, reg("BOLT", "yellow", 900, elongation=6.0), reg("BOLT", "red", 900, elongation=6.0)]
     size_alternatives(raw)
-    alts = [[a for a, _ in r["alternatives"]] for r in raw[4:]]
+    alts = [[a for a, _ in r["alternatives"]] for r in raw[4:9]]
     assert alts == [["RNUT"], ["BOLT"], [], [], []]
     assert raw[4]["confidence"] == pytest.approx(0.6)
-    few = [reg("BOLT", "red", 80), reg("BOLT", "orange", 30)]
-    size_alternatives(few)                  # fewer than three sure bolts: no scale
-    assert few[1]["alternatives"] == []
+    assert small["label"] == "RNUT" and small["alternatives"] == [["BOLT", 0.4]]
+    assert small["confidence"] == pytest.approx(0.6) and np.allclose(small["center"], [54, 62], atol=1)
+    few = [reg("BOLT", "red", 80), reg("BOLT", "orange", 30), reg("BOLT", "red", 900, elongation=6.0),
+           reg("BOLT", "blue", 900, elongation=6.0)]
+    size_alternatives(few)                  # fewer than three sure T-bolts: no scale
+    assert few[1]["alternatives"] == [] and few[1]["label"] == "BOLT"
+
+
+def test_a_small_face_keeps_its_blurred_outline():
+    """At 0.9 px/mm a rhomb-nut is a dozen orange pixels in as many of its outline blurred
+    into wood's colour: together they are one orange face; with a bar's wood beside it
+    (more colours) they are not, and the blurred outline counts as outline."""
+    from baufix_kb.vision.segment import (BACKGROUND, CLASS_NAMES, COLOUR_CLASSES, DARK, OTHER,
+                                          WOOD, _outlined, _small_face, components, rim_class)
+    orange = 4 + COLOUR_CLASSES.index("orange")
+    assert rim_class(orange) == WOOD and CLASS_NAMES[rim_class(4 + COLOUR_CLASSES.index("blue"))] == "shadow"
+    assert rim_class(DARK) == DARK
+    assert _small_face([orange, WOOD], [14, 16], 30, 40) == orange
+    assert _small_face([orange, WOOD], [10, 20], 30, 40) is None       # too little orange
+    assert _small_face([orange, WOOD], [30, 30], 60, 40) is None       # large: a bar and a bolt
+    cls = np.full((40, 40), BACKGROUND, np.uint8)
+    cls[14:26, 12:28] = DARK
+    cls[17:23, 15:23] = WOOD
+    cls[18:22, 16:22] = orange
+    out = components(cls, 60)
+    assert [(c, int(m.sum())) for c, _, m in out] == [(orange, 48)]
+    cls[18:22, 16:22] = WOOD
+    cls[19:21, 17:21] = orange                                           # 8 of 48: wood
+    assert [c for c, _, _ in components(cls, 60)] == [WOOD]
+    cls[14:26, 12:28] = WOOD                                             # its rim in wood's colour
+    cls[18:22, 17:23] = orange
+    comp = (orange, (17, 18, 6, 4), np.ones((4, 6), bool))
+    assert _outlined(cls, comp)
+    cls[14:26, 12:28] = OTHER
+    cls[18:22, 17:23] = orange
+    assert not _outlined(cls, comp)
 
 
 def test_bolts_and_nuts_at_the_smallest_scale():
@@ -606,7 +646,7 @@ def test_bolts_and_nuts_at_the_smallest_scale():
     outline around them, so slivers of larger parts make no regions."""
     from collections import Counter
     from baufix_kb.planar import random_planar_plan
-    total, right = Counter(), Counter()
+    total, right, holes = Counter(), Counter(), 0
     for seed in (24, 25):
         plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
         image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
@@ -618,9 +658,13 @@ def test_bolts_and_nuts_at_the_smallest_scale():
                 r = by.get(m.get(p["id"]))
                 total[p["label"]] += 1
                 right[p["label"]] += r is not None and r["label"] == p["label"]
+                if p["label"] == "BAR":
+                    holes += r is not None and r["features"].get("bar_holes") == p["holes"]
     assert (total["BOLT"], total["RNUT"]) == (48, 16)
-    assert right["BOLT"] >= 40 and right["RNUT"] >= 6
+    # (before the blurred outline counted with the face: 43 and 7; 25 of 31 bars' holes)
+    assert right["BOLT"] >= 45 and right["RNUT"] >= 10
     assert right["BAR"] == total["BAR"] and right["CUBE"] == total["CUBE"]
+    assert holes >= 29
 
 
 def test_small_faces_without_an_outline_are_no_parts():
