@@ -351,6 +351,7 @@ class _Problem:
         self.c_eff = min([costs.edge_deletion] + offdiag)
         self._pairs = None     # the search's pair tables, built when a search needs them
         self._root = None      # the search's root state, built once
+        self._root_bounds: dict = {}  # its bound, with and without the assignment bound
         # deletion of a model vertex: cost of each incident edge
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
         self.step, self.quantum = _increments(costs, vs, ec, self.c_eff)
@@ -610,7 +611,16 @@ class _Search:
         return st
 
     def root_bound(self, st) -> float:
-        """Lower bound of the subgraph distance at the root (per-vertex minima, assignment)."""
+        """Lower bound of the subgraph distance at the root (per-vertex minima, assignment;
+        once per problem and choice of bounds: a database bounds a model, then searches it)."""
+        if st is self.p._root:
+            got = self.p._root_bounds.get(self.use_lsa)
+            if got is None:
+                got = self.p._root_bounds[self.use_lsa] = self._root_bound(st)
+            return got
+        return self._root_bound(st)
+
+    def _root_bound(self, st) -> float:
         rows = np.flatnonzero(st.rfree)
         if not len(rows):
             return 0.0
