@@ -81,6 +81,14 @@ def local_outcomes(tasks, jobs: int):
             raise
 
 
+#: Dask settings of our own LocalCluster (``--dask local``; a user's scheduler keeps theirs):
+#: its periodic housekeeping less often, as each wake-up takes the GIL from the analysis
+#: running in the worker (docs/scaling.md)
+LOCAL_CLUSTER_CONFIG = {"distributed.admin.tick.interval": "200ms",
+                        "distributed.worker.memory.monitor-interval": "1s",
+                        "distributed.admin.system-monitor.interval": "2s"}
+
+
 def dask_client(address: str, workers: int):
     """A ``distributed.Client`` of the scheduler at ``address``, or of a new ``LocalCluster``
     of ``workers`` single-threaded worker processes (``address == "local"``)."""
@@ -90,7 +98,8 @@ def dask_client(address: str, workers: int):
         raise UsageError(f"--scheduler and --dask need Dask: {DASK_HINT}") from None
     import logging
     if address == "local":
-        with _forked_workers():
+        import dask
+        with _forked_workers(), dask.config.set(LOCAL_CLUSTER_CONFIG):
             cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
                                                processes=True, dashboard_address=None,
                                                silence_logs=logging.ERROR)
