@@ -167,6 +167,31 @@ def test_mixed_kinds_rejected():
 
 # ----------------------------------------------------------------------------- lower bound, doctests
 
+@pytest.mark.parametrize("directed", [True, False])
+def test_one_input_read_once_for_many_models(directed):
+    """A database's way: the input's GraphLabels shared by many MatchProblems, each bounded
+    and then searched (the root and its bound kept between the two) -- the distances of
+    brute force, and of matching each pair on its own."""
+    from ernest.matching import GraphLabels, MatchProblem
+    rng = random.Random(11 + directed)
+    inp = random_graph(rng, 5, directed=directed)
+    shared = GraphLabels(inp)
+    for k in range(16):
+        model = random_graph(rng, rng.randint(1, 4), directed=directed)
+        costs = COSTS[k % len(COSTS)]
+        opts = dict(weights=WEIGHTS[k % 2], edge_weights={"rel": 1 + k % 3})
+        want = brute_force_subgraph_match(model, inp, costs, **opts)
+        problem = MatchProblem(GraphLabels(model), shared, costs, **opts)
+        assert problem.lower_bound() <= want + 1e-6
+        for use_lsa in (True, False):
+            r = problem.match(use_lsa=use_lsa)
+            assert r.distance == pytest.approx(want)
+            assert r.mapping == error_correcting_subgraph_match(model, inp, costs, use_lsa=use_lsa,
+                                                                **opts).mapping
+        if want > 0:   # nothing below the distance itself: proven by the same problem again
+            assert problem.match(upper_bound=want) is None
+
+
 def test_lower_bound_is_admissible():
     from ernest.matching import subgraph_distance_lower_bound
     rng = random.Random(5)
