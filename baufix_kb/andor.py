@@ -158,7 +158,7 @@ class _FastCounter:
         self.root = (tuple(sorted(tuple(index[o] for o in c)
                                   for c in assembly.chains.values() if len(c) > 1)), ())
         self.memo: dict = {}
-        self.keys: dict = {}
+        self.known: dict = {}   # subassembly as met -> its count (the memo, by canonical key)
         self.masks: dict = {}
         self.budget = max_subassemblies
         self.exhausted = False
@@ -177,17 +177,15 @@ class _FastCounter:
             return 1
         return self._count(self.root)
 
-    def _key(self, sub):
-        k = self.keys.get(sub)
-        if k is None:
-            k = self.keys[sub] = canonical_subassembly(sub[0], sub[1], self.is_nut)
-        return k
-
     def _count(self, sub) -> int:
+        value = self.known.get(sub)  # this very subassembly counted before: one lookup
+        if value is not None:
+            return value
         memo = self.memo
-        key = self._key(sub)
+        key = canonical_subassembly(sub[0], sub[1], self.is_nut)
         value = memo.get(key)
         if value is not None:
+            self.known[sub] = value
             return value
         if self.exhausted or (self.budget is not None and len(memo) >= self.budget):
             self.exhausted = True
@@ -202,7 +200,7 @@ class _FastCounter:
                         break
             total += prod
         if not self.exhausted:  # a total cut by the budget is no exact memo entry
-            memo[key] = total
+            memo[key] = self.known[sub] = total
         return total
 
     def _decompositions(self, chains, orders):

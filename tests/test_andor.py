@@ -510,7 +510,7 @@ def test_canonical_memo_keeps_counts_and_shares_work():
         for a in random_assemblies(n, 6, seed=11):
             fc = _FastCounter(a)
             assert fc.count() == _plain_memo_count(a)
-            shared += len(fc.keys) - len(fc.memo)  # raw subassemblies sharing a key
+            shared += len(fc.known) - len(fc.memo)  # raw subassemblies sharing a key
     assert shared > 0
 
 
