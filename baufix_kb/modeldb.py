@@ -309,17 +309,19 @@ def _plain_to_graph(data) -> nx.DiGraph:
     return g
 
 
-def _exact_relation(model, graph, model_sigs, input_sigs, labels):
+def _exact_relation(model, graph, model_sigs, input_sigs, labels, in_input=None):
     """``("identical" | "contains" | "subassembly of", mapping)`` between a stored model and
     the input graph, or ``(None, None)``; isomorphisms are only tried where the label
-    multisets allow them."""
+    multisets allow them, and the model is looked for in the input only if ``in_input()``
+    (when given) says it may be there."""
     from ernest.matching import is_isomorphic, subgraph_isomorphisms
     (mv, me), (vsig, esig) = model_sigs, input_sigs
-    if mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
+    inside = _within(mv, vsig) and _within(me, esig) and (in_input is None or in_input())
+    if inside and mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
             and model.number_of_edges() == graph.number_of_edges():
         if is_isomorphic(model.graph, graph, **labels):
             return "identical", next(subgraph_isomorphisms(model.graph, graph, **labels))
-    if _within(mv, vsig) and _within(me, esig):
+    if inside:
         mapping = next(subgraph_isomorphisms(model.graph, graph, **labels), None)
         if mapping is not None:
             return "contains", mapping
@@ -666,6 +668,9 @@ class ModelDB:
         input_sigs: dict = {}
         input_vnames = set(_names((graph,), True, config))
         input_enames = set(_names((graph,), False, config))
+        from ernest.matching import GraphLabels, MatchProblem
+        input_labels = GraphLabels(graph)  # read once for every model
+        options = config.options()
         for model in models:
             vnames = _names((model,), True, config, input_vnames)
             enames = _names((model,), False, config, input_enames)
@@ -674,30 +679,40 @@ class ModelDB:
             if key not in input_sigs:
                 input_sigs[key] = _signatures(graph, vnames, enames)
             vsig, esig = input_sigs[key]
-            relation, mapping = _exact_relation(model, graph, (mv, me), (vsig, esig), labels)
+            problem = []
+
+            def in_input(model=model, problem=problem) -> bool:
+                # in the input only at distance 0: the matcher's bound (needed anyway to
+                # rank the model, its multiset bound being 0) rules most out before VF2
+                problem.append(MatchProblem(model.labels, input_labels, **options))
+                return problem[0].lower_bound() <= 0
+            relation, mapping = _exact_relation(model, graph, (mv, me), (vsig, esig), labels,
+                                                in_input)
             if relation is not None:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
                 continue
             bound = _multiset_bound(model, mv, me, vsig, esig, vnames, enames, graph, config)
             if max_distance is not None and bound > max_distance + 1e-9:
                 continue
-            rest.append((bound, model.id, model))
+            rest.append((bound, model.id, model, problem[0] if problem else None))
         order = {r: i for i, r in enumerate(RELATIONS_ORDER)}
         found.sort(key=lambda r: (order[r.relation],
                                   sizes[r.id] if r.relation == "subassembly of"
                                   else -sizes[r.id], r.id))
-        similar = self._rank_similar(graph, config, rest, max(0, top - len(found)),
+        similar = self._rank_similar(input_labels, config, rest, max(0, top - len(found)),
                                      max_distance, time_budget, max_nodes)
         return (found + similar)[:top]
 
     @staticmethod
-    def _rank_similar(graph, config, rest, need, max_distance, time_budget, max_nodes):
+    def _rank_similar(input_labels, config, rest, need, max_distance, time_budget, max_nodes):
         """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
-        assignment bound; a stage-1 model at the top of the heap is searched."""
+        assignment bound; a stage-1 model at the top of the heap is searched. ``rest``
+        holds ``(bound, id, model, problem or None)``."""
         import heapq
-        from ernest.matching import GraphLabels, MatchProblem
-        input_labels = GraphLabels(graph)  # read once for every model
-        heap = [(bound, 0, mid, model) for bound, mid, model in rest]
+        from ernest.matching import MatchProblem
+        heap = [(bound, 0, mid, model) if problem is None else
+                (max(bound, problem.lower_bound()), 1, mid, (model, problem))
+                for bound, mid, model, problem in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
         options = config.options()
