@@ -110,6 +110,37 @@ def dask_client(address: str, workers: int):
         raise UsageError(f"--scheduler {address}: cannot connect: {' '.join(str(exc).split())}") from None
 
 
+def _forkserver_modules() -> list | None:
+    """The modules our fork server imports for a LocalCluster's workers, or None where
+    the user configured another start method, fork servers are missing, or Dask is."""
+    import importlib.util
+    import multiprocessing
+    if "forkserver" not in multiprocessing.get_all_start_methods() or \
+            importlib.util.find_spec("distributed") is None:
+        return None
+    import dask
+    if dask.config.get(_METHOD_KEY, "spawn") != "spawn":
+        return None
+    from .domains import registered_domains
+    return ["distributed", "ernest.batch", "ernest.api", *sorted(set(registered_domains().values()))]
+
+
+_METHOD_KEY = "distributed.worker.multiprocessing-method"
+
+
+def prestart_local_workers() -> None:
+    """Start the fork server of ``--dask local``'s workers now: it imports the engine, the
+    domains and Dask while this process loads the KB and lists the inputs, instead of after
+    (the workers are forked from it when the cluster starts)."""
+    modules = _forkserver_modules()
+    if modules is None:
+        return
+    import multiprocessing
+    import multiprocessing.forkserver
+    multiprocessing.get_context("forkserver").set_forkserver_preload(modules)
+    multiprocessing.forkserver.ensure_running()
+
+
 def _forked_workers():
     """Start a LocalCluster's workers from a fork server that has imported the engine and
     the registered domain modules, instead of Dask's default of a fresh interpreter per
@@ -118,15 +149,12 @@ def _forked_workers():
     import contextlib
     import multiprocessing
     import dask
-    key = "distributed.worker.multiprocessing-method"
-    if dask.config.get(key, "spawn") != "spawn" or \
-            "forkserver" not in multiprocessing.get_all_start_methods():
+    modules = _forkserver_modules()
+    if modules is None:
         return contextlib.nullcontext()
     from distributed.utils import get_mp_context
-    from .domains import registered_domains
-    config = dask.config.set({key: "forkserver"})
+    config = dask.config.set({_METHOD_KEY: "forkserver"})
     get_mp_context()  # Dask sets its own preload list once; ours replaces it after that
-    modules = ["distributed", "ernest.batch", "ernest.api", *sorted(set(registered_domains().values()))]
     multiprocessing.get_context("forkserver").set_forkserver_preload(modules)
     return config
 

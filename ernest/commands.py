@@ -194,6 +194,9 @@ def _analyze(args) -> int:
             import jinja2  # noqa: F401
         except ImportError:
             raise UsageError("--html needs Jinja2: pip install 'jinja2>=3.1'") from None
+    if args.dask == "local":  # its workers' fork server imports while the KB loads
+        from .batchrun import prestart_local_workers
+        prestart_local_workers()
     kb = api.load_kb(args.kb, modules=args.module or ())
     reader_options = _reader_options(args)
     options = {"max_nodes": args.max_nodes, "max_seconds": args.max_seconds,
