@@ -356,18 +356,6 @@ class _Problem:
         self.c_inc = costs.edge_deletion if costs.charge_incident_edges else 0.0
         self.step, self.quantum = _increments(costs, vs, ec, self.c_eff)
 
-    @property
-    def eout(self):
-        return [self._pair_tables(y)[0] for y in range(self.m)]
-
-    @property
-    def ein(self):
-        return [self._pair_tables(y)[1] for y in range(self.m)] if self.directed else None
-
-    @property
-    def pair(self):
-        return [self.pair_table(y) for y in range(self.m)]
-
     def pair_table(self, y):
         """The cost table of the pairs (u, v) x (x, y) by model label (below)."""
         return self._pair_tables(y)[2]
