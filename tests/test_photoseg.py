@@ -212,3 +212,44 @@ def test_touching_fragments_of_one_colour_are_joined_when_unsure():
     _paint(cp2, kp2, (slice(10, 40), slice(25, 40)), "BOLT", "red", p=0.9)
     assert len(regions_from_probabilities(cp2, kp2, (120, 160), merge_conf=0.6,
                                           boundary_edge=0)["regions"]) == 2
+
+
+def _tools():
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tools"))
+    import train_photoseg
+    return train_photoseg
+
+
+def test_the_unet2_net_gives_every_head_on_the_half_resolution_grid():
+    torch = pytest.importorskip("torch")
+    T = _tools()
+    net = T.build_net(8, "unet2").eval()
+    with torch.no_grad():
+        out = net(torch.full((1, 3, 64, 96), 128.0))
+    assert tuple(out.shape) == (1, len(CLASSES) + len(COLOURS) + 2, 32, 48)
+    assert sum(p.numel() for p in net.parameters()) > sum(
+        p.numel() for p in T.build_net(8, "unet").parameters())
+
+
+def test_render_shards_split_the_jobs_without_overlap():
+    T = _tools()
+    jobs = T._job_list(10, 3, 2)
+    shards = [jobs[k::3] for k in range(3)]
+    assert sorted(sum(shards, [])) == sorted(jobs) and sum(map(len, shards)) == len(jobs)
+
+
+def test_stress_scenes_hold_bolts_into_cubes_and_the_confused_loose_parts():
+    pytest.importorskip("mitsuba")
+    T = _tools()
+    image, mask, truth = T.stress_scene(30000, "c", "grey cloth", samples=2, size=(160, 120))
+    labels = [p["label"] for p in truth["parts"]]
+    assert "CUBE" in labels and "BOLT" in labels
+    ids = {int(p["id"]) for p in truth["parts"]}
+    assert set(np.unique(mask).tolist()) - {0} <= ids
+    loose = truth["loose"]
+    kinds = {d["kind"] for d in T.STRESS_LOOSE}
+    assert 2 <= len(loose) <= 5
+    assert all((x.get("kind") or x.get("label")) in kinds for x in loose), loose
+    again = T.stress_scene(30000, "c", "grey cloth", samples=2, size=(160, 120))
+    assert np.array_equal(again[1], mask)

@@ -1,19 +1,23 @@
 """Train the photo segmenter (``baufix_kb/models/photoseg.onnx``) on renders of our own.
 
-Three stages, each reproducible (seeded) and runnable on its own::
+Stages, each reproducible (seeded) and runnable on its own::
 
-    python tools/train_photoseg.py render [--train 300] [--cache DIR]
-    python tools/train_photoseg.py train  [--minutes 25] [--cache DIR] [--out baufix_kb/models/photoseg.onnx]
+    python tools/train_photoseg.py render [--train 297] [--rare 59] [--stress 100] [--shard K/N] [--cache DIR]
+    python tools/train_photoseg.py train  [--steps N] [--seed S] [--cache DIR] [--out FILE]
+    python tools/train_photoseg.py merge  A.onnx B.onnx [--domain D.onnx] [--out FILE]
     python tools/train_photoseg.py eval   [--cache DIR] [--model FILE] [--photos ../shared/photos]
 
 ``render`` draws random photo scenes (:func:`baufix_kb.photo.random_scene`, presets a/b/c,
 320×240, 8 samples) into the cache directory (default ``~/.cache/ernest/photoseg``, never the
 repository): training seeds ``TRAIN_SEED + i`` on every table but :data:`HELD_OUT_TABLE`, and
 two evaluation sets, held-out seeds (``TEST_SEED + i``, the training tables) and the held-out
-table (``TEST_SEED + 500 + i``). ``train`` fits the small fully convolutional net of
-:mod:`baufix_kb.vision.photoseg` (PyTorch, CPU, 2 threads, seeded) and exports it to ONNX.
-``eval`` prints pixel accuracy and parts labelled per class on the two held-out sets, on
-the reference photos (by their instance masks) and on flat renders.
+table (``TEST_SEED + 500 + i``); with ``--rare`` and ``--stress`` extra training scenes of
+rare parts (:func:`rare_scene`) and of the net's failure cases (:func:`stress_scene`);
+``--shard K/N`` lets N processes share the work. ``train`` fits the small fully
+convolutional net of :func:`build_net` (PyTorch, CPU, one thread by default, seeded) and
+exports it to ONNX; ``merge`` makes one ensemble model of several. ``eval`` prints pixel
+accuracy and parts labelled per class on the two held-out sets, on the reference photos
+(by their instance masks) and on flat renders, the domain head's extremes and the time.
 
 Needs the ``train`` extra (``pip install '.[train]'``: torch, onnx) and the ``photo`` extra
 (Mitsuba) for ``render``.
@@ -105,15 +109,61 @@ def rare_scene(seed: int, difficulty: str, table: str, samples: int = 8, size=IN
     raise last
 
 
+STRESS_SEED = 30000
+#: loose parts of the stress scenes (:func:`stress_scene`): the pairs the net confuses
+#: (orange bolts and rhomb-nuts, fellies and red bolts or cubes, bars on bars)
+STRESS_LOOSE = (dict(kind="BOLT", colour="orange"), dict(kind="RNUT"), dict(kind="FELLY"),
+                dict(kind="BOLT", colour="red"), dict(kind="BAR"), dict(kind="CUBE"),
+                dict(kind="SOCKET"), dict(kind="RNUT"), dict(kind="FELLY"))
+
+
+def stress_scene(seed: int, difficulty: str, table: str, samples: int = 8, size=INPUT_SIZE):
+    """A training scene of the net's failure cases: 1–2 assemblies of 2–4 bolts whose bolts
+    mostly go into cubes and rhomb-nuts and through several bars (``random_assembly`` with
+    ``p_cube_anchor`` 0.85, ``p_rnut`` 0.5, ``p_extra_bar`` 0.4: bolt heads next to cube
+    faces, bars on bars), plus 2–5 loose parts of :data:`STRESS_LOOSE`, on the small table
+    area of preset c (parts touching) or, for b, on b's; camera, light and table of preset
+    ``difficulty``. ``(image, mask, truth)``, the same for the same arguments."""
+    import random as _random
+    from ernest.errors import InputError, UsageError
+    from baufix_kb.andor import assembly_plan
+    from baufix_kb.generate import random_assembly
+    from baufix_kb.photo.random_scenes import build
+    from baufix_kb.photo.render import render_photo
+    rng = np.random.default_rng([int(seed), 17])
+    last = None
+    for _ in range(20):
+        plans = [assembly_plan(random_assembly(int(rng.integers(2, 5)),
+                                               _random.Random(int(rng.integers(0, 2 ** 31))),
+                                               p_cube_anchor=0.85, p_extra_bar=0.4, p_rnut=0.5))
+                 for _ in range(int(rng.integers(1, 3)))]
+        loose = [dict(STRESS_LOOSE[int(rng.integers(len(STRESS_LOOSE)))])
+                 for _ in range(int(rng.integers(2, 6)))]
+        try:
+            scene = build(plans, loose=loose, seed=int(rng.integers(0, 2 ** 31)),
+                          difficulty="b" if difficulty == "b" else "c")
+        except (InputError, UsageError) as exc:
+            last = exc
+            continue
+        return render_photo(scene, seed=int(seed), size=size, samples=samples,
+                            difficulty=difficulty, table=table)
+    raise last
+
+
 def render(cache: str, n_train: int, n_test: int, n_table: int, samples: int = 8,
-           n_rare: int = 0) -> None:
+           n_rare: int = 0, n_stress: int = 0, shard=(0, 1)) -> None:
     """Render the training and evaluation sets into ``cache`` (existing files are kept);
     then ``n_rare`` scenes of :func:`rare_scene` (stems ``rD-SEED``, seeds
-    :data:`RARE_SEED` + i) into the training set."""
+    :data:`RARE_SEED` + i) into the training set, and ``n_stress`` of :func:`stress_scene`
+    (stems ``sD-SEED``, seeds :data:`STRESS_SEED` + i). ``shard`` (k, n) renders every n-th
+    job from the k-th: n processes with k = 0 … n-1 share the work (the same files)."""
     from baufix_kb.photo import random_scene
     rare = [("train", "r" + PRESET_CYCLE[i % len(PRESET_CYCLE)], RARE_SEED + i, None)
             for i in range(n_rare)]
-    for split, d, seed, table in _job_list(n_train, n_test, n_table) + rare:
+    stress = [("train", "s" + PRESET_CYCLE[i % len(PRESET_CYCLE)], STRESS_SEED + i, None)
+              for i in range(n_stress)]
+    jobs = _job_list(n_train, n_test, n_table) + rare + stress
+    for split, d, seed, table in jobs[shard[0]::shard[1]]:
         out = os.path.join(cache, split)
         os.makedirs(out, exist_ok=True)
         stem = os.path.join(out, f"{d}-{seed}")
@@ -124,6 +174,8 @@ def render(cache: str, n_train: int, n_test: int, n_table: int, samples: int = 8
         try:
             if d.startswith("r"):
                 image, mask, truth = rare_scene(seed, d[-1], t, samples)
+            elif d.startswith("s"):
+                image, mask, truth = stress_scene(seed, d[-1], t, samples)
             else:
                 image, mask, truth = random_scene(seed, d, size=INPUT_SIZE, samples=samples, table=t)
         except Exception as exc:                       # a scene that cannot be built: skip
@@ -190,7 +242,7 @@ def load_split(cache: str, split: str):
 
 
 # ------------------------------------------------------------------ network
-def build_net(width: int = 16):
+def build_net(width: int = 16, arch: str = "unet"):
     """A small U-Net working at a quarter of the input resolution: a 5×5 stride-2 stem,
     three more downsamplings (to 1/16), dilated convolutions at the bottom, skip
     connections; a 1×1 head with len(CLASSES) + len(COLOURS) + 2 logits per pixel of the
@@ -202,6 +254,8 @@ def build_net(width: int = 16):
         return nn.Sequential(nn.Conv2d(i, o, k, s, padding=d * (k // 2), dilation=d, bias=False),
                              nn.BatchNorm2d(o), nn.ReLU(inplace=True))
     w = width
+    if arch == "unet2":
+        return _Net2(w, cbr)
 
     class Net(nn.Module):
         def __init__(self):
@@ -227,6 +281,41 @@ def build_net(width: int = 16):
             a = self.d1(torch.cat([self.up(b), a], 1))
             return self.head(a)
     return Net()
+
+
+def _Net2(w: int, cbr):
+    """The ``unet2`` architecture: the U-Net of :func:`build_net` with two convolutions per
+    stage on both sides (also at half resolution, where small bolt heads still have a few
+    pixels), one more dilated convolution at the bottom (dilation 8: the whole cube a bolt
+    head sits in) and a 1×1 head; same outputs."""
+    import torch
+    from torch import nn
+
+    class Net2(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.e1 = nn.Sequential(cbr(3, w, 2, k=5), cbr(w, w))
+            self.e2 = nn.Sequential(cbr(w, 2 * w, 2), cbr(2 * w, 2 * w))
+            self.e3 = nn.Sequential(cbr(2 * w, 3 * w, 2), cbr(3 * w, 3 * w))
+            self.e4 = nn.Sequential(cbr(3 * w, 4 * w, 2), cbr(4 * w, 4 * w, d=2),
+                                    cbr(4 * w, 4 * w, d=4), cbr(4 * w, 4 * w, d=8))
+            self.d3 = nn.Sequential(cbr(7 * w, 3 * w), cbr(3 * w, 3 * w))
+            self.d2 = nn.Sequential(cbr(5 * w, 2 * w), cbr(2 * w, 2 * w))
+            self.d1 = nn.Sequential(cbr(3 * w, w), cbr(w, w))
+            self.head = nn.Conv2d(w, len(CLASSES) + len(COLOURS) + 2, 1)
+            self.up = nn.Upsample(scale_factor=2, mode="nearest")
+
+        def forward(self, x):
+            x = x * (1.0 / 255.0) - 0.5
+            a = self.e1(x)
+            b = self.e2(a)
+            c = self.e3(b)
+            d = self.e4(c)
+            c = self.d3(torch.cat([self.up(d), c], 1))
+            b = self.d2(torch.cat([self.up(c), b], 1))
+            a = self.d1(torch.cat([self.up(b), a], 1))
+            return self.head(a)
+    return Net2()
 
 
 def export_onnx(net, out: str) -> None:
@@ -314,6 +403,7 @@ WIDTH = 24                 # channels of the net's first stage (build_net)
 BOLT_BOOST = 2.0           # bolt heads look like cube faces: their pixels weigh more
 FLAT_SHARE = 0.25          # share of flat drawings in a batch (40 % of them synthetic)
 DOMAIN_WEIGHT = 1.0        # weight of the domain head's loss
+ARCH = "unet2"             # build_net's architecture
 
 
 RAMP = 0.3                 # probability of an illumination ramp in an augmented crop
@@ -429,13 +519,14 @@ def targets_at_output(mask, parts):
 
 
 def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: int = 0,
-          n_rare: int | None = None,
+          n_rare: int | None = None, n_stress: int | None = None,
           threads: int = 1, batch: int = 8, bolt_boost: float = BOLT_BOOST,
           ramp: float = RAMP, flat_share: float = FLAT_SHARE,
           domain_weight: float = DOMAIN_WEIGHT, width: int = WIDTH,
-          table_jitter: float = TABLE_JITTER, lr0: float = 4e-3) -> dict:
+          table_jitter: float = TABLE_JITTER, lr0: float = 4e-3, arch: str = ARCH) -> dict:
     """Fit the network for ``steps`` steps of ``batch`` crops on the first ``n_images``
-    training renders and the first ``n_rare`` rare-part scenes (by seed; None: all), export it to ONNX at ``out``; deterministic for the same
+    training renders, the first ``n_rare`` rare-part scenes and the first ``n_stress`` stress
+    scenes (by seed; None: all), export it to ONNX at ``out``; deterministic for the same
     cache, arguments and thread count."""
     import torch
     torch.manual_seed(seed)
@@ -444,10 +535,12 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
     data = load_split(cache, "train")
     data.sort(key=lambda d: int(d[0].split("-")[1]))
     rare = [d for d in data if d[0].startswith("r")]
-    data = [d for d in data if not d[0].startswith("r")]
+    stress = [d for d in data if d[0].startswith("s")]
+    data = [d for d in data if not d[0].startswith(("r", "s"))]
     if n_images:
         data = data[:n_images]
     data += rare[:n_rare] if n_rare is not None else rare
+    data += stress[:n_stress] if n_stress is not None else stress
     if not data:
         raise SystemExit(f"no training renders in {cache}/train: run the render stage first")
     flat = load_split(cache, "flat")
@@ -459,7 +552,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
     wts = 1.0 / np.sqrt(np.maximum(counts / counts.sum(), 1e-4))
     wts[CLASSES.index("BOLT")] *= bolt_boost
     wts = wts / wts.mean()
-    net = build_net(width)
+    net = build_net(width, arch)
     opt = torch.optim.AdamW(net.parameters(), lr=lr0, weight_decay=1e-4)
     lossf = torch.nn.CrossEntropyLoss(weight=torch.tensor(wts, dtype=torch.float32), ignore_index=255)
     lossc = torch.nn.CrossEntropyLoss(ignore_index=255)
@@ -504,7 +597,7 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
             print(f"step {step} loss {np.mean(hist[-25:]):.4f} {time.time() - t0:.0f}s", flush=True)
     net.eval()
     export_onnx(net, out)
-    info = {"steps": steps, "batch": batch, "width": width, "threads": threads, "seconds": round(time.time() - t0, 1),
+    info = {"steps": steps, "batch": batch, "width": width, "arch": arch, "threads": threads, "seconds": round(time.time() - t0, 1),
             "images": len(data), "loss": round(float(np.mean(hist[-50:])), 4),
             "bytes": os.path.getsize(out)}
     print(json.dumps(info), flush=True)
@@ -565,6 +658,7 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
     from baufix_kb.vision import photoseg
     from baufix_kb.vision.segmenter import segment_image
     seg = photoseg.PhotoSegmenter(model)
+    photoseg._DEFAULT = seg            # segment_image's switch uses this model too
     lines = []
     times = []
     sets = [(s, load_split(cache, s)) for s in ("test", "table")]
@@ -578,29 +672,37 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
         ref.append((stem, image, mask, t["parts"]))
     sets.append(("reference", ref))
     for name, data in sets:
-        parts, pp, pt = [], [], []
+        parts, pp, pt, p_flat = [], [], [], []
         for stem, image, mask, meta in data:
             t0, c0 = time.perf_counter(), time.process_time()
-            regions, pred = seg.segment(image, return_classes=True)
+            cp, kp, fl = seg.probabilities(image)
+            regions, pred = photoseg.regions_from_probabilities(cp, kp, image.shape[:2], True,
+                                                                image=image)
             times.append((image.shape[1], time.perf_counter() - t0, time.process_time() - c0))
+            p_flat.append(fl)
             parts += part_scores(regions, mask, meta)
             a, b = pixel_scores(pred, mask, meta)
             pp.append(a)
             pt.append(b)
         lines.append(_report(name, parts, pp, pt))
+        lines[-1]["max_p_flat"] = round(max(p_flat), 3) if p_flat else None
+        print(json.dumps({"set": name, "max_p_flat": lines[-1]["max_p_flat"]}), flush=True)
     # flat renders through segment_image (the switch must send them to the colour segmenter)
     from baufix_kb.planar import random_planar_plan
     from baufix_kb.vision import render_scene, score
     import random as _random
     lab = n = 0
+    flat_p = []
     for i in range(n_flat):
         diff = ("easy", "medium", "hard")[i % 3]
         plan = random_planar_plan(int(1 + i % 5), _random.Random(700000 + i))
         img, truth = render_scene([plan], seed=700000 + i, difficulty=diff)
+        flat_p.append(seg.probabilities(img)[2])
         s = score(segment_image(img), truth)
         lab += s["label_correct"]
         n += s["parts"]
-    line = {"set": "flat", "parts": n, "labelled": round(lab / max(n, 1), 3)}
+    line = {"set": "flat", "parts": n, "labelled": round(lab / max(n, 1), 3),
+            "min_p_flat": round(min(flat_p), 3) if flat_p else None}
     print(json.dumps(line), flush=True)
     lines.append(line)
     big = [(t, c) for w, t, c in times if w >= 600]
@@ -620,10 +722,14 @@ def main(argv=None):
     r.add_argument("--samples", type=int, default=8)
     r.add_argument("--flat", type=int, default=120)
     r.add_argument("--rare", type=int, default=0, help="extra scenes with loose rare parts")
+    r.add_argument("--stress", type=int, default=0, help="extra scenes of the failure cases")
+    r.add_argument("--shard", default="0/1", help="K/N: this process renders every N-th scene "
+                   "from the K-th (run N processes, K = 0 … N-1)")
     t = sub.add_parser("train")
     t.add_argument("--steps", type=int, default=1500)
     t.add_argument("--images", type=int, default=None, help="use the first N training renders")
     t.add_argument("--rare-images", type=int, default=None, help="use the first N rare-part scenes")
+    t.add_argument("--stress-images", type=int, default=None, help="use the first N stress scenes")
     t.add_argument("--out", default=DEFAULT_MODEL)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--bolt-boost", type=float, default=BOLT_BOOST)
@@ -636,6 +742,7 @@ def main(argv=None):
                    "gives the same model)")
     t.add_argument("--batch", type=int, default=8)
     t.add_argument("--lr", type=float, default=4e-3)
+    t.add_argument("--arch", default=ARCH, choices=("unet", "unet2"))
     mg = sub.add_parser("merge")
     mg.add_argument("models", nargs="+")
     mg.add_argument("--out", default=DEFAULT_MODEL)
@@ -648,15 +755,17 @@ def main(argv=None):
         p.add_argument("--cache", default=DEFAULT_CACHE)
     a = ap.parse_args(argv)
     if a.cmd == "render":
-        render_flat(a.cache, a.flat)
-        render(a.cache, a.train, a.test, a.table, a.samples, a.rare)
+        k, n = (int(v) for v in a.shard.split("/"))
+        if k == 0:
+            render_flat(a.cache, a.flat)
+        render(a.cache, a.train, a.test, a.table, a.samples, a.rare, a.stress, (k, n))
     elif a.cmd == "merge":
         merge_models(a.models, a.out, a.domain, half=not a.float32)
     elif a.cmd == "train":
-        train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, threads=a.threads, batch=a.batch,
+        train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, n_stress=a.stress_images, threads=a.threads, batch=a.batch,
               bolt_boost=a.bolt_boost, ramp=a.ramp, flat_share=a.flat_share,
               domain_weight=a.domain_weight, width=a.width, table_jitter=a.table_jitter,
-              lr0=a.lr)
+              lr0=a.lr, arch=a.arch)
     else:
         evaluate(a.cache, a.model, os.path.abspath(a.photos))
 
