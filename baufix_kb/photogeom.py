@@ -6,7 +6,10 @@ bolts, cubes and bars in a photograph (docs/vision.md, *Photographs*).
 - a bolt's ``head`` and ``tip``: for a bolt touching a cube, towards the cube's centre
   (:func:`bolt_towards`; it enters the cube, so this holds in any view and pose); else with
   a camera, for a bolt touching a bar, square to the nearest bar on the table
-  (:func:`bolt_across_bar`); else from its shape (:func:`bolt_ends`);
+  (:func:`bolt_across_bar`); else from its shape (:func:`bolt_ends`). With a camera, a
+  bolt touching cubes and bars has these as candidates (:func:`axis_candidates`), and the
+  cluster's analysis chooses among them (:func:`choose_axes`: the axes under which it
+  explains most of the cluster);
 - a cube's ``hole_positions``: its four holes around the vertical, turned to the bolt next
   to it (every bolt of a cube enters by a face, so the cube is square to its bolts); with a
   camera they are projected from the table plane at the cube's centre height, so that
@@ -17,7 +20,8 @@ bolts, cubes and bars in a photograph (docs/vision.md, *Photographs*).
   on the table (the 20 mm pitch) and holes equally spaced in the world, projected.
 
 Regions are changed in place; what a reader gave is kept (except bar holes, which a camera
-measures better than a reader that assumes a top view).
+measures better than a reader that assumes a top view). A cube whose holes were turned to
+a bolt names it in ``features.holes_from``.
 
 Examples
 --------
@@ -45,6 +49,10 @@ BAR_AXIS_Z_MM = 6.0          # between a bar on edge (8) and a flat one (4)
 BAR_EDGE_Z_MM = 8.0          # the axis of a bar standing on edge (16 mm wide)
 BAR_HOLES = (3, 5, 7)
 BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
+#: candidate bolt axes closer than this (degrees) are one (:func:`axis_candidates`)
+AXIS_DISTINCT_DEG = 20.0
+#: at most this many analyses per cluster to choose bolt axes (:func:`choose_axes`)
+MAX_AXIS_TRIALS = 24
 #: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
 #: an inserted one shows its 8 mm head and perhaps a tip beyond its nut)
 FREE_SHAFT_MM = 21.0
@@ -361,8 +369,62 @@ def relabel_by_size(region, P) -> str | None:
     return None
 
 
-def complete(data: dict, P=None) -> dict:
-    """Fill in the geometry of oblique views (module docstring); returns ``data``."""
+def _distinct(cands, min_deg: float = AXIS_DISTINCT_DEG) -> list:
+    """Candidates whose directions differ by at least ``min_deg`` from every earlier one."""
+    out = []
+    for c in cands:
+        d = geo.unit(np.subtract(c[2], c[1]))
+        if all(math.degrees(math.acos(float(np.clip(np.dot(d, geo.unit(np.subtract(o[2], o[1]))), -1, 1))))
+               >= min_deg for o in out):
+            out.append(c)
+    return out
+
+
+def axis_candidates(r, by_id, P=None) -> list[tuple[str, list, list]]:
+    """Candidate axes ``(source, head, tip)`` of a bolt region, the default first.
+
+    The default is what one view suggests most often: towards the cube it touches (it
+    enters it, and the cube's centre lies on its axis in any view and pose); else with a
+    camera square to the nearest bar it touches (a horizontal bolt through a bar on edge);
+    else its shape (:func:`bolt_ends`). A bolt not lying free that touches cubes and bars
+    (with a camera) also gets the others, distinct by at least :data:`AXIS_DISTINCT_DEG`:
+    towards every cube, square to every bar it touches (the cube may only touch its head,
+    the bar may be the bolt's or lie beside it). Which of them holds is for the analysis to
+    say (:func:`choose_axes`)."""
+    near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
+            and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
+    nail = is_nail(r) and (P is None or nail_length_mm(r, P) >= FREE_SHAFT_MM)
+    shape = bolt_ends(r, near)
+    if nail:
+        return [("shape", *shape)]
+    c = geo.center(r)
+    cubes = sorted((q for q in near if q["label"] == "CUBE"),
+                   key=lambda q: (float(np.linalg.norm(geo.center(q) - c)), str(q["id"])))
+    bars = sorted((q for q in near if q["label"] == "BAR"),
+                  key=lambda q: (round(_segment_distance(c, q), 3), str(q["id"])))
+    out = []
+    for q in cubes:
+        e = bolt_towards(r, geo.center(q))
+        if e is not None:
+            out.append((f"cube {q['id']}", *e))
+    if P is not None:
+        for q in bars:
+            e = bolt_across_bar(r, q, P)
+            if e is not None:
+                out.append((f"bar {q['id']}", *e))
+    if not out:
+        return [("shape", *shape)]
+    # a bolt touching a cube and a bar: it enters the cube, or it goes through the bar and
+    # the cube only touches its head (or lies beyond the bar); one view does not say which
+    if not (cubes and bars and P is not None):
+        return out[:1]
+    return _distinct(out)
+
+
+def complete(data: dict, P=None, refine: bool | None = None) -> dict:
+    """Fill in the geometry of oblique views (module docstring); returns ``data``. With
+    ``refine`` (default: with a camera) the bolts' axes are chosen among their candidates by
+    the analysis (:func:`choose_axes`)."""
     regions = data.get("regions") or []
     measured = data.get("source") in ("truth", "photo truth")   # corrected input: keep its holes
     # a camera image without a camera file (the photo segmenter's regions; they alone give
@@ -380,25 +442,12 @@ def complete(data: dict, P=None) -> dict:
         # line (geometry.bolt_line); a tip guessed from the neighbours would only be worse
         guess_tip = f.get("tip") is None and not (measured and f.get("head") is not None)
         if "BOLT" in labels and (f.get("head") is None or guess_tip):
-            near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
-                    and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
-            bars = [q for q in near if q["label"] == "BAR"]
-            ends = None
-            nail = is_nail(r) and (P is None or nail_length_mm(r, P) >= FREE_SHAFT_MM)
-            # a cube it touches first: the bolt enters it, and its centre lies on the bolt's
-            # axis in any view (also a bolt standing upright through a bar lying flat, or
-            # one lying along a bar); square to a bar only holds for a horizontal bolt
-            # through a bar on edge, and a bar touched in the image need not be its bar
-            cubes = [q for q in near if q["label"] == "CUBE"]
-            if cubes and not nail:
-                cube = min(cubes, key=lambda q: (float(np.linalg.norm(geo.center(q) - geo.center(r))), str(q["id"])))
-                ends = bolt_towards(r, geo.center(cube))
-            if ends is None and P is not None and bars and not nail:
-                bar = min(bars, key=lambda q: (round(_segment_distance(geo.center(r), q), 3), str(q["id"])))
-                ends = bolt_across_bar(r, bar, P)
-            head, tip = ends or bolt_ends(r, near)
+            cands = axis_candidates(r, by_id, P)
+            head, tip = cands[0][1], cands[0][2]
             f.setdefault("head", head)
             f.setdefault("tip", tip)
+            if len(cands) > 1 and r["label"] == "BOLT":
+                f["axes"] = [[src, h, t] for src, h, t in cands]
         if "BOLT" in labels and P is not None and not measured and f.get("free_shaft") is None:
             f["free_shaft"] = visible_length_mm(f["head"], f["tip"], P) >= FREE_SHAFT_MM
         elif ("BOLT" in labels and (photo or "color_confidence" in f) and f.get("free_shaft") is None
@@ -424,4 +473,84 @@ def complete(data: dict, P=None) -> dict:
             near = sorted(bolts, key=lambda b: float(np.linalg.norm(geo.center(b) - geo.center(r))))[:1]
         ref = min(near, key=lambda b: str(b["id"])) if near else None
         f["hole_positions"] = cube_holes(r, ref, P)
+        if ref is not None:
+            f["holes_from"] = ref["id"]      # turned to this bolt (choose_axes turns it again)
+    if refine is None:
+        refine = P is not None
+    if refine:
+        choose_axes(data, P)
+    return data
+
+
+def _score(result) -> tuple:
+    """How well an analysis explains a cluster: its degree of assemblage α (thesis 3.3.3:
+    the share of objects assembled over the number of assemblies), then more objects
+    assembled, then more bolt-object links (the objects on the bolts' chains)."""
+    from .parsing import features
+    links = sum(len(ch) for a in result.assemblies for ch in (features(a) or {}).get("chains", {}).values())
+    return (round(result.alpha, 9), result.assembled, links)
+
+
+def _set_axis(bolt, cand, cubes, P) -> None:
+    f = _feats(bolt)
+    f["head"], f["tip"] = cand[1], cand[2]
+    for c in cubes:
+        c["features"]["hole_positions"] = cube_holes(c, bolt, P)
+
+
+def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, passes: int = 2,
+                strategy: str = "discourse") -> dict:
+    """Per cluster, the candidate axes of its bolts (``features.axes``,
+    :func:`axis_candidates`) that let the analysis explain most of it: one view rarely says
+    which of the objects a bolt touches it goes through (a cube beside its head, a bar it
+    lies along, a bar under an upright bolt), but a wrong axis leaves objects off its line.
+    Greedily, bolt by bolt (in file order, up to ``passes`` times round while anything
+    changes), an alternative replaces the axis it has when the
+    cluster's analysis (:func:`baufix_kb.detect.analyze_cluster`) then has a higher degree
+    of assemblage (more of the cluster in fewer assemblies, :func:`_score`); ties keep the
+    default. At most ``max_trials``
+    analyses per cluster (with ``strategy``, the one the search trusts most). Regions are changed in place (the cubes turned to a bolt follow
+    it); ``features.axes`` is removed."""
+    from .detect import analyze_cluster, clusters_of
+    regions = data.get("regions") or []
+    by_id = {str(r["id"]): r for r in regions}
+    if kb is None:
+        from ernest import load_kb
+        kb = load_kb("baufix")
+    for cluster in clusters_of(data):
+        members = [by_id[str(i)] for i in cluster if str(i) in by_id]
+        bolts = [r for r in members if r["label"] == "BOLT" and len(_feats(r).get("axes") or ()) > 1
+                 and not _feats(r).get("free_shaft")]
+        if not bolts:
+            continue
+        cands = [[tuple(c) for c in _feats(b)["axes"]] for b in bolts]
+        cubes = [[r for r in members if str(_feats(r).get("holes_from")) == str(b["id"])] for b in bolts]
+        pick = [0] * len(bolts)
+        seen = {}
+
+        def score(choice):
+            key = tuple(choice)
+            if key not in seen:
+                for k, b in enumerate(bolts):
+                    _set_axis(b, cands[k][choice[k]], cubes[k], P)
+                seen[key] = _score(analyze_cluster(kb, data, cluster, strategy=strategy))
+            return seen[key]
+
+        best = score(pick)
+        for _pass in range(passes):
+            changed = False
+            for k in range(len(bolts)):
+                for j in range(len(cands[k])):
+                    trial = pick[:k] + [j] + pick[k + 1:]
+                    if j == pick[k] or (tuple(trial) not in seen and len(seen) >= max_trials):
+                        continue
+                    s = score(trial)
+                    if s > best:
+                        best, pick, changed = s, trial, True
+            if not changed:
+                break
+        for k, b in enumerate(bolts):
+            _set_axis(b, cands[k][pick[k]], cubes[k], P)
+    for r in regions:
+        _feats(r).pop("axes", None)
     return data

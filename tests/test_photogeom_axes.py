@@ -40,3 +40,41 @@ def test_without_the_cube_the_bolt_goes_across_the_bar():
     photogeom.complete(data, P)
     f = data["regions"][0]["features"]
     assert f["tip"][1] > f["head"][1] + 2 and abs(f["tip"][0] - f["head"][0]) < 1
+
+
+def _beside_scene():
+    """A bolt head above a bar (on edge, along the image's x), a cube beside the head that
+    it only touches, and a cube below the bar on the bolt's true line: the bolt goes
+    through the bar into the lower cube, which one view does not say (the cube it touches
+    comes first among its candidate axes)."""
+    bolt = {"id": 1, "label": "BOLT", "color": "red", "center": [50.0, 34.0],
+            "polygon": _box(44, 30, 56, 38), "axis": [[44, 34], [56, 34]], "area": 96,
+            "features": {}, "adjacent": [2, 3]}
+    bar = {"id": 2, "label": "BAR", "color": "wood", "center": [50.0, 43.0],
+           "polygon": _box(0, 39, 100, 47), "axis": [[0, 43], [100, 43]], "area": 800,
+           "features": {}, "adjacent": [1, 3, 4]}
+    beside = {"id": 3, "label": "CUBE", "color": "yellow", "center": [70.0, 25.0],
+              "polygon": _box(57, 12, 83, 38), "axis": [[57, 25], [83, 25]], "area": 676,
+              "features": {}, "adjacent": [1, 2]}
+    below = {"id": 4, "label": "CUBE", "color": "green", "center": [50.0, 61.0],
+             "polygon": _box(37, 48, 63, 74), "axis": [[37, 61], [63, 61]], "area": 676,
+             "features": {}, "adjacent": [2]}
+    return {"regions": [bolt, bar, beside, below]}
+
+
+def test_the_analysis_chooses_the_axis_that_explains_the_cluster():
+    from baufix_kb.detect import detect, summarize
+    from ernest import load_kb
+    kb = load_kb("baufix")
+    data = photogeom.complete(_beside_scene(), P, refine=False)
+    f = data["regions"][0]["features"]
+    assert f["tip"][0] > f["head"][0] + 2                      # the default: the cube it touches
+    assert [a[0] for a in f["axes"]][:2] == ["cube 3", "bar 2"]
+    data = photogeom.complete(_beside_scene(), P)              # with a camera: chosen
+    f = data["regions"][0]["features"]
+    assert "axes" not in f
+    assert f["tip"][1] > f["head"][1] + 2 and abs(f["tip"][0] - f["head"][0]) < 1
+    below = data["regions"][3]["features"]["hole_positions"]
+    assert min(p[1] for p in below) < 61 - 5 < 61 + 5 < max(p[1] for p in below)   # turned with it
+    plans = [a["plan"] for c in summarize(data, detect(kb, data))["clusters"] for a in c["assemblies"]]
+    assert any("BAR1" in p and "CUBE1[green]" in p for p in plans), plans
