@@ -51,6 +51,12 @@ BAR_HOLES = (3, 5, 7)
 BOLT_AXIS_Z_MM = 9.0         # a loose bolt's head rests on the table (Ø18)
 #: candidate bolt axes closer than this (degrees) are one (:func:`axis_candidates`)
 AXIS_DISTINCT_DEG = 20.0
+#: a bolt head's radius and half its height (mm)
+HEAD_RADIUS_MM = 9.0
+HEAD_HALF_MM = 4.0
+#: a bolt may stand upright when an upright head explains its shape at most this much worse
+#: than a lying one (:func:`upright_cost`)
+UPRIGHT_COST = 0.02
 #: at most this many analyses per cluster to choose bolt axes (:func:`choose_axes`)
 MAX_AXIS_TRIALS = 24
 #: a bolt whose visible length exceeds this shows its shaft (the shortest is 20 + 8 mm long;
@@ -380,6 +386,81 @@ def _distinct(cands, min_deg: float = AXIS_DISTINCT_DEG) -> list:
     return out
 
 
+def bolt_along(bolt, d) -> tuple[list, list] | None:
+    """(head, tip) of a bolt whose image axis runs along ``d`` from the region's centre."""
+    pts = _pixels(bolt)
+    if pts is None or np.linalg.norm(d) < 1e-9:
+        return None
+    c = pts.mean(axis=0)
+    d = geo.unit(d)
+    s = (pts - c) @ d
+    head, tip = c + d * float(s.min()) * 0.5, c + d * float(s.max())
+    return [round(float(x), 2) for x in head], [round(float(x), 2) for x in tip]
+
+
+def vertical_px(P, point, z: float = CUBE_HALF_MM) -> np.ndarray:
+    """The image direction of the world's downward vertical at ``point``."""
+    X = viewcam.backproject(P, point, z)
+    a, b = viewcam.project(P, [X, X - [0.0, 0.0, 10.0]])
+    return geo.unit(b - a)
+
+
+def _shape(pts) -> np.ndarray:
+    """The covariance of pixel positions, scaled to trace 1 (a shape without its size)."""
+    C = np.cov((pts - pts.mean(axis=0)).T)
+    return C / max(float(np.trace(C)), 1e-9)
+
+
+def head_shape(P, X, a) -> np.ndarray | None:
+    """:func:`_shape` of the silhouette of a bolt head (Ø18 × 8 mm) centred at world point
+    ``X`` with its axis along ``a``."""
+    import cv2
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    u = np.cross(a, [0.0, 0.0, 1.0])
+    if np.linalg.norm(u) < 1e-6:
+        u = np.array([1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    th = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    rim = [X + HEAD_RADIUS_MM * (math.cos(t) * u + math.sin(t) * v) + h * a
+           for t in th for h in (-HEAD_HALF_MM, HEAD_HALF_MM)]
+    uv = viewcam.project(P, rim)
+    if not np.all(np.isfinite(uv)):
+        return None
+    hull = cv2.convexHull(uv.astype(np.float32)).reshape(-1, 2)
+    lo = np.floor(hull.min(axis=0)).astype(int)
+    hi = np.ceil(hull.max(axis=0)).astype(int) + 1
+    if np.any(hi - lo > 4000):
+        return None
+    m = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    cv2.fillPoly(m, [np.round(hull - lo).astype(np.int32)], 1)
+    ys, xs = np.nonzero(m)
+    if len(xs) < 5:
+        return None
+    return _shape(np.stack([xs, ys], axis=1).astype(float))
+
+
+def upright_cost(region, P) -> float | None:
+    """How much worse an upright bolt head explains the region's shape than the best lying
+    one (head silhouettes at its centre, 13 mm up, axes vertical or horizontal every 15°;
+    distances between :func:`_shape` matrices). At or below :data:`UPRIGHT_COST` the bolt
+    may stand upright (measured on the tuning renders: 20 of 35 upright bolts in
+    assemblies, 8 of 131 lying ones); None without pixels."""
+    pts = _pixels(region)
+    if pts is None or len(pts) < 5:
+        return None
+    R = _shape(pts)
+    X = viewcam.backproject(P, pts.mean(axis=0), CUBE_HALF_MM)
+    costs = []
+    for k in range(13):
+        a = [0.0, 0.0, 1.0] if k == 12 else [math.cos(k * math.pi / 12), math.sin(k * math.pi / 12), 0.0]
+        H = head_shape(P, X, a)
+        costs.append(float(np.linalg.norm(R - H)) if H is not None else math.inf)
+    if not math.isfinite(costs[12]) or not any(math.isfinite(c) for c in costs[:12]):
+        return None
+    return costs[12] - min(costs[:12])
+
+
 def axis_candidates(r, by_id, P=None) -> list[tuple[str, list, list]]:
     """Candidate axes ``(source, head, tip)`` of a bolt region, the default first.
 
@@ -389,8 +470,9 @@ def axis_candidates(r, by_id, P=None) -> list[tuple[str, list, list]]:
     else its shape (:func:`bolt_ends`). A bolt not lying free that touches cubes and bars
     (with a camera) also gets the others, distinct by at least :data:`AXIS_DISTINCT_DEG`:
     towards every cube, square to every bar it touches (the cube may only touch its head,
-    the bar may be the bolt's or lie beside it). Which of them holds is for the analysis to
-    say (:func:`choose_axes`)."""
+    the bar may be the bolt's or lie beside it); one whose shape an upright head explains
+    (:func:`upright_cost`) also upright, head up or down (through bars lying flat, a
+    tower). Which of them holds is for the analysis to say (:func:`choose_axes`)."""
     near = [by_id[str(q)] for q in (r.get("adjacent") or ()) if str(q) in by_id
             and by_id[str(q)]["label"] not in ("BOLT", "SHADOW")]
     nail = is_nail(r) and (P is None or nail_length_mm(r, P) >= FREE_SHAFT_MM)
@@ -416,9 +498,17 @@ def axis_candidates(r, by_id, P=None) -> list[tuple[str, list, list]]:
         return [("shape", *shape)]
     # a bolt touching a cube and a bar: it enters the cube, or it goes through the bar and
     # the cube only touches its head (or lies beyond the bar); one view does not say which
-    if not (cubes and bars and P is not None):
-        return out[:1]
-    return _distinct(out)
+    cands = out if (cubes and bars and P is not None) else out[:1]
+    if P is not None:
+        try:
+            cost = upright_cost(r, P)
+            v = vertical_px(P, c) if cost is not None and cost <= UPRIGHT_COST else None
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError):
+            v = None
+        if v is not None:       # standing upright through bars lying flat, head up or down
+            ends = (("down", bolt_along(r, v)), ("up", bolt_along(r, -v)))
+            cands = cands + [(name, *e) for name, e in ends if e is not None]
+    return _distinct(cands)
 
 
 def complete(data: dict, P=None, refine: bool | None = None) -> dict:
@@ -482,13 +572,49 @@ def complete(data: dict, P=None, refine: bool | None = None) -> dict:
     return data
 
 
-def _score(result) -> tuple:
-    """How well an analysis explains a cluster: its degree of assemblage α (thesis 3.3.3:
-    the share of objects assembled over the number of assemblies), then more objects
-    assembled, then more bolt-object links (the objects on the bolts' chains)."""
+def _clusters(data: dict) -> list[list]:
+    """The file's clusters, else the connected components of the adjacency (as
+    :func:`baufix_kb.detect.clusters_of`, which imports this module)."""
+    import networkx as nx
+    if data.get("clusters"):
+        return [list(c) for c in data["clusters"]]
+    g = nx.Graph()
+    g.add_nodes_from(r["id"] for r in data.get("regions") or [])
+    ids = {str(r["id"]): r["id"] for r in data.get("regions") or []}
+    g.add_edges_from((r["id"], ids[str(q)]) for r in data.get("regions") or []
+                     for q in (r.get("adjacent") or ()) if str(q) in ids)
+    return [sorted(c, key=str) for c in sorted(nx.connected_components(g), key=lambda c: min(map(str, c)))]
+
+
+def _score(kb, data: dict, cluster: list, strategy: str) -> tuple:
+    """How well the analysis of a cluster (its regions as they are; the control variant
+    ``strategy``, as :func:`baufix_kb.detect.analyze_cluster`) explains it: its degree of
+    assemblage α (thesis 3.3.3: the share of objects assembled over the number of
+    assemblies), then more objects assembled, then more bolt-object links (the objects on
+    the bolts' chains)."""
+    from ernest.analysis import Dataset, analyze
+    from ernest.instances import Primitive
+    from ernest.job import kb_for_variant
     from .parsing import features
-    links = sum(len(ch) for a in result.assemblies for ch in (features(a) or {}).get("chains", {}).values())
-    return (round(result.alpha, 9), result.assembled, links)
+    by_id = {str(r["id"]): r for r in data["regions"]}
+    ids = {str(i) for i in cluster if str(i) in by_id and by_id[str(i)]["label"] != "SHADOW"}
+    prims = [Primitive(str(i), by_id[str(i)]["label"], dict(by_id[str(i)])) for i in cluster if str(i) in ids]
+    adj = {i: {str(q) for q in (by_id[i].get("adjacent") or ()) if str(q) in ids} for i in ids}
+    for a, b in data.get("adjacency") or ():
+        if str(a) in ids and str(b) in ids:
+            adj[str(a)].add(str(b))
+    for i in ids:
+        for q in list(adj[i]):
+            adj[q].add(i)
+    neglected = [str(i) for i in cluster if str(i) in by_id and str(i) not in ids]
+    meta = {"adjacent": adj, "neglected": neglected, "cluster": list(cluster), "labeling": {}}
+    vkb = kb_for_variant(kb, kb.control, kb.control.variant(strategy))[0]
+    best = analyze(vkb, Dataset(prims, meta)).best
+    roots = [r for r in (best.roots if best else ()) if r.concept == kb.goal]
+    assembled = len(set().union(*(r.primitives for r in roots))) if roots else 0
+    alpha = assembled / max(len(prims), 1) / len(roots) if roots else 0.0
+    links = sum(len(ch) for a in roots for ch in (features(a) or {}).get("chains", {}).values())
+    return (round(alpha, 9), assembled, links)
 
 
 def _set_axis(bolt, cand, cubes, P) -> None:
@@ -505,19 +631,18 @@ def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, 
     which of the objects a bolt touches it goes through (a cube beside its head, a bar it
     lies along, a bar under an upright bolt), but a wrong axis leaves objects off its line.
     Greedily, bolt by bolt (in file order, up to ``passes`` times round while anything
-    changes), an alternative replaces the axis it has when the
-    cluster's analysis (:func:`baufix_kb.detect.analyze_cluster`) then has a higher degree
-    of assemblage (more of the cluster in fewer assemblies, :func:`_score`); ties keep the
-    default. At most ``max_trials``
-    analyses per cluster (with ``strategy``, the one the search trusts most). Regions are changed in place (the cubes turned to a bolt follow
-    it); ``features.axes`` is removed."""
-    from .detect import analyze_cluster, clusters_of
+    changes), an alternative replaces the axis a bolt has when the cluster's analysis
+    (:func:`_score`, control variant ``strategy``) then has a higher degree of assemblage
+    (more of the cluster in fewer assemblies); an upright axis must also assemble more
+    objects; ties keep the default. At most ``max_trials`` analyses per cluster. Regions
+    are changed in place (the cubes turned to a bolt follow it); ``features.axes`` is
+    removed."""
     regions = data.get("regions") or []
     by_id = {str(r["id"]): r for r in regions}
     if kb is None:
         from ernest import load_kb
         kb = load_kb("baufix")
-    for cluster in clusters_of(data):
+    for cluster in _clusters(data):
         members = [by_id[str(i)] for i in cluster if str(i) in by_id]
         bolts = [r for r in members if r["label"] == "BOLT" and len(_feats(r).get("axes") or ()) > 1
                  and not _feats(r).get("free_shaft")]
@@ -533,7 +658,7 @@ def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, 
             if key not in seen:
                 for k, b in enumerate(bolts):
                     _set_axis(b, cands[k][choice[k]], cubes[k], P)
-                seen[key] = _score(analyze_cluster(kb, data, cluster, strategy=strategy))
+                seen[key] = _score(kb, data, cluster, strategy)
             return seen[key]
 
         best = score(pick)
@@ -545,7 +670,11 @@ def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, 
                     if j == pick[k] or (tuple(trial) not in seen and len(seen) >= max_trials):
                         continue
                     s = score(trial)
-                    if s > best:
+                    # standing upright is the rarer pose (and a head seen from above or from
+                    # the side look alike at 45°): it has to assemble more, not only join
+                    # two assemblies that touch
+                    upright = cands[k][j][0] in ("up", "down")
+                    if s > best and (not upright or s[1] > best[1]):
                         best, pick, changed = s, trial, True
             if not changed:
                 break

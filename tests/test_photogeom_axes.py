@@ -78,3 +78,32 @@ def test_the_analysis_chooses_the_axis_that_explains_the_cluster():
     assert min(p[1] for p in below) < 61 - 5 < 61 + 5 < max(p[1] for p in below)   # turned with it
     plans = [a["plan"] for c in summarize(data, detect(kb, data))["clusters"] for a in c["assemblies"]]
     assert any("BAR1" in p and "CUBE1[green]" in p for p in plans), plans
+
+
+def _head_region(P, axis):
+    """A bolt region: the silhouette of a head (Ø18 × 8 mm) 13 mm above the table."""
+    import math
+
+    import cv2
+    import numpy as np
+
+    from baufix_kb import viewcam
+    a = np.asarray(axis, float)
+    u = np.cross(a, [0, 0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0, 0])
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    rim = [np.array([0, 0, 13.0]) + 9 * (math.cos(t) * u + math.sin(t) * v) + h * a
+           for t in np.linspace(0, 2 * math.pi, 36, endpoint=False) for h in (-4, 4)]
+    hull = cv2.convexHull(viewcam.project(P, rim).astype(np.float32)).reshape(-1, 2)
+    c = hull.mean(axis=0)
+    return {"id": 1, "label": "BOLT", "center": c.tolist(), "polygon": hull.round(1).tolist(),
+            "axis": [(c - [5, 0]).tolist(), (c + [5, 0]).tolist()], "area": 200}
+
+
+def test_an_upright_head_seen_from_above_may_stand_upright_a_lying_one_not():
+    from baufix_kb.photo.camera import Camera
+    P = Camera(elevation_deg=70.0, azimuth_deg=30.0, distance_mm=300.0, width=320, height=240).P_mm()
+    up = photogeom.upright_cost(_head_region(P, [0, 0, 1]), P)
+    lying = photogeom.upright_cost(_head_region(P, [1, 0, 0]), P)
+    assert up is not None and lying is not None
+    assert up <= photogeom.UPRIGHT_COST < lying
