@@ -253,3 +253,29 @@ def test_stress_scenes_hold_bolts_into_cubes_and_the_confused_loose_parts():
     assert all((x.get("kind") or x.get("label")) in kinds for x in loose), loose
     again = T.stress_scene(30000, "c", "grey cloth", samples=2, size=(160, 120))
     assert np.array_equal(again[1], mask)
+
+
+def test_a_weighted_merge_is_the_weighted_mean_of_the_nets_logits(tmp_path):
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("onnx")
+    import cv2
+    T = _tools()
+    paths = []
+    for seed in (0, 1):
+        torch.manual_seed(seed)
+        net = T.build_net(4).eval()
+        paths.append(str(tmp_path / f"m{seed}.onnx"))
+        T.export_onnx(net, paths[-1])
+    out = str(tmp_path / "merged.onnx")
+    T.merge_models(paths, out, domain="first", half=False, weights=[3, 1])
+    img = np.random.default_rng(0).integers(0, 255, (64, 96, 3)).astype(np.uint8)
+
+    def run(path):
+        net = cv2.dnn.readNetFromONNX(path)
+        net.setInput(cv2.dnn.blobFromImage(img))
+        return net.forward()[0]
+    a, b, m = run(paths[0]), run(paths[1]), run(out)
+    nk = len(CLASSES) + len(COLOURS)
+    assert np.allclose(m[:nk], 0.75 * a[:nk] + 0.25 * b[:nk], atol=1e-4)
+    assert np.allclose(m[nk:], a[nk:], atol=1e-5)          # the first model's domain head
+    assert not np.allclose(m[:nk], 0.5 * (a[:nk] + b[:nk]), atol=1e-3)

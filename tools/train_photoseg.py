@@ -327,14 +327,19 @@ def export_onnx(net, out: str) -> None:
                       dynamic_axes={"image": {2: "h", 3: "w"}, "logits": {2: "h", 3: "w"}})
 
 
-def merge_models(paths: list, out: str, domain: str | None = None, half: bool = True) -> None:
+def merge_models(paths: list, out: str, domain: str | None = None, half: bool = True,
+                 weights: list | None = None) -> None:
     """One ONNX model whose logits are the mean of the logits of the models at ``paths``
-    (nets trained apart: an ensemble in one file, one forward pass through ``cv2.dnn``);
+    (nets trained apart: an ensemble in one file, one forward pass through ``cv2.dnn``),
+    weighted by ``weights`` if given (e.g. 3, 1: an ensemble of three and one more net);
     with ``domain``, the domain logits (photograph / flat drawing, the last two) are those
-    of the model at that path instead. With ``half`` the weights are stored as float16
-    (half the file; probabilities change by < 1e-3)."""
+    of the model at that path instead (``"first"``: of the first model). With ``half`` the
+    weights are stored as float16 (half the file; probabilities change by < 1e-3)."""
     import onnx
     from onnx import helper
+    first = domain == "first"
+    if first:
+        domain = None
     models = [onnx.load(p) for p in paths + ([domain] if domain else [])]
     nodes, inits, outs = [], [], []
     for i, m in enumerate(models):
@@ -358,8 +363,19 @@ def merge_models(paths: list, out: str, domain: str | None = None, half: bool = 
             k.output[:] = [ren[v] for v in n.output]
             nodes.append(k)
         outs.append(ren[src_out])
-    dom = outs.pop() if domain else None
-    inits.append(onnx.numpy_helper.from_array(np.array(1.0 / len(outs), np.float32), "ens_scale"))
+    dom = outs.pop() if domain else (outs[0] if first else None)
+    wts = np.asarray(weights if weights else [1.0] * len(outs), np.float64)
+    if len(wts) != len(outs):
+        raise SystemExit(f"{len(outs)} models but {len(wts)} weights")
+    wts = wts / wts.sum()
+    if np.allclose(wts, wts[0]):
+        inits.append(onnx.numpy_helper.from_array(np.array(1.0 / len(outs), np.float32), "ens_scale"))
+    else:                       # each model's logits scaled by its weight, then summed
+        for j, (o, wj) in enumerate(zip(list(outs), wts)):
+            inits.append(onnx.numpy_helper.from_array(np.array(wj, np.float32), f"ens_w{j}"))
+            nodes.append(helper.make_node("Mul", [o, f"ens_w{j}"], [f"ens_weighted{j}"]))
+            outs[j] = f"ens_weighted{j}"
+        inits.append(onnx.numpy_helper.from_array(np.array(1.0, np.float32), "ens_scale"))
     acc = outs[0]
     for j, o in enumerate(outs[1:]):
         nodes.append(helper.make_node("Add", [acc, o], [f"ens_sum{j}"]))
@@ -403,7 +419,7 @@ WIDTH = 24                 # channels of the net's first stage (build_net)
 BOLT_BOOST = 2.0           # bolt heads look like cube faces: their pixels weigh more
 FLAT_SHARE = 0.25          # share of flat drawings in a batch (40 % of them synthetic)
 DOMAIN_WEIGHT = 1.0        # weight of the domain head's loss
-ARCH = "unet2"             # build_net's architecture
+ARCH = "unet"              # build_net's architecture (the packaged model's; "unet2" measured worse)
 
 
 RAMP = 0.3                 # probability of an illumination ramp in an augmented crop
@@ -519,7 +535,7 @@ def targets_at_output(mask, parts):
 
 
 def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: int = 0,
-          n_rare: int | None = None, n_stress: int | None = None,
+          n_rare: int | None = None, n_stress: int | None = 0,
           threads: int = 1, batch: int = 8, bolt_boost: float = BOLT_BOOST,
           ramp: float = RAMP, flat_share: float = FLAT_SHARE,
           domain_weight: float = DOMAIN_WEIGHT, width: int = WIDTH,
@@ -729,7 +745,7 @@ def main(argv=None):
     t.add_argument("--steps", type=int, default=1500)
     t.add_argument("--images", type=int, default=None, help="use the first N training renders")
     t.add_argument("--rare-images", type=int, default=None, help="use the first N rare-part scenes")
-    t.add_argument("--stress-images", type=int, default=None, help="use the first N stress scenes")
+    t.add_argument("--stress-images", type=int, default=0, help="use the first N stress scenes")
     t.add_argument("--out", default=DEFAULT_MODEL)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--bolt-boost", type=float, default=BOLT_BOOST)
@@ -746,7 +762,9 @@ def main(argv=None):
     mg = sub.add_parser("merge")
     mg.add_argument("models", nargs="+")
     mg.add_argument("--out", default=DEFAULT_MODEL)
-    mg.add_argument("--domain", default=None, help="the model whose domain head to use")
+    mg.add_argument("--domain", default=None, help="the model whose domain head to use "
+                    "('first': the first model's)")
+    mg.add_argument("--weights", default=None, help="comma-separated weights of the models")
     mg.add_argument("--float32", action="store_true", help="store the weights as float32")
     e = sub.add_parser("eval")
     e.add_argument("--model", default=DEFAULT_MODEL)
@@ -760,7 +778,8 @@ def main(argv=None):
             render_flat(a.cache, a.flat)
         render(a.cache, a.train, a.test, a.table, a.samples, a.rare, a.stress, (k, n))
     elif a.cmd == "merge":
-        merge_models(a.models, a.out, a.domain, half=not a.float32)
+        merge_models(a.models, a.out, a.domain, half=not a.float32,
+                     weights=[float(v) for v in a.weights.split(",")] if a.weights else None)
     elif a.cmd == "train":
         train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, n_stress=a.stress_images, threads=a.threads, batch=a.batch,
               bolt_boost=a.bolt_boost, ramp=a.ramp, flat_share=a.flat_share,
