@@ -813,7 +813,8 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
     by_id = {r["id"]: r for r in raw}
     for r in raw:
         f = r.get("features") or {}
-        if r["label"] != "BOLT" or "direction" not in f or (
+        maybe = r["label"] == "BOLT" or any(a == "BOLT" for a, _ in r.get("alternatives") or ())
+        if not maybe or "direction" not in f or (
                 f.get("taper", 1.0) >= 1.6 and f.get("elongation", 1.0) >= 2.0):
             continue                                   # a free bolt (a nail) has a sure axis
         x, y, w, h = r["_bbox"]
@@ -843,7 +844,8 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
         head, tip = c + best * t.min() * 0.5, c + best * t.max()
         f["head"], f["tip"] = _round([float(head[0]), float(head[1])]), _round([float(tip[0]), float(tip[1])])
         f["direction"] = _round([float(best[0]), float(best[1])], 3)
-        r["axis"] = [f["head"], f["tip"]]
+        if r["label"] == "BOLT":
+            r["axis"] = [f["head"], f["tip"]]
 
 
 def _contact(lab, pts, other: int, radius: int):
@@ -937,7 +939,8 @@ def segment_colour(image: np.ndarray) -> dict:
         if f["width"] < min_width:          # a sliver along an edge, not an object
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
-        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width))
+        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width,
+                                bolt_alternative=True))
     size_alternatives(raw)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
@@ -980,7 +983,7 @@ def size_alternatives(raw) -> None:
         small = r["area"] < SIZE_DOUBT * typical
         if r["label"] == "BOLT" and r["area"] < SIZE_SWAP * typical:
             nut = region_entry(alt, r["color"], 1.0 - SIZE_ALTERNATIVE, [("BOLT", SIZE_ALTERNATIVE)],
-                               r["_mask"], r["_bbox"])
+                               r["_mask"], r["_bbox"], bolt_alternative=True)
             if nut is not None:
                 r.clear()
                 r.update(nut)
@@ -990,6 +993,8 @@ def size_alternatives(raw) -> None:
         r["confidence"] = round(min(float(r["confidence"]), 1.0 - SIZE_ALTERNATIVE), 3)
         r["alternatives"] = sorted([[a, p] for a, p in r["alternatives"]] + [[alt, SIZE_ALTERNATIVE]],
                                    key=lambda a: -a[1])
+        if alt == "BOLT" and "direction" not in r["features"] and "_mask" in r:
+            r["features"].update(bolt_geometry(region_features(r["_mask"], r["_bbox"][:2])))
 
 
 FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongation", "aspect",
@@ -997,12 +1002,15 @@ FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongati
                 "skew_minor")
 
 
-def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width: float = 3.5):
+def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width: float = 3.5,
+                 bolt_alternative: bool = False):
     """One region of the output (with the private ``_bbox`` and ``_mask`` that
     :func:`assemble_regions` needs) from its label, colour, confidence, ranked
     ``alternatives`` [(label, p)], pixel mask (bbox crop) and bbox (x, y, w, h); bars get
-    their number of holes and hole positions, bolts head, tip and direction. ``features``
-    are the shape features if already measured. None for a sliver (narrower than 3.5 px).
+    their number of holes and hole positions, bolts head, tip and direction (with
+    ``bolt_alternative`` also the regions with the bolt among their alternatives: a labeling
+    that reads them as a bolt needs its axis). ``features`` are the shape features if
+    already measured. None for a sliver (narrower than 3.5 px).
     """
     f = features if features is not None else region_features(mask, bbox[:2])
     if f["width"] < min_width:
@@ -1017,6 +1025,8 @@ def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width
     if label == "BOLT":
         feats.update(bolt_geometry(f))
         axis = [feats["head"], feats["tip"]]
+    elif bolt_alternative and any(a == "BOLT" for a, _ in alts):
+        feats.update(bolt_geometry(f))
     return {
         "id": 0,
         "label": label,
