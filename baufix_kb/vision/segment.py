@@ -352,6 +352,10 @@ def components(cls: np.ndarray, min_area: int):
     return out
 
 
+#: how near (px) a small face must be to a larger one of its colour to count as a piece of it:
+#: the faces of two parts are at least their two outlines apart (2 px each), the pieces of
+#: one face split by a dark line or valley closer
+FRAGMENT_RADIUS = 3
 #: the least share of a small part's own colour in an area of it and its outline's colour
 SMALL_FACE_SHARE = 0.4
 
@@ -921,7 +925,7 @@ def segment_colour(image: np.ndarray) -> dict:
     # pieces of wood too small to be a bar count only as part of one (the end of a bar
     # beyond its last hole, cut off by the hole at small scales)
     comps = [c for c in comps if not (c[0] == WOOD and len(c) == 3 and c[2].sum() < min_area)]
-    comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)), cls)
+    comps = drop_fragments(comps, cls.shape, min_area, min(FRAGMENT_RADIUS, adjacency_radius((h, w))), cls)
     if RIM_RESCUE:
         comps = rim_components(comps, cls, rim_colours(norm, cls), min_area)
     for c, bbox, mask, *bridged in comps:
