@@ -812,7 +812,9 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
     takes -- is a few pixels' guess; the object the thread goes into touches the neck
     symmetrically about the axis, so the centre of the contact lies on it. The neighbour
     whose contact is nearest the estimated direction (within :data:`MAX_AXIS_TURN`) is
-    taken; without one the estimate stays.
+    taken; without one the estimate stays. Where that contact lies at the region's wide end
+    (the head, :func:`_neck_ratio`) and another at a clearly narrow end, the narrow one (the
+    neck) is taken, however far from the estimate.
     """
     by_id = {r["id"]: r for r in raw}
     for r in raw:
@@ -828,6 +830,7 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
         d0 = np.asarray(f["direction"], float)
         turn = MAX_AXIS_TURN if f.get("elongation", 2.0) >= ROUND_BOLT else 180.0
         best, best_dot = None, np.cos(np.radians(turn)) - 1e-9
+        cands = []
         for nid in neighbours.get(r["id"], []):
             n = by_id[nid]
             if n["label"] in ("SHADOW", "BOLT", "UNKNOWN"):
@@ -840,8 +843,15 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
             if norm < 1e-6:
                 continue
             u = u / norm
+            cands.append(u)
             if float(u @ d0) > best_dot:
                 best, best_dot = u, float(u @ d0)
+        if cands:
+            necks = [(_neck_ratio(pts, c, u), -float(u @ d0), k) for k, u in enumerate(cands)]
+            here = _neck_ratio(pts, c, best) if best is not None else 2.0
+            ratio, _, k = min(necks)
+            if here >= NECK_WIDE and ratio < NECK_NARROW:
+                best = cands[k]
         if best is None:
             continue
         t = (pts - c) @ best
@@ -850,6 +860,25 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
         f["direction"] = _round([float(best[0]), float(best[1])], 3)
         if r["label"] == "BOLT":
             r["axis"] = [f["head"], f["tip"]]
+
+
+#: a bolt's neck end is narrower than its head end: the side of a contact whose third of the
+#: region is at least this much wider than the opposite third is the head's
+NECK_WIDE = 1.0
+NECK_NARROW = 0.75
+
+
+def _neck_ratio(pts, c, u) -> float:
+    """Width of the third of ``pts`` farthest along ``u`` over the width of the nearest third
+    (below 1: ``u`` points to the narrow end, a T's neck)."""
+    t = (pts - c) @ u
+    s = (pts - c) @ np.array([-u[1], u[0]])
+    lo, hi = t.min(), t.max()
+    span = max(hi - lo, 1e-6)
+    far, near = s[t >= hi - span / 3], s[t <= lo + span / 3]
+    if len(far) == 0 or len(near) == 0:
+        return 1.0
+    return float((np.ptp(far) + 1.0) / (np.ptp(near) + 1.0))
 
 
 def _contact(lab, pts, other: int, radius: int):
