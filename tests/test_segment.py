@@ -679,3 +679,54 @@ def test_small_faces_without_an_outline_are_no_parts():
     cls[15:24, 12:26] = DARK
     cls[18:21, 15:23] = c
     assert _outlined(cls, comp)
+
+
+def test_a_bolts_neck_is_its_narrow_end():
+    """A T's neck end is narrower than its head end (:func:`_neck_ratio` below 1 towards the
+    neck); on 8-per-image scenes the contact at the wide end (the head touching a
+    neighbour) had turned bolts the wrong way (seeds 300-311, before: 12 of 275 bolts more
+    than 20 degrees off, 5 more than 45)."""
+    from baufix_kb.vision.segment import _neck_ratio
+    t = np.zeros((12, 12), bool)
+    t[8:11, 1:11] = True                     # head, below
+    t[2:8, 5:8] = True                       # neck, up
+    ys, xs = np.nonzero(t)
+    pts = np.stack([xs, ys], axis=1).astype(float)
+    c = pts.mean(axis=0)
+    assert _neck_ratio(pts, c, np.array([0.0, -1.0])) < 0.5
+    assert _neck_ratio(pts, c, np.array([0.0, 1.0])) > 2.0
+    errors = _bolt_axis_errors(tuple(range(300, 312)))
+    assert len(errors) >= 270
+    assert sum(e > 20 for e in errors) <= 8 and sum(e > 45 for e in errors) <= 3
+
+
+def test_a_region_that_may_be_a_bolt_carries_a_bolts_axis():
+    """A rhomb-nut with the bolt as its alternative gets a head, tip and direction (the
+    labeling that reads it as a bolt needs them; before, its principal axis -- along a
+    T's head -- was taken), the same as if it were labelled a bolt; its own axis stays its
+    principal axis."""
+    import cv2
+    from baufix_kb.vision.segment import region_entry
+    m = np.zeros((12, 12), np.uint8)
+    m[8:11, 1:11] = 1
+    m[2:8, 5:8] = 1
+    a = region_entry("RNUT", "orange", 0.6, [("BOLT", 0.4)], m.astype(bool), (20, 30, 12, 12),
+                     bolt_alternative=True)
+    b = region_entry("RNUT", "orange", 0.6, [("BOLT", 0.4)], m.astype(bool), (20, 30, 12, 12))
+    assert "direction" in a["features"] and "direction" not in b["features"]
+    assert a["axis"] == b["axis"]
+    bolt = region_entry("BOLT", "orange", 0.6, [("RNUT", 0.4)], m.astype(bool), (20, 30, 12, 12))
+    assert a["features"]["direction"] == bolt["features"]["direction"] and bolt["axis"] != a["axis"]
+
+
+def test_outlined_faces_of_two_parts_are_no_fragments():
+    """Two small faces of one colour, each within its own outline, lie at least two outlines
+    (4 px) apart: both stay; a piece split off by a thin dark line (1 px) is a fragment."""
+    from baufix_kb.vision.segment import DARK, FRAGMENT_RADIUS, SMALL_FACE_CLASSES, drop_fragments
+    c = SMALL_FACE_CLASSES[0]
+    cls = np.full((40, 60), DARK, np.uint8)
+    big = (c, (10, 10, 12, 12), np.ones((12, 12), bool))
+    near = (c, (26, 12, 5, 5), np.ones((5, 5), bool))       # 4 px from the big face
+    touch = (c, (23, 20, 3, 2), np.ones((2, 3), bool))      # 1 px from it
+    out = drop_fragments([big, near, touch], cls.shape, 40, FRAGMENT_RADIUS, cls)
+    assert [o[1] for o in out] == [big[1], near[1]]
