@@ -158,7 +158,7 @@ class _FastCounter:
         self.root = (tuple(sorted(tuple(index[o] for o in c)
                                   for c in assembly.chains.values() if len(c) > 1)), ())
         self.memo: dict = {}
-        self.keys: dict = {}
+        self.known: dict = {}   # subassembly as met -> its count (the memo, by canonical key)
         self.masks: dict = {}
         self.budget = max_subassemblies
         self.exhausted = False
@@ -177,17 +177,15 @@ class _FastCounter:
             return 1
         return self._count(self.root)
 
-    def _key(self, sub):
-        k = self.keys.get(sub)
-        if k is None:
-            k = self.keys[sub] = canonical_subassembly(sub[0], sub[1], self.is_nut)
-        return k
-
     def _count(self, sub) -> int:
+        value = self.known.get(sub)  # this very subassembly counted before: one lookup
+        if value is not None:
+            return value
         memo = self.memo
-        key = self._key(sub)
+        key = canonical_subassembly(sub[0], sub[1], self.is_nut)
         value = memo.get(key)
         if value is not None:
+            self.known[sub] = value
             return value
         if self.exhausted or (self.budget is not None and len(memo) >= self.budget):
             self.exhausted = True
@@ -202,7 +200,7 @@ class _FastCounter:
                         break
             total += prod
         if not self.exhausted:  # a total cut by the budget is no exact memo entry
-            memo[key] = total
+            memo[key] = self.known[sub] = total
         return total
 
     def _decompositions(self, chains, orders):
@@ -219,6 +217,7 @@ class _FastCounter:
             comps = _merged(comps, mask(d), [d])
             suffix.append(comps)
         suffix.reverse()
+        order_masks = [(seq, mask(seq)) for seq in orders]
         for x, c in enumerate(chains):
             nut = c[-1]
             if not is_nut[nut]:
@@ -255,6 +254,7 @@ class _FastCounter:
                 if k not in order and k != n:
                     order.append(k)
             order.append(n)
+            seqs = [(c, mask(c))] + order_masks
             rank = {k: r for r, k in enumerate(order)}
             ok = True
             for seq in (c, *orders):
@@ -280,16 +280,17 @@ class _FastCounter:
                     continue
                 cch = tuple(sorted(cch))
                 sub_orders = []
-                for seq in (c, *orders):
+                chain_masks = None
+                for seq, sm in seqs:
+                    rm = sm & cm  # the objects of seq in this part
+                    if not rm & (rm - 1):
+                        continue  # fewer than two
                     restricted = tuple(o for o in seq if cm >> o & 1)
-                    if len(restricted) < 2:
-                        continue
-                    rm = 0
-                    for o in restricted:
-                        rm |= 1 << o
+                    if chain_masks is None:
+                        chain_masks = [(mask(d), d) for d in cch]
                     # implied by a chain that holds all its objects in this order; the
                     # masks rule out most chains before the order is looked at
-                    if not any(rm & ~mask(d) == 0 and _subsequence(restricted, d) for d in cch):
+                    if not any(not rm & ~dm and _subsequence(restricted, d) for dm, d in chain_masks):
                         sub_orders.append(restricted)
                 parts.append((cch, tuple(sorted(set(sub_orders))) if sub_orders else ()))
             yield parts
