@@ -634,7 +634,9 @@ def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, 
     changes), an alternative replaces the axis a bolt has when the cluster's analysis
     (:func:`_score`, control variant ``strategy``) then has a higher degree of assemblage
     (more of the cluster in fewer assemblies); an upright axis must also assemble more
-    objects; ties keep the default. At most ``max_trials`` analyses per cluster. Regions
+    objects; ties keep the default. Then pairs of bolts that touch one object change
+    together (two wrong bolts, each alone changed, may explain no more). At most
+    ``max_trials`` analyses per cluster. Regions
     are changed in place (the cubes turned to a bolt follow it); ``features.axes`` is
     removed."""
     regions = data.get("regions") or []
@@ -678,6 +680,23 @@ def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, 
                         best, pick, changed = s, trial, True
             if not changed:
                 break
+        # two bolts through one object may be wrong together: neither alone, changed,
+        # explains more (both into one cube's hole, or each into the other's cube)
+        near = [{str(q) for q in (b.get("adjacent") or ())} for b in bolts]
+        for k1 in range(len(bolts)):
+            for k2 in range(k1 + 1, len(bolts)):
+                if not near[k1] & near[k2]:
+                    continue
+                for j1 in range(len(cands[k1])):
+                    for j2 in range(len(cands[k2])):
+                        trial = list(pick)
+                        trial[k1], trial[k2] = j1, j2
+                        if j1 == pick[k1] or j2 == pick[k2] or len(seen) >= max_trials:
+                            continue
+                        s = score(trial)
+                        upright = {cands[k1][j1][0], cands[k2][j2][0]} & {"up", "down"}
+                        if s > best and (not upright or s[1] > best[1]):
+                            best, pick = s, trial
         for k, b in enumerate(bolts):
             _set_axis(b, cands[k][pick[k]], cubes[k], P)
     for r in regions:
