@@ -352,6 +352,10 @@ def components(cls: np.ndarray, min_area: int):
     return out
 
 
+#: how near (px) a small face must be to a larger one of its colour to count as a piece of it:
+#: the faces of two parts are at least their two outlines apart (2 px each), the pieces of
+#: one face split by a dark line or valley closer
+FRAGMENT_RADIUS = 3
 #: the least share of a small part's own colour in an area of it and its outline's colour
 SMALL_FACE_SHARE = 0.4
 
@@ -808,12 +812,15 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
     takes -- is a few pixels' guess; the object the thread goes into touches the neck
     symmetrically about the axis, so the centre of the contact lies on it. The neighbour
     whose contact is nearest the estimated direction (within :data:`MAX_AXIS_TURN`) is
-    taken; without one the estimate stays.
+    taken; without one the estimate stays. Where that contact lies at the region's wide end
+    (the head, :func:`_neck_ratio`) and another at a clearly narrow end, the narrow one (the
+    neck) is taken, however far from the estimate.
     """
     by_id = {r["id"]: r for r in raw}
     for r in raw:
         f = r.get("features") or {}
-        if r["label"] != "BOLT" or "direction" not in f or (
+        maybe = r["label"] == "BOLT" or any(a == "BOLT" for a, _ in r.get("alternatives") or ())
+        if not maybe or "direction" not in f or (
                 f.get("taper", 1.0) >= 1.6 and f.get("elongation", 1.0) >= 2.0):
             continue                                   # a free bolt (a nail) has a sure axis
         x, y, w, h = r["_bbox"]
@@ -823,6 +830,7 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
         d0 = np.asarray(f["direction"], float)
         turn = MAX_AXIS_TURN if f.get("elongation", 2.0) >= ROUND_BOLT else 180.0
         best, best_dot = None, np.cos(np.radians(turn)) - 1e-9
+        cands = []
         for nid in neighbours.get(r["id"], []):
             n = by_id[nid]
             if n["label"] in ("SHADOW", "BOLT", "UNKNOWN"):
@@ -835,15 +843,42 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
             if norm < 1e-6:
                 continue
             u = u / norm
+            cands.append(u)
             if float(u @ d0) > best_dot:
                 best, best_dot = u, float(u @ d0)
+        if cands:
+            necks = [(_neck_ratio(pts, c, u), -float(u @ d0), k) for k, u in enumerate(cands)]
+            here = _neck_ratio(pts, c, best) if best is not None else 2.0
+            ratio, _, k = min(necks)
+            if here >= NECK_WIDE and ratio < NECK_NARROW:
+                best = cands[k]
         if best is None:
             continue
         t = (pts - c) @ best
         head, tip = c + best * t.min() * 0.5, c + best * t.max()
         f["head"], f["tip"] = _round([float(head[0]), float(head[1])]), _round([float(tip[0]), float(tip[1])])
         f["direction"] = _round([float(best[0]), float(best[1])], 3)
-        r["axis"] = [f["head"], f["tip"]]
+        if r["label"] == "BOLT":
+            r["axis"] = [f["head"], f["tip"]]
+
+
+#: a bolt's neck end is narrower than its head end: the side of a contact whose third of the
+#: region is at least this much wider than the opposite third is the head's
+NECK_WIDE = 1.0
+NECK_NARROW = 0.75
+
+
+def _neck_ratio(pts, c, u) -> float:
+    """Width of the third of ``pts`` farthest along ``u`` over the width of the nearest third
+    (below 1: ``u`` points to the narrow end, a T's neck)."""
+    t = (pts - c) @ u
+    s = (pts - c) @ np.array([-u[1], u[0]])
+    lo, hi = t.min(), t.max()
+    span = max(hi - lo, 1e-6)
+    far, near = s[t >= hi - span / 3], s[t <= lo + span / 3]
+    if len(far) == 0 or len(near) == 0:
+        return 1.0
+    return float((np.ptp(far) + 1.0) / (np.ptp(near) + 1.0))
 
 
 def _contact(lab, pts, other: int, radius: int):
@@ -919,7 +954,7 @@ def segment_colour(image: np.ndarray) -> dict:
     # pieces of wood too small to be a bar count only as part of one (the end of a bar
     # beyond its last hole, cut off by the hole at small scales)
     comps = [c for c in comps if not (c[0] == WOOD and len(c) == 3 and c[2].sum() < min_area)]
-    comps = drop_fragments(comps, cls.shape, min_area, adjacency_radius((h, w)), cls)
+    comps = drop_fragments(comps, cls.shape, min_area, min(FRAGMENT_RADIUS, adjacency_radius((h, w))), cls)
     if RIM_RESCUE:
         comps = rim_components(comps, cls, rim_colours(norm, cls), min_area)
     for c, bbox, mask, *bridged in comps:
@@ -937,7 +972,8 @@ def segment_colour(image: np.ndarray) -> dict:
         if f["width"] < min_width:          # a sliver along an edge, not an object
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
-        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width))
+        raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width,
+                                bolt_alternative=True))
     size_alternatives(raw)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
@@ -980,7 +1016,7 @@ def size_alternatives(raw) -> None:
         small = r["area"] < SIZE_DOUBT * typical
         if r["label"] == "BOLT" and r["area"] < SIZE_SWAP * typical:
             nut = region_entry(alt, r["color"], 1.0 - SIZE_ALTERNATIVE, [("BOLT", SIZE_ALTERNATIVE)],
-                               r["_mask"], r["_bbox"])
+                               r["_mask"], r["_bbox"], bolt_alternative=True)
             if nut is not None:
                 r.clear()
                 r.update(nut)
@@ -990,6 +1026,8 @@ def size_alternatives(raw) -> None:
         r["confidence"] = round(min(float(r["confidence"]), 1.0 - SIZE_ALTERNATIVE), 3)
         r["alternatives"] = sorted([[a, p] for a, p in r["alternatives"]] + [[alt, SIZE_ALTERNATIVE]],
                                    key=lambda a: -a[1])
+        if alt == "BOLT" and "direction" not in r["features"] and "_mask" in r:
+            r["features"].update(bolt_geometry(region_features(r["_mask"], r["_bbox"][:2])))
 
 
 FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongation", "aspect",
@@ -997,12 +1035,15 @@ FEATURE_KEYS = ("area", "filled_area", "perimeter", "length", "width", "elongati
                 "skew_minor")
 
 
-def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width: float = 3.5):
+def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width: float = 3.5,
+                 bolt_alternative: bool = False):
     """One region of the output (with the private ``_bbox`` and ``_mask`` that
     :func:`assemble_regions` needs) from its label, colour, confidence, ranked
     ``alternatives`` [(label, p)], pixel mask (bbox crop) and bbox (x, y, w, h); bars get
-    their number of holes and hole positions, bolts head, tip and direction. ``features``
-    are the shape features if already measured. None for a sliver (narrower than 3.5 px).
+    their number of holes and hole positions, bolts head, tip and direction (with
+    ``bolt_alternative`` also the regions with the bolt among their alternatives: a labeling
+    that reads them as a bolt needs its axis). ``features`` are the shape features if
+    already measured. None for a sliver (narrower than 3.5 px).
     """
     f = features if features is not None else region_features(mask, bbox[:2])
     if f["width"] < min_width:
@@ -1017,6 +1058,8 @@ def region_entry(label, colour, conf, alts, mask, bbox, features=None, min_width
     if label == "BOLT":
         feats.update(bolt_geometry(f))
         axis = [feats["head"], feats["tip"]]
+    elif bolt_alternative and any(a == "BOLT" for a, _ in alts):
+        feats.update(bolt_geometry(f))
     return {
         "id": 0,
         "label": label,
