@@ -254,19 +254,23 @@ def build_net(width: int = 16, arch: str = "unet"):
         return nn.Sequential(nn.Conv2d(i, o, k, s, padding=d * (k // 2), dilation=d, bias=False),
                              nn.BatchNorm2d(o), nn.ReLU(inplace=True))
     w = width
-    if arch == "unet2":
-        return _Net2(w, cbr)
+    # ``unet2``: two convolutions per stage on both sides (also at half resolution, where
+    # small bolt heads still have a few pixels) and one more dilated convolution at the
+    # bottom (dilation 8: the whole cube a bolt head sits in); same outputs. (Each branch
+    # builds only its own layers, so a seed gives each architecture the same weights as ever.)
+    deep = arch == "unet2"
 
     class Net(nn.Module):
         def __init__(self):
             super().__init__()
-            self.e1 = cbr(3, w, 2, k=5)
+            self.e1 = nn.Sequential(cbr(3, w, 2, k=5), cbr(w, w)) if deep else cbr(3, w, 2, k=5)
             self.e2 = nn.Sequential(cbr(w, 2 * w, 2), cbr(2 * w, 2 * w))
             self.e3 = nn.Sequential(cbr(2 * w, 3 * w, 2), cbr(3 * w, 3 * w))
-            self.e4 = nn.Sequential(cbr(3 * w, 4 * w, 2), cbr(4 * w, 4 * w, d=2), cbr(4 * w, 4 * w, d=4))
-            self.d3 = cbr(7 * w, 3 * w)
-            self.d2 = cbr(5 * w, 2 * w)
-            self.d1 = cbr(3 * w, w)
+            self.e4 = nn.Sequential(cbr(3 * w, 4 * w, 2), cbr(4 * w, 4 * w, d=2), cbr(4 * w, 4 * w, d=4),
+                                    *([cbr(4 * w, 4 * w, d=8)] if deep else []))
+            self.d3 = nn.Sequential(cbr(7 * w, 3 * w), cbr(3 * w, 3 * w)) if deep else cbr(7 * w, 3 * w)
+            self.d2 = nn.Sequential(cbr(5 * w, 2 * w), cbr(2 * w, 2 * w)) if deep else cbr(5 * w, 2 * w)
+            self.d1 = nn.Sequential(cbr(3 * w, w), cbr(w, w)) if deep else cbr(3 * w, w)
             self.head = nn.Conv2d(w, len(CLASSES) + len(COLOURS) + 2, 1)
             self.up = nn.Upsample(scale_factor=2, mode="nearest")
 
@@ -281,41 +285,6 @@ def build_net(width: int = 16, arch: str = "unet"):
             a = self.d1(torch.cat([self.up(b), a], 1))
             return self.head(a)
     return Net()
-
-
-def _Net2(w: int, cbr):
-    """The ``unet2`` architecture: the U-Net of :func:`build_net` with two convolutions per
-    stage on both sides (also at half resolution, where small bolt heads still have a few
-    pixels), one more dilated convolution at the bottom (dilation 8: the whole cube a bolt
-    head sits in) and a 1×1 head; same outputs."""
-    import torch
-    from torch import nn
-
-    class Net2(nn.Module):
-        def __init__(self):
-            super().__init__()
-            self.e1 = nn.Sequential(cbr(3, w, 2, k=5), cbr(w, w))
-            self.e2 = nn.Sequential(cbr(w, 2 * w, 2), cbr(2 * w, 2 * w))
-            self.e3 = nn.Sequential(cbr(2 * w, 3 * w, 2), cbr(3 * w, 3 * w))
-            self.e4 = nn.Sequential(cbr(3 * w, 4 * w, 2), cbr(4 * w, 4 * w, d=2),
-                                    cbr(4 * w, 4 * w, d=4), cbr(4 * w, 4 * w, d=8))
-            self.d3 = nn.Sequential(cbr(7 * w, 3 * w), cbr(3 * w, 3 * w))
-            self.d2 = nn.Sequential(cbr(5 * w, 2 * w), cbr(2 * w, 2 * w))
-            self.d1 = nn.Sequential(cbr(3 * w, w), cbr(w, w))
-            self.head = nn.Conv2d(w, len(CLASSES) + len(COLOURS) + 2, 1)
-            self.up = nn.Upsample(scale_factor=2, mode="nearest")
-
-        def forward(self, x):
-            x = x * (1.0 / 255.0) - 0.5
-            a = self.e1(x)
-            b = self.e2(a)
-            c = self.e3(b)
-            d = self.e4(c)
-            c = self.d3(torch.cat([self.up(d), c], 1))
-            b = self.d2(torch.cat([self.up(c), b], 1))
-            a = self.d1(torch.cat([self.up(b), a], 1))
-            return self.head(a)
-    return Net2()
 
 
 def export_onnx(net, out: str) -> None:
