@@ -91,16 +91,28 @@ def rare_scene(seed: int, difficulty: str, table: str, samples: int = 8, size=IN
     """A training scene: the preset's random assemblies plus 2–5 loose parts of
     :data:`RARE_KINDS` (random scenes have few fellies and sockets); ``(image, mask,
     truth)`` as :func:`baufix_kb.photo.random_scene`, the same for the same arguments."""
-    from ernest.errors import InputError, UsageError
-    from baufix_kb.photo.random_scenes import build, random_plans
-    from baufix_kb.photo.render import render_photo
+    from baufix_kb.photo.random_scenes import random_plans
     rng = np.random.default_rng([int(seed), 13])
+
+    def draw():
+        plans = random_plans(rng, difficulty)
+        return plans, [RARE_KINDS[int(rng.integers(len(RARE_KINDS)))]
+                       for _ in range(int(rng.integers(2, 6)))]
+    return _first_buildable(rng, draw, difficulty, seed, difficulty, table, samples, size)
+
+
+def _first_buildable(rng, draw, layout_preset, seed, difficulty, table, samples, size):
+    """Render the first scene of ``draw()``'s ``(plans, loose parts)`` that can be built
+    (laid out with preset ``layout_preset``); up to 20 draws."""
+    from ernest.errors import InputError, UsageError
+    from baufix_kb.photo.random_scenes import build
+    from baufix_kb.photo.render import render_photo
     last = None
     for _ in range(20):
-        plans = random_plans(rng, difficulty)
-        loose = [RARE_KINDS[int(rng.integers(len(RARE_KINDS)))] for _ in range(int(rng.integers(2, 6)))]
+        plans, loose = draw()
         try:
-            scene = build(plans, loose=loose, seed=int(rng.integers(0, 2 ** 31)), difficulty=difficulty)
+            scene = build(plans, loose=loose, seed=int(rng.integers(0, 2 ** 31)),
+                          difficulty=layout_preset)
         except (InputError, UsageError) as exc:
             last = exc
             continue
@@ -125,29 +137,19 @@ def stress_scene(seed: int, difficulty: str, table: str, samples: int = 8, size=
     area of preset c (parts touching) or, for b, on b's; camera, light and table of preset
     ``difficulty``. ``(image, mask, truth)``, the same for the same arguments."""
     import random as _random
-    from ernest.errors import InputError, UsageError
     from baufix_kb.andor import assembly_plan
     from baufix_kb.generate import random_assembly
-    from baufix_kb.photo.random_scenes import build
-    from baufix_kb.photo.render import render_photo
     rng = np.random.default_rng([int(seed), 17])
-    last = None
-    for _ in range(20):
+
+    def draw():
         plans = [assembly_plan(random_assembly(int(rng.integers(2, 5)),
                                                _random.Random(int(rng.integers(0, 2 ** 31))),
                                                p_cube_anchor=0.85, p_extra_bar=0.4, p_rnut=0.5))
                  for _ in range(int(rng.integers(1, 3)))]
-        loose = [dict(STRESS_LOOSE[int(rng.integers(len(STRESS_LOOSE)))])
-                 for _ in range(int(rng.integers(2, 6)))]
-        try:
-            scene = build(plans, loose=loose, seed=int(rng.integers(0, 2 ** 31)),
-                          difficulty="b" if difficulty == "b" else "c")
-        except (InputError, UsageError) as exc:
-            last = exc
-            continue
-        return render_photo(scene, seed=int(seed), size=size, samples=samples,
-                            difficulty=difficulty, table=table)
-    raise last
+        return plans, [dict(STRESS_LOOSE[int(rng.integers(len(STRESS_LOOSE)))])
+                       for _ in range(int(rng.integers(2, 6)))]
+    return _first_buildable(rng, draw, "b" if difficulty == "b" else "c", seed, difficulty,
+                            table, samples, size)
 
 
 def render(cache: str, n_train: int, n_test: int, n_table: int, samples: int = 8,
