@@ -353,9 +353,9 @@ def components(cls: np.ndarray, min_area: int):
 
 
 #: how near (px) a small face must be to a larger one of its colour to count as a piece of it:
-#: the faces of two parts are at least their two outlines apart (2 px each), the pieces of
-#: one face split by a dark line or valley closer
-FRAGMENT_RADIUS = 3
+#: the faces of two parts are at least one outline apart (2 px: a bolt's neck drawn over the
+#: cube it enters), the pieces of one face split by a dark line or valley closer
+FRAGMENT_RADIUS = 2
 #: the least share of a small part's own colour in an area of it and its outline's colour
 SMALL_FACE_SHARE = 0.4
 
