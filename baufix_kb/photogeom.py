@@ -572,44 +572,20 @@ def complete(data: dict, P=None, refine: bool | None = None) -> dict:
     return data
 
 
-def _clusters(data: dict) -> list[list]:
-    """The file's clusters, else the connected components of the adjacency (as
-    :func:`baufix_kb.detect.clusters_of`, which imports this module)."""
-    import networkx as nx
-    if data.get("clusters"):
-        return [list(c) for c in data["clusters"]]
-    g = nx.Graph()
-    g.add_nodes_from(r["id"] for r in data.get("regions") or [])
-    ids = {str(r["id"]): r["id"] for r in data.get("regions") or []}
-    g.add_edges_from((r["id"], ids[str(q)]) for r in data.get("regions") or []
-                     for q in (r.get("adjacent") or ()) if str(q) in ids)
-    return [sorted(c, key=str) for c in sorted(nx.connected_components(g), key=lambda c: min(map(str, c)))]
-
-
 def _score(kb, data: dict, cluster: list, strategy: str) -> tuple:
     """How well the analysis of a cluster (its regions as they are; the control variant
     ``strategy``, as :func:`baufix_kb.detect.analyze_cluster`) explains it: its degree of
     assemblage α (thesis 3.3.3: the share of objects assembled over the number of
     assemblies), then more objects assembled, then more bolt-object links (the objects on
     the bolts' chains)."""
-    from ernest.analysis import Dataset, analyze
-    from ernest.instances import Primitive
+    from ernest.analysis import analyze
     from ernest.job import kb_for_variant
+    from .clusters import cluster_dataset
     from .parsing import features
-    by_id = {str(r["id"]): r for r in data["regions"]}
-    ids = {str(i) for i in cluster if str(i) in by_id and by_id[str(i)]["label"] != "SHADOW"}
-    prims = [Primitive(str(i), by_id[str(i)]["label"], dict(by_id[str(i)])) for i in cluster if str(i) in ids]
-    adj = {i: {str(q) for q in (by_id[i].get("adjacent") or ()) if str(q) in ids} for i in ids}
-    for a, b in data.get("adjacency") or ():
-        if str(a) in ids and str(b) in ids:
-            adj[str(a)].add(str(b))
-    for i in ids:
-        for q in list(adj[i]):
-            adj[q].add(i)
-    neglected = [str(i) for i in cluster if str(i) in by_id and str(i) not in ids]
-    meta = {"adjacent": adj, "neglected": neglected, "cluster": list(cluster), "labeling": {}}
+    ds = cluster_dataset(data, cluster)
+    prims = ds.primitives
     vkb = kb_for_variant(kb, kb.control, kb.control.variant(strategy))[0]
-    best = analyze(vkb, Dataset(prims, meta)).best
+    best = analyze(vkb, ds).best
     roots = [r for r in (best.roots if best else ()) if r.concept == kb.goal]
     assembled = len(set().union(*(r.primitives for r in roots))) if roots else 0
     alpha = assembled / max(len(prims), 1) / len(roots) if roots else 0.0
@@ -644,7 +620,8 @@ def choose_axes(data: dict, P=None, kb=None, max_trials: int = MAX_AXIS_TRIALS, 
     if kb is None:
         from ernest import load_kb
         kb = load_kb("baufix")
-    for cluster in _clusters(data):
+    from .clusters import clusters_of
+    for cluster in clusters_of(data):
         members = [by_id[str(i)] for i in cluster if str(i) in by_id]
         bolts = [r for r in members if r["label"] == "BOLT" and len(_feats(r).get("axes") or ()) > 1
                  and not _feats(r).get("free_shaft")]
