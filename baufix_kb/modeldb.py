@@ -309,14 +309,14 @@ def _plain_to_graph(data) -> nx.DiGraph:
     return g
 
 
-def _exact_relation(model, graph, model_sigs, input_sigs, labels, in_input=None):
+def _exact_relation(model, graph, model_sigs, input_sigs, labels, in_input: bool = True):
     """``("identical" | "contains" | "subassembly of", mapping)`` between a stored model and
     the input graph, or ``(None, None)``; isomorphisms are only tried where the label
-    multisets allow them, and the model is looked for in the input only if ``in_input()``
-    (when given) says it may be there."""
+    multisets allow them, and the model is looked for in the input only if ``in_input``
+    (False: it is known not to be there)."""
     from ernest.matching import is_isomorphic, subgraph_isomorphisms
     (mv, me), (vsig, esig) = model_sigs, input_sigs
-    inside = _within(mv, vsig) and _within(me, esig) and (in_input is None or in_input())
+    inside = in_input and _within(mv, vsig) and _within(me, esig)
     if inside and mv == vsig and me == esig and model.number_of_nodes() == graph.number_of_nodes() \
             and model.number_of_edges() == graph.number_of_edges():
         if is_isomorphic(model.graph, graph, **labels):
@@ -679,22 +679,20 @@ class ModelDB:
             if key not in input_sigs:
                 input_sigs[key] = _signatures(graph, vnames, enames)
             vsig, esig = input_sigs[key]
-            problem = []
-
-            def in_input(model=model, problem=problem) -> bool:
+            problem = None
+            if _within(mv, vsig) and _within(me, esig):
                 # in the input only at distance 0: the matcher's bound (needed anyway to
                 # rank the model, its multiset bound being 0) rules most out before VF2
-                problem.append(MatchProblem(model.labels, input_labels, **options))
-                return problem[0].lower_bound() <= 0
+                problem = MatchProblem(model.labels, input_labels, **options)
             relation, mapping = _exact_relation(model, graph, (mv, me), (vsig, esig), labels,
-                                                in_input)
+                                                problem is None or problem.lower_bound() <= 0)
             if relation is not None:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
                 continue
             bound = _multiset_bound(model, mv, me, vsig, esig, vnames, enames, graph, config)
             if max_distance is not None and bound > max_distance + 1e-9:
                 continue
-            rest.append((bound, model.id, model, problem[0] if problem else None))
+            rest.append((bound, model.id, model, problem))
         order = {r: i for i, r in enumerate(RELATIONS_ORDER)}
         found.sort(key=lambda r: (order[r.relation],
                                   sizes[r.id] if r.relation == "subassembly of"
