@@ -268,7 +268,7 @@ class GraphLabels:
     >>> g = nx.DiGraph([(1, 2, {"r": "x"})]); nx.set_node_attributes(g, {1: "a"}, "t")
     >>> labels = GraphLabels(g)
     >>> labels.values("t"), labels.edge_keys(("r",))
-    ([('a',), (None,)], [('x',)])
+    (['a', None], [('x',)])
     """
 
     def __init__(self, graph: nx.Graph):
@@ -296,13 +296,11 @@ class GraphLabels:
     def is_multigraph(self) -> bool:
         return self.multigraph
 
-    def values(self, names) -> list:
-        """Per vertex, the tuple of its (hashable) values of ``names`` (a name or a tuple)."""
-        names = (names,) if isinstance(names, str) else tuple(names)
-        got = self._values.get(names)
+    def values(self, name) -> list:
+        """Per vertex, its (hashable) value of attribute ``name`` (None where it has none)."""
+        got = self._values.get(name)
         if got is None:
-            got = self._values[names] = [tuple(_hashable(d.get(a)) for a in names)
-                                         for d in self.node_data]
+            got = self._values[name] = [_hashable(d.get(name)) for d in self.node_data]
         return got
 
     def edge_keys(self, names) -> list:
