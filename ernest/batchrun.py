@@ -83,10 +83,12 @@ def local_outcomes(tasks, jobs: int):
 
 #: Dask settings of our own LocalCluster (``--dask local``; a user's scheduler keeps theirs):
 #: its periodic housekeeping less often, as each wake-up takes the GIL from the analysis
-#: running in the worker (docs/scaling.md)
+#: running in the worker, and no statistical profiler (it samples the task's stack every
+#: 10 ms for a dashboard we do not start: 6-13 % more CPU per task, docs/scaling.md)
 LOCAL_CLUSTER_CONFIG = {"distributed.admin.tick.interval": "200ms",
                         "distributed.worker.memory.monitor-interval": "1s",
-                        "distributed.admin.system-monitor.interval": "2s"}
+                        "distributed.admin.system-monitor.interval": "2s",
+                        "distributed.worker.profile.enabled": False}
 
 
 def dask_client(address: str, workers: int):

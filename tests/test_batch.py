@@ -276,3 +276,18 @@ def test_threads_limit_the_workers_image_library_and_leave_results_alone(tmp_pat
         assert settings.threads == 0          # the API's default leaves the library alone
     finally:
         cv2.setNumThreads(before)
+
+
+def test_our_local_cluster_workers_run_without_the_statistical_profiler():
+    pytest.importorskip("distributed")
+    import dask
+    from ernest import batchrun
+    client = batchrun.dask_client("local", 1)
+    try:
+        seen = client.run(lambda: (dask.config.get("distributed.worker.profile.enabled"),
+                                   dask.config.get("distributed.admin.tick.interval")))
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    assert list(seen.values()) == [(False, "200ms")]
