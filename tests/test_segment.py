@@ -730,3 +730,43 @@ def test_outlined_faces_of_two_parts_are_no_fragments():
     touch = (c, (23, 20, 3, 2), np.ones((2, 3), bool))      # 1 px from it
     out = drop_fragments([big, near, touch], cls.shape, 40, FRAGMENT_RADIUS, cls)
     assert [o[1] for o in out] == [big[1], near[1]]
+
+
+def test_a_bolt_enters_bars_and_cubes_square_on():
+    """A bolt's direction comes from the object its neck enters where the object's shape
+    fixes it: across a bar (towards the bar), through the middle of a cube's face, along a
+    socket's axis, towards a round object's centre; a direction more than 45 degrees off the
+    contact's is not taken."""
+    from baufix_kb.vision.segment import entry_direction
+    c = np.array([0.0, 0.0])
+    bar = {"label": "BAR", "center": [0.0, 20.0], "axis": [[-30.0, 20.0], [30.0, 20.0]],
+           "features": {"elongation": 6.0}}
+    for u in ([0.5, 0.866], [-0.5, 0.866]):          # 30 degrees either side
+        assert np.allclose(entry_direction(c, bar, np.array(u)), [0.0, 1.0])
+    assert np.allclose(entry_direction(c, bar, np.array([0.866, 0.5])), [0.866, 0.5])  # 60 off
+    # a cube turned by 10 degrees, to the right of the bolt: its face normal at 10 degrees
+    a = np.radians(10)
+    sq = [[20 + 8 * np.cos(a + k * np.pi / 2 + np.pi / 4) * np.sqrt(2),
+           8 * np.sin(a + k * np.pi / 2 + np.pi / 4) * np.sqrt(2)] for k in range(4)]
+    cube = {"label": "CUBE", "center": [20.0, 0.0], "polygon": sq, "features": {}}
+    d = entry_direction(c, cube, np.array([0.94, -0.34]))
+    assert np.allclose(d, [np.cos(a), np.sin(a)], atol=1e-6)
+    sock = {"label": "SOCKET", "center": [0.0, -15.0], "axis": [[1.0, -22.0], [-1.0, -8.0]],
+            "features": {"elongation": 2.0}}
+    d = entry_direction(c, sock, np.array([0.3, -0.95]))
+    assert np.allclose(d, np.array([-2.0, 14.0]) / np.hypot(2, 14) * -1)
+    ring = {"label": "RING", "center": [10.0, 10.0], "axis": [[9.0, 9.0], [11.0, 11.0]],
+            "features": {"elongation": 1.1}}                # no axis: towards the centre
+    assert np.allclose(entry_direction(c, ring, np.array([0.94, 0.34])), [0.7071, 0.7071], atol=1e-4)
+    assert np.allclose(entry_direction(c, {"label": "BOLT", "center": [5.0, 0.0]},
+                                       np.array([0.0, 1.0])), [0.0, 1.0])
+
+
+def test_bolt_axes_from_the_object_they_enter_at_the_smallest_scale():
+    """At 0.9 px/mm a bolt is a T of 30 pixels whose axis is a few pixels' guess; the bar,
+    cube, ring, rhomb-nut or socket its neck enters gives the direction (seeds 300-311,
+    before: 41 of 281 bolts more than 10 degrees off, 114 more than 5, median 3.8)."""
+    errors = _bolt_axis_errors(tuple(range(300, 312)))
+    assert len(errors) >= 275
+    assert sum(e > 10 for e in errors) <= 10 and sum(e > 5 for e in errors) <= 20
+    assert float(np.median(errors)) < 1.0

@@ -34,6 +34,7 @@ import cv2
 import networkx as nx
 import numpy as np
 
+from ..geometry import side_angle
 from . import parts as P
 from .classify import classify_region
 
@@ -829,7 +830,7 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
         c = pts.mean(axis=0)
         d0 = np.asarray(f["direction"], float)
         turn = MAX_AXIS_TURN if f.get("elongation", 2.0) >= ROUND_BOLT else 180.0
-        best, best_dot = None, np.cos(np.radians(turn)) - 1e-9
+        best, best_dot, entered = None, np.cos(np.radians(turn)) - 1e-9, None
         cands = []
         for nid in neighbours.get(r["id"], []):
             n = by_id[nid]
@@ -843,23 +844,85 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
             if norm < 1e-6:
                 continue
             u = u / norm
-            cands.append(u)
+            cands.append((u, nid))
             if float(u @ d0) > best_dot:
-                best, best_dot = u, float(u @ d0)
+                best, best_dot, entered = u, float(u @ d0), nid
         if cands:
-            necks = [(_neck_ratio(pts, c, u), -float(u @ d0), k) for k, u in enumerate(cands)]
+            necks = [(_neck_ratio(pts, c, u), -float(u @ d0), k) for k, (u, _) in enumerate(cands)]
             here = _neck_ratio(pts, c, best) if best is not None else 2.0
             ratio, _, k = min(necks)
             if here >= NECK_WIDE and ratio < NECK_NARROW:
-                best = cands[k]
+                best, entered = cands[k]
         if best is None:
             continue
+        if entered is not None:
+            best = entry_direction(c, by_id[entered], best)
         t = (pts - c) @ best
         head, tip = c + best * t.min() * 0.5, c + best * t.max()
         f["head"], f["tip"] = _round([float(head[0]), float(head[1])]), _round([float(tip[0]), float(tip[1])])
         f["direction"] = _round([float(best[0]), float(best[1])], 3)
         if r["label"] == "BOLT":
             r["axis"] = [f["head"], f["tip"]]
+
+
+#: the most the direction in which a bolt enters a bar or a cube may differ from the direction
+#: towards its contact (deg)
+MAX_ENTRY_SNAP = 45.0
+
+
+def entry_direction(c, obj, u) -> np.ndarray:
+    """The direction of a bolt whose region's centre is ``c`` and which enters ``obj`` (a
+    raw region) in about the direction ``u``: where the object's shape fixes it, that.
+
+    In a top view of a flat assembly a bolt crosses a bar, a ring, a felly and a rhomb-nut
+    at a right angle to the object's long axis, runs along a socket's axis and enters a cube
+    through the middle of a face (the flat renderer's truth: 90.0 and 0.0 degrees, and within
+    2 degrees of a face normal of every cube). These are measured on more pixels, or on a
+    clearer shape, than a bolt's T of 30 pixels at 0.9 px/mm, so the object's normal (or
+    axis) towards the object, or the cube's face normal nearest the direction towards its
+    centre, is the bolt's direction -- for objects elongated enough to have an axis
+    (:data:`ENTRY_ELONGATION`), and unless it is more than :data:`MAX_ENTRY_SNAP` off ``u``
+    (then the contact was not the neck's, and ``u`` stays).
+
+    >>> bar = {"label": "BAR", "center": [25.0, 12.0], "axis": [[0.0, 10.0], [50.0, 14.0]],
+    ...        "features": {"elongation": 6.0}}
+    >>> [round(float(v), 3) for v in entry_direction(np.array([20.0, 0.0]), bar, np.array([0.3, 0.95]))]
+    [-0.08, 0.997]
+    """
+    u = np.asarray(u, float)
+    kind = obj["label"]
+    to = np.asarray(obj["center"], float) - c
+    if kind == "CUBE":
+        base = side_angle(obj.get("polygon"))
+        if base is None:
+            return u
+        k = round((np.arctan2(to[1], to[0]) - base) / (np.pi / 2))
+        d = np.array([np.cos(base + k * np.pi / 2), np.sin(base + k * np.pi / 2)])
+    elif kind in ACROSS_KINDS + ALONG_KINDS:
+        norm = float(np.hypot(*to))
+        if float((obj.get("features") or {}).get("elongation", 1.0)) < ENTRY_ELONGATION:
+            if norm < 1e-6:
+                return u
+            d = to / norm                       # no axis: the line runs through the centre
+            return d if float(d @ u) >= np.cos(np.radians(MAX_ENTRY_SNAP)) else u
+        a0, a1 = (np.asarray(p, float) for p in obj["axis"])
+        v = a1 - a0
+        if float(np.hypot(*v)) < 1e-6:
+            return u
+        v = v / float(np.hypot(*v))
+        d = np.array([-v[1], v[0]]) if kind in ACROSS_KINDS else v
+        if float(to @ d) < 0:
+            d = -d
+    else:
+        return u
+    return d if float(d @ u) >= np.cos(np.radians(MAX_ENTRY_SNAP)) else u
+
+
+#: objects a bolt crosses at a right angle to their long axis, and along whose axis it runs
+ACROSS_KINDS = ("BAR", "RING", "FELLY", "RNUT")
+ALONG_KINDS = ("SOCKET",)
+#: an object less elongated than this has no axis to take the bolt's direction from
+ENTRY_ELONGATION = 1.5
 
 
 #: a bolt's neck end is narrower than its head end: the side of a contact whose third of the
