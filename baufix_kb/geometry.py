@@ -195,7 +195,29 @@ def tolerance(region_on_line, bolt_region=None, along: float = 0.0) -> float:
     if region_on_line["label"] == "CUBE":
         return 0.55 * size(region_on_line)
     base = width(bolt_region) if bolt_region is not None else 8.0
-    return max(4.0, 0.9 * base + 0.05 * max(along, 0.0))
+    tol = max(4.0, 0.9 * base + 0.05 * max(along, 0.0))
+    if region_on_line["label"] == "BAR":
+        # a line crossing a bar passes one of its holes: the nearest hole is at most half
+        # the holes' spacing off, however far the estimated hole positions have drifted
+        # (at 0.9 px/mm a bar's face is its length less the outline, a spacing 15 % short)
+        tol = max(tol, BAR_HALF_SPACING * hole_spacing(region_on_line))
+    return tol
+
+
+#: how far (in hole spacings) from a bar's nearest hole a line crossing the bar may pass
+BAR_HALF_SPACING = 0.5
+
+
+def hole_spacing(region) -> float:
+    """The distance between neighbouring holes of a bar (0 for one with fewer than two).
+
+    >>> hole_spacing({"label": "BAR", "axis": [[0, 0], [50, 0]], "features": {"bar_holes": 5}})
+    10.0
+    """
+    holes = bar_holes(region)
+    if len(holes) < 2:
+        return 0.0
+    return float(np.linalg.norm(holes[-1] - holes[0])) / (len(holes) - 1)
 
 
 def polygon_hull(points) -> list[list[float]]:

@@ -262,3 +262,26 @@ def test_a_loose_bolt_showing_its_whole_shaft_carries_nothing(kb):
     loose.update(reg(4, "BOLT", "blue", 102, 100, 30, 14, axis=[[117, 100], [87, 100]], head=[117, 100]))
     c = summarize(data, detect(kb, data))["clusters"][0]
     assert [sorted(a["regions"]) for a in c["assemblies"]] == [[1, 2, 3, 4]]
+
+
+def test_a_line_crossing_a_bar_passes_its_nearest_hole():
+    """A bar's estimated holes drift from the true ones (at 0.9 px/mm its face is its length
+    less the outline, a spacing 15 % short), but a line crossing the bar passes one of its
+    holes: a bar is on a bolt's line when its nearest hole is within half the spacing; a
+    line beyond the bar's end is not."""
+    from baufix_kb import geometry as geo
+    bar = {"label": "BAR", "center": [50.0, 0.0], "axis": [[0.0, 0.0], [100.0, 0.0]],
+           "area": 1000, "features": {"bar_holes": 5}}          # holes at 10, 30, .., 90
+    bolt = {"label": "BOLT", "area": 40, "features": {"width": 4.0}}
+    assert geo.hole_spacing(bar) == 20.0
+    line = geo.Line((19.0, -20.0), (0.0, 1.0))                 # between holes 0 and 1
+    point, hole = geo.reference_point(bar, line)
+    assert hole == 0 and line.off(point) == 9.0
+    assert line.off(point) <= geo.tolerance(bar, bolt, line.along(point))
+    as_nut = dict(bar, label="RNUT")                           # the bolt's width alone: 4.6 px
+    assert line.off(point) > geo.tolerance(as_nut, bolt, line.along(point))
+    beyond = geo.Line((-12.0, -20.0), (0.0, 1.0))              # past the bar's end
+    point, hole = geo.reference_point(bar, beyond)
+    assert hole == 0 and beyond.off(point) > geo.tolerance(bar, bolt, beyond.along(point))
+    other = {"label": "RNUT", "area": 100, "features": {}}
+    assert geo.tolerance(other, bolt, 20.0) < 10.0              # the others keep theirs
