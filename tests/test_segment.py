@@ -607,6 +607,14 @@ def test_size_gives_a_small_orange_bolt_the_rhomb_nut_as_alternative():
            reg("BOLT", "blue", 900, elongation=6.0)]
     size_alternatives(few)                  # fewer than three sure T-bolts: no scale
     assert few[1]["alternatives"] == [] and few[1]["label"] == "BOLT"
+    # the shape's own alternative, too unlikely for the analysis to try (below half the
+    # top label's), is raised to the size's (8/image seeds 300-339: 251 -> 253 of 320)
+    low = [reg("BOLT", c, 80) for c in ("red", "blue", "yellow")]
+    low += [reg("RNUT", "orange", 76, conf=0.91, alts=[("BOLT", 0.09)]),
+            reg("RNUT", "orange", 78, conf=0.55, alts=[("BOLT", 0.45)])]
+    size_alternatives(low)
+    assert low[3]["alternatives"] == [["BOLT", 0.4]] and low[3]["confidence"] == pytest.approx(0.6)
+    assert low[4]["alternatives"] == [["BOLT", 0.45]] and low[4]["confidence"] == pytest.approx(0.55)
 
 
 def test_a_small_face_keeps_its_blurred_outline():

@@ -1084,11 +1084,14 @@ def size_alternatives(raw) -> None:
                 r.clear()
                 r.update(nut)
                 continue
-        if (r["label"] == "BOLT") != small or any(a == alt for a, _ in r["alternatives"]):
+        if (r["label"] == "BOLT") != small or any(a == alt and p >= SIZE_ALTERNATIVE
+                                                  for a, p in r["alternatives"]):
             continue
+        # (an alternative the shape gave, but too unlikely for the analysis to try, is
+        # raised to the size's)
         r["confidence"] = round(min(float(r["confidence"]), 1.0 - SIZE_ALTERNATIVE), 3)
-        r["alternatives"] = sorted([[a, p] for a, p in r["alternatives"]] + [[alt, SIZE_ALTERNATIVE]],
-                                   key=lambda a: -a[1])
+        r["alternatives"] = sorted([[a, p] for a, p in r["alternatives"] if a != alt]
+                                   + [[alt, SIZE_ALTERNATIVE]], key=lambda a: -a[1])
         if alt == "BOLT" and "direction" not in r["features"] and "_mask" in r:
             r["features"].update(bolt_geometry(region_features(r["_mask"], r["_bbox"][:2])))
 
