@@ -604,8 +604,10 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     inst, info, n = _instances(cls)
     min_keep = max(min_area, int(round(250 * scale)))
     inst = _absorb_fragments(inst, n, min_keep)
+    first_sliver = n
     if sliver_ratio > 0:
         n = _edge_slivers(up_parts, cls, inst, info, n, max(min_area, int(round(sliver_ratio * min_keep))))
+    slivers = range(first_sliver, n)  # the instances made of edge pixels
     del up_parts
     _grow_into_free(cls, inst, scale)
     grid = ((np.arange(cp.shape[1]) / sy).astype(int)[:, None],
@@ -637,6 +639,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
                 raw.append(e)
     if hue_parts:
         _relabel_hue_parts(raw, hue_parts)
+    raw = _drop_edge_strips(raw, inst, slivers, min_keep)
     for e in raw:
         e.pop("_inst", None)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
@@ -650,6 +653,36 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
             x, y, w, h = r["_bbox"]
             labmap[y:y + h, x:x + w][r["_mask"]] = CLASSES.index(r["label"])
         return out, labmap
+    return out
+
+
+def _drop_edge_strips(raw: list, inst: np.ndarray, slivers: range, min_keep: int) -> list:
+    """Regions made of edge pixels (:func:`_edge_slivers`, the instances in ``slivers``)
+    that are smaller than a fragment (``min_keep``) and whose label, from the mean
+    probabilities over their pixels, is that of a region they touch are left out: they are
+    that region's edge strip (the sliver rule went by the pixels' most likely class, which
+    may differ from the mean's), not a part of their own.
+
+    >>> inst = np.zeros((6, 9), np.int32); inst[1:5, 1:5] = 1; inst[1:5, 5:6] = 2
+    >>> raw = [{"_inst": 1, "label": "BAR"}, {"_inst": 2, "label": "BAR"}]
+    >>> [e["_inst"] for e in _drop_edge_strips(raw, inst, range(2, 3), 100)]
+    [1]
+    >>> raw[1]["label"] = "BOLT"
+    >>> [e["_inst"] for e in _drop_edge_strips(raw, inst, range(2, 3), 100)]
+    [1, 2]
+    """
+    label_of = {e["_inst"]: e["label"] for e in raw}
+    kernel = np.ones((3, 3), np.uint8)
+    out = []
+    for e in raw:
+        k = e["_inst"]
+        if k in slivers:
+            mask = inst == k
+            if int(mask.sum()) < min_keep:
+                ring = cv2.dilate(mask.astype(np.uint8), kernel).astype(bool) & ~mask
+                if any(label_of.get(int(j)) == e["label"] for j in np.unique(inst[ring]) if j):
+                    continue
+        out.append(e)
     return out
 
 
