@@ -778,3 +778,49 @@ def test_bolt_axes_from_the_object_they_enter_at_the_smallest_scale():
     assert len(errors) >= 275
     assert sum(e > 10 for e in errors) <= 10 and sum(e > 5 for e in errors) <= 20
     assert float(np.median(errors)) < 1.0
+
+
+def test_a_bar_cut_at_its_last_hole_gets_its_end_back():
+    """At 0.9 px/mm a hole nearly cuts a bar, and of the end beyond the last hole a sliver
+    of wood is left, too small to be a piece: the bar's axis reaches to it again, so its
+    holes lie where the bolts pass (seeds 300-311, before: 26 of 120 bars an end more than
+    8 mm short, 24 a hole more than 0.4 of the spacing off; after: 10 and 8). A sliver
+    beyond open table or another part's colour is not the bar's."""
+    from baufix_kb import geometry as geo
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision.segment import (BACKGROUND, COLOUR_CLASSES, CUT_FOREIGN, DARK, WOOD,
+                                          cut_end)
+    cls = np.full((9, 40), BACKGROUND, np.uint8)
+    cls[2:7, 0:20] = WOOD
+    cls[3:6, 20:25] = DARK
+    cls[3:6, 25:27] = WOOD
+    taken = np.zeros(cls.shape, bool)
+    taken[2:7, 0:20] = True
+    end, d = np.array([19.0, 4.0]), np.array([1.0, 0.0])
+    assert cut_end(cls, taken, end, d, 5.0) == 7.0
+    cls[4, 21:23] = 4 + COLOUR_CLASSES.index("red")  # a part's colour in the gap (its outline)
+    assert 2 > CUT_FOREIGN * 12 and cut_end(cls, taken, end, d, 5.0) == 0.0
+    short, drift, bars = 0, 0, 0
+    for seed in range(300, 312):
+        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        data, exact = segment_image(image), truth_to_regions(truth)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        tby = {r.get("truth_id", r["id"]): r for r in exact["regions"]}
+        for p in truth["parts"]:
+            r = by.get(m.get(p["id"]))
+            if p["label"] != "BAR" or r is None or r["label"] != "BAR" or p["id"] not in tby:
+                continue
+            t = tby[p["id"]]
+            t0, t1 = (np.asarray(q, float) for q in t["axis"])
+            u = (t1 - t0) / np.linalg.norm(t1 - t0)
+            e = sorted(float((np.asarray(q, float) - t0) @ u) for q in r["axis"])
+            bars += 1
+            short += max(e[0], np.linalg.norm(t1 - t0) - e[1]) / truth["scale"] > 8
+            if geo.holes_of(r) == p["holes"]:
+                hr, ht = geo.bar_holes(r), geo.bar_holes(t)
+                if np.linalg.norm(hr[0] - ht[0]) > np.linalg.norm(hr[0] - ht[-1]):
+                    ht = ht[::-1]
+                drift += max(np.linalg.norm(a - b) for a, b in zip(hr, ht)) > 0.4 * geo.hole_spacing(t)
+    assert bars >= 110
+    assert short <= 14 and drift <= 12

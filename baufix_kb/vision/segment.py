@@ -1038,10 +1038,99 @@ def segment_colour(image: np.ndarray) -> dict:
         raw.append(region_entry(label, colour, conf, alts, mask, bbox, features=f, min_width=min_width,
                                 bolt_alternative=True))
     size_alternatives(raw)
+    extend_cut_bars(raw, cls)
     raw.sort(key=lambda r: (r["_bbox"][1] + r["_bbox"][3] / 2, r["_bbox"][0] + r["_bbox"][2] / 2))
     for i, r in enumerate(raw):
         r["id"] = i + 1
     return assemble_regions(raw, (h, w), refine_bolts=True)
+
+
+#: how far beyond a bar's end (in bar widths) the hole that cut the end off and the sliver of
+#: wood around it may reach
+CUT_END = 1.5
+#: the band about a bar's axis (in bar widths either side) searched beyond its ends
+CUT_BAND = 0.35
+#: the most of that band before the sliver that may be neither the hole (dark, or its rim
+#: read as shadow) nor wood
+CUT_FOREIGN = 0.1
+
+
+def cut_end(cls, taken, end, d, width: float) -> float:
+    """How far beyond ``end`` (going along the unit vector ``d``) a bar reaches past a hole
+    that cut its end off: the farthest pixel of wood, in no region, in a band about the axis
+    within :data:`CUT_END` widths that lies beyond a dark pixel (the hole); 0 if there is none.
+
+    At 0.9 px/mm a bar's hole (half its width across) and its blurred rim leave of the end
+    beyond the last hole a sliver of a few wood pixels, too small to be a piece; without
+    it the bar is half a pitch short, its holes drift and its count may be wrong.
+
+    >>> cls = np.full((9, 40), BACKGROUND, np.uint8)
+    >>> cls[2:7, 0:20] = WOOD; cls[3:6, 20:25] = DARK; cls[3:6, 25:27] = WOOD
+    >>> taken = np.zeros(cls.shape, bool); taken[2:7, 0:20] = True
+    >>> cut_end(cls, taken, np.array([19.0, 4.0]), np.array([1.0, 0.0]), 5.0)
+    7.0
+    >>> cls[3:6, 20:25] = BACKGROUND          # open table, then wood: not this bar's
+    >>> cut_end(cls, taken, np.array([19.0, 4.0]), np.array([1.0, 0.0]), 5.0)
+    0.0
+    """
+    h, w = cls.shape
+    reach = CUT_END * width
+    r = int(np.ceil(reach + width))
+    x0, x1 = max(0, int(end[0]) - r), min(w, int(end[0]) + r + 1)
+    y0, y1 = max(0, int(end[1]) - r), min(h, int(end[1]) + r + 1)
+    if x0 >= x1 or y0 >= y1:
+        return 0.0
+    ys, xs = np.mgrid[y0:y1, x0:x1]
+    t = (xs - end[0]) * d[0] + (ys - end[1]) * d[1]
+    s = (xs - end[0]) * -d[1] + (ys - end[1]) * d[0]
+    band = (t > 0) & (t <= reach) & (np.abs(s) <= CUT_BAND * width)
+    c = cls[y0:y1, x0:x1]
+    wood = band & (c == WOOD) & ~taken[y0:y1, x0:x1]
+    if wood.sum() < 3:
+        return 0.0
+    dark_t = t[band & (c == DARK)]
+    table_t = t[band & (c == BACKGROUND)]
+    far = float(t[wood].max())
+    if dark_t.size == 0 or dark_t.min() >= far:
+        return 0.0
+    if table_t.size and table_t.min() < far:
+        return 0.0                      # open table between: another object's wood
+    before = band & (t < far)
+    foreign = before & (c != DARK) & (c != WOOD) & (c != SHADOW)
+    if foreign.sum() > CUT_FOREIGN * before.sum():
+        return 0.0                      # another part's colour between: its blurred outline
+    other = t[band & (c == WOOD) & taken[y0:y1, x0:x1]]
+    if other.size and other.min() < far + CUT_BAND * width:
+        return 0.0                      # another bar's wood beside the sliver: its piece
+    return far
+
+
+def extend_cut_bars(raw, cls) -> None:
+    """Bars whose end beyond the last hole the hole cut off (:func:`cut_end`) get their
+    length back: the axis reaches to the sliver, and the number and positions of the holes
+    are counted again on it (the 8-per-image drawings at 0.9 px/mm: 22 % of the bars had an
+    end short by about 12 mm)."""
+    taken = np.zeros(cls.shape, bool)
+    for r in raw:
+        x, y, w, h = r["_bbox"]
+        taken[y:y + h, x:x + w] |= r["_mask"]
+    for r in raw:
+        if r["label"] != "BAR":
+            continue
+        f = r["features"]
+        a0, a1 = (np.asarray(p, float) for p in r["axis"])
+        length = float(np.linalg.norm(a1 - a0))
+        if length < 1.0:
+            continue
+        d = (a1 - a0) / length
+        e0 = cut_end(cls, taken, a0, -d, float(f["width"]))
+        e1 = cut_end(cls, taken, a1, d, float(f["width"]))
+        if e0 == 0.0 and e1 == 0.0:
+            continue
+        a0, a1 = a0 - d * e0, a1 + d * e1
+        axis = [[float(a0[0]), float(a0[1])], [float(a1[0]), float(a1[1])]]
+        f["hole_positions"] = bar_holes(axis, f["bar_holes"])
+        r["axis"] = _round(axis)
 
 
 #: a bolt region smaller than this fraction of the image's typical bolt may be a rhomb-nut,
