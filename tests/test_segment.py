@@ -384,12 +384,10 @@ def test_rings_found_at_small_scales():
     assert total == 10 and found >= 4          # (before: 0 of 10)
 
 
-def _bolt_axis_errors(seeds) -> list:
-    """Degrees between each segmented bolt's axis and its truth's, on 8 random 3-bolt
-    assemblies per seed (bolts found and labelled BOLT only)."""
-    from baufix_kb import geometry as geo
+def _found_parts(seeds, label):
+    """(truth part, segmented region, truth region, truth) of every part of ``label`` found
+    and labelled so, on 8 random 3-bolt assemblies per seed."""
     from baufix_kb.planar import random_planar_plan
-    errors = []
     for seed in seeds:
         plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
         image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
@@ -398,10 +396,18 @@ def _bolt_axis_errors(seeds) -> list:
         tby = {r.get("truth_id", r["id"]): r for r in exact["regions"]}
         for p in truth["parts"]:
             r = by.get(m.get(p["id"]))
-            if p["label"] != "BOLT" or r is None or r["label"] != "BOLT" or p["id"] not in tby:
-                continue
-            d, t = geo.bolt_line(r).direction, geo.bolt_line(tby[p["id"]]).direction
-            errors.append(np.degrees(np.arccos(np.clip(np.dot(d, t), -1, 1))))
+            if p["label"] == label and r is not None and r["label"] == label and p["id"] in tby:
+                yield p, r, tby[p["id"]], truth
+
+
+def _bolt_axis_errors(seeds) -> list:
+    """Degrees between each segmented bolt's axis and its truth's, on 8 random 3-bolt
+    assemblies per seed (bolts found and labelled BOLT only)."""
+    from baufix_kb import geometry as geo
+    errors = []
+    for _, r, t, _ in _found_parts(seeds, "BOLT"):
+        d, e = geo.bolt_line(r).direction, geo.bolt_line(t).direction
+        errors.append(np.degrees(np.arccos(np.clip(np.dot(d, e), -1, 1))))
     return errors
 
 
@@ -787,7 +793,6 @@ def test_a_bar_cut_at_its_last_hole_gets_its_end_back():
     8 mm short, 24 a hole more than 0.4 of the spacing off; after: 10 and 8). A sliver
     beyond open table or another part's colour is not the bar's."""
     from baufix_kb import geometry as geo
-    from baufix_kb.planar import random_planar_plan
     from baufix_kb.vision.segment import (BACKGROUND, COLOUR_CLASSES, CUT_FOREIGN, DARK, WOOD,
                                           cut_end)
     cls = np.full((9, 40), BACKGROUND, np.uint8)
@@ -801,26 +806,16 @@ def test_a_bar_cut_at_its_last_hole_gets_its_end_back():
     cls[4, 21:23] = 4 + COLOUR_CLASSES.index("red")  # a part's colour in the gap (its outline)
     assert 2 > CUT_FOREIGN * 12 and cut_end(cls, taken, end, d, 5.0) == 0.0
     short, drift, bars = 0, 0, 0
-    for seed in range(300, 312):
-        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
-        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
-        data, exact = segment_image(image), truth_to_regions(truth)
-        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
-        tby = {r.get("truth_id", r["id"]): r for r in exact["regions"]}
-        for p in truth["parts"]:
-            r = by.get(m.get(p["id"]))
-            if p["label"] != "BAR" or r is None or r["label"] != "BAR" or p["id"] not in tby:
-                continue
-            t = tby[p["id"]]
-            t0, t1 = (np.asarray(q, float) for q in t["axis"])
-            u = (t1 - t0) / np.linalg.norm(t1 - t0)
-            e = sorted(float((np.asarray(q, float) - t0) @ u) for q in r["axis"])
-            bars += 1
-            short += max(e[0], np.linalg.norm(t1 - t0) - e[1]) / truth["scale"] > 8
-            if geo.holes_of(r) == p["holes"]:
-                hr, ht = geo.bar_holes(r), geo.bar_holes(t)
-                if np.linalg.norm(hr[0] - ht[0]) > np.linalg.norm(hr[0] - ht[-1]):
-                    ht = ht[::-1]
-                drift += max(np.linalg.norm(a - b) for a, b in zip(hr, ht)) > 0.4 * geo.hole_spacing(t)
+    for p, r, t, truth in _found_parts(range(300, 312), "BAR"):
+        t0, t1 = (np.asarray(q, float) for q in t["axis"])
+        u = (t1 - t0) / np.linalg.norm(t1 - t0)
+        e = sorted(float((np.asarray(q, float) - t0) @ u) for q in r["axis"])
+        bars += 1
+        short += max(e[0], np.linalg.norm(t1 - t0) - e[1]) / truth["scale"] > 8
+        if geo.holes_of(r) == p["holes"]:
+            hr, ht = geo.bar_holes(r), geo.bar_holes(t)
+            if np.linalg.norm(hr[0] - ht[0]) > np.linalg.norm(hr[0] - ht[-1]):
+                ht = ht[::-1]
+            drift += max(np.linalg.norm(a - b) for a, b in zip(hr, ht)) > 0.4 * geo.hole_spacing(t)
     assert bars >= 110
     assert short <= 14 and drift <= 12
