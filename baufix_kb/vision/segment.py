@@ -1107,8 +1107,8 @@ def cut_end(cls, taken, end, d, width: float) -> float:
 
 def extend_cut_bars(raw, cls) -> None:
     """Bars whose end beyond the last hole the hole cut off (:func:`cut_end`) get their
-    length back: the axis reaches to the sliver, and the number and positions of the holes
-    are counted again on it (the 8-per-image drawings at 0.9 px/mm: 22 % of the bars had an
+    length back: the axis reaches to the sliver, and the holes (their number unchanged) are
+    laid out again along it (the 8-per-image drawings at 0.9 px/mm: 22 % of the bars had an
     end short by about 12 mm)."""
     taken = np.zeros(cls.shape, bool)
     for r in raw:
