@@ -855,7 +855,7 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
                 best, entered = cands[k]
         if best is None:
             continue
-        if entered is not None:
+        if entered is not None and len(pts) < ENTRY_MAX_PX:
             best = entry_direction(c, by_id[entered], best)
         t = (pts - c) @ best
         head, tip = c + best * t.min() * 0.5, c + best * t.max()
@@ -868,6 +868,10 @@ def refine_bolt_axes(raw, lab, neighbours, radius: int) -> None:
 #: the most the direction in which a bolt enters a bar or a cube may differ from the direction
 #: towards its contact (deg)
 MAX_ENTRY_SNAP = 45.0
+#: a bolt region (a "T") of fewer pixels than this takes its direction from the object it
+#: enters (:func:`entry_direction`); a larger one's own shape and contact give it better
+#: (bolts of 22-81 px at 0.9-1 px/mm, 500-1600 px at 2.4-3 px/mm)
+ENTRY_MAX_PX = 150
 
 
 def entry_direction(c, obj, u) -> np.ndarray:
