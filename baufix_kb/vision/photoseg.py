@@ -664,7 +664,8 @@ def _drop_edge_strips(raw: list, inst: np.ndarray, slivers: range, min_keep: int
     may differ from the mean's), not a part of their own.
 
     >>> inst = np.zeros((6, 9), np.int32); inst[1:5, 1:5] = 1; inst[1:5, 5:6] = 2
-    >>> raw = [{"_inst": 1, "label": "BAR"}, {"_inst": 2, "label": "BAR"}]
+    >>> raw = [{"_inst": 1, "label": "BAR", "_bbox": (1, 1, 4, 4)},
+    ...        {"_inst": 2, "label": "BAR", "_bbox": (5, 1, 1, 4)}]
     >>> [e["_inst"] for e in _drop_edge_strips(raw, inst, range(2, 3), 100)]
     [1]
     >>> raw[1]["label"] = "BOLT"
@@ -677,10 +678,13 @@ def _drop_edge_strips(raw: list, inst: np.ndarray, slivers: range, min_keep: int
     for e in raw:
         k = e["_inst"]
         if k in slivers:
-            mask = inst == k
+            x, y, w, h = e["_bbox"]          # the instance's bounding box, one pixel wider
+            y0, x0 = max(0, y - 1), max(0, x - 1)
+            near = inst[y0:y + h + 1, x0:x + w + 1]
+            mask = near == k
             if int(mask.sum()) < min_keep:
                 ring = cv2.dilate(mask.astype(np.uint8), kernel).astype(bool) & ~mask
-                if any(label_of.get(int(j)) == e["label"] for j in np.unique(inst[ring]) if j):
+                if any(label_of.get(int(j)) == e["label"] for j in np.unique(near[ring]) if j):
                     continue
         out.append(e)
     return out
