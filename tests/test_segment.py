@@ -819,3 +819,27 @@ def test_a_bar_cut_at_its_last_hole_gets_its_end_back():
             drift += max(np.linalg.norm(a - b) for a, b in zip(hr, ht)) > 0.4 * geo.hole_spacing(t)
     assert bars >= 110
     assert short <= 14 and drift <= 12
+
+
+def test_only_small_bolts_take_their_direction_from_the_object_they_enter(monkeypatch):
+    """At 0.9-1 px/mm (8 assemblies per image) a bolt's T of 22-81 px takes the entered
+    object's direction; at 2-3 px/mm its own shape and contact give it (ENTRY_MAX_PX)."""
+    import random
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision import segment as S
+
+    def directions(image):
+        return [tuple(r["features"].get("direction") or ()) for r in segment_image(image)["regions"]
+                if r["label"] == "BOLT"]
+    small, _ = render_scene([random_planar_plan(3, 3000 + j) for j in range(8)], seed=300,
+                            difficulty="easy", loose=0)
+    large, _ = render_scene([random_planar_plan(random.Random(7).randint(2, 4), 7)], seed=7,
+                            difficulty="easy", loose=0)
+    default = {"small": directions(small), "large": directions(large)}
+    monkeypatch.setattr(S, "MAX_ENTRY_SNAP", 0.0)        # the rule off
+    off = {"small": directions(small), "large": directions(large)}
+    monkeypatch.setattr(S, "MAX_ENTRY_SNAP", 45.0)
+    monkeypatch.setattr(S, "ENTRY_MAX_PX", 10 ** 9)      # the rule for every size
+    every = {"small": directions(small), "large": directions(large)}
+    assert default["small"] == every["small"] != off["small"]
+    assert default["large"] == off["large"] != every["large"]
