@@ -229,13 +229,19 @@ def rim_colours(norm: np.ndarray, cls: np.ndarray) -> np.ndarray:
     return np.where(ok, best + 4, 0).astype(np.uint8)
 
 
+#: the opening that cleans a small part's face and outline: a cross, not a square (a ring at
+#: 0.9 px/mm is a band of outline 3 px wide, which a 3 x 3 square opens away where it runs
+#: diagonally)
+RIM_OPEN = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+
+
 def rim_components(comps, cls, rims, min_area: int) -> list:
     """``comps`` with the regions of the small parts' colours (:data:`RIM_CLASSES`) found
     as their face and outline together (pixels of the colour or of its outline,
     :func:`rim_colours`) where the face alone was too small to be a region: such a region
     takes the place of the slivers of face it holds; one that holds a region of its
     colour of ``min_area`` or more (a part at a larger scale) is not made."""
-    kernel = np.ones((3, 3), np.uint8)
+    kernel = RIM_OPEN
     out = list(comps)
     for c in RIM_CLASSES:
         m = ((cls == c) | (rims == c)).astype(np.uint8)

@@ -1,0 +1,43 @@
+"""Rings at the flat renderer's smallest scale: the outline found by a cross-shaped opening."""
+import numpy as np
+
+from baufix_kb.planar import random_planar_plan
+from baufix_kb.vision import segment as S
+from baufix_kb.vision.evaluate import match
+from baufix_kb.vision.render import render_scene
+from baufix_kb.vision.segmenter import segment_image
+
+
+def _rings_found(seeds):
+    found = total = 0
+    for seed in seeds:
+        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        data = segment_image(image)
+        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
+        rings = [p for p in truth["parts"] if p["label"] == "RING" and p["visible_fraction"] > 0.9]
+        total += len(rings)
+        found += sum(m.get(p["id"]) is not None and by[m[p["id"]]]["label"] == "RING" for p in rings)
+    return found, total
+
+
+def test_diagonal_ring_outline_survives_the_opening():
+    """A ring at 0.9 px/mm is a band of dark purple outline about 3 px wide; running
+    diagonally, a 3 x 3 square opening leaves a few pixels of it, the cross keeps it."""
+    band = np.zeros((24, 24), np.uint8)
+    for k in range(4, 20):
+        band[k, k - 1:k + 2] = 1                       # 3 px across, along the diagonal
+    square = S.cv2.morphologyEx(band, S.cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    cross = S.cv2.morphologyEx(band, S.cv2.MORPH_OPEN, S.RIM_OPEN)
+    assert square.sum() < 0.5 * band.sum() <= cross.sum()
+
+
+def test_small_rings_found_on_eight_per_image_drawings(monkeypatch):
+    """Eight 3-bolt assemblies per 640x480 image (0.9-1.2 px/mm): rings found as their outline
+    (before, with the square opening, fewer)."""
+    seeds = (902, 908, 909)
+    found, total = _rings_found(seeds)
+    monkeypatch.setattr(S, "RIM_OPEN", np.ones((3, 3), np.uint8))
+    before, total_before = _rings_found(seeds)
+    assert total == total_before == 13
+    assert found >= 9 and before <= found - 4          # (square: 4 of 13)
