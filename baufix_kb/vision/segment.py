@@ -310,6 +310,9 @@ def _crop_components(mask, offset, min_area, c, out):
                         lab[y:y + h, x:x + w] == i))
 
 
+FG_OPEN = RIM_OPEN
+
+
 def components(cls: np.ndarray, min_area: int):
     """Connected regions of every colour class and of shadow: list of
     (class index, bbox (x, y, w, h), crop mask).
@@ -324,7 +327,7 @@ def components(cls: np.ndarray, min_area: int):
         # the dark rims of a drawing its face may be a strip of a pixel or two -- no opening
         _crop_components(cls == c, (0, 0), max(4, min_area // 6), c, out)
     fg = cv2.morphologyEx(((cls >= OTHER) & ~np.isin(cls, SMALL_CLASSES)).astype(np.uint8),
-                          cv2.MORPH_OPEN, kernel)
+                          cv2.MORPH_OPEN, FG_OPEN)
     small = max(4, int(min_area * SMALL_FACE))
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
     for i in range(1, n):
