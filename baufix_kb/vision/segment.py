@@ -366,6 +366,10 @@ def components(cls: np.ndarray, min_area: int):
 #: the faces of two parts are at least one outline apart (2 px: a bolt's neck drawn over the
 #: cube it enters), the pieces of one face split by a dark line or valley closer
 FRAGMENT_RADIUS = 2
+#: the least width (px) of a small face (:data:`SMALL_FACE_CLASSES`, below the least area of a
+#: region; it is outlined, :func:`drop_fragments`): a rhomb-nut's face at 0.9 px/mm is 3 px
+#: across, the other regions' slivers must be 3.5
+SMALL_FACE_WIDTH = 2.5
 #: the least share of a small part's own colour in an area of it and its outline's colour
 SMALL_FACE_SHARE = 0.4
 
@@ -1044,7 +1048,8 @@ def segment_colour(image: np.ndarray) -> dict:
             continue
         colour = CLASS_NAMES[c] if c >= 4 else None
         f = region_features(bridged[0] if bridged else mask, bbox[:2])
-        min_width = 1.0 if c in SMALL_CLASSES else 3.5
+        min_width = 1.0 if c in SMALL_CLASSES else SMALL_FACE_WIDTH \
+            if c in SMALL_FACE_CLASSES and mask.sum() < min_area else 3.5
         if f["width"] < min_width:          # a sliver along an edge, not an object
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
