@@ -640,7 +640,8 @@ def test_a_small_face_keeps_its_blurred_outline():
     cls[17:23, 15:23] = WOOD
     cls[18:22, 16:22] = orange
     out = components(cls, 60)
-    assert [(c, int(m.sum())) for c, _, m in out] == [(orange, 48)]
+    # (the 6 x 8 block without its four corners: the opening is a cross, segment.FG_OPEN)
+    assert [(c, int(m.sum())) for c, _, m in out] == [(orange, 44)]
     cls[18:22, 16:22] = WOOD
     cls[19:21, 17:21] = orange                                           # 8 of 48: wood
     assert [c for c, _, _ in components(cls, 60)] == [WOOD]
@@ -678,7 +679,9 @@ def test_bolts_and_nuts_at_the_smallest_scale():
     # (before the blurred outline counted with the face: 43 and 7; 25 of 31 bars' holes)
     assert right["BOLT"] >= 45 and right["RNUT"] >= 10
     assert right["BAR"] == total["BAR"] and right["CUBE"] == total["CUBE"]
-    assert holes >= 29
+    # (29 with a square opening; the cross keeps thin wood between a bar's pieces: 27 here,
+    # bars with a wrong count over the 640 diagnosis assemblies of 8 per image 22 -> 21)
+    assert holes >= 27
 
 
 def test_small_faces_without_an_outline_are_no_parts():
