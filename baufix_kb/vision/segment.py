@@ -1022,6 +1022,102 @@ def _checked_image(image) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
+#: the colours cubes come in (bolts too: a bolt in a cube of its colour)
+CUBE_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in P.KIND_COLOURS["CUBE"]]
+#: a cube's region cut off at a neck: at least this solid, filling this much of its least
+#: rectangle, and no more elongated than this (a square seen from above)
+CUBE_SOLIDITY, CUBE_EXTENT, CUBE_ASPECT = 0.92, 0.82, 1.35
+#: the neck cut: shorter than this fraction of the cube's side (a bolt's shaft is 7 mm, a
+#: cube 26 mm), between two concavities at least this deep (fraction of the cube's side)
+NECK_CUT, NECK_DEPTH = 0.6, 0.08
+
+
+def _shape_of(mask):
+    """(solidity, extent in the least rectangle, aspect, side) of a binary mask's outline
+    (filled: holes count as the region's)."""
+    cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not cs:
+        return 0.0, 0.0, 99.0, 0.0
+    c = max(cs, key=cv2.contourArea)
+    area = float(cv2.contourArea(c)) + 0.5 * len(c)          # filled: a cube's hole counts
+    hull = max(float(cv2.contourArea(cv2.convexHull(c))) + 0.5 * len(cv2.convexHull(c)), 1.0)
+    (_, _), (rw, rh), _ = cv2.minAreaRect(c)
+    rw, rh = rw + 1.0, rh + 1.0
+    return area / hull, area / max(rw * rh, 1.0), max(rw, rh) / max(min(rw, rh), 1.0), float(np.sqrt(area))
+
+
+def split_at_neck(comp, min_area: int) -> list:
+    """A region of a cube's colour that is a cube and a bolt of its colour in one (the bolt's
+    neck entering the cube, the outline between them blurred away) cut in two where the
+    neck meets the cube: the cut between two deep concavities of the outline, short against
+    the cube's side, that leaves a square, solid piece (the cube) and a piece of at least
+    ``min_area`` (the bolt); the region kept whole otherwise, or if it is a cube already.
+
+    >>> m = np.zeros((40, 60), bool); m[5:35, 5:35] = True       # a cube
+    >>> m[16:24, 35:45] = True; m[8:32, 45:51] = True            # a bolt's neck and head
+    >>> [p[1] for p in split_at_neck((4, (0, 0, 60, 40), m), 40)]
+    [(5, 5, 30, 30), (37, 8, 14, 24)]
+    """
+    c, (x, y, w, h), mask = comp[:3]
+    if len(comp) > 3 or mask.sum() < 4 * min_area:
+        return [comp]
+    sol, ext, asp, _ = _shape_of(mask)
+    if sol >= CUBE_SOLIDITY and ext >= CUBE_EXTENT and asp <= CUBE_ASPECT:
+        return [comp]
+    m = np.pad(mask.astype(np.uint8), 1)
+    cs, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    outer = max(cs, key=cv2.contourArea)
+    try:
+        defects = cv2.convexityDefects(outer, cv2.convexHull(outer, returnPoints=False))
+    except cv2.error:
+        return [comp]
+    if defects is None:
+        return [comp]
+    side0 = float(np.sqrt(mask.sum()))
+    deep = [(int(outer[f][0][0]), int(outer[f][0][1])) for _, _, f, d in defects.reshape(-1, 4)
+            if d / 256.0 >= max(2.0, NECK_DEPTH * side0)]
+    best = None
+    for i in range(len(deep)):
+        for j in range(i + 1, len(deep)):
+            a, b = np.asarray(deep[i], float), np.asarray(deep[j], float)
+            cut = m.copy()
+            cv2.line(cut, deep[i], deep[j], 0, 2)
+            n, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=4)
+            if n < 3:
+                continue
+            order = sorted(range(1, n), key=lambda k: -stats[k, 4])[:2]
+            big, small = (lab == order[0]), (lab == order[1])
+            if small.sum() < min_area:
+                continue
+            sol, ext, asp, side = _shape_of(big)
+            if float(np.hypot(*(a - b))) > NECK_CUT * side or sol < CUBE_SOLIDITY \
+                    or ext < CUBE_EXTENT or asp > CUBE_ASPECT:
+                continue
+            if best is None or sol > best[0]:
+                best = (sol, big, small)
+    if best is None:
+        return [comp]
+    out = []
+    for piece in best[1:]:
+        piece = piece[1:-1, 1:-1] & mask
+        ys, xs = np.nonzero(piece)
+        x0, y0 = int(xs.min()), int(ys.min())
+        out.append((c, (x + x0, y + y0, int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1),
+                    piece[y0:ys.max() + 1, x0:xs.max() + 1]))
+    return out
+
+
+def split_necks(comps, min_area: int) -> list:
+    """:func:`split_at_neck` on every region of a cube's colour."""
+    out = []
+    for comp in comps:
+        out.extend(split_at_neck(comp, min_area) if comp[0] in CUBE_CLASSES and SPLIT_NECKS else [comp])
+    return out
+
+
+SPLIT_NECKS = True
+
+
 def segment_colour(image: np.ndarray) -> dict:
     """The colour segmentation (steps 1–5 of the module docstring) of a BGR image."""
     image = _checked_image(image)
@@ -1030,7 +1126,8 @@ def segment_colour(image: np.ndarray) -> dict:
     cls = classify_pixels(norm)
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
-    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
+    comps = merge_collinear(split_necks(components(cls, min_area), min_area),
+                            4 + COLOUR_CLASSES.index("wood"), cls)
     # pieces of wood too small to be a bar count only as part of one (the end of a bar
     # beyond its last hole, cut off by the hole at small scales)
     comps = [c for c in comps if not (c[0] == WOOD and len(c) == 3 and c[2].sum() < min_area)]
