@@ -5,7 +5,7 @@ Stages, each reproducible (seeded) and runnable on its own::
     python tools/train_photoseg.py render [--train 297] [--rare 59] [--stress 100] [--shard K/N] [--cache DIR]
     python tools/train_photoseg.py train  [--steps N] [--seed S] [--cache DIR] [--out FILE]
     python tools/train_photoseg.py merge  A.onnx B.onnx [--domain D.onnx] [--out FILE]
-    python tools/train_photoseg.py eval   [--cache DIR] [--model FILE] [--photos ../shared/photos]
+    python tools/train_photoseg.py eval   [--cache DIR] [--model FILE] [--parts FILE|none] [--photos ../shared/photos]
 
 ``render`` draws random photo scenes (:func:`baufix_kb.photo.random_scene`, presets a/b/c,
 320×240, 8 samples) into the cache directory (default ``~/.cache/ernest/photoseg``, never the
@@ -641,10 +641,11 @@ def _report(name, part_list, pix_pred, pix_true):
     return line
 
 
-def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
-    from baufix_kb.vision import photoseg
+def evaluate(cache: str, model: str, photos: str, n_flat: int = 12, parts: str | None = None) -> list:
+    from baufix_kb.vision import partcrops, photoseg
     from baufix_kb.vision.segmenter import segment_image
-    seg = photoseg.PhotoSegmenter(model)
+    seg = photoseg.PhotoSegmenter(model, parts_path=partcrops.MODEL_PATH if parts is None
+                                  else (None if parts == "none" else parts))
     photoseg._DEFAULT = seg            # segment_image's switch uses this model too
     lines = []
     times = []
@@ -663,8 +664,7 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12) -> list:
         for stem, image, mask, meta in data:
             t0, c0 = time.perf_counter(), time.process_time()
             cp, kp, fl = seg.probabilities(image)
-            regions, pred = photoseg.regions_from_probabilities(cp, kp, image.shape[:2], True,
-                                                                image=image)
+            regions, pred = seg.regions(cp, kp, image, True)
             times.append((image.shape[1], time.perf_counter() - t0, time.process_time() - c0))
             p_flat.append(fl)
             parts += part_scores(regions, mask, meta)
@@ -739,6 +739,8 @@ def main(argv=None):
     mg.add_argument("--float32", action="store_true", help="store the weights as float32")
     e = sub.add_parser("eval")
     e.add_argument("--model", default=DEFAULT_MODEL)
+    e.add_argument("--parts", default=None, help="crop classifier (tools/train_photoparts.py; "
+                   "default the packaged one, 'none': pixels only)")
     e.add_argument("--photos", default=os.path.join(os.path.dirname(HERE), "..", "shared", "photos"))
     for p in (r, t, e, mg):
         p.add_argument("--cache", default=DEFAULT_CACHE)
@@ -757,7 +759,11 @@ def main(argv=None):
               domain_weight=a.domain_weight, width=a.width, table_jitter=a.table_jitter,
               lr0=a.lr, arch=a.arch)
     else:
-        evaluate(a.cache, a.model, os.path.abspath(a.photos))
+        for path in (a.model, a.parts if a.parts not in (None, "none") else None):
+            if path is not None and not os.path.isfile(path):
+                print(f"{path}: no such model file", file=sys.stderr)
+                sys.exit(2)
+        evaluate(a.cache, a.model, os.path.abspath(a.photos), parts=a.parts)
 
 
 if __name__ == "__main__":

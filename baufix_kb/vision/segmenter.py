@@ -40,5 +40,5 @@ def segment_image(image: np.ndarray, method: str = "auto") -> dict:
             seg = photoseg.default_segmenter()
             cp, kp, flat = seg.probabilities(image)
             if method == "photo" or flat <= photoseg.FLAT_THRESHOLD:
-                return photoseg.regions_from_probabilities(cp, kp, image.shape[:2], image=image)
+                return seg.regions(cp, kp, image)
     return segment_colour(image)
