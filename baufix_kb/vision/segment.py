@@ -229,13 +229,19 @@ def rim_colours(norm: np.ndarray, cls: np.ndarray) -> np.ndarray:
     return np.where(ok, best + 4, 0).astype(np.uint8)
 
 
+#: the opening that cleans a small part's face and outline: a cross, not a square (a ring at
+#: 0.9 px/mm is a band of outline 3 px wide, which a 3 x 3 square opens away where it runs
+#: diagonally)
+RIM_OPEN = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+
+
 def rim_components(comps, cls, rims, min_area: int) -> list:
     """``comps`` with the regions of the small parts' colours (:data:`RIM_CLASSES`) found
     as their face and outline together (pixels of the colour or of its outline,
     :func:`rim_colours`) where the face alone was too small to be a region: such a region
     takes the place of the slivers of face it holds; one that holds a region of its
     colour of ``min_area`` or more (a part at a larger scale) is not made."""
-    kernel = np.ones((3, 3), np.uint8)
+    kernel = RIM_OPEN
     out = list(comps)
     for c in RIM_CLASSES:
         m = ((cls == c) | (rims == c)).astype(np.uint8)
@@ -304,6 +310,9 @@ def _crop_components(mask, offset, min_area, c, out):
                         lab[y:y + h, x:x + w] == i))
 
 
+FG_OPEN = RIM_OPEN
+
+
 def components(cls: np.ndarray, min_area: int):
     """Connected regions of every colour class and of shadow: list of
     (class index, bbox (x, y, w, h), crop mask).
@@ -318,7 +327,7 @@ def components(cls: np.ndarray, min_area: int):
         # the dark rims of a drawing its face may be a strip of a pixel or two -- no opening
         _crop_components(cls == c, (0, 0), max(4, min_area // 6), c, out)
     fg = cv2.morphologyEx(((cls >= OTHER) & ~np.isin(cls, SMALL_CLASSES)).astype(np.uint8),
-                          cv2.MORPH_OPEN, kernel)
+                          cv2.MORPH_OPEN, FG_OPEN)
     small = max(4, int(min_area * SMALL_FACE))
     n, lab, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=4)
     for i in range(1, n):
@@ -357,6 +366,10 @@ def components(cls: np.ndarray, min_area: int):
 #: the faces of two parts are at least one outline apart (2 px: a bolt's neck drawn over the
 #: cube it enters), the pieces of one face split by a dark line or valley closer
 FRAGMENT_RADIUS = 2
+#: the least width (px) of a small face (:data:`SMALL_FACE_CLASSES`, below the least area of a
+#: region; it is outlined, :func:`drop_fragments`): a rhomb-nut's face at 0.9 px/mm is 3 px
+#: across, the other regions' slivers must be 3.5
+SMALL_FACE_WIDTH = 2.5
 #: the least share of a small part's own colour in an area of it and its outline's colour
 SMALL_FACE_SHARE = 0.4
 
@@ -1009,6 +1022,102 @@ def _checked_image(image) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
+#: the colours cubes come in (bolts too: a bolt in a cube of its colour)
+CUBE_CLASSES = [4 + COLOUR_CLASSES.index(c) for c in P.KIND_COLOURS["CUBE"]]
+#: a cube's region cut off at a neck: at least this solid, filling this much of its least
+#: rectangle, and no more elongated than this (a square seen from above)
+CUBE_SOLIDITY, CUBE_EXTENT, CUBE_ASPECT = 0.92, 0.82, 1.35
+#: the neck cut: shorter than this fraction of the cube's side (a bolt's shaft is 7 mm, a
+#: cube 26 mm), between two concavities at least this deep (fraction of the cube's side)
+NECK_CUT, NECK_DEPTH = 0.6, 0.08
+
+
+def _shape_of(mask):
+    """(solidity, extent in the least rectangle, aspect, side) of a binary mask's outline
+    (filled: holes count as the region's)."""
+    cs, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not cs:
+        return 0.0, 0.0, 99.0, 0.0
+    c = max(cs, key=cv2.contourArea)
+    area = float(cv2.contourArea(c)) + 0.5 * len(c)          # filled: a cube's hole counts
+    hull = max(float(cv2.contourArea(cv2.convexHull(c))) + 0.5 * len(cv2.convexHull(c)), 1.0)
+    (_, _), (rw, rh), _ = cv2.minAreaRect(c)
+    rw, rh = rw + 1.0, rh + 1.0
+    return area / hull, area / max(rw * rh, 1.0), max(rw, rh) / max(min(rw, rh), 1.0), float(np.sqrt(area))
+
+
+def split_at_neck(comp, min_area: int) -> list:
+    """A region of a cube's colour that is a cube and a bolt of its colour in one (the bolt's
+    neck entering the cube, the outline between them blurred away) cut in two where the
+    neck meets the cube: the cut between two deep concavities of the outline, short against
+    the cube's side, that leaves a square, solid piece (the cube) and a piece of at least
+    ``min_area`` (the bolt); the region kept whole otherwise, or if it is a cube already.
+
+    >>> m = np.zeros((40, 60), bool); m[5:35, 5:35] = True       # a cube
+    >>> m[16:24, 35:45] = True; m[8:32, 45:51] = True            # a bolt's neck and head
+    >>> [p[1] for p in split_at_neck((4, (0, 0, 60, 40), m), 40)]
+    [(5, 5, 30, 30), (37, 8, 14, 24)]
+    """
+    c, (x, y, w, h), mask = comp[:3]
+    if len(comp) > 3 or mask.sum() < 4 * min_area:
+        return [comp]
+    sol, ext, asp, _ = _shape_of(mask)
+    if sol >= CUBE_SOLIDITY and ext >= CUBE_EXTENT and asp <= CUBE_ASPECT:
+        return [comp]
+    m = np.pad(mask.astype(np.uint8), 1)
+    cs, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    outer = max(cs, key=cv2.contourArea)
+    try:
+        defects = cv2.convexityDefects(outer, cv2.convexHull(outer, returnPoints=False))
+    except cv2.error:
+        return [comp]
+    if defects is None:
+        return [comp]
+    side0 = float(np.sqrt(mask.sum()))
+    deep = [(int(outer[f][0][0]), int(outer[f][0][1])) for _, _, f, d in defects.reshape(-1, 4)
+            if d / 256.0 >= max(2.0, NECK_DEPTH * side0)]
+    best = None
+    for i in range(len(deep)):
+        for j in range(i + 1, len(deep)):
+            a, b = np.asarray(deep[i], float), np.asarray(deep[j], float)
+            cut = m.copy()
+            cv2.line(cut, deep[i], deep[j], 0, 2)
+            n, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=4)
+            if n < 3:
+                continue
+            order = sorted(range(1, n), key=lambda k: -stats[k, 4])[:2]
+            big, small = (lab == order[0]), (lab == order[1])
+            if small.sum() < min_area:
+                continue
+            sol, ext, asp, side = _shape_of(big)
+            if float(np.hypot(*(a - b))) > NECK_CUT * side or sol < CUBE_SOLIDITY \
+                    or ext < CUBE_EXTENT or asp > CUBE_ASPECT:
+                continue
+            if best is None or sol > best[0]:
+                best = (sol, big, small)
+    if best is None:
+        return [comp]
+    out = []
+    for piece in best[1:]:
+        piece = piece[1:-1, 1:-1] & mask
+        ys, xs = np.nonzero(piece)
+        x0, y0 = int(xs.min()), int(ys.min())
+        out.append((c, (x + x0, y + y0, int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1),
+                    piece[y0:ys.max() + 1, x0:xs.max() + 1]))
+    return out
+
+
+def split_necks(comps, min_area: int) -> list:
+    """:func:`split_at_neck` on every region of a cube's colour."""
+    out = []
+    for comp in comps:
+        out.extend(split_at_neck(comp, min_area) if comp[0] in CUBE_CLASSES and SPLIT_NECKS else [comp])
+    return out
+
+
+SPLIT_NECKS = True
+
+
 def segment_colour(image: np.ndarray) -> dict:
     """The colour segmentation (steps 1–5 of the module docstring) of a BGR image."""
     image = _checked_image(image)
@@ -1017,7 +1126,8 @@ def segment_colour(image: np.ndarray) -> dict:
     cls = classify_pixels(norm)
     min_area = max(12, int(round(40 * (w * h) / (640 * 480))))
     raw = []
-    comps = merge_collinear(components(cls, min_area), 4 + COLOUR_CLASSES.index("wood"), cls)
+    comps = merge_collinear(split_necks(components(cls, min_area), min_area),
+                            4 + COLOUR_CLASSES.index("wood"), cls)
     # pieces of wood too small to be a bar count only as part of one (the end of a bar
     # beyond its last hole, cut off by the hole at small scales)
     comps = [c for c in comps if not (c[0] == WOOD and len(c) == 3 and c[2].sum() < min_area)]
@@ -1035,7 +1145,8 @@ def segment_colour(image: np.ndarray) -> dict:
             continue
         colour = CLASS_NAMES[c] if c >= 4 else None
         f = region_features(bridged[0] if bridged else mask, bbox[:2])
-        min_width = 1.0 if c in SMALL_CLASSES else 3.5
+        min_width = 1.0 if c in SMALL_CLASSES else SMALL_FACE_WIDTH \
+            if c in SMALL_FACE_CLASSES and mask.sum() < min_area else 3.5
         if f["width"] < min_width:          # a sliver along an edge, not an object
             continue
         label, conf, alts = classify_region(colour if c >= 4 else CLASS_NAMES[c], f)
