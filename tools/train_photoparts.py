@@ -12,9 +12,10 @@ the function that makes them at analysis time:
 
 It then fits a small convolutional net (:func:`build_net`; PyTorch, CPU, one thread,
 seeded: the same cache, model and arguments give the same weights), with flips and
-brightness jitter, class weights the inverse square root of the class frequencies, and
-exports it to ONNX. The held-out splits of the cache (``test``, ``table``) are never read;
-``tools/train_photoseg.py eval --parts FILE`` scores the result on them.
+brightness jitter, class weights the inverse square root of the class frequencies
+(``--class-power``), and exports it to ONNX. The held-out splits of the cache (``test``,
+``table``) are never read; ``tools/train_photoseg.py eval --parts FILE`` scores the result
+on them.
 
 Usage::
 
@@ -94,7 +95,7 @@ def build_net(width: int = 16):
 
 
 def fit(X: np.ndarray, y: np.ndarray, epochs: int = 12, width: int = 16, seed: int = 0,
-        batch: int = 64, log=print):
+        batch: int = 64, log=print, class_power: float = 0.5):
     import torch
     import torch.nn as nn
     torch.set_num_threads(1)
@@ -102,7 +103,10 @@ def fit(X: np.ndarray, y: np.ndarray, epochs: int = 12, width: int = 16, seed: i
     rng = np.random.default_rng(seed)
     net = build_net(width)
     counts = np.bincount(y, minlength=len(PART_CLASSES))
-    weights = torch.tensor((counts.sum() / (len(counts) * np.maximum(counts, 1))) ** 0.5,
+    # class weights (1 / frequency) ** class_power. Without them (0) the packaged pipeline
+    # labelled 79.8 / 74.2 / 72.5 % of the test / table / reference parts against 81.6 / 73.4
+    # / 75.0 %, one assembly more on the tuning renders: no clear difference, the default kept
+    weights = torch.tensor((counts.sum() / (len(counts) * np.maximum(counts, 1))) ** class_power,
                            dtype=torch.float32)
     opt = torch.optim.AdamW(net.parameters(), 2e-3, weight_decay=1e-4)
     steps = max(1, epochs * len(y) // batch)
@@ -148,6 +152,8 @@ def main(argv=None):
     ap.add_argument("--width", type=int, default=16)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--images", type=int, default=None, help="use the first N training scenes")
+    ap.add_argument("--class-power", type=float, default=0.5, help="class weights (1 / frequency) "
+                    "to this power (0: none)")
     a = ap.parse_args(argv)
     seg = photoseg.PhotoSegmenter(a.model, parts_path=None)
     data = T.load_split(a.cache, "train")[:a.images]
@@ -163,7 +169,7 @@ def main(argv=None):
           + ", ".join(f"{n} {c}" for n, c in zip(PART_CLASSES, np.bincount(y, minlength=7))),
           flush=True)
     net = fit(np.asarray(X, np.float32), np.asarray(y, np.int64), a.epochs, a.width, a.seed,
-              log=lambda s: print(s, flush=True))
+              log=lambda s: print(s, flush=True), class_power=a.class_power)
     export_onnx(net, a.out)
     print(f"wrote {a.out} ({os.path.getsize(a.out) / 1e3:.0f} kB)")
 
