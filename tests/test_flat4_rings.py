@@ -1,4 +1,6 @@
 """Rings at the flat renderer's smallest scale: the outline found by a cross-shaped opening."""
+from collections import Counter
+
 import numpy as np
 
 from baufix_kb.planar import random_planar_plan
@@ -41,3 +43,29 @@ def test_small_rings_found_on_eight_per_image_drawings(monkeypatch):
     before, total_before = _rings_found(seeds)
     assert total == total_before == 13
     assert found >= 9 and before <= found - 4          # (square: 4 of 13)
+
+
+def _rings_merged(seeds):
+    """Pairs of truth rings found in one region, on 8 random 3-bolt assemblies per seed."""
+    merged = 0
+    for seed in seeds:
+        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
+        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
+        data = segment_image(image)
+        m = match(data, truth)
+        rids = [m.get(p["id"]) for p in truth["parts"] if p["label"] == "RING"]
+        merged += sum(n - 1 for n in Counter(r for r in rids if r).values())
+    return merged
+
+
+def test_two_rings_side_by_side_are_two_regions(monkeypatch):
+    """Two rings side by side on a bolt at 0.9 px/mm are one stout region of outline (18 by 10
+    mm, no face inside to split it by); cut along its major axis, they are two."""
+    seeds = SIDE_BY_SIDE_SEEDS
+    after = _rings_merged(seeds)
+    monkeypatch.setattr(S, "SPLIT_SIDE_BY_SIDE", False)
+    before = _rings_merged(seeds)
+    assert before == 3 and after == 0
+
+
+SIDE_BY_SIDE_SEEDS = (311, 314, 910)

@@ -264,12 +264,51 @@ def rim_components(comps, cls, rims, min_area: int) -> list:
             if any(out[k][2].sum() >= min_area for k in inside):
                 continue
             parts = _split_by_faces(new, [out[k] for k in inside], min_area // 2)
+            if len(parts) == 1:
+                parts = _split_side_by_side(new, min_area)
             out = [o for k, o in enumerate(out) if k not in inside] + parts
     return out
 
 
 #: a ring is 18 by 5 mm; two side by side on a bolt, 18 by 10, are less elongated than this
 MAX_RINGS_ELONGATION = 2.5
+
+
+#: a ring's outline region at least this many times the least region area, and stout
+#: (:data:`MAX_RINGS_ELONGATION`), is two rings side by side (at 0.9 px/mm one ring's outline is
+#: 45-55 px, two 80-105)
+TWO_RINGS_AREA = 1.6
+SPLIT_SIDE_BY_SIDE = True
+
+
+def _split_side_by_side(comp, min_area: int) -> list:
+    """A region of outline and face too stout and too large for one ring, with no faces to
+    split it by (at 0.9 px/mm a ring's face is a pixel or less), cut in two along its major
+    axis: two rings side by side on a bolt, 18 by 10 mm; kept whole otherwise.
+
+    >>> m = np.zeros((12, 20), bool); m[1:11, 2:18] = True          # 16 x 10 px
+    >>> [int(p[2].sum()) for p in _split_side_by_side((8, (0, 0, 20, 12), m), 40)]
+    [80, 80]
+    >>> m[6:11] = False                                               # one ring, 16 x 5
+    >>> len(_split_side_by_side((8, (0, 0, 20, 12), m), 40))
+    1
+    """
+    c, (x, y, w, h), mask = comp[:3]
+    centre, d, width, length = _axis_of(mask, (0, 0))
+    if not SPLIT_SIDE_BY_SIDE or mask.sum() < TWO_RINGS_AREA * min_area \
+            or length > MAX_RINGS_ELONGATION * width:
+        return [comp]
+    ys, xs = np.nonzero(mask)
+    side = (xs - centre[0]) * -d[1] + (ys - centre[1]) * d[0] >= 0
+    pieces = []
+    for sel in (side, ~side):
+        px, py = xs[sel], ys[sel]
+        if len(px) < RIM_AREA * min_area:
+            return [comp]
+        pm = np.zeros((py.max() - py.min() + 1, px.max() - px.min() + 1), bool)
+        pm[py - py.min(), px - px.min()] = True
+        pieces.append((c, (x + int(px.min()), y + int(py.min()), pm.shape[1], pm.shape[0]), pm))
+    return pieces
 
 
 def _split_by_faces(comp, faces, min_area: int) -> list:
