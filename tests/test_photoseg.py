@@ -92,11 +92,28 @@ def _flat(seed, diff):
 def test_flat_drawings_go_to_the_colour_segmenter(seed, diff):
     from baufix_kb.vision import score
     img, truth = _flat(seed, diff)
-    _, _, flat = photoseg.default_segmenter().probabilities(img)
-    assert flat > photoseg.FLAT_THRESHOLD
+    assert photoseg.default_segmenter().domain(img) > photoseg.FLAT_THRESHOLD
     r = segment_image(img)
     assert "photoseg" not in json.dumps(r.get("source"))
     assert score(r, truth)["label_accuracy"] >= 0.9
+
+
+@needs_model
+def test_domain_decides_on_a_quarter_of_the_pixels_and_sends_crowded_drawings_to_colour():
+    """Eight assemblies at 0.9-1.2 px/mm and a very hard drawing: the closest flat cases of
+    the switch (P(flat) 0.82 and 0.64 at 160×120) stay flat drawings."""
+    from baufix_kb.planar import random_planar_plan
+    from baufix_kb.vision import render_scene
+    seg = photoseg.default_segmenter()
+    plans = [random_planar_plan(3, 9000 + j) for j in range(8)]
+    crowded, _ = render_scene(plans, seed=900, difficulty="easy", loose=0)
+    hard, _ = _flat(810005, "very-hard")
+    for img in (crowded, hard):
+        p = seg.domain(img)
+        assert p > photoseg.FLAT_THRESHOLD
+        small = photoseg._scaled(img, photoseg.DOMAIN_SIZE)
+        assert small.shape[0] * small.shape[1] <= 1.3 * 160 * 120
+        assert "photo" not in str(segment_image(img).get("source"))
 
 
 #: measured with the packaged model on the render below (see docs/vision.md), minus a margin
@@ -126,8 +143,7 @@ def _scores(regions, labmap, mask, parts):
 def test_a_photo_render_is_labelled_validates_and_is_deterministic(photo_render):
     image, mask, truth = photo_render
     seg = photoseg.default_segmenter()
-    _, _, flat = seg.probabilities(image)
-    assert flat <= photoseg.FLAT_THRESHOLD
+    assert seg.domain(image) <= photoseg.FLAT_THRESHOLD
     r = segment_image(image)
     check_regions(r)
     again, labmap = seg.segment(image, return_classes=True)

@@ -53,10 +53,16 @@ INPUT_SIZE = (320, 240)
 MODEL_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                           "models", "photoseg.onnx")
 IGNORE = 255
-#: an image whose mean probability of "flat drawing" exceeds this goes to the colour
-#: segmenter (measured: photographs at most 0.09, flat drawings at least 0.62; below the
-#: middle, as a flat drawing read as a photo loses more than the other way round)
+#: an image whose mean probability of "flat drawing" (:meth:`PhotoSegmenter.domain`)
+#: exceeds this goes to the colour segmenter (below the middle, as a flat drawing read as a
+#: photo loses more than the other way round)
 FLAT_THRESHOLD = 0.3
+#: the size the domain head decides at. Measured on 134 photo renders and photographs and
+#: 134 fresh flat drawings (1-12 bolts, 8 per image, every difficulty): at 160×120 the
+#: photos reach at most 0.09 and the drawings at least 0.64; at :data:`INPUT_SIZE` the
+#: drawings are at least 0.92 but one held-out photo render reached 0.39, over the
+#: threshold; at 128×96 the two overlap
+DOMAIN_SIZE = (160, 120)
 #: an edge blob the part classes read as one class becomes a part of its own from this share
 #: of the fragment size (:func:`_edge_slivers`); 0 turns it off
 SLIVER_RATIO = 0.25
@@ -153,12 +159,7 @@ class PhotoSegmenter:
         the network's output grid (half the size of the scaled input). With ``flip`` the
         network also sees the mirrored image (one batch of two) and the distributions are
         the mean of both (test-time augmentation: fewer isolated misreadings)."""
-        h, w = image.shape[:2]
-        s = np.sqrt(INPUT_SIZE[0] * INPUT_SIZE[1] / float(w * h))
-        nw = max(32, int(round(w * s / 16)) * 16)
-        nh = max(32, int(round(h * s / 16)) * 16)
-        small = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA if s < 1
-                           else cv2.INTER_LINEAR)
+        small = _scaled(image, INPUT_SIZE)
         batch = [small, np.ascontiguousarray(small[:, ::-1])] if flip else [small]
         self.net.setInput(cv2.dnn.blobFromImages(batch))
         outs = self.net.forward()
@@ -174,6 +175,14 @@ class PhotoSegmenter:
             return cps[0], kps[0], fls[0]
         return ((cps[0] + cps[1]) * 0.5, (kps[0] + kps[1]) * 0.5, 0.5 * (fls[0] + fls[1]))
 
+    def domain(self, image: np.ndarray) -> float:
+        """P(flat drawing) of ``image`` from the network's domain head on the image scaled
+        to :data:`DOMAIN_SIZE` (a quarter of the pixels: the switch between the segmenters
+        costs 37 ms instead of 88, and it separates better, see :data:`DOMAIN_SIZE`)."""
+        self.net.setInput(cv2.dnn.blobFromImages([_scaled(image, DOMAIN_SIZE)]))
+        out = self.net.forward()[0]
+        return float(_softmax(out[len(CLASSES) + len(COLOURS):])[1].mean())
+
     def segment(self, image: np.ndarray, return_classes: bool = False):
         """The ``regions.json`` dict of a camera image (and, with ``return_classes``, the
         class index of every pixel by the label of its region, 0 outside regions)."""
@@ -186,6 +195,15 @@ class PhotoSegmenter:
         segmenter's crop classifier."""
         return regions_from_probabilities(cp, kp, image.shape[:2], return_classes, image=image,
                                           part_classifier=self.parts)
+
+
+def _scaled(image: np.ndarray, size) -> np.ndarray:
+    """``image`` resized to about ``size`` (W, H) pixels in all, its sides multiples of 16."""
+    h, w = image.shape[:2]
+    s = np.sqrt(size[0] * size[1] / float(w * h))
+    nw = max(32, int(round(w * s / 16)) * 16)
+    nh = max(32, int(round(h * s / 16)) * 16)
+    return cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA if s < 1 else cv2.INTER_LINEAR)
 
 
 def _softmax(z: np.ndarray) -> np.ndarray:

@@ -18,7 +18,8 @@ def segment_image(image: np.ndarray, method: str = "auto") -> dict:
     drawings of :func:`~.render.render_scene`), ``"photo"`` (the learned pixel classifier
     of :mod:`.photoseg`, for camera images) or ``"auto"``: the network's domain head says
     whether the image is a flat drawing (mean probability above
-    :data:`.photoseg.FLAT_THRESHOLD`; then ``"colour"``) or a photograph. Without the
+    :data:`.photoseg.FLAT_THRESHOLD` on the image scaled to :data:`.photoseg.DOMAIN_SIZE`;
+    then ``"colour"``) or a photograph. Without the
     model file ``"auto"`` falls back to ``"colour"``.
 
     Returns the ``regions.json`` dict: image size, regions (``id``, ``label``, ``color``,
@@ -38,7 +39,7 @@ def segment_image(image: np.ndarray, method: str = "auto") -> dict:
     if method != "colour":
         if method == "photo" or os.path.exists(photoseg.MODEL_PATH):
             seg = photoseg.default_segmenter()
-            cp, kp, flat = seg.probabilities(image)
-            if method == "photo" or flat <= photoseg.FLAT_THRESHOLD:
+            if method == "photo" or seg.domain(image) <= photoseg.FLAT_THRESHOLD:
+                cp, kp, _ = seg.probabilities(image)
                 return seg.regions(cp, kp, image)
     return segment_colour(image)
