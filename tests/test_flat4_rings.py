@@ -3,24 +3,8 @@ from collections import Counter
 
 import numpy as np
 
-from baufix_kb.planar import random_planar_plan
 from baufix_kb.vision import segment as S
-from baufix_kb.vision.evaluate import match
-from baufix_kb.vision.render import render_scene
-from baufix_kb.vision.segmenter import segment_image
-
-
-def _rings_found(seeds):
-    found = total = 0
-    for seed in seeds:
-        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
-        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
-        data = segment_image(image)
-        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
-        rings = [p for p in truth["parts"] if p["label"] == "RING" and p["visible_fraction"] > 0.9]
-        total += len(rings)
-        found += sum(m.get(p["id"]) is not None and by[m[p["id"]]]["label"] == "RING" for p in rings)
-    return found, total
+from flat_scenes import eight_per_image, parts_found
 
 
 def test_diagonal_ring_outline_survives_the_opening():
@@ -38,9 +22,9 @@ def test_small_rings_found_on_eight_per_image_drawings(monkeypatch):
     """Eight 3-bolt assemblies per 640x480 image (0.9-1.2 px/mm): rings found as their outline
     (before, with the square opening, fewer)."""
     seeds = (902, 908, 909)
-    found, total = _rings_found(seeds)
+    found, total = parts_found(seeds, "RING", same_label=True)
     monkeypatch.setattr(S, "RIM_OPEN", np.ones((3, 3), np.uint8))
-    before, total_before = _rings_found(seeds)
+    before, total_before = parts_found(seeds, "RING", same_label=True)
     assert total == total_before == 13
     assert found >= 9 and before <= found - 4          # (square: 4 of 13)
 
@@ -48,11 +32,7 @@ def test_small_rings_found_on_eight_per_image_drawings(monkeypatch):
 def _rings_merged(seeds):
     """Pairs of truth rings found in one region, on 8 random 3-bolt assemblies per seed."""
     merged = 0
-    for seed in seeds:
-        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
-        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
-        data = segment_image(image)
-        m = match(data, truth)
+    for truth, _data, m in eight_per_image(seeds):
         rids = [m.get(p["id"]) for p in truth["parts"] if p["label"] == "RING"]
         merged += sum(n - 1 for n in Counter(r for r in rids if r).values())
     return merged

@@ -1,24 +1,8 @@
 """Rhomb-nuts at the flat renderer's smallest scale: faces 3 px across, opened with a cross."""
 import numpy as np
 
-from baufix_kb.planar import random_planar_plan
 from baufix_kb.vision import segment as S
-from baufix_kb.vision.evaluate import match
-from baufix_kb.vision.render import render_scene
-from baufix_kb.vision.segmenter import segment_image
-
-
-def _found(seeds, label):
-    found = total = 0
-    for seed in seeds:
-        plans = [random_planar_plan(3, seed * 10 + j) for j in range(8)]
-        image, truth = render_scene(plans, seed=seed, difficulty="easy", loose=0)
-        data = segment_image(image)
-        m, by = match(data, truth), {r["id"]: r for r in data["regions"]}
-        parts = [p for p in truth["parts"] if p["label"] == label and p["visible_fraction"] > 0.9]
-        total += len(parts)
-        found += sum(m.get(p["id"]) is not None for p in parts)
-    return found, total
+from flat_scenes import parts_found
 
 
 def test_diagonal_small_face_is_a_component(monkeypatch):
@@ -44,11 +28,11 @@ def test_small_rhomb_nuts_found_on_eight_per_image_drawings(monkeypatch):
     """Eight 3-bolt assemblies per 640x480 image: rhomb-nuts found (before, with the square
     opening and every region at least 3.5 px wide, fewer)."""
     seeds = SEEDS
-    found, total = _found(seeds, "RNUT")
+    found, total = parts_found(seeds, "RNUT")
     monkeypatch.setattr(S, "SMALL_FACE_WIDTH", 3.5)
-    narrow, _ = _found(seeds, "RNUT")
+    narrow, _ = parts_found(seeds, "RNUT")
     monkeypatch.setattr(S, "FG_OPEN", np.ones((3, 3), np.uint8))
-    square, _ = _found(seeds, "RNUT")
+    square, _ = parts_found(seeds, "RNUT")
     assert found > narrow > square and found >= total - 1     # (24, 23, 20 of 24)
 
 
