@@ -99,9 +99,9 @@ def test_flat_drawings_go_to_the_colour_segmenter(seed, diff):
 
 
 @needs_model
-def test_domain_decides_on_a_quarter_of_the_pixels_and_sends_crowded_drawings_to_colour():
-    """Eight assemblies at 0.9-1.2 px/mm and a very hard drawing: the closest flat cases of
-    the switch (P(flat) 0.82 and 0.64 at 160×120) stay flat drawings."""
+def test_domain_decides_on_half_the_pixels_and_sends_crowded_drawings_to_colour():
+    """Eight assemblies at 0.9-1.2 px/mm and a very hard drawing, among the closest flat
+    cases of the switch, stay flat drawings."""
     from baufix_kb.planar import random_planar_plan
     from baufix_kb.vision import render_scene
     seg = photoseg.default_segmenter()
@@ -112,7 +112,7 @@ def test_domain_decides_on_a_quarter_of_the_pixels_and_sends_crowded_drawings_to
         p = seg.domain(img)
         assert p > photoseg.FLAT_THRESHOLD
         small = photoseg._scaled(img, photoseg.DOMAIN_SIZE)
-        assert small.shape[0] * small.shape[1] <= 1.3 * 160 * 120
+        assert small.shape[0] * small.shape[1] <= 1.2 * photoseg.DOMAIN_SIZE[0] * photoseg.DOMAIN_SIZE[1]
         assert "photo" not in str(segment_image(img).get("source"))
 
 

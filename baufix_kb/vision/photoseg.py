@@ -57,12 +57,12 @@ IGNORE = 255
 #: exceeds this goes to the colour segmenter (below the middle, as a flat drawing read as a
 #: photo loses more than the other way round)
 FLAT_THRESHOLD = 0.3
-#: the size the domain head decides at. Measured on 134 photo renders and photographs and
-#: 134 fresh flat drawings (1-12 bolts, 8 per image, every difficulty): at 160×120 the
-#: photos reach at most 0.09 and the drawings at least 0.64; at :data:`INPUT_SIZE` the
-#: drawings are at least 0.92 but one held-out photo render reached 0.39, over the
-#: threshold; at 128×96 the two overlap
-DOMAIN_SIZE = (160, 120)
+#: the size the domain head decides at (half the pixels of :data:`INPUT_SIZE`). Measured on
+#: 134 photo renders and photographs and 149 fresh flat drawings (1-12 bolts, up to 8 per
+#: image, every difficulty): at 224×168 the photos reach at most 0.10 and the drawings are
+#: at least 0.92; at :data:`INPUT_SIZE` one held-out photo render reached 0.39, over the
+#: threshold; at 160×120 a drawing came down to 0.41
+DOMAIN_SIZE = (224, 168)
 #: an edge blob the part classes read as one class becomes a part of its own from this share
 #: of the fragment size (:func:`_edge_slivers`); 0 turns it off
 SLIVER_RATIO = 0.25
@@ -177,8 +177,8 @@ class PhotoSegmenter:
 
     def domain(self, image: np.ndarray) -> float:
         """P(flat drawing) of ``image`` from the network's domain head on the image scaled
-        to :data:`DOMAIN_SIZE` (a quarter of the pixels: the switch between the segmenters
-        costs 37 ms instead of 88, and it separates better, see :data:`DOMAIN_SIZE`)."""
+        to :data:`DOMAIN_SIZE` (half the pixels: the switch between the segmenters costs
+        about half the full pass, and it separates better, see :data:`DOMAIN_SIZE`)."""
         self.net.setInput(cv2.dnn.blobFromImages([_scaled(image, DOMAIN_SIZE)]))
         out = self.net.forward()[0]
         return float(_softmax(out[len(CLASSES) + len(COLOURS):])[1].mean())
