@@ -70,6 +70,12 @@ FREE_SHAFT_RATIO = 1.3
 #: and photographs, visible cubes 475-1508 mm² (5-95 %), bolts 70-700, and of CUBE-labelled
 #: regions under 250 mm² 9 bolt heads, 2 cubes (mostly hidden), 11 spurious; 0 turns it off
 CUBE_MIN_MM2 = 250.0
+#: ... and one it calls FELLY (BOLT its alternative) smaller than this: a whole felly is an
+#: annulus sector of about 420 mm² (radii 38-48 mm, 56°), a bolt head seen side-on 18 × 8 mm.
+#: The crop classifier (partcrops) reads such heads as fellies; on the tuning renders the
+#: FELLY regions under 250 mm² were 2 bolt heads and 1 spurious region, the fellies 667 and
+#: 945 mm²; 0 turns it off
+FELLY_MIN_MM2 = 250.0
 #: ... and a region labelled BOLT larger than this (mm²), not lying free, less sure than
 #: BOLT_MAX_CONF, is its first alternative if that is CUBE or FELLY (measured on the same
 #: set: such regions 8 cubes and 4 fellies, 1 bolt); 0 turns it off
@@ -347,7 +353,8 @@ def relabel_by_size(region, P) -> str | None:
     readings it confuses; returns the new label or None (``region`` changed in place):
 
     - a region labelled CUBE, BOLT among its alternatives, smaller than :data:`CUBE_MIN_MM2`
-      is a bolt head (a head seen side-on, 18 × 8 mm, read as a cube face);
+      is a bolt head (a head seen side-on, 18 × 8 mm, read as a cube face); so is one
+      labelled FELLY smaller than :data:`FELLY_MIN_MM2` (read as a felly's arc);
     - a region labelled BOLT that is not a bolt lying free (:func:`is_nail`), larger than
       :data:`BOLT_MAX_MM2` and not sure of it (confidence below :data:`BOLT_MAX_CONF`), whose
       first alternative is CUBE or FELLY, is that (a bolt in an assembly shows its head,
@@ -361,10 +368,14 @@ def relabel_by_size(region, P) -> str | None:
     >>> r = dict(r, label="CUBE", area=4000, alternatives=[["BOLT", 0.4]])
     >>> relabel_by_size(r, P), r["label"]                         # 1000 mm²
     (None, 'CUBE')
+    >>> f = dict(r, label="FELLY", area=600, alternatives=[["BOLT", 0.3]])
+    >>> g = dict(f, area=2800)                                     # 700 mm²: a felly
+    >>> relabel_by_size(f, P), relabel_by_size(g, P), g["label"]
+    ('BOLT', None, 'FELLY')
     """
     alts = [str(a) for a, _ in (region.get("alternatives") or [])]
-    if CUBE_MIN_MM2 > 0 and region.get("label") == "CUBE" and "BOLT" in alts \
-            and area_mm2(region, P) < CUBE_MIN_MM2:
+    head_max = {"CUBE": CUBE_MIN_MM2, "FELLY": FELLY_MIN_MM2}.get(region.get("label"), 0)
+    if head_max > 0 and "BOLT" in alts and area_mm2(region, P) < head_max:
         _relabel(region, "BOLT")
         return "BOLT"
     if BOLT_MAX_MM2 > 0 and region.get("label") == "BOLT" and alts and alts[0] in ("CUBE", "FELLY") \

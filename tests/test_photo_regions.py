@@ -130,6 +130,19 @@ def _cube_region(area, photo=True):
             "features": f, "adjacent": []}
 
 
+def test_with_a_camera_a_felly_too_small_for_a_felly_is_a_bolt_head():
+    P = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0, 1.0]]        # 2 px per mm, from above
+    for mm2, want in ((150, "BOLT"), (photogeom.FELLY_MIN_MM2 + 50, "FELLY")):
+        reg = dict(_cube_region(4 * mm2), label="FELLY", alternatives=[["BOLT", 0.25], ["CUBE", 0.1]])
+        data = {"regions": [reg]}
+        photogeom.complete(data, P)
+        assert data["regions"][0]["label"] == want, mm2
+    reg = dict(_cube_region(4 * 150), label="FELLY", alternatives=[["CUBE", 0.3]])
+    data = {"regions": [reg]}                                     # no bolt reading offered
+    photogeom.complete(data, P)
+    assert data["regions"][0]["label"] == "FELLY"
+
+
 def test_with_a_camera_a_cube_too_small_for_a_cube_is_a_bolt_head():
     P = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0, 1.0]]        # 2 px per mm, from above
     data = {"regions": [_cube_region(4 * 150)]}                   # 150 mm²: a bolt head
