@@ -673,22 +673,21 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         if hue_parts:
             small_inst = inst[grid]
     from scipy.ndimage import find_objects
-    objects = find_objects(inst)
+    # every instance's mask once (bounding-box crops), for the crop classifier and the entry
+    items = [(k + 1, sl, inst[sl] == k + 1) for k, sl in enumerate(find_objects(inst))
+             if sl is not None]
     crop_p = {}
     if part_classifier is not None and image is not None and image.shape[:2] == (H, W):
-        items = [(k + 1, sl) for k, sl in enumerate(objects) if sl is not None]
-        masks = [(inst[sl] == rid, sl[1].start, sl[0].start) for rid, sl in items]
-        keep = [i for i, (m, _, _) in enumerate(masks) if int(m.sum()) >= min_area]
-        probs = part_classifier(image, [masks[i] for i in keep])
-        crop_p = {items[i][0]: p for i, p in zip(keep, probs)}
+        asked = [(rid, sl, m) for rid, sl, m in items if int(m.sum()) >= min_area]
+        probs = part_classifier(image, [(m, sl[1].start, sl[0].start) for _, sl, m in asked])
+        crop_p = {rid: p for (rid, _, _), p in zip(asked, probs)}
     raw = []
-    for k, sl in enumerate(objects):
-        if sl is not None:
-            e = _region(inst, small_inst, k + 1, sl, cp, kp, (sy, sx), min_area, temperature,
-                        crop_p.get(k + 1))
-            if e is not None:
-                e["_inst"] = k + 1
-                raw.append(e)
+    for rid, sl, mask in items:
+        e = _region(inst, small_inst, rid, sl, cp, kp, (sy, sx), min_area, temperature,
+                    crop_p.get(rid), mask)
+        if e is not None:
+            e["_inst"] = rid
+            raw.append(e)
     if hue_parts:
         _relabel_hue_parts(raw, hue_parts)
     raw = _drop_edge_strips(raw, inst, slivers, min_keep)
@@ -845,14 +844,16 @@ def _principal_axis(mask: np.ndarray, offset) -> list:
             [round(float(x), 2) for x in c + v[:, 1] * float(t.max())]]
 
 
-def _region(inst, small_inst, rid, sl, cp, kp, step, min_area, temperature, crop_p=None):
+def _region(inst, small_inst, rid, sl, cp, kp, step, min_area, temperature, crop_p=None,
+            mask=None):
     """The region entry of instance ``rid`` (bounding slices ``sl``): its label from the
     mean class probabilities over its pixels (combined with the crop classifier's ``crop_p``
     when given), the runner-ups as alternatives, its colour; None if it is smaller than
-    ``min_area`` or a sliver."""
+    ``min_area`` or a sliver. ``mask`` is ``inst[sl] == rid`` if already made."""
     from .segment import region_entry
     sy, sx = step
-    mask = inst[sl] == rid
+    if mask is None:
+        mask = inst[sl] == rid
     if int(mask.sum()) < min_area:
         return None
     y0, y1, x0, x1 = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
