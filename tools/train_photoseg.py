@@ -663,10 +663,10 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12, parts: str |
         parts, pp, pt, p_flat = [], [], [], []
         for stem, image, mask, meta in data:
             t0, c0 = time.perf_counter(), time.process_time()
-            cp, kp, fl = seg.probabilities(image)
+            cp, kp, _ = seg.probabilities(image)
             regions, pred = seg.regions(cp, kp, image, True)
             times.append((image.shape[1], time.perf_counter() - t0, time.process_time() - c0))
-            p_flat.append(fl)
+            p_flat.append(seg.domain(image))    # what the switch decides by
             parts += part_scores(regions, mask, meta)
             a, b = pixel_scores(pred, mask, meta)
             pp.append(a)
@@ -684,7 +684,7 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12, parts: str |
         diff = ("easy", "medium", "hard")[i % 3]
         plan = random_planar_plan(int(1 + i % 5), _random.Random(700000 + i))
         img, truth = render_scene([plan], seed=700000 + i, difficulty=diff)
-        flat_p.append(seg.probabilities(img)[2])
+        flat_p.append(seg.domain(img))
         s = score(segment_image(img), truth)
         lab += s["label_correct"]
         n += s["parts"]
