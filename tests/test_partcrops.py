@@ -180,3 +180,14 @@ def test_training_is_seeded_and_exports_a_working_model(tmp_path):
     image = np.full((60, 80, 3), 100, np.uint8)
     p = clf(image, [(np.ones((10, 10), bool), 5, 5)] * 3)
     assert p.shape == (3, len(PART_CLASSES)) and np.allclose(p.sum(axis=1), 1)
+
+
+def test_training_script_without_model_or_renders_says_so_in_one_line(tmp_path, capsys):
+    tp = _training_script()
+    for args, want in ((["--model", str(tmp_path / "none.onnx"), "--cache", str(tmp_path)],
+                        "none.onnx: no such model file"),
+                       (["--cache", str(tmp_path)], "no training renders")):
+        with pytest.raises(SystemExit) as exc:
+            tp.main(args)
+        err = capsys.readouterr().err.strip()
+        assert exc.value.code == 2 and want in err and len(err.splitlines()) == 1

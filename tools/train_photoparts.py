@@ -155,10 +155,14 @@ def main(argv=None):
     ap.add_argument("--class-power", type=float, default=0.5, help="class weights (1 / frequency) "
                     "to this power (0: none)")
     a = ap.parse_args(argv)
-    seg = photoseg.PhotoSegmenter(a.model, parts_path=None)
     data = T.load_split(a.cache, "train")[:a.images]
-    if not data:
-        sys.exit(f"{a.cache}: no training renders (tools/train_photoseg.py render)")
+    problem = (f"{a.model}: no such model file" if not os.path.isfile(a.model) else
+               f"{a.cache}: no training renders (tools/train_photoseg.py render)" if not data
+               else None)
+    if problem:
+        print(problem, file=sys.stderr)
+        sys.exit(2)
+    seg = photoseg.PhotoSegmenter(a.model, parts_path=None)
     X, y = [], []
     t0 = time.time()
     for _stem, image, mask, parts in data:
