@@ -39,6 +39,7 @@ import os
 import sqlite3
 import stat
 import time
+import zlib
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,7 +58,7 @@ from .mfg import MATCH_WEIGHTS, graph_from_json, graph_to_json
 __all__ = ["ModelDB", "Model", "Recognition", "default_db_path", "default_config",
            "RELATIONS_ORDER", "DEFAULT_MAX_NODES"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 #: Search nodes per model that ``ernest db recognize`` and ``db learn`` allow by default
 #: (``--max-nodes``): enough for every related model, a fraction of a second for an
 #: unrelated one, whose exact distance can take minutes.
@@ -75,13 +76,21 @@ CREATE TABLE IF NOT EXISTS models (
     source   TEXT,
     created  TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS summaries (
+    id       INTEGER PRIMARY KEY,
+    checksum INTEGER NOT NULL,
+    summary  TEXT NOT NULL
+);
 """
 
 #: The columns of each table (name, declared type), as :data:`_SCHEMA` creates them.
 _COLUMNS = {"meta": [("key", "TEXT"), ("value", "TEXT")],
             "models": [("id", "INTEGER"), ("name", "TEXT"), ("graph", "TEXT"),
                        ("vertices", "INTEGER"), ("edges", "INTEGER"), ("source", "TEXT"),
-                       ("created", "TEXT")]}
+                       ("created", "TEXT")],
+            "summaries": [("id", "INTEGER"), ("checksum", "INTEGER"), ("summary", "TEXT")]}
+#: The tables of schema version 1 (opening such a database adds ``summaries``).
+_TABLES_V1 = {"meta", "models"}
 #: Model ids are SQLite integers: 1 .. 2**63 - 1.
 MAX_ID = 2 ** 63 - 1
 
@@ -309,6 +318,84 @@ def _plain_to_graph(data) -> nx.DiGraph:
     return g
 
 
+def _label_groups(items, own) -> tuple[list, list, list]:
+    """The attribute names of node-link dicts (without their ``own`` keys), those with a
+    value that is not a scalar, and the distinct labels of scalar values with their counts
+    (``[[[name, value], ...], count]``)."""
+    keys, nonscalar, groups = set(), set(), Counter()
+    for d in items:
+        label = []
+        for k, v in d.items():
+            if k in own:
+                continue
+            keys.add(k)
+            if type(v) in _SCALARS:
+                label.append((k, v))
+            else:
+                nonscalar.add(k)
+        groups[tuple(sorted(label, key=lambda kv: kv[0]))] += 1
+    return (sorted(keys), sorted(nonscalar),
+            [[[list(kv) for kv in label], n] for label, n in groups.items()])
+
+
+def graph_summary(data) -> dict:
+    """What recognition derives from a stored graph alone, from node-link data that passed
+    :func:`_plain_graph`: sizes, largest degree, attribute names and the multisets of the
+    scalar labels -- kept in the ``summaries`` table, so that a first recognition need not
+    parse and check every model (a model dismissed by its label multisets never is).
+
+    >>> s = graph_summary({"nodes": [{"id": 1, "object": "BOLT"}, {"id": 2, "object": "BOLT"}],
+    ...                    "edges": [{"source": 1, "target": 2, "relation": "CHAIN"}]})
+    >>> s["vertices"], s["edges"], s["degree"], s["vertex_labels"]
+    (2, 1, 1, [[[['object', 'BOLT']], 2]])
+    """
+    deg = Counter()
+    for e in data["edges"]:
+        deg[str(e["source"])] += 1
+        deg[str(e["target"])] += 1
+    vk, vx, vl = _label_groups(data["nodes"], ("id",))
+    ek, ex, el = _label_groups(data["edges"], ("source", "target"))
+    return {"vertices": len(data["nodes"]), "edges": len(data["edges"]),
+            "degree": max(deg.values(), default=1), "vertex_keys": vk, "edge_keys": ek,
+            "vertex_nonscalar": vx, "edge_nonscalar": ex, "vertex_labels": vl, "edge_labels": el}
+
+
+def _checksum(text: str) -> int:
+    return zlib.crc32(text.encode("utf-8", "surrogatepass"))
+
+
+def _is_count(v) -> bool:
+    return type(v) is int and 0 <= v <= 10 ** 7
+
+
+def _summary_read(text) -> dict | None:
+    """A stored summary, its labels as dicts; None if it is not one (damaged: recomputed)."""
+    try:
+        s = json.loads(text)
+    except (TypeError, ValueError, RecursionError):
+        return None
+    try:
+        if not all(_is_count(s[k]) for k in ("vertices", "edges", "degree")):
+            return None
+        out = dict(s)
+        for k in ("vertex_keys", "edge_keys", "vertex_nonscalar", "edge_nonscalar"):
+            if not isinstance(s[k], list) or not all(isinstance(x, str) for x in s[k]):
+                return None
+            out[k] = set(s[k])
+        for k in ("vertex_labels", "edge_labels"):
+            labels = []
+            for label, n in s[k]:
+                d = {name: v for name, v in label}
+                if not _is_count(n) or not all(isinstance(x, str) and type(v) in _SCALARS
+                                               for x, v in d.items()):
+                    return None
+                labels.append((d, n))
+            out[k] = labels
+    except (KeyError, TypeError, ValueError):
+        return None
+    return out
+
+
 def _exact_relation(model, graph, model_sigs, input_sigs, labels, in_input: bool = True):
     """``("identical" | "contains" | "subassembly of", mapping)`` between a stored model and
     the input graph, or ``(None, None)``; isomorphisms are only tried where the label
@@ -337,10 +424,21 @@ class _Stored:
     graph built only when a match needs it (most models of a large database are dismissed
     by their label multisets). Offers the few graph methods the bounds use."""
 
-    def __init__(self, mid, name, data=None, graph=None):
-        self.id, self.name, self.data, self._graph = mid, name, data, graph
+    def __init__(self, mid, name, data=None, graph=None, text=None, summary=None):
+        self.id, self.name, self._data, self._graph = mid, name, data, graph
+        self._text, self.summary = text, summary  # a checked summary: the text parsed lazily
         self._labels = None
         self._memo: dict = {}  # what recognition derives from the model alone, kept with it
+
+    @property
+    def data(self):
+        """The node-link data (None for a model read through the generic checks)."""
+        if self._data is None and self._text is not None:
+            data = json.loads(self._text)
+            if not _plain_graph(data):  # its summary matched its checksum: never met
+                raise InputError(f"model {self.id}: graph does not match its summary")
+            self._data, self._text = data, None
+        return self._data
 
     @property
     def graph(self) -> nx.DiGraph:
@@ -359,6 +457,9 @@ class _Stored:
     def keys(self, vertices: bool) -> set:
         """The attribute names of the model's vertices (or edges)."""
         got = self._memo.get(("keys", vertices))
+        if got is None and self.summary is not None:
+            got = self._memo[("keys", vertices)] = \
+                self.summary["vertex_keys" if vertices else "edge_keys"]
         if got is None:
             got = set()
             if self.data is None:
@@ -375,14 +476,34 @@ class _Stored:
         key = ("signatures", tuple(vnames), tuple(enames))
         got = self._memo.get(key)
         if got is None:
+            got = self._summary_signatures(vnames, enames)
+        if got is None:
             from ernest.matching import _hashable
-            got = self._memo[key] = _graph_signatures(self, vnames, enames, _hashable)
+            got = _graph_signatures(self, vnames, enames, _hashable)
+        self._memo[key] = got
         return got
+
+    def _summary_signatures(self, vnames, enames):
+        """The label multisets from the summary, or None where it cannot give them (a
+        name with values that are not scalars, or one of the node-link keys)."""
+        s = self.summary
+        if s is None or any(a in s["vertex_nonscalar"] or a == "id" for a in vnames) \
+                or any(a in s["edge_nonscalar"] or a in ("source", "target") for a in enames):
+            return None
+        out = []
+        for labels, names in ((s["vertex_labels"], vnames), (s["edge_labels"], enames)):
+            c = Counter()
+            for d, n in labels:
+                c[tuple(map(d.get, names))] += n
+            out.append(c)
+        return out[0], out[1]
 
     def max_degree(self) -> int:
         got = self._memo.get("max_degree")
         if got is None:
-            got = self._memo["max_degree"] = max((d for _, d in self.degree()), default=1)
+            got = self.summary["degree"] if self.summary is not None else \
+                max((d for _, d in self.degree()), default=1)
+            self._memo["max_degree"] = got
         return got
 
     def nodes(self, data=True):
@@ -407,9 +528,13 @@ class _Stored:
         return deg.items()
 
     def number_of_nodes(self) -> int:
+        if self.summary is not None:
+            return self.summary["vertices"]
         return len(self.data["nodes"]) if self.data is not None else len(self._graph)
 
     def number_of_edges(self) -> int:
+        if self.summary is not None:
+            return self.summary["edges"]
         return len(self.data["edges"]) if self.data is not None else \
             self._graph.number_of_edges()
 
@@ -456,6 +581,9 @@ class ModelDB:
                 if row is None:
                     self.conn.execute("INSERT INTO meta VALUES ('schema_version', ?)",
                                       (str(SCHEMA_VERSION),))
+                elif row[0] == "1":  # version 2 only adds the summaries (created above)
+                    self.conn.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'",
+                                      (str(SCHEMA_VERSION),))
                 elif row[0] != str(SCHEMA_VERSION):
                     raise InputError(f"model database schema version {row[0]}, expected "
                                      f"{SCHEMA_VERSION}", file=self.path)
@@ -470,11 +598,13 @@ class ModelDB:
         if not tables:
             return
         foreign = sorted(tables - set(_COLUMNS))
-        if foreign or tables != set(_COLUMNS):
+        if foreign or tables not in (set(_COLUMNS), _TABLES_V1):
             shown = ", ".join(sorted(tables)[:5]) + (", ..." if len(tables) > 5 else "")
             raise InputError(f"not an ernest model database (it has the tables {shown}); "
                              "left unchanged", file=self.path)
         for table, expected in _COLUMNS.items():
+            if table not in tables:
+                continue  # summaries, in a version-1 database
             found = [(r[1], str(r[2]).upper()) for r in
                      self.conn.execute(f"PRAGMA table_info({table})").fetchall()]
             if found != expected:
@@ -541,7 +671,12 @@ class ModelDB:
             "VALUES (?, ?, ?, ?, ?, ?)",
             (name, text, graph.number_of_nodes(), graph.number_of_edges(), source,
              time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())))
-        return int(cur.lastrowid)
+        mid = int(cur.lastrowid)
+        data = json.loads(text)  # the summary of what a reader will parse
+        if _plain_graph(data):
+            conn.execute("INSERT OR REPLACE INTO summaries VALUES (?, ?, ?)",
+                         (mid, _checksum(text), json.dumps(graph_summary(data))))
+        return mid
 
     def add(self, graph: nx.DiGraph, name: str | None = None, source: str | None = None) -> int:
         """Insert a model; returns its id."""
@@ -589,27 +724,61 @@ class ModelDB:
         if self._stored_cache is not None and self._stored_cache[0] == version:
             return self._stored_cache[1]
         out = self._read_stored()
+        # (after read_stored: the summaries it writes are no change to the models)
+        version = (self.conn.total_changes, self._rows("PRAGMA data_version")[0][0])
         self._stored_cache = (version, out)
         return out
 
     def _read_stored(self) -> list[_Stored]:
-        out = []
-        for row in self._rows("SELECT id, name, graph, source, created FROM models ORDER BY id"):
+        """Every model; a model whose summary matches its graph's checksum is neither parsed
+        nor checked here (see :func:`graph_summary`). Missing or stale summaries are
+        written back if the database can be written at once, else left for the next time."""
+        out, fresh = [], []
+        for row in self._rows("SELECT m.id, m.name, m.graph, m.source, m.created, s.checksum, "
+                              "s.summary FROM models m LEFT JOIN summaries s ON s.id = m.id "
+                              "ORDER BY m.id"):
             mid, name, text = row[0], row[1], row[2]
             data = None
             if isinstance(text, str) and (name is None or isinstance(name, str)) \
                     and (row[3] is None or isinstance(row[3], str)) \
                     and (row[4] is None or isinstance(row[4], str)):
+                checksum = _checksum(text)
+                summary = _summary_read(row[6]) if row[5] == checksum else None
+                if summary is not None:
+                    out.append(_Stored(mid, name, text=text, summary=summary))
+                    continue
                 try:
                     data = json.loads(text)
                 except (ValueError, RecursionError):
                     data = None
             if data is not None and _plain_graph(data):
-                out.append(_Stored(mid, name, data))
+                summary = graph_summary(data)
+                fresh.append((mid, checksum, json.dumps(summary)))
+                out.append(_Stored(mid, name, data, summary=_summary_read(fresh[-1][2])))
             else:
-                model = self._row_model(row)
+                model = self._row_model(row[:5])
                 out.append(_Stored(model.id, model.name, graph=model.graph))
+        if fresh:
+            self._save_summaries(fresh)
         return out
+
+    def _save_summaries(self, rows) -> None:
+        """Store summaries if that needs no waiting (a read-only or busy database keeps
+        recomputing them); within a caller's transaction (learn), as part of it."""
+        conn = self.conn
+        if conn.in_transaction:
+            conn.executemany("INSERT OR REPLACE INTO summaries VALUES (?, ?, ?)", rows)
+            return
+        try:
+            conn.execute("PRAGMA busy_timeout = 0")
+            conn.execute("BEGIN IMMEDIATE")
+            conn.executemany("INSERT OR REPLACE INTO summaries VALUES (?, ?, ?)", rows)
+            conn.execute("COMMIT")
+        except sqlite3.DatabaseError:
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
+        finally:
+            conn.execute("PRAGMA busy_timeout = 30000")
 
     def get(self, model_id: int) -> Model:
         self._check_id(model_id)

@@ -268,3 +268,94 @@ def test_cli_recognize_reports_budget(tmp_path, capsys):
     assert main(["db", "recognize", str(a), "--db", db, "--json"]) == 0
     (full,) = json.loads(capsys.readouterr().out)["matches"]
     assert full["exact"] and full["lower_bound"] == full["distance"] <= m["distance"]
+
+
+# --------------------------------------------------------------------------- summaries
+def _v1_database(path, graphs):
+    """A database as schema version 1 wrote it (no summaries table)."""
+    with sqlite3.connect(path) as conn:
+        conn.executescript(
+            "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+            "CREATE TABLE models (id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT, "
+            "graph TEXT NOT NULL, vertices INTEGER NOT NULL, edges INTEGER NOT NULL, "
+            "source TEXT, created TEXT NOT NULL);"
+            "INSERT INTO meta VALUES ('schema_version', '1');")
+        for g in graphs:
+            conn.execute("INSERT INTO models (name, graph, vertices, edges, created) "
+                         "VALUES (NULL, ?, ?, ?, 'then')",
+                         (json.dumps(graph_to_json(g), sort_keys=True), len(g),
+                          g.number_of_edges()))
+
+
+def _ranking(db, g):
+    return [(r.id, r.relation, r.distance) for r in db.recognize(g, default_config(), top=10)]
+
+
+def test_summaries_give_what_the_graphs_give():
+    import doctest
+    from baufix_kb import modeldb
+    from baufix_kb.generate import random_assembly
+    from baufix_kb.andor import assembly_plan
+    assert doctest.testmod(modeldb).failed == 0
+    odd = nx.DiGraph()
+    odd.add_node("a", object="BOLT", holes=3, xy=[1.0, 2.0], extra={"k": 1})
+    odd.add_node("b", object="BAR", holes=None, flag=True)
+    odd.add_edge("a", "b", relation="CHAIN", w=[1])
+    graphs = [graph(FULL), graph(SUB), odd] + [
+        plan_to_graph(parse_plan(assembly_plan(random_assembly(b, seed=s))))
+        for b, s in ((2, 1), (5, 2), (8, 3))]
+    config = default_config()
+    for g in graphs:
+        data = json.loads(json.dumps(graph_to_json(g), sort_keys=True))
+        plain = modeldb._Stored(1, None, data)
+        summed = modeldb._Stored(1, None, text=json.dumps(data),
+                                 summary=modeldb._summary_read(
+                                     json.dumps(modeldb.graph_summary(data))))
+        assert summed.number_of_nodes() == len(g) and summed.number_of_edges() == g.number_of_edges()
+        assert summed.max_degree() == plain.max_degree()
+        for vertices in (True, False):
+            assert summed.keys(vertices) == plain.keys(vertices)
+        scalar = ([], ["object"], ["object", "holes", "color", "flag"])
+        for names in scalar + (["xy"], ["extra", "id"]):
+            for enames in ([], ["relation"]) + ((["w"],) if names not in scalar else ()):
+                assert summed.signatures(names, enames) == plain.signatures(names, enames)
+                if names in scalar:  # the summary was enough: the graph not parsed
+                    assert summed._text is not None
+        assert summed.graph.nodes(data=True) == plain.graph.nodes(data=True)
+
+
+def test_version_1_database_gains_summaries(tmp_path):
+    path = tmp_path / "old.sqlite"
+    graphs = [graph(FULL), graph(SUB), graph(OTHER)]
+    _v1_database(path, graphs)
+    fresh = tmp_path / "new.sqlite"
+    with ModelDB(fresh) as db:
+        for g in graphs:
+            db.add(g)
+        want = [_ranking(db, g) for g in graphs]
+        assert db.conn.execute("SELECT COUNT(*) FROM summaries").fetchone()[0] == 3
+    with ModelDB(path) as db:
+        assert db.conn.execute("SELECT value FROM meta").fetchone()[0] == "2"
+        assert [_ranking(db, g) for g in graphs] == want   # computed, and written back
+        assert db.conn.execute("SELECT COUNT(*) FROM summaries").fetchone()[0] == 3
+    with ModelDB(path) as db:                                # read from the summaries
+        assert [_ranking(db, g) for g in graphs] == want
+        assert all(m._text is not None or m._data is not None for m in db._stored())
+
+
+def test_changed_or_damaged_summary_is_recomputed(tmp_path):
+    path = tmp_path / "m.sqlite"
+    with ModelDB(path) as db:
+        db.add(graph(SUB))
+        db.add(graph(OTHER))
+        assert _ranking(db, graph(SUB))[0] == (1, "identical", 0.0)
+    with sqlite3.connect(path) as conn:   # another program changes a graph, not its summary
+        conn.execute("UPDATE models SET graph = ? WHERE id = 1",
+                     (json.dumps(graph_to_json(graph(FULL)), sort_keys=True),))
+        conn.execute("UPDATE summaries SET summary = 'damaged' WHERE id = 2")
+    with ModelDB(path) as db:
+        ranked = _ranking(db, graph(SUB))
+        assert ranked[0] == (1, "subassembly of", 0.0)
+        assert _ranking(db, graph(OTHER))[0] == (2, "identical", 0.0)
+        fixed = db.conn.execute("SELECT summary FROM summaries WHERE id = 2").fetchone()[0]
+        assert json.loads(fixed)["vertices"] == len(graph(OTHER))
