@@ -479,12 +479,20 @@ class _State:
 
     __slots__ = ("C", "Ce", "Cb", "Ceb", "MOo", "MOi", "IOoT", "IOiT", "rfree", "cfree")
 
-    def copy(self, skip=()):
-        """A copy; the arrays named in ``skip`` are shared (the caller replaces them)."""
+    def copy(self, costs: bool = True):
+        """A copy; without ``costs``, ``C`` and ``Cb`` are shared (the caller replaces them).
+        (Spelt out: a loop over the slots cost a sixth of a search.)"""
         new = _State.__new__(_State)
-        for name in self.__slots__:
-            value = getattr(self, name)
-            setattr(new, name, value if value is None or name in skip else value.copy())
+        new.C = self.C.copy() if costs else self.C
+        new.Cb = self.Cb.copy() if costs else self.Cb
+        new.Ce = self.Ce.copy()
+        new.Ceb = self.Ceb.copy()
+        new.rfree = self.rfree.copy()
+        new.cfree = self.cfree.copy()
+        new.MOo = None if self.MOo is None else self.MOo.copy()
+        new.MOi = None if self.MOi is None else self.MOi.copy()
+        new.IOoT = None if self.IOoT is None else self.IOoT.copy()
+        new.IOiT = None if self.IOiT is None else self.IOiT.copy()
         return new
 
 
@@ -712,9 +720,9 @@ class _Search:
         u = int(rows[i])
         rest = h - rmin[i]
         rest0 = h0 - rmin0[i]
-        trow = np.append(T[i], Te[i])
+        trow = np.concatenate((T[i], Te[i:i + 1]))
         m = self.p.m
-        exact_row = np.append(st.C[u], st.Ce[u])
+        exact_row = np.concatenate((st.C[u], st.Ce[u:u + 1]))
         last = len(rows) == 1
         for j in np.argsort(trow, kind="stable"):
             if self._prunes(g + trow[j] + rest):
@@ -741,7 +749,7 @@ class _Search:
             idx = col_v * (p.L + 1) + row_v if p.directed else col_v
             d = self.pair_table(y).take(idx, axis=0)
             parent = st
-            st = st.copy(skip=("C", "Cb"))
+            st = st.copy(costs=False)
             st.C = C = parent.C + d  # one pass instead of a copy and an addition
             st.Cb = Cb = parent.Cb + d
         else:
