@@ -360,8 +360,11 @@ def graph_summary(data) -> dict:
             "vertex_nonscalar": vx, "edge_nonscalar": ex, "vertex_labels": vl, "edge_labels": el}
 
 
-def _checksum(text: str) -> int:
-    return zlib.crc32(text.encode("utf-8", "surrogatepass"))
+def _checksum(text: str, summary: str) -> int:
+    """The crc32 of a graph text and its summary's: a summary is used only with the very
+    graph it was made from, and only as it was written."""
+    return zlib.crc32(summary.encode("utf-8", "surrogatepass"),
+                      zlib.crc32(text.encode("utf-8", "surrogatepass")))
 
 
 def _is_count(v) -> bool:
@@ -369,29 +372,19 @@ def _is_count(v) -> bool:
 
 
 def _summary_read(text) -> dict | None:
-    """A stored summary, its labels as dicts; None if it is not one (damaged: recomputed)."""
+    """A summary as :func:`graph_summary` wrote it, its names as sets and labels as dicts;
+    None if it is not one. (The checksum covers its text, so the structure is not checked
+    value by value: a first recognition reads a thousand.)"""
     try:
         s = json.loads(text)
-    except (TypeError, ValueError, RecursionError):
-        return None
-    try:
-        if not all(_is_count(s[k]) for k in ("vertices", "edges", "degree")):
-            return None
         out = dict(s)
         for k in ("vertex_keys", "edge_keys", "vertex_nonscalar", "edge_nonscalar"):
-            if not isinstance(s[k], list) or not all(isinstance(x, str) for x in s[k]):
-                return None
             out[k] = set(s[k])
         for k in ("vertex_labels", "edge_labels"):
-            labels = []
-            for label, n in s[k]:
-                d = {name: v for name, v in label}
-                if not _is_count(n) or not all(isinstance(x, str) and type(v) in _SCALARS
-                                               for x, v in d.items()):
-                    return None
-                labels.append((d, n))
-            out[k] = labels
-    except (KeyError, TypeError, ValueError):
+            out[k] = [(dict(label), n) for label, n in s[k]]
+        if not all(_is_count(s[k]) for k in ("vertices", "edges", "degree")):
+            return None
+    except (KeyError, TypeError, ValueError, RecursionError, AttributeError):
         return None
     return out
 
@@ -434,10 +427,8 @@ class _Stored:
     def data(self):
         """The node-link data (None for a model read through the generic checks)."""
         if self._data is None and self._text is not None:
-            data = json.loads(self._text)
-            if not _plain_graph(data):  # its summary matched its checksum: never met
-                raise InputError(f"model {self.id}: graph does not match its summary")
-            self._data, self._text = data, None
+            # checked when its summary was made (the checksum covers both texts)
+            self._data, self._text = json.loads(self._text), None
         return self._data
 
     @property
@@ -451,7 +442,13 @@ class _Stored:
         """The model's :class:`~ernest.matching.GraphLabels` (read once)."""
         if self._labels is None:
             from ernest.matching import GraphLabels
-            self._labels = GraphLabels(self.graph)
+            if self.data is not None:  # read from the JSON: the graph only to report a match
+                try:
+                    self._labels = GraphLabels.from_node_link(self.data, lambda: self.graph)
+                except ValueError:
+                    pass  # ids that are equal only as text: the graph's own reading
+            if self._labels is None:
+                self._labels = GraphLabels(self.graph)
         return self._labels
 
     def keys(self, vertices: bool) -> set:
@@ -674,8 +671,9 @@ class ModelDB:
         mid = int(cur.lastrowid)
         data = json.loads(text)  # the summary of what a reader will parse
         if _plain_graph(data):
+            summary = json.dumps(graph_summary(data))
             conn.execute("INSERT OR REPLACE INTO summaries VALUES (?, ?, ?)",
-                         (mid, _checksum(text), json.dumps(graph_summary(data))))
+                         (mid, _checksum(text, summary), summary))
         return mid
 
     def add(self, graph: nx.DiGraph, name: str | None = None, source: str | None = None) -> int:
@@ -742,8 +740,8 @@ class ModelDB:
             if isinstance(text, str) and (name is None or isinstance(name, str)) \
                     and (row[3] is None or isinstance(row[3], str)) \
                     and (row[4] is None or isinstance(row[4], str)):
-                checksum = _checksum(text)
-                summary = _summary_read(row[6]) if row[5] == checksum else None
+                summary = _summary_read(row[6]) if isinstance(row[6], str) and \
+                    row[5] == _checksum(text, row[6]) else None
                 if summary is not None:
                     out.append(_Stored(mid, name, text=text, summary=summary))
                     continue
@@ -752,9 +750,9 @@ class ModelDB:
                 except (ValueError, RecursionError):
                     data = None
             if data is not None and _plain_graph(data):
-                summary = graph_summary(data)
-                fresh.append((mid, checksum, json.dumps(summary)))
-                out.append(_Stored(mid, name, data, summary=_summary_read(fresh[-1][2])))
+                summary = json.dumps(graph_summary(data))
+                fresh.append((mid, _checksum(text, summary), summary))
+                out.append(_Stored(mid, name, data, summary=_summary_read(summary)))
             else:
                 model = self._row_model(row[:5])
                 out.append(_Stored(model.id, model.name, graph=model.graph))

@@ -272,7 +272,7 @@ class GraphLabels:
     """
 
     def __init__(self, graph: nx.Graph):
-        self.graph = graph
+        self._graph, self._make_graph = graph, None
         self.directed = graph.is_directed()
         self.multigraph = graph.is_multigraph()
         self.nodes = list(graph.nodes)
@@ -286,6 +286,56 @@ class GraphLabels:
         self.edge_names = {a for d in self.edge_data for a in d}
         self._values: dict = {}
         self._keys: dict = {}
+
+    @classmethod
+    def from_node_link(cls, data, make_graph=None) -> "GraphLabels":
+        """The labels of directed networkx node-link data (``nodes`` with ``id``, ``edges``
+        with ``source`` and ``target``) without building the graph -- vertices in the order
+        of ``nodes``, edges in the order the DiGraph built from them would give (by source
+        vertex, then as listed), so the costs are those of ``GraphLabels(graph)``.
+        ``make_graph()`` builds the graph when a caller needs it (a match found); a
+        ``ValueError`` if the data is not such a graph.
+
+        >>> data = {"nodes": [{"id": 1, "t": "a"}, {"id": 2}],
+        ...         "edges": [{"source": 1, "target": 2, "r": "x"}]}
+        >>> labels = GraphLabels.from_node_link(data)
+        >>> labels.values("t"), labels.edge_keys(("r",))
+        (['a', None], [('x',)])
+        """
+        if not data.get("directed", True) or data.get("multigraph", False):
+            raise ValueError("node-link labels: directed simple graphs only")
+        self = cls.__new__(cls)
+        self._graph, self._make_graph = None, make_graph
+        self.directed, self.multigraph = True, False
+        self.nodes = [v["id"] for v in data["nodes"]]
+        self.node_data = [{k: x for k, x in v.items() if k != "id"} for v in data["nodes"]]
+        index = {v: i for i, v in enumerate(self.nodes)}
+        if len(index) != len(self.nodes):
+            raise ValueError("node-link labels: repeated vertex")
+        try:
+            edges = sorted(((index[e["source"]], index[e["target"]], e) for e in data["edges"]),
+                           key=lambda t: t[0])
+        except KeyError:
+            raise ValueError("node-link labels: an edge to an unknown vertex") from None
+        if len({(u, v) for u, v, _ in edges}) != len(edges):
+            raise ValueError("node-link labels: repeated edge")
+        self.edge_data = [{k: x for k, x in e.items() if k not in ("source", "target")}
+                          for *_, e in edges]
+        self.heads = np.array([u for u, _, _ in edges], dtype=np.int64)
+        self.tails = np.array([v for _, v, _ in edges], dtype=np.int64)
+        self.node_names = {a for d in self.node_data for a in d}
+        self.edge_names = {a for d in self.edge_data for a in d}
+        self._values, self._keys = {}, {}
+        return self
+
+    @property
+    def graph(self) -> nx.Graph:
+        """The graph (built on first use for :meth:`from_node_link` labels)."""
+        if self._graph is None:
+            if self._make_graph is None:
+                raise ValueError("these labels were read without their graph")
+            self._graph = self._make_graph()
+        return self._graph
 
     def __len__(self) -> int:
         return len(self.nodes)
@@ -1026,11 +1076,19 @@ class MatchProblem:
                  weights: Mapping[str, float] | None = None,
                  edge_weights: Mapping[str, float] | None = None, default_weight: float = 1.0):
         model, input = _labels(model), _labels(input)
-        self.model, self.input = model.graph, input.graph
+        self._graphs = (model, input)  # the graphs themselves only to report a match
         self.costs = costs or EditCosts()
         self.labels = (weights, edge_weights, default_weight)
         self.problem = _Problem(model, input, self.costs, weights, edge_weights, default_weight)
         self._bound = None
+
+    @property
+    def model(self) -> nx.Graph:
+        return self._graphs[0].graph
+
+    @property
+    def input(self) -> nx.Graph:
+        return self._graphs[1].graph
 
     def lower_bound(self) -> float:
         """The search's bound at its root (see :func:`subgraph_distance_lower_bound`)."""
@@ -1044,7 +1102,7 @@ class MatchProblem:
               max_nodes: int | None = None) -> MatchResult | None:
         """The optimal error-correcting subgraph isomorphism (see
         :func:`error_correcting_subgraph_match`)."""
-        model, input, costs, p = self.model, self.input, self.costs, self.problem
+        costs, p = self.costs, self.problem
         weights, edge_weights, default_weight = self.labels
         s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
         if s.best_assign is None:
@@ -1053,6 +1111,7 @@ class MatchProblem:
             # a budget ended the search before it found a match below upper_bound: the
             # fallback dive's match (the distance is unknown, not proven >= upper_bound)
             s.best_assign = s.greedy_assign[1] if s.greedy_assign else {}
+        model, input = self.model, self.input
         best = _prefer_mapped(p, s.best_assign) if not max_alternatives else s.best_assign
         mapping = {p.mnodes[u]: p.inodes[x] for u, x in sorted(best.items()) if x >= 0}
         distance, ops = edit_cost(model, input, mapping, costs, weights, edge_weights, default_weight)

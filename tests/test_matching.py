@@ -192,6 +192,36 @@ def test_one_input_read_once_for_many_models(directed):
             assert problem.match(upper_bound=want) is None
 
 
+def test_labels_from_node_link_data_match_as_the_graph_does():
+    """Labels read from node-link data (a model database's JSON) give the bound, distance
+    and mapping of the graph built from it; the graph itself is built only for a match."""
+    from ernest.matching import GraphLabels, MatchProblem
+    rng = random.Random(23)
+    inp = random_graph(rng, 6, directed=True)
+    built = []
+    for k in range(16):
+        model = random_graph(rng, rng.randint(1, 5), directed=True)
+        data = nx.node_link_data(model, edges="edges")
+        rng.shuffle(data["edges"])  # listed in any order: read in the graph's
+        opts = dict(costs=COSTS[k % len(COSTS)], weights=WEIGHTS[k % 2],
+                    edge_weights={"rel": 1 + k % 3})
+        labels = GraphLabels.from_node_link(data, lambda m=model: built.append(1) or m)
+        assert labels.nodes == list(model.nodes)
+        mine, theirs = MatchProblem(labels, inp, **opts), MatchProblem(model, inp, **opts)
+        assert mine.lower_bound() == theirs.lower_bound()
+        before = len(built)
+        want = theirs.match()
+        if want.distance > 0:
+            assert mine.match(upper_bound=want.distance) is None and len(built) == before
+        got = mine.match()
+        assert (got.distance, got.mapping) == (want.distance, want.mapping)
+        assert len(built) == before + 1
+    with pytest.raises(ValueError):
+        GraphLabels.from_node_link({"nodes": [{"id": 1}], "edges": [{"source": 1, "target": 2}]})
+    with pytest.raises(ValueError):
+        GraphLabels.from_node_link({"directed": False, "nodes": [], "edges": []})
+
+
 def test_lower_bound_is_admissible():
     from ernest.matching import subgraph_distance_lower_bound
     rng = random.Random(5)
