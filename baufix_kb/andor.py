@@ -204,7 +204,7 @@ class _FastCounter:
         return total
 
     def _decompositions(self, chains, orders):
-        is_nut, mask = self.is_nut, self.mask
+        is_nut, mask, masks = self.is_nut, self.mask, self.masks
         # the components of the chains before and after each one, once per subassembly:
         # those without chain x are then prefix[x] and suffix[x + 1] merged (a few
         # components), instead of every other chain merged one by one for every x
@@ -286,8 +286,8 @@ class _FastCounter:
                     if not rm & (rm - 1):
                         continue  # fewer than two
                     restricted = tuple(o for o in seq if cm >> o & 1)
-                    if chain_masks is None:
-                        chain_masks = [(mask(d), d) for d in cch]
+                    if chain_masks is None:  # (every chain's mask is known by now)
+                        chain_masks = [(masks[d], d) for d in cch]
                     # implied by a chain that holds all its objects in this order; the
                     # masks rule out most chains before the order is looked at
                     if not any(not rm & ~dm and _subsequence(restricted, d) for dm, d in chain_masks):
