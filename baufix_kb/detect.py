@@ -198,6 +198,10 @@ def instance_to_plan(inst: Instance, regions_by_id: dict):
     def build(node: Instance, function: str):
         bp = node.role("BOLT-PART")[0]
         misc = node.role("MISC-PART")
+        # in their order on the bolt (a search from the nut finds them the other way round)
+        order = (features(node) or {}).get("misc_order")
+        if order and sorted(order) == list(range(len(misc))):
+            misc = [misc[k] for k in order]
         # a MISC-NUT-PART (A.2) is written as the nut part: plans have no own form for it,
         # its misc feature shows in the slots
         nut = (node.role("NUT-PART") or node.role("MISC-NUT-PART"))[0]

@@ -191,6 +191,8 @@ def mating_features(ctx) -> dict:
     line = geo.bolt_line(bolt_region)
     chain = list(merged["chains"].get(bolt, []))
     behind = []
+    order = misc_order(ctx, miscs, line)
+    miscs = [miscs[k] for k in order]
     steps = [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]
     for p in both:  # one found assembly gives the misc and the nut feature (A.2)
         steps += [(p, MISC_KINDS), (p, NUT_KINDS)]
@@ -208,7 +210,33 @@ def mating_features(ctx) -> dict:
     merged["bolt"] = bolt
     merged["conflicts"] = conflicts
     merged["behind"] = behind
+    merged["misc_order"] = order
     return merged
+
+
+def misc_order(ctx, miscs, line: geo.Line) -> list[int]:
+    """The MISC-PARTs of an ASSEMBLY in their order on the bolt (indices into ``miscs``).
+
+    Found from the bolt (:func:`_in_front`), they come nearest the head first: each next
+    object lies less than a quarter of its size before the last one, and one taken before
+    a nearer one (a tie) lies at most half its size beyond it. Found from the nut outwards
+    (3.2.1: a nut part first, the bolt last) they come in the opposite order. So a sequence
+    whose objects lie ever nearer the head, one step of which the forward search cannot
+    have made, is read the other way round; the forward search's ties keep their order."""
+    n = len(miscs)
+    if n < 2:
+        return list(range(n))
+    pos = []
+    for m in miscs:
+        objs = attach_objects(ctx, m, line, MISC_KINDS)
+        if not objs:
+            return list(range(n))
+        r = region(ctx, objs[0])
+        pos.append((line.along(geo.reference_point(r, line)[0]), geo.size(r)))
+    drops = [(pos[k][0] - pos[k + 1][0], pos[k][1], pos[k + 1][1]) for k in range(n - 1)]
+    if all(d > 0 for d, _, _ in drops) and any(d > 0.5 * s0 or d >= 0.25 * s1 for d, s0, s1 in drops):
+        return list(range(n))[::-1]
+    return list(range(n))
 
 
 def _check_beyond_nut(ctx, line, chain, conflicts):
