@@ -7,10 +7,29 @@ from __future__ import annotations
 from ernest.analysis import Dataset
 from ernest.instances import Primitive
 
-__all__ = ["NEGLECTED", "adjacency_of", "clusters_of", "cluster_dataset"]
+__all__ = ["NEGLECTED", "OBLIQUE_SOURCES", "adjacency_of", "clusters_of", "cluster_dataset", "view_of"]
 
 #: region labels that are not objects: left out of a cluster's primitives
 NEGLECTED = ("SHADOW",)
+#: ``source`` of regions files that come from camera images (oblique views)
+OBLIQUE_SOURCES = ("photo segmenter", "photo truth", "photo truth labels")
+
+
+def view_of(data: dict) -> str:
+    """``"oblique"`` for the regions of a camera image -- the photo segmenter's or a photo
+    truth's (their ``source``, or the photo segmenter's ``color_confidence`` on a region) --
+    else ``"top"``: a drawing of assemblies lying flat, seen from above, where angles in
+    the image are the angles between the parts (a bolt crosses a bar at a right angle and
+    enters a cube square to its face).
+
+    >>> view_of({"regions": []}), view_of({"source": "photo truth", "regions": []})
+    ('top', 'oblique')
+    """
+    if data.get("source") in OBLIQUE_SOURCES:
+        return "oblique"
+    if any("color_confidence" in ((r.get("features") or {})) for r in data.get("regions") or ()):
+        return "oblique"
+    return "top"
 
 
 def adjacency_of(data: dict) -> dict[str, set[str]]:
@@ -62,7 +81,7 @@ def cluster_dataset(data: dict, cluster: list, labeling: dict[str, str] | None =
         prims.append(Primitive(str(rid), r["label"], r))
     ids = {p.id for p in prims}
     meta = {"adjacent": {k: {x for x in v if x in ids} for k, v in adj.items() if k in ids},
-            "neglected": neglected, "cluster": list(cluster),
+            "neglected": neglected, "cluster": list(cluster), "view": view_of(data),
             "labeling": {rid: lab for rid, lab in (labeling or {}).items()
                          if lab != by_id[str(rid)]["label"]}}
     return Dataset(prims, meta)

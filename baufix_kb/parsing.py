@@ -239,6 +239,52 @@ def misc_order(ctx, miscs, line: geo.Line) -> list[int]:
     return list(range(n))
 
 
+#: in a top view (:func:`baufix_kb.clusters.view_of`) the most (degrees) a bar's axis may be
+#: off square to the line of a bolt through it, and a cube's sides off the line of a bolt
+#: entering it (flat drawings, regions of the colour segmenter: 99 % of the bolts' bars within
+#: 13 degrees, of their cubes within 15; a part lying there by chance is at any angle)
+SQUARE_TOLERANCE_DEG = {"BAR": 20.0, "CUBE": 20.0}
+
+
+def off_square(ctx, r: dict, line: geo.Line) -> float | None:
+    """How far (degrees) a bar or cube in a top view is from square to ``line``: a bar's
+    axis from the perpendicular, a cube's sides (:func:`geometry.side_angle`) from the
+    line; None where that does not apply (other kinds, oblique views, no outline)."""
+    if ctx.meta.get("view") != "top" or r["label"] not in SQUARE_TOLERANCE_DEG:
+        return None
+    theta = math.radians(line.angle())
+    if r["label"] == "BAR":
+        a0, a1 = (np.asarray(p, float) for p in r["axis"])
+        if np.linalg.norm(a1 - a0) < 1e-6:
+            return None
+        d = (math.atan2(a1[1] - a0[1], a1[0] - a0[0]) - theta - math.pi / 2) % math.pi
+        return math.degrees(min(d, math.pi - d))
+    base = geo.side_angle(r.get("polygon"))
+    if base is None:
+        return None
+    d = (theta - base) % (math.pi / 2)
+    return math.degrees(min(d, math.pi / 2 - d))
+
+
+def square_to(ctx, r: dict, line: geo.Line) -> bool:
+    """Whether a bolt on ``line`` can pass or enter ``r`` (see :func:`off_square`): square
+    to the line, or a cube square to the line from the bolt's head to its centre (a bolt's
+    axis estimated from the short region of its head may be some tens of degrees off; a
+    bolt enters a cube at the middle of a face, on the line to its centre. Not so for a
+    bar: the line from the head to its nearest hole has any direction)."""
+    off = off_square(ctx, r, line)
+    if off is None or off <= SQUARE_TOLERANCE_DEG[r["label"]]:
+        return True
+    if r["label"] != "CUBE":
+        return False
+    point = geo.center(r)
+    head = np.asarray(line.origin, float)
+    if np.linalg.norm(point - head) < 1e-6:
+        return False
+    off = off_square(ctx, r, geo.Line(tuple(head), tuple(geo.unit(point - head))))
+    return off is not None and off <= SQUARE_TOLERANCE_DEG[r["label"]]
+
+
 def _check_beyond_nut(ctx, line, chain, conflicts):
     """Nothing on a bolt lies beyond its nut: projection keeps the order of points on a
     line, so in any view a misc object whose reference point lies farther along the bolt's
@@ -283,6 +329,8 @@ def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):
         behind.append(obj)
     if obj in chain:
         return
+    if not square_to(ctx, r, line):
+        conflicts.append(f"{obj} is not square to {bolt}")
     if chain and label(ctx, chain[-1]) == "CUBE":
         # the bolt passes through the cube before: it leaves by the opposite hole
         prev = chain[-1]
@@ -407,7 +455,7 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         a = line.along(point)
         if a <= last_along - 0.25 * geo.size(r) or a <= 0:
             continue
-        if line.off(point) > geo.tolerance(r, bolt_region, a):
+        if line.off(point) > geo.tolerance(r, bolt_region, a) or not square_to(ctx, r, line):
             continue
         if load + extent(ctx, kind) > cap + 1e-9:
             continue
