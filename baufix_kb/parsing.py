@@ -241,19 +241,34 @@ def misc_order(ctx, miscs, line: geo.Line) -> list[int]:
 
 #: in a top view (:func:`baufix_kb.clusters.view_of`) the most (degrees) a bar's axis may be
 #: off square to the line of a bolt through it, and a cube's sides off the line of a bolt
-#: entering it (flat drawings, regions of the colour segmenter: 99 % of the bolts' bars within
-#: 13 degrees, of their cubes within 15; a part lying there by chance is at any angle)
-SQUARE_TOLERANCE_DEG = {"BAR": 20.0, "CUBE": 20.0}
+#: entering it; rhomb-nuts, rings and fellies lie across the bolt, their long axis square to
+#: it (flat drawings, regions of the colour segmenter: 99 % of the bolts' bars within 13
+#: degrees, cubes 15, rhomb-nuts 15, rings 15, fellies 7; a part lying there by chance is
+#: at any angle)
+SQUARE_TOLERANCE_DEG = {"BAR": 20.0, "CUBE": 20.0, "RNUT": 25.0, "RING": 25.0, "FELLY": 20.0}
+#: an object is this many times longer than wide before its axis counts (:func:`off_square`)
+AXIS_ELONGATION = 1.5
 
 
 def off_square(ctx, r: dict, line: geo.Line) -> float | None:
-    """How far (degrees) a bar or cube in a top view is from square to ``line``: a bar's
-    axis from the perpendicular, a cube's sides (:func:`geometry.side_angle`) from the
-    line; None where that does not apply (other kinds, oblique views, no outline)."""
+    """How far (degrees) a part in a top view is from square to ``line``: the axis of a bar
+    (or of an elongated rhomb-nut, ring or felly) from the perpendicular, a cube's sides
+    (:func:`geometry.side_angle`) from the line; None where that does not apply (sockets,
+    round regions, oblique views, no outline, and a region a competing labeling gave
+    another label: it has the shape of what the segmenter took it for)."""
     if ctx.meta.get("view") != "top" or r["label"] not in SQUARE_TOLERANCE_DEG:
         return None
+    if str(r.get("id")) in (ctx.meta.get("labeling") or {}):
+        return None
     theta = math.radians(line.angle())
-    if r["label"] == "BAR":
+    if r["label"] != "CUBE":
+        if r["label"] != "BAR":
+            f = r.get("features") or {}
+            elong = f.get("elongation")
+            if elong is None and f.get("length") and f.get("width"):
+                elong = float(f["length"]) / max(float(f["width"]), 1e-6)
+            if elong is None or float(elong) < AXIS_ELONGATION:
+                return None     # round: no axis to be square
         a0, a1 = (np.asarray(p, float) for p in r["axis"])
         if np.linalg.norm(a1 - a0) < 1e-6:
             return None

@@ -101,3 +101,23 @@ def test_rendered_clusters_without_parts_lying_there_by_chance(seed, preset, clu
     assert _success(seed, preset, cluster)
     monkeypatch.setattr(parsing, "SQUARE_TOLERANCE_DEG", {"BAR": 90.0, "CUBE": 45.0})
     assert not _success(seed, preset, cluster)          # any angle (before)
+
+
+def rnut_scene(deg):
+    """A bolt through a bar into a rhomb-nut lying across it; a second rhomb-nut turned
+    ``deg`` from across touching the first, its centre on the bolt's line."""
+    bolt = reg(1, "BOLT", "red", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
+    bar = reg(2, "BAR", "wood", 55, 100, 12, 60, axis=[[55, 70], [55, 130]], bar_holes=3,
+              hole_positions=[[55, 80], [55, 100], [55, 120]])
+    nut = reg(3, "RNUT", "orange", 66, 100, 10, 22)
+    c, s = math.cos(math.radians(90 + deg)), math.sin(math.radians(90 + deg))
+    loose = reg(4, "RNUT", "orange", 80, 100, 10, 22, axis=[[80 - 11 * c, 100 - 11 * s], [80 + 11 * c, 100 + 11 * s]])
+    return {"image": {"width": 640, "height": 480}, "regions": [bolt, bar, nut, loose],
+            "clusters": [[1, 2, 3, 4]], "adjacency": [[1, 2], [2, 3], [3, 4]]}
+
+
+def test_a_rhomb_nut_not_across_the_bolt_is_not_on_it(kb, monkeypatch):
+    assert assembled(kb, rnut_scene(60)) == [[1, 2, 3]]
+    assert assembled(kb, rnut_scene(0)) == [[1, 2, 3, 4]]       # across: the bolt passes the first
+    monkeypatch.setattr(parsing, "SQUARE_TOLERANCE_DEG", dict(parsing.SQUARE_TOLERANCE_DEG, RNUT=90.0))
+    assert assembled(kb, rnut_scene(60)) == [[1, 2, 3, 4]]      # any angle (before)
