@@ -205,6 +205,8 @@ def mating_features(ctx) -> dict:
     for part in nuts:
         _check_passed_objects(ctx, part, line, bolt, chain, merged, conflicts)
     _check_beyond_nut(ctx, line, chain, conflicts)
+    if chain and beside_shaft(ctx, region(ctx, chain[0]), bolt_region, line):
+        conflicts.append(f"{chain[0]} lies beside the visible shaft of {bolt}")
     merged["chains"][bolt] = chain
     merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
     merged["bolt"] = bolt
@@ -279,6 +281,30 @@ def off_square(ctx, r: dict, line: geo.Line) -> float | None:
         return None
     d = (theta - base) % (math.pi / 2)
     return math.degrees(min(d, math.pi / 2 - d))
+
+
+#: in a top view the first object on a bolt lies beyond the bolt's visible region, whose
+#: far end is the neck: its reference point no more than this many times its size before
+#: that end (flat drawings: corrected input at least 0.15 beyond it, the colour segmenter's
+#: regions at least 0.4 before; of the parts merely touching a loose bolt on its line half
+#: lie alongside its visible shaft)
+SHAFT_OVERLAP = 0.5
+
+
+def shaft_end(bolt_region: dict, line: geo.Line) -> float:
+    """How far along ``line`` the bolt's region reaches (its outline, else its axis)."""
+    pts = np.asarray(bolt_region.get("polygon") or bolt_region["axis"], float).reshape(-1, 2)
+    return max(line.along(p) for p in pts)
+
+
+def beside_shaft(ctx, r: dict, bolt_region: dict, line: geo.Line, end: float | None = None) -> bool:
+    """In a top view, whether ``r`` lies alongside the visible part of the bolt (so it is
+    not the first object on it: a bolt shows only its head and neck before that)."""
+    if ctx.meta.get("view") != "top":
+        return False
+    end = shaft_end(bolt_region, line) if end is None else end
+    a = line.along(geo.reference_point(r, line)[0])
+    return a < end - SHAFT_OVERLAP * geo.size(r)
 
 
 def square_to(ctx, r: dict, line: geo.Line) -> bool:
@@ -458,6 +484,7 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     last_along = line.along(geo.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
     load = sum(extent(ctx, label(ctx, o)) for o in chain)
     cap = capacity(ctx, bolt)
+    end = shaft_end(bolt_region, line) if last == bolt else None
     found = []
     for pid in ctx.order:
         if pid in tree or pid == bolt or pid in chain:
@@ -473,6 +500,8 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         if line.off(point) > geo.tolerance(r, bolt_region, a) or not square_to(ctx, r, line):
             continue
         if load + extent(ctx, kind) > cap + 1e-9:
+            continue
+        if end is not None and beside_shaft(ctx, r, bolt_region, line, end):
             continue
         found.append((a, pid))
     # reachable: touching the last object or the bolt, or touching a reachable object on

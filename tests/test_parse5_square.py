@@ -121,3 +121,27 @@ def test_a_rhomb_nut_not_across_the_bolt_is_not_on_it(kb, monkeypatch):
     assert assembled(kb, rnut_scene(0)) == [[1, 2, 3, 4]]       # across: the bolt passes the first
     monkeypatch.setattr(parsing, "SQUARE_TOLERANCE_DEG", dict(parsing.SQUARE_TOLERANCE_DEG, RNUT=90.0))
     assert assembled(kb, rnut_scene(60)) == [[1, 2, 3, 4]]      # any angle (before)
+
+
+def shaft_scene(x):
+    """A bolt 40 by 20 (not long enough to count as loose) and a rhomb-nut across its line
+    at ``x``, touching it."""
+    bolt = reg(1, "BOLT", "red", 30, 100, 40, 20, axis=[[10, 100], [50, 100]], head=[10, 100])
+    nut = reg(2, "RNUT", "orange", x, 104, 10, 22)
+    return {"image": {"width": 640, "height": 480}, "regions": [bolt, nut],
+            "clusters": [[1, 2]], "adjacency": [[1, 2]]}
+
+
+def test_a_part_beside_the_visible_shaft_is_not_on_the_bolt(kb, monkeypatch):
+    assert assembled(kb, shaft_scene(30)) == []
+    assert assembled(kb, shaft_scene(55)) == [[1, 2]]          # beyond the neck
+    monkeypatch.setattr(parsing, "SHAFT_OVERLAP", 1e9)
+    assert assembled(kb, shaft_scene(30)) == [[1, 2]]          # anywhere on the line (before)
+
+
+def test_rendered_loose_bolt_beside_a_loose_rhomb_nut(monkeypatch):
+    """Tuning scene 600027: a loose bolt, its shaft partly under a loose rhomb-nut lying
+    beside it, is not an assembly."""
+    assert _success(600027, "very-hard", 0)
+    monkeypatch.setattr(parsing, "SHAFT_OVERLAP", 1e9)
+    assert not _success(600027, "very-hard", 0)
