@@ -262,7 +262,33 @@ def off_square(ctx, r: dict, line: geo.Line) -> float | None:
         return None
     if str(r.get("id")) in (ctx.meta.get("labeling") or {}):
         return None
-    theta = math.radians(line.angle())
+    base = _part_angle(ctx, r)
+    if base is None:
+        return None
+    theta = math.atan2(line.direction[1], line.direction[0])
+    if r["label"] != "CUBE":     # the axis from the perpendicular
+        d = (base - theta - math.pi / 2) % math.pi
+        return math.degrees(min(d, math.pi - d))
+    d = (theta - base) % (math.pi / 2)
+    return math.degrees(min(d, math.pi / 2 - d))
+
+
+def _part_angle(ctx, r: dict) -> float | None:
+    """The direction (radians) of a part's axis, or of a cube's sides; None where it has
+    none. Kept per region in the dataset's metadata (the search asks again and again)."""
+    cache = ctx.meta.get("part_angles") if isinstance(ctx.meta, dict) else None
+    if cache is None and isinstance(ctx.meta, dict):
+        cache = ctx.meta.setdefault("part_angles", {})
+    key = (str(r.get("id")), r["label"])
+    if cache is not None and key in cache:
+        return cache[key]
+    out = _angle_of(r)
+    if cache is not None:
+        cache[key] = out
+    return out
+
+
+def _angle_of(r: dict) -> float | None:
     if r["label"] != "CUBE":
         if r["label"] != "BAR":
             f = r.get("features") or {}
@@ -271,16 +297,11 @@ def off_square(ctx, r: dict, line: geo.Line) -> float | None:
                 elong = float(f["length"]) / max(float(f["width"]), 1e-6)
             if elong is None or float(elong) < AXIS_ELONGATION:
                 return None     # round: no axis to be square
-        a0, a1 = (np.asarray(p, float) for p in r["axis"])
-        if np.linalg.norm(a1 - a0) < 1e-6:
+        (x0, y0), (x1, y1) = r["axis"]
+        if math.hypot(x1 - x0, y1 - y0) < 1e-6:
             return None
-        d = (math.atan2(a1[1] - a0[1], a1[0] - a0[0]) - theta - math.pi / 2) % math.pi
-        return math.degrees(min(d, math.pi - d))
-    base = geo.side_angle(r.get("polygon"))
-    if base is None:
-        return None
-    d = (theta - base) % (math.pi / 2)
-    return math.degrees(min(d, math.pi / 2 - d))
+        return math.atan2(y1 - y0, x1 - x0)
+    return geo.side_angle(r.get("polygon"))
 
 
 #: in a top view the first object on a bolt lies beyond the bolt's visible region, whose
@@ -294,7 +315,7 @@ SHAFT_OVERLAP = 0.5
 def shaft_end(bolt_region: dict, line: geo.Line) -> float:
     """How far along ``line`` the bolt's region reaches (its outline, else its axis)."""
     pts = np.asarray(bolt_region.get("polygon") or bolt_region["axis"], float).reshape(-1, 2)
-    return max(line.along(p) for p in pts)
+    return float(((pts - np.asarray(line.origin)) @ np.asarray(line.direction)).max())
 
 
 def beside_shaft(ctx, r: dict, bolt_region: dict, line: geo.Line, end: float | None = None) -> bool:
