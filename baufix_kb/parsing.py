@@ -191,6 +191,8 @@ def mating_features(ctx) -> dict:
     line = geo.bolt_line(bolt_region)
     chain = list(merged["chains"].get(bolt, []))
     behind = []
+    order = misc_order(ctx, miscs, line)
+    miscs = [miscs[k] for k in order]
     steps = [(m, MISC_KINDS) for m in miscs] + [(n, NUT_KINDS) for n in nuts]
     for p in both:  # one found assembly gives the misc and the nut feature (A.2)
         steps += [(p, MISC_KINDS), (p, NUT_KINDS)]
@@ -203,12 +205,146 @@ def mating_features(ctx) -> dict:
     for part in nuts:
         _check_passed_objects(ctx, part, line, bolt, chain, merged, conflicts)
     _check_beyond_nut(ctx, line, chain, conflicts)
+    if chain and beside_shaft(ctx, region(ctx, chain[0]), bolt_region, line):
+        conflicts.append(f"{chain[0]} lies beside the visible shaft of {bolt}")
     merged["chains"][bolt] = chain
     merged["load"][bolt] = sum(extent(ctx, label(ctx, o)) for o in chain)
     merged["bolt"] = bolt
     merged["conflicts"] = conflicts
     merged["behind"] = behind
+    merged["misc_order"] = order
     return merged
+
+
+def misc_order(ctx, miscs, line: geo.Line) -> list[int]:
+    """The MISC-PARTs of an ASSEMBLY in their order on the bolt (indices into ``miscs``).
+
+    Found from the bolt (:func:`_in_front`), they come nearest the head first: each next
+    object lies less than a quarter of its size before the last one, and one taken before
+    a nearer one (a tie) lies at most half its size beyond it. Found from the nut outwards
+    (3.2.1: a nut part first, the bolt last) they come in the opposite order. So a sequence
+    whose objects lie ever nearer the head, one step of which the forward search cannot
+    have made, is read the other way round; the forward search's ties keep their order."""
+    n = len(miscs)
+    if n < 2:
+        return list(range(n))
+    pos = []
+    for m in miscs:
+        objs = attach_objects(ctx, m, line, MISC_KINDS)
+        if not objs:
+            return list(range(n))
+        r = region(ctx, objs[0])
+        pos.append((line.along(geo.reference_point(r, line)[0]), geo.size(r)))
+    drops = [(pos[k][0] - pos[k + 1][0], pos[k][1], pos[k + 1][1]) for k in range(n - 1)]
+    if all(d > 0 for d, _, _ in drops) and any(d > 0.5 * s0 or d >= 0.25 * s1 for d, s0, s1 in drops):
+        return list(range(n))[::-1]
+    return list(range(n))
+
+
+#: in a top view (:func:`baufix_kb.clusters.view_of`) the most (degrees) a bar's axis may be
+#: off square to the line of a bolt through it, and a cube's sides off the line of a bolt
+#: entering it; rhomb-nuts, rings and fellies lie across the bolt, their long axis square to
+#: it (flat drawings, regions of the colour segmenter: 99 % of the bolts' bars within 13
+#: degrees, cubes 15, rhomb-nuts 15, rings 15, fellies 7; a part lying there by chance is
+#: at any angle)
+SQUARE_TOLERANCE_DEG = {"BAR": 20.0, "CUBE": 20.0, "RNUT": 25.0, "RING": 25.0, "FELLY": 20.0}
+#: an object is this many times longer than wide before its axis counts (:func:`off_square`)
+AXIS_ELONGATION = 1.5
+
+
+def off_square(ctx, r: dict, line: geo.Line) -> float | None:
+    """How far (degrees) a part in a top view is from square to ``line``: the axis of a bar
+    (or of an elongated rhomb-nut, ring or felly) from the perpendicular, a cube's sides
+    (:func:`geometry.side_angle`) from the line; None where that does not apply (sockets,
+    round regions, oblique views, no outline, and a region a competing labeling gave
+    another label: it has the shape of what the segmenter took it for)."""
+    if ctx.meta.get("view") != "top" or r["label"] not in SQUARE_TOLERANCE_DEG:
+        return None
+    if str(r.get("id")) in (ctx.meta.get("labeling") or {}):
+        return None
+    base = _part_angle(ctx, r)
+    if base is None:
+        return None
+    theta = math.atan2(line.direction[1], line.direction[0])
+    if r["label"] != "CUBE":     # the axis from the perpendicular
+        d = (base - theta - math.pi / 2) % math.pi
+        return math.degrees(min(d, math.pi - d))
+    d = (theta - base) % (math.pi / 2)
+    return math.degrees(min(d, math.pi / 2 - d))
+
+
+def _part_angle(ctx, r: dict) -> float | None:
+    """The direction (radians) of a part's axis, or of a cube's sides; None where it has
+    none. Kept per region in the dataset's metadata (the search asks again and again)."""
+    cache = ctx.meta.get("part_angles") if isinstance(ctx.meta, dict) else None
+    if cache is None and isinstance(ctx.meta, dict):
+        cache = ctx.meta.setdefault("part_angles", {})
+    key = (str(r.get("id")), r["label"])
+    if cache is not None and key in cache:
+        return cache[key]
+    out = _angle_of(r)
+    if cache is not None:
+        cache[key] = out
+    return out
+
+
+def _angle_of(r: dict) -> float | None:
+    if r["label"] != "CUBE":
+        if r["label"] != "BAR":
+            f = r.get("features") or {}
+            elong = f.get("elongation")
+            if elong is None and f.get("length") and f.get("width"):
+                elong = float(f["length"]) / max(float(f["width"]), 1e-6)
+            if elong is None or float(elong) < AXIS_ELONGATION:
+                return None     # round: no axis to be square
+        (x0, y0), (x1, y1) = r["axis"]
+        if math.hypot(x1 - x0, y1 - y0) < 1e-6:
+            return None
+        return math.atan2(y1 - y0, x1 - x0)
+    return geo.side_angle(r.get("polygon"))
+
+
+#: in a top view the first object on a bolt lies beyond the bolt's visible region, whose
+#: far end is the neck: its reference point no more than this many times its size before
+#: that end (flat drawings: corrected input at least 0.15 beyond it, the colour segmenter's
+#: regions at least 0.4 before; of the parts merely touching a loose bolt on its line half
+#: lie alongside its visible shaft)
+SHAFT_OVERLAP = 0.5
+
+
+def shaft_end(bolt_region: dict, line: geo.Line) -> float:
+    """How far along ``line`` the bolt's region reaches (its outline, else its axis)."""
+    pts = np.asarray(bolt_region.get("polygon") or bolt_region["axis"], float).reshape(-1, 2)
+    return float(((pts - np.asarray(line.origin)) @ np.asarray(line.direction)).max())
+
+
+def beside_shaft(ctx, r: dict, bolt_region: dict, line: geo.Line, end: float | None = None) -> bool:
+    """In a top view, whether ``r`` lies alongside the visible part of the bolt (so it is
+    not the first object on it: a bolt shows only its head and neck before that)."""
+    if ctx.meta.get("view") != "top":
+        return False
+    end = shaft_end(bolt_region, line) if end is None else end
+    a = line.along(geo.reference_point(r, line)[0])
+    return a < end - SHAFT_OVERLAP * geo.size(r)
+
+
+def square_to(ctx, r: dict, line: geo.Line) -> bool:
+    """Whether a bolt on ``line`` can pass or enter ``r`` (see :func:`off_square`): square
+    to the line, or a cube square to the line from the bolt's head to its centre (a bolt's
+    axis estimated from the short region of its head may be some tens of degrees off; a
+    bolt enters a cube at the middle of a face, on the line to its centre. Not so for a
+    bar: the line from the head to its nearest hole has any direction)."""
+    off = off_square(ctx, r, line)
+    if off is None or off <= SQUARE_TOLERANCE_DEG[r["label"]]:
+        return True
+    if r["label"] != "CUBE":
+        return False
+    point = geo.center(r)
+    head = np.asarray(line.origin, float)
+    if np.linalg.norm(point - head) < 1e-6:
+        return False
+    off = off_square(ctx, r, geo.Line(tuple(head), tuple(geo.unit(point - head))))
+    return off is not None and off <= SQUARE_TOLERANCE_DEG[r["label"]]
 
 
 def _check_beyond_nut(ctx, line, chain, conflicts):
@@ -255,6 +391,8 @@ def _attach(ctx, merged, conflicts, behind, chain, bolt, line, obj):
         behind.append(obj)
     if obj in chain:
         return
+    if not square_to(ctx, r, line):
+        conflicts.append(f"{obj} is not square to {bolt}")
     if chain and label(ctx, chain[-1]) == "CUBE":
         # the bolt passes through the cube before: it leaves by the opposite hole
         prev = chain[-1]
@@ -367,6 +505,7 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     last_along = line.along(geo.reference_point(region(ctx, last), line)[0]) if last != bolt else 0.0
     load = sum(extent(ctx, label(ctx, o)) for o in chain)
     cap = capacity(ctx, bolt)
+    end = shaft_end(bolt_region, line) if last == bolt else None
     found = []
     for pid in ctx.order:
         if pid in tree or pid == bolt or pid in chain:
@@ -379,9 +518,11 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
         a = line.along(point)
         if a <= last_along - 0.25 * geo.size(r) or a <= 0:
             continue
-        if line.off(point) > geo.tolerance(r, bolt_region, a):
+        if line.off(point) > geo.tolerance(r, bolt_region, a) or not square_to(ctx, r, line):
             continue
         if load + extent(ctx, kind) > cap + 1e-9:
+            continue
+        if end is not None and beside_shaft(ctx, r, bolt_region, line, end):
             continue
         found.append((a, pid))
     # reachable: touching the last object or the bolt, or touching a reachable object on
