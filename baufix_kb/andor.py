@@ -9,6 +9,8 @@ each written as a high-level assembly sequence plan (:func:`structure_plan`, Fig
 """
 from __future__ import annotations
 
+from collections import Counter
+from itertools import chain as _chain
 from typing import Iterator
 
 import networkx as nx
@@ -18,6 +20,8 @@ from ernest.errors import InputError
 
 from .chains import (BOLT_TYPES, NUT_TYPES, Assembly, Decomposition, Subassembly, decompositions,
                      format_subassembly)
+
+_flat = _chain.from_iterable
 
 __all__ = ["andor_graph", "count_structures", "count_structures_within", "canonical_subassembly",
            "iter_structures", "structure_plan",
@@ -126,30 +130,25 @@ def canonical_subassembly(chains, orders, is_nut) -> tuple:
     >>> canonical_subassembly(((0, 1),), (), nut) == canonical_subassembly(((4, 5),), (), nut)
     False
     """
-    occ: dict = {}
-    for c in chains:
-        for o in c:
-            occ[o] = occ.get(o, 0) + 1
-    ordered = sorted(((len(c), tuple([(is_nut[o], occ[o]) for o in c])), c) for c in chains)
-    ren: dict = {}
-    for _sig, c in ordered:
-        for o in c:
-            if o not in ren:
-                ren[o] = len(ren)
-    for seq in orders:  # (order constraints lie within the chains' objects)
-        for o in seq:
-            if o not in ren:
-                ren[o] = len(ren)
-    rename = ren.__getitem__
-    return (tuple(tuple(map(rename, c)) for _sig, c in ordered),
-            tuple(sorted(tuple(map(rename, seq)) for seq in orders)),
-            tuple(sorted(ren[o] for o in ren if is_nut[o])))
+    occ = Counter(_flat(chains))
+    # the per-position signature as one int (nut first, then the occurrences): the same
+    # order as the pairs (is_nut, occ), without building a tuple per object
+    code = {o: k + 1024 if is_nut[o] else k for o, k in occ.items()}.__getitem__
+    ordered = sorted([((len(c), tuple(map(code, c))), c) for c in chains])
+    # objects numbered by first occurrence (a dict keeps its insertion order); order
+    # constraints lie within the chains' objects
+    objs = list(dict.fromkeys(_flat([c for _sig, c in ordered] + list(orders))))
+    rename = {o: i for i, o in enumerate(objs)}.__getitem__
+    return (tuple([tuple(map(rename, c)) for _sig, c in ordered]),
+            tuple(sorted([tuple(map(rename, seq)) for seq in orders])),
+            tuple([i for i, o in enumerate(objs) if is_nut[o]]))
 
 
 class _FastCounter:
     """Counting on integer-coded subassemblies: objects are bit positions, a subassembly is
-    the sorted tuple of its chains (tuples of ints) plus its sorted order constraints; the
-    memo is keyed by :func:`canonical_subassembly`."""
+    the tuple of its chains (tuples of ints, sorted -- by their bolts, as no two chains
+    share one) plus its sorted order constraints; the memo is keyed by
+    :func:`canonical_subassembly`."""
 
     def __init__(self, assembly: Assembly, max_subassemblies: int | None = None):
         names = assembly.objects
@@ -160,6 +159,7 @@ class _FastCounter:
         self.memo: dict = {}
         self.known: dict = {}   # subassembly as met -> its count (the memo, by canonical key)
         self.masks: dict = {}
+        self.cuts: dict = {}    # chain -> (kept chain or None, its mask), see _cut
         self.budget = max_subassemblies
         self.exhausted = False
 
@@ -172,143 +172,220 @@ class _FastCounter:
             self.masks[chain] = m
         return m
 
+    def _cut(self, c):
+        """Loosening chain ``c``: ``None`` if it ends in no nut, else (the chain that stays,
+        up to the nut before the last, or None; its mask, or 0)."""
+        is_nut = self.is_nut
+        if not is_nut[c[-1]]:
+            cut = None
+        else:
+            j = 0
+            for i in range(len(c) - 2, 0, -1):
+                if is_nut[c[i]]:
+                    j = i
+                    break
+            cut = (c[:j + 1], self.mask(c[:j + 1])) if j else (None, 0)
+        self.cuts[c] = cut
+        return cut
+
     def count(self) -> int:
         if not self.root[0]:
             return 1
         return self._count(self.root)
 
     def _count(self, sub) -> int:
-        value = self.known.get(sub)  # this very subassembly counted before: one lookup
+        known = self.known
+        value = known.get(sub)  # this very subassembly counted before: one lookup
         if value is not None:
             return value
         memo = self.memo
         key = canonical_subassembly(sub[0], sub[1], self.is_nut)
         value = memo.get(key)
         if value is not None:
-            self.known[sub] = value
+            known[sub] = value
             return value
         if self.exhausted or (self.budget is not None and len(memo) >= self.budget):
             self.exhausted = True
             return 0  # beyond the budget: counted as nothing (a lower bound)
         total = 0
+        count = self._count
         for parts in self._decompositions(*sub):
             prod = 1
             for p in parts:
-                if p is not None and (p[1] or len(p[0]) > 1):  # one chain alone: 1 structure
-                    prod *= self._count(p)
+                if p is not None:  # (elementary objects and lone chains are not parts here)
+                    value = known.get(p)
+                    prod *= value if value is not None else count(p)
                     if not prod:
                         break
             total += prod
         if not self.exhausted:  # a total cut by the budget is no exact memo entry
-            memo[key] = self.known[sub] = total
+            memo[key] = known[sub] = total
         return total
 
     def _decompositions(self, chains, orders):
-        is_nut, mask, masks = self.is_nut, self.mask, self.masks
-        # the components of the chains before and after each one, once per subassembly:
-        # those without chain x are then prefix[x] and suffix[x + 1] merged (a few
-        # components), instead of every other chain merged one by one for every x
-        prefix, comps = [[]], []
+        """Each way to loosen one chain of the subassembly: the list of its parts in order
+        (bolt part, misc parts, nut part), each ``(chains, orders)`` or ``None`` for an
+        elementary object or a single chain without constraints (one structure)."""
+        mask, cuts = self.mask, self.cuts
+        cms = [mask(d) for d in chains]
+        full = 0
+        for m in cms:
+            full |= m
+        # a part's chains are those whose bolt (first object) it holds: found from the
+        # bits of its mask, lowest first, which is the chains' (sorted) order
+        by_bolt = {d[0]: d for d in chains}
+        bolts = 0
         for d in chains:
-            comps = _merged(comps, mask(d), [d])
+            bolts |= 1 << d[0]
+        # the components (masks) of the chains before and after each one, once per
+        # subassembly: those without chain x are then prefix[x] and suffix[x + 1] merged
+        prefix, comps = [[]], []
+        for m in cms:
+            comps = _merged(comps, m)
             prefix.append(comps)
         suffix, comps = [[]], []
-        for d in reversed(chains):
-            comps = _merged(comps, mask(d), [d])
+        for m in reversed(cms):
+            comps = _merged(comps, m)
             suffix.append(comps)
         suffix.reverse()
         order_masks = [(seq, mask(seq)) for seq in orders]
         for x, c in enumerate(chains):
-            nut = c[-1]
-            if not is_nut[nut]:
+            cut = cuts[c] if c in cuts else self._cut(c)
+            if cut is None:
                 continue
-            j = 0
-            for i in range(len(c) - 2, 0, -1):
-                if is_nut[c[i]]:
-                    j = i
-                    break
-            kept = c[:j + 1]
-            comps = prefix[x]  # [mask, [chains]] pairwise disjoint
-            for cm, cch in suffix[x + 1]:
-                comps = _merged(comps, cm, cch)
-            if len(kept) > 1:
-                comps = _merged(comps, mask(kept), [kept])
-            else:
-                comps = list(comps)  # (comp_of below appends to it)
-
-            def comp_of(o):
-                bit = 1 << o
-                for k, (cm, _cch) in enumerate(comps):
-                    if cm & bit:
-                        return k
-                comps.append((bit, []))
-                return len(comps) - 1
-            b, n = comp_of(c[0]), comp_of(nut)
-            if b == n:
+            kept, kept_mask = cut
+            comps = _joined(prefix[x], suffix[x + 1], kept_mask)
+            # the parts in their order along c: the bolt's, those of the loosened objects
+            # as first met, the nut's (objects in no component are elementary parts); c
+            # must run through them in this order (a later object in an earlier part fails)
+            bolt = _component(comps, c[0])
+            nut = _component(comps, c[-1])
+            if bolt == nut:
                 continue
-            order = [b]
-            comp_index = {c[0]: b, nut: n}
-            for o in c[j + 1:-1]:
-                k = comp_of(o)
-                comp_index[o] = k
-                if k not in order and k != n:
-                    order.append(k)
-            order.append(n)
-            seqs = [(c, mask(c))] + order_masks
-            rank = {k: r for r, k in enumerate(order)}
+            ordered = [bolt]
+            seen = cur = bolt
+            seen |= nut
             ok = True
-            for seq in (c, *orders):
-                last = -1
-                for o in seq:
-                    k = comp_index.get(o)
-                    if k is None:
-                        k = comp_index[o] = comp_of(o)
-                    r = rank.get(k)
-                    if r is None or r < last:
-                        ok = False
-                        break
-                    last = r
-                if not ok:
+            for o in c[len(kept) if kept else 1:-1]:
+                bit = 1 << o
+                if cur & bit:
+                    continue
+                if seen & bit:
+                    if nut & bit and cur != nut:
+                        cur = nut  # from here on, only the nut's part
+                        continue
+                    ok = False
                     break
-            if not ok or len(comps) != len(order):
+                if cur == nut:
+                    ok = False
+                    break
+                cur = _component(comps, o)
+                ordered.append(cur)
+                seen |= cur
+            # a component off the chain: not one bolt part, misc parts, nut part
+            if not ok or seen != full:
+                continue
+            ordered.append(nut)
+            # every order constraint must run through the parts in order too
+            if orders and not all([_runs_through(seq, ordered) for seq in orders]):
                 continue
             parts = []
-            for k in order:
-                cm, cch = comps[k]
-                if not cch:
+            c_mask = cms[x]
+            for m in ordered:
+                if not m & (m - 1):
                     parts.append(None)  # an elementary object
                     continue
-                cch = tuple(sorted(cch))
+                mine = []
+                b = m & bolts
+                while b:
+                    low = b & -b
+                    b ^= low
+                    d = by_bolt[low.bit_length() - 1]
+                    if d is c:
+                        d = kept
+                        if d is None:
+                            continue
+                    mine.append(d)
                 sub_orders = []
-                chain_masks = None
-                for seq, sm in seqs:
-                    rm = sm & cm  # the objects of seq in this part
-                    if not rm & (rm - 1):
-                        continue  # fewer than two
-                    restricted = tuple(o for o in seq if cm >> o & 1)
-                    if chain_masks is None:  # (every chain's mask is known by now)
-                        chain_masks = [(masks[d], d) for d in cch]
-                    # implied by a chain that holds all its objects in this order; the
-                    # masks rule out most chains before the order is looked at
-                    if not any(not rm & ~dm and _subsequence(restricted, d) for dm, d in chain_masks):
-                        sub_orders.append(restricted)
-                parts.append((cch, tuple(sorted(set(sub_orders))) if sub_orders else ()))
+                rm = c_mask & m  # the objects of c in this part
+                if rm & (rm - 1) and (m != bolt or rm != kept_mask):  # (kept implies its own)
+                    _add_order(sub_orders, c, m, rm, mine, self.masks)
+                for seq, sm in order_masks:
+                    rm = sm & m
+                    if rm & (rm - 1):
+                        _add_order(sub_orders, seq, m, rm, mine, self.masks)
+                if sub_orders:
+                    parts.append((tuple(mine), tuple(sorted(set(sub_orders)))))
+                elif len(mine) > 1:
+                    parts.append((tuple(mine), ()))
+                else:
+                    parts.append(None)  # one chain alone: one structure
             yield parts
 
 
-def _merged(comps: list, m: int, ch: list) -> list:
-    """Pairwise disjoint components ``[(mask, chains)]`` with a part of mask ``m`` holding
-    ``ch`` added (joined to every component it meets; a new list, ``comps`` unchanged)."""
-    ch = list(ch)
+def _add_order(sub_orders: list, seq, m: int, rm: int, mine, masks) -> None:
+    """Append ``seq`` restricted to the part of mask ``m`` (``rm``: those objects, two or
+    more) unless a chain of the part holds them all in this order (the masks rule out most
+    chains before the order is looked at)."""
+    restricted = [o for o in seq if m >> o & 1]
+    for d in mine:
+        if not rm & ~masks[d] and _subsequence(restricted, d):
+            return
+    sub_orders.append(tuple(restricted))
+
+
+def _merged(comps: list, m: int) -> list:
+    """Pairwise disjoint component masks with a part of mask ``m`` added (joined to every
+    component it meets; a new list, ``comps`` unchanged)."""
     rest = []
-    for cm, cch in comps:
+    for cm in comps:
         if cm & m:
             m |= cm
-            ch += cch
         else:
-            rest.append((cm, cch))
-    rest.append((m, ch))
+            rest.append(cm)
+    rest.append(m)
     return rest
+
+
+def _joined(comps: list, more: list, m: int) -> list:
+    """The components of ``comps`` and ``more`` (each pairwise disjoint) and, if not 0, of
+    ``m``: :func:`_merged` for each, in one call."""
+    for cm in more:
+        rest = []
+        for k in comps:
+            if k & cm:
+                cm |= k
+            else:
+                rest.append(k)
+        rest.append(cm)
+        comps = rest
+    if m:
+        comps = _merged(comps, m)
+    return comps
+
+
+def _component(comps: list, o: int) -> int:
+    """The mask of the component holding object ``o`` (just its bit if none does)."""
+    bit = 1 << o
+    for cm in comps:
+        if cm & bit:
+            return cm
+    return bit
+
+
+def _runs_through(seq, ordered: list) -> bool:
+    """Every object of ``seq`` lies in one of the masks ``ordered``, in non-decreasing
+    position along ``seq``."""
+    r, last = 0, len(ordered) - 1
+    m = ordered[0]
+    for o in seq:
+        bit = 1 << o
+        while not m & bit:
+            if r == last:
+                return False  # in an earlier part (or none)
+            r += 1
+            m = ordered[r]
+    return True
 
 
 def _subsequence(short, long) -> bool:
