@@ -231,12 +231,8 @@ class _FastCounter:
         full = 0
         for m in cms:
             full |= m
-        # a part's chains are those whose bolt (first object) it holds: found from the
-        # bits of its mask, lowest first, which is the chains' (sorted) order
-        by_bolt = {d[0]: d for d in chains}
-        bolts = 0
-        for d in chains:
-            bolts |= 1 << d[0]
+        # a part's chains are those whose bolt (first object) it holds
+        bolt_bits = [(1 << d[0], d) for d in chains]
         # the components (masks) of the chains before and after each one, once per
         # subassembly: those without chain x are then prefix[x] and suffix[x + 1] merged
         prefix, comps = [[]], []
@@ -287,32 +283,28 @@ class _FastCounter:
                 continue
             ordered.append(nut)
             # every order constraint must run through the parts in order too
-            if orders and not all([_runs_through(seq, ordered) for seq in orders]):
+            if orders and not _all_run_through(orders, ordered):
                 continue
             parts = []
             c_mask = cms[x]
+            mine_of = bolt_bits.copy()
+            mine_of[x] = (1 << c[0], kept) if kept else (0, None)
             for m in ordered:
                 if not m & (m - 1):
                     parts.append(None)  # an elementary object
                     continue
-                mine = []
-                b = m & bolts
-                while b:
-                    low = b & -b
-                    b ^= low
-                    d = by_bolt[low.bit_length() - 1]
-                    if d is c:
-                        d = kept
-                        if d is None:
-                            continue
-                    mine.append(d)
+                mine = [d for bit, d in mine_of if m & bit]
                 sub_orders = []
                 rm = c_mask & m  # the objects of c in this part
                 if rm & (rm - 1) and (m != bolt or rm != kept_mask):  # (kept implies its own)
                     _add_order(sub_orders, c, m, rm, mine, self.masks)
                 for seq, sm in order_masks:
                     rm = sm & m
-                    if rm & (rm - 1):
+                    if rm == sm:
+                        # whole in the part: no chain of it implies seq, as none of the
+                        # parent's did (kept is a prefix of one of them)
+                        sub_orders.append(seq)
+                    elif rm & (rm - 1):
                         _add_order(sub_orders, seq, m, rm, mine, self.masks)
                 if sub_orders:
                     parts.append((tuple(mine), tuple(sorted(set(sub_orders)))))
@@ -373,18 +365,20 @@ def _component(comps: list, o: int) -> int:
     return bit
 
 
-def _runs_through(seq, ordered: list) -> bool:
-    """Every object of ``seq`` lies in one of the masks ``ordered``, in non-decreasing
-    position along ``seq``."""
-    r, last = 0, len(ordered) - 1
-    m = ordered[0]
-    for o in seq:
-        bit = 1 << o
-        while not m & bit:
-            if r == last:
-                return False  # in an earlier part (or none)
-            r += 1
-            m = ordered[r]
+def _all_run_through(seqs, ordered: list) -> bool:
+    """Every object of each of ``seqs`` lies in one of the masks ``ordered``, in
+    non-decreasing position along the sequence."""
+    last = len(ordered) - 1
+    first = ordered[0]
+    for seq in seqs:
+        r, m = 0, first
+        for o in seq:
+            bit = 1 << o
+            while not m & bit:
+                if r == last:
+                    return False  # in an earlier part (or none)
+                r += 1
+                m = ordered[r]
     return True
 
 
