@@ -579,3 +579,19 @@ def test_plan_random_buildable_gives_plans_that_render_draws(tmp_path, capsys):
             refused += 1
             assert status == 2 and "cannot be built in 3-D" in err and "would" in err
     assert refused >= 1
+
+
+@pytest.mark.parametrize("cyclic", [False, True])
+def test_fast_counter_agrees_with_plain_memo_on_random_assemblies(cyclic):
+    """The optimised counter (masks, bolt bits, order checks fused) against the plain
+    memoised recursion over :func:`baufix_kb.chains.decompositions`, on acyclic and on
+    cyclic assemblies (bolts through further bars, so order constraints arise)."""
+    from baufix_kb.andor import _FastCounter
+    with_orders = 0
+    for n in (6, 8, 10):
+        for seed in range(3):
+            a = random_assembly(n, seed=100 * n + seed, p_extra_bar=0.6 if cyclic else 0.0)
+            fc = _FastCounter(a)
+            assert fc.count() == _plain_memo_count(a), (n, seed, a.chains)
+            with_orders += any(orders for _chains, orders in fc.known)
+    assert (with_orders > 0) == cyclic  # the cyclic ones did exercise order constraints
