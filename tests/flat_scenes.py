@@ -1,5 +1,6 @@
 """Shared scenes of the flat-renderer tests: eight random 3-bolt assemblies per 640×480
-image (the renderer's smallest scale, 0.9-1.2 px/mm), segmented and matched to the truth."""
+image (the renderer's smallest scale, 0.9-1.2 px/mm), segmented and matched to the truth;
+and the evaluation's success on one cluster of a rendered scene."""
 from baufix_kb.planar import random_planar_plan
 from baufix_kb.vision.evaluate import match
 from baufix_kb.vision.render import render_scene
@@ -27,3 +28,12 @@ def parts_found(seeds, label, same_label=False):
         found += sum(m.get(p["id"]) is not None and
                      (not same_label or by[m[p["id"]]]["label"] == label) for p in parts)
     return found, total
+
+
+def corrected_success(seed, preset, cluster) -> bool:
+    """Whether ``ernest evaluate``'s corrected input (truth labels) gets cluster ``cluster``
+    of the flat scene of ``seed`` and ``preset`` right."""
+    from baufix_kb import evaluation as ev
+    scene = ev.make_scene(ev.SceneSpec(f"flat-{preset}-{seed}", "flat", seed, preset))
+    tasks = ev.cluster_tasks(ev._kb(), ev.corrected_input(scene), scene, "corrected")
+    return next(t.success for t in tasks if t.cluster == cluster)

@@ -10,8 +10,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from baufix_kb import evaluation as ev
 from baufix_kb import parsing
+from flat_scenes import corrected_success
 from baufix_kb import geometry as geo
 from ernest.instances import Instance, Primitive
 
@@ -56,14 +56,8 @@ def test_a_tie_the_forward_search_tried_keeps_its_order():
 SCENES = [(600006, "hard", 0), (600086, "hard", 1), (600071, "very-hard", 1)]
 
 
-def _success(seed, preset, cluster):
-    scene = ev.make_scene(ev.SceneSpec(f"flat-{preset}-{seed}", "flat", seed, preset))
-    tasks = ev.cluster_tasks(ev._kb(), ev.corrected_input(scene), scene, "corrected")
-    return next(t.success for t in tasks if t.cluster == cluster)
-
-
 @pytest.mark.parametrize("seed, preset, cluster", SCENES)
 def test_rendered_clusters_found_from_the_nut_are_right(seed, preset, cluster, monkeypatch):
-    assert _success(seed, preset, cluster)
+    assert corrected_success(seed, preset, cluster)
     monkeypatch.setattr(parsing, "misc_order", lambda ctx, miscs, line: list(range(len(miscs))))
-    assert not _success(seed, preset, cluster)         # as the order was found (before)
+    assert not corrected_success(seed, preset, cluster)         # as the order was found (before)

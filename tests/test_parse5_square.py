@@ -9,9 +9,9 @@ import math
 
 import pytest
 
-from baufix_kb import evaluation as ev
 from baufix_kb import geometry as geo
 from baufix_kb import parsing
+from flat_scenes import corrected_success
 from baufix_kb.clusters import view_of
 from baufix_kb.detect import detect, summarize
 from ernest import load_kb
@@ -90,17 +90,11 @@ def test_off_square_of_a_bar(axis_deg, expected):
 SCENES = [(600055, "very-hard", 6), (600018, "hard", 1), (600062, "hard", 1)]
 
 
-def _success(seed, preset, cluster):
-    scene = ev.make_scene(ev.SceneSpec(f"flat-{preset}-{seed}", "flat", seed, preset))
-    tasks = ev.cluster_tasks(ev._kb(), ev.corrected_input(scene), scene, "corrected")
-    return next(t.success for t in tasks if t.cluster == cluster)
-
-
 @pytest.mark.parametrize("seed, preset, cluster", SCENES)
 def test_rendered_clusters_without_parts_lying_there_by_chance(seed, preset, cluster, monkeypatch):
-    assert _success(seed, preset, cluster)
+    assert corrected_success(seed, preset, cluster)
     monkeypatch.setattr(parsing, "SQUARE_TOLERANCE_DEG", {"BAR": 90.0, "CUBE": 45.0})
-    assert not _success(seed, preset, cluster)          # any angle (before)
+    assert not corrected_success(seed, preset, cluster)          # any angle (before)
 
 
 def rnut_scene(deg):
@@ -142,6 +136,6 @@ def test_a_part_beside_the_visible_shaft_is_not_on_the_bolt(kb, monkeypatch):
 def test_rendered_loose_bolt_beside_a_loose_rhomb_nut(monkeypatch):
     """Tuning scene 600027: a loose bolt, its shaft partly under a loose rhomb-nut lying
     beside it, is not an assembly."""
-    assert _success(600027, "very-hard", 0)
+    assert corrected_success(600027, "very-hard", 0)
     monkeypatch.setattr(parsing, "SHAFT_OVERLAP", 1e9)
-    assert not _success(600027, "very-hard", 0)
+    assert not corrected_success(600027, "very-hard", 0)
