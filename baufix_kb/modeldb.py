@@ -488,11 +488,14 @@ class _Stored:
                 or any(a in s["edge_nonscalar"] or a in ("source", "target") for a in enames):
             return None
         out = []
-        for labels, names in ((s["vertex_labels"], vnames), (s["edge_labels"], enames)):
-            c = Counter()
-            for d, n in labels:
-                c[tuple(map(d.get, names))] += n
-            out.append(c)
+        try:
+            for labels, names in ((s["vertex_labels"], vnames), (s["edge_labels"], enames)):
+                c = Counter()
+                for d, n in labels:
+                    c[tuple(map(d.get, names))] += n
+                out.append(c)
+        except TypeError:  # not as graph_summary writes it: the graph's own reading
+            return None
         return out[0], out[1]
 
     def max_degree(self) -> int:

@@ -307,16 +307,17 @@ class GraphLabels:
         self = cls.__new__(cls)
         self._graph, self._make_graph = None, make_graph
         self.directed, self.multigraph = True, False
-        self.nodes = [v["id"] for v in data["nodes"]]
-        self.node_data = [{k: x for k, x in v.items() if k != "id"} for v in data["nodes"]]
-        index = {v: i for i, v in enumerate(self.nodes)}
-        if len(index) != len(self.nodes):
-            raise ValueError("node-link labels: repeated vertex")
         try:
+            self.nodes = [v["id"] for v in data["nodes"]]
+            self.node_data = [{k: x for k, x in v.items() if k != "id"} for v in data["nodes"]]
+            index = {v: i for i, v in enumerate(self.nodes)}
             edges = sorted(((index[e["source"]], index[e["target"]], e) for e in data["edges"]),
                            key=lambda t: t[0])
-        except KeyError:
-            raise ValueError("node-link labels: an edge to an unknown vertex") from None
+        except (KeyError, TypeError, AttributeError):
+            raise ValueError("node-link labels: a vertex without an id, or an edge to an "
+                             "unknown vertex") from None
+        if len(index) != len(self.nodes):
+            raise ValueError("node-link labels: repeated vertex")
         if len({(u, v) for u, v, _ in edges}) != len(edges):
             raise ValueError("node-link labels: repeated edge")
         self.edge_data = [{k: x for k, x in e.items() if k not in ("source", "target")}
@@ -531,7 +532,7 @@ class _State:
 
     def copy(self, costs: bool = True):
         """A copy; without ``costs``, ``C`` and ``Cb`` are shared (the caller replaces them).
-        (Spelt out: a loop over the slots cost a sixth of a search.)"""
+        (Spelt out: a loop over the slots took 15 % of the state updates' time.)"""
         new = _State.__new__(_State)
         new.C = self.C.copy() if costs else self.C
         new.Cb = self.Cb.copy() if costs else self.Cb

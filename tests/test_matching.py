@@ -220,6 +220,10 @@ def test_labels_from_node_link_data_match_as_the_graph_does():
         GraphLabels.from_node_link({"nodes": [{"id": 1}], "edges": [{"source": 1, "target": 2}]})
     with pytest.raises(ValueError):
         GraphLabels.from_node_link({"directed": False, "nodes": [], "edges": []})
+    for bad in ({"nodes": [{"id": [1]}], "edges": []}, {"nodes": [{"t": 1}], "edges": []},
+                {"nodes": [{"id": 1}, {"id": 1}], "edges": []}):
+        with pytest.raises(ValueError):
+            GraphLabels.from_node_link(bad)
 
 
 def test_lower_bound_is_admissible():
