@@ -226,8 +226,8 @@ class _FastCounter:
         """Each way to loosen one chain of the subassembly: the list of its parts in order
         (bolt part, misc parts, nut part), each ``(chains, orders)`` or ``None`` for an
         elementary object or a single chain without constraints (one structure)."""
-        mask, cuts = self.mask, self.cuts
-        cms = [mask(d) for d in chains]
+        mask, masks, cuts = self.mask, self.masks, self.cuts
+        cms = [masks.get(d) or mask(d) for d in chains]
         full = 0
         for m in cms:
             full |= m
@@ -254,8 +254,13 @@ class _FastCounter:
             # the parts in their order along c: the bolt's, those of the loosened objects
             # as first met, the nut's (objects in no component are elementary parts); c
             # must run through them in this order (a later object in an earlier part fails)
-            bolt = _component(comps, c[0])
-            nut = _component(comps, c[-1])
+            bolt_bit, nut_bit = 1 << c[0], 1 << c[-1]
+            bolt, nut = bolt_bit, nut_bit  # (alone, if in no component)
+            for cm in comps:
+                if cm & bolt_bit:
+                    bolt = cm
+                if cm & nut_bit:
+                    nut = cm
             if bolt == nut:
                 continue
             ordered = [bolt]
