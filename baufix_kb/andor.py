@@ -144,6 +144,9 @@ def canonical_subassembly(chains, orders, is_nut) -> tuple:
             tuple([i for i, o in enumerate(objs) if is_nut[o]]))
 
 
+_PROBE = 8000  # subassemblies counted before canonical keys may be given up (see below)
+
+
 class _FastCounter:
     """Counting on integer-coded subassemblies: objects are bit positions, a subassembly is
     the tuple of its chains (tuples of ints, sorted -- by their bolts, as no two chains
@@ -162,6 +165,12 @@ class _FastCounter:
         self.cuts: dict = {}    # chain -> (kept chain or None, its mask), see _cut
         self.budget = max_subassemblies
         self.exhausted = False
+        # canonical keys cost about a third of decomposing a subassembly; on assemblies
+        # where renaming rarely finds a twin they cost more than they save, so after
+        # _PROBE subassemblies with under 1 in 8 found, plain keys are used (deterministic:
+        # by counts, not time; a plain key, a pair, never equals a canonical one, a triple)
+        self.canonical = True
+        self.tried = self.shared = 0
 
     def mask(self, chain):
         m = self.masks.get(chain)
@@ -199,11 +208,18 @@ class _FastCounter:
         if value is not None:
             return value
         memo = self.memo
-        key = canonical_subassembly(sub[0], sub[1], self.is_nut)
-        value = memo.get(key)
-        if value is not None:
-            known[sub] = value
-            return value
+        if self.canonical:
+            key = canonical_subassembly(sub[0], sub[1], self.is_nut)
+            value = memo.get(key)
+            if value is not None:
+                self.shared += 1
+                known[sub] = value
+                return value
+            self.tried += 1
+            if self.tried == _PROBE and self.shared * 8 < self.tried:
+                self.canonical = False
+        else:
+            key = sub
         if self.exhausted or (self.budget is not None and len(memo) >= self.budget):
             self.exhausted = True
             return 0  # beyond the budget: counted as nothing (a lower bound)

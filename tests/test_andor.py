@@ -581,12 +581,16 @@ def test_plan_random_buildable_gives_plans_that_render_draws(tmp_path, capsys):
     assert refused >= 1
 
 
+@pytest.mark.parametrize("probe", [8000, 20])
 @pytest.mark.parametrize("cyclic", [False, True])
-def test_fast_counter_agrees_with_plain_memo_on_random_assemblies(cyclic):
+def test_fast_counter_agrees_with_plain_memo_on_random_assemblies(cyclic, probe, monkeypatch):
     """The optimised counter (masks, bolt bits, order checks fused) against the plain
     memoised recursion over :func:`baufix_kb.chains.decompositions`, on acyclic and on
-    cyclic assemblies (bolts through further bars, so order constraints arise)."""
+    cyclic assemblies (bolts through further bars, so order constraints arise); with a
+    short probe the counter gives up canonical keys early (plain keys from then on)."""
+    import baufix_kb.andor as andor
     from baufix_kb.andor import _FastCounter
+    monkeypatch.setattr(andor, "_PROBE", probe)
     with_orders = 0
     for n in (6, 8, 10):
         for seed in range(3):
