@@ -76,8 +76,9 @@ def count_structures(assembly: Assembly | nx.DiGraph) -> int:
     bit masks and integer chains -- the same decompositions as
     :func:`~baufix_kb.chains.disassemble`, without building the graph. Subassemblies whose
     chains and order constraints are equal up to renaming the objects (nuts to nuts) share
-    one memo entry (:func:`canonical_subassembly`). Given an AND/OR graph, it counts that
-    graph's trees.
+    one memo entry (:func:`canonical_subassembly`) -- unless, after the first 8000
+    subassemblies, under 1 in 8 found such a twin: then the keys are the subassemblies as
+    they are (cheaper; the same counts). Given an AND/OR graph, it counts that graph's trees.
 
     For a budget (a lower bound when it ends) see :func:`count_structures_within`.
 
