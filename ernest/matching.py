@@ -271,6 +271,9 @@ class GraphLabels:
     (['a', None], [('x',)])
     """
 
+    _hidden_node: tuple = ()  # keys of node_data / edge_data that are not attributes
+    _hidden_edge: tuple = ()
+
     def __init__(self, graph: nx.Graph):
         self._graph, self._make_graph = graph, None
         self.directed = graph.is_directed()
@@ -309,7 +312,6 @@ class GraphLabels:
         self.directed, self.multigraph = True, False
         try:
             self.nodes = [v["id"] for v in data["nodes"]]
-            self.node_data = [{k: x for k, x in v.items() if k != "id"} for v in data["nodes"]]
             index = {v: i for i, v in enumerate(self.nodes)}
             edges = sorted(((index[e["source"]], index[e["target"]], e) for e in data["edges"]),
                            key=lambda t: t[0])
@@ -320,12 +322,15 @@ class GraphLabels:
             raise ValueError("node-link labels: repeated vertex")
         if len({(u, v) for u, v, _ in edges}) != len(edges):
             raise ValueError("node-link labels: repeated edge")
-        self.edge_data = [{k: x for k, x in e.items() if k not in ("source", "target")}
-                          for *_, e in edges]
+        # the node-link dicts themselves, their own keys hidden (not copied: a database
+        # reads hundreds of models)
+        self.node_data = data["nodes"]
+        self.edge_data = [e for *_, e in edges]
+        self._hidden_node, self._hidden_edge = ("id",), ("source", "target")
         self.heads = np.array([u for u, _, _ in edges], dtype=np.int64)
         self.tails = np.array([v for _, v, _ in edges], dtype=np.int64)
-        self.node_names = {a for d in self.node_data for a in d}
-        self.edge_names = {a for d in self.edge_data for a in d}
+        self.node_names = {a for d in self.node_data for a in d}.difference(self._hidden_node)
+        self.edge_names = {a for d in self.edge_data for a in d}.difference(self._hidden_edge)
         self._values, self._keys = {}, {}
         return self
 
@@ -351,7 +356,8 @@ class GraphLabels:
         """Per vertex, its (hashable) value of attribute ``name`` (None where it has none)."""
         got = self._values.get(name)
         if got is None:
-            got = self._values[name] = [_hashable(d.get(name)) for d in self.node_data]
+            got = self._values[name] = [None] * len(self.node_data) \
+                if name in self._hidden_node else [_hashable(d.get(name)) for d in self.node_data]
         return got
 
     def edge_keys(self, names) -> list:
@@ -359,8 +365,9 @@ class GraphLabels:
         names = tuple(names)
         got = self._keys.get(names)
         if got is None:
-            got = self._keys[names] = [tuple(_hashable(d.get(a)) for a in names)
-                                       for d in self.edge_data]
+            hidden = self._hidden_edge
+            got = self._keys[names] = [tuple(None if a in hidden else _hashable(d.get(a))
+                                             for a in names) for d in self.edge_data]
         return got
 
 

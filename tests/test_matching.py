@@ -207,6 +207,12 @@ def test_labels_from_node_link_data_match_as_the_graph_does():
                     edge_weights={"rel": 1 + k % 3})
         labels = GraphLabels.from_node_link(data, lambda m=model: built.append(1) or m)
         assert labels.nodes == list(model.nodes)
+        plain = GraphLabels(nx.node_link_graph(data, edges="edges"))  # edges in data's order
+        for name in ("kind", "id", "pos"):    # "id": the node-link key is no attribute
+            assert labels.values(name) == plain.values(name)
+        for names in (("rel",), ("source", "rel", "target")):
+            assert labels.edge_keys(names) == plain.edge_keys(names)
+        assert (labels.node_names, labels.edge_names) == (plain.node_names, plain.edge_names)
         mine, theirs = MatchProblem(labels, inp, **opts), MatchProblem(model, inp, **opts)
         assert mine.lower_bound() == theirs.lower_bound()
         before = len(built)
