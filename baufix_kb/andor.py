@@ -363,9 +363,8 @@ def _merged(comps: list, m: int) -> list:
 
 def _joined(comps: list, more: list, m: int) -> list:
     """The components of ``comps`` and ``more`` (each pairwise disjoint) and, if not 0, of
-    ``m``: :func:`_merged` for each, in one call. (Its loop is written out here: this runs
-    for every chain of every subassembly, and the call per component cost more than the
-    merge.)"""
+    ``m``: :func:`_merged` for each, in one call. (Its loop is written out here, not called
+    per component: this runs for every chain of every subassembly.)"""
     for cm in more:
         rest = []
         for k in comps:
