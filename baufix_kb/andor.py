@@ -267,7 +267,7 @@ class _FastCounter:
             if cut is None:
                 continue
             kept, kept_mask = cut
-            comps = _joined(prefix[x], suffix[x + 1], kept_mask)
+            comps = _merged(prefix[x], *suffix[x + 1], kept_mask)
             # the parts in their order along c: the bolt's, those of the loosened objects
             # as first met, the nut's (objects in no component are elementary parts); c
             # must run through them in this order (a later object in an earlier part fails)
@@ -348,34 +348,26 @@ def _add_order(sub_orders: list, seq, m: int, rm: int, mine, masks) -> None:
     sub_orders.append(tuple(restricted))
 
 
-def _merged(comps: list, m: int) -> list:
-    """Pairwise disjoint component masks with a part of mask ``m`` added (joined to every
-    component it meets; a new list, ``comps`` unchanged)."""
-    rest = []
-    for cm in comps:
-        if cm & m:
-            m |= cm
-        else:
-            rest.append(cm)
-    rest.append(m)
-    return rest
+def _merged(comps: list, *masks: int) -> list:
+    """Pairwise disjoint component masks with parts of ``masks`` added, one after the other,
+    each joined to every component it meets (``comps`` unchanged; a mask 0 adds nothing).
 
-
-def _joined(comps: list, more: list, m: int) -> list:
-    """The components of ``comps`` and ``more`` (each pairwise disjoint) and, if not 0, of
-    ``m``: :func:`_merged` for each, in one call. (Its loop is written out here, not called
-    per component: this runs for every chain of every subassembly.)"""
-    for cm in more:
+    >>> _merged([0b0011, 0b1100], 0b0110)
+    [15]
+    >>> _merged([0b0001], 0b0100, 0, 0b1000)
+    [1, 4, 8]
+    """
+    for m in masks:
+        if not m:
+            continue
         rest = []
-        for k in comps:
-            if k & cm:
-                cm |= k
+        for cm in comps:
+            if cm & m:
+                m |= cm
             else:
-                rest.append(k)
-        rest.append(cm)
+                rest.append(cm)
+        rest.append(m)
         comps = rest
-    if m:
-        comps = _merged(comps, m)
     return comps
 
 
