@@ -389,6 +389,12 @@ def _summary_read(text) -> dict | None:
     return out
 
 
+def _costs_positive(costs) -> bool:
+    """True if every edit operation costs something: then subgraph distance 0 is exactly
+    a label-preserving induced subgraph isomorphism."""
+    return min(costs.vertex_deletion, costs.edge_deletion, costs.edge_insertion) > 0
+
+
 def _exact_relation(model, graph, model_sigs, input_sigs, labels, in_input: bool = True):
     """``("identical" | "contains" | "subassembly of", mapping)`` between a stored model and
     the input graph, or ``(None, None)``; isomorphisms are only tried where the label
@@ -808,10 +814,11 @@ class ModelDB:
         models are ranked best-first by lower bounds of their subgraph distance: first a
         cheap one from the label multisets (:func:`multiset_lower_bound`), refined when a
         model comes up by the matcher's assignment bound at its root
-        (:func:`~ernest.matching.subgraph_distance_lower_bound`); a model is searched when
-        its refined bound is the smallest left, with the ``top``-th best distance so far
-        as its upper bound, and the ranking stops once no model left can enter the top
-        ``top``. Without budgets the result is that of matching every model exhaustively.
+        (:func:`~ernest.matching.subgraph_distance_lower_bound`); a model whose refined
+        bound is the smallest left is searched for a match at that bound, and goes back
+        with a higher bound if there is none; the ranking stops once no model left can
+        enter the top ``top``. Without budgets the result is that of matching every model
+        exhaustively.
 
         Parameters
         ----------
@@ -823,11 +830,11 @@ class ModelDB:
         max_distance : float, optional
             Leave out similar models farther than this.
         time_budget : float, optional
-            Seconds per error-correcting search.
+            Seconds of error-correcting search per model.
         max_nodes : int, optional
-            Search nodes per model (deterministic). A search cut short by either budget
-            gives the best match it found, flagged ``partial`` (``exact`` False), with the
-            proven ``lower_bound``.
+            Search nodes per model, over all its searches (deterministic). A search cut
+            short by either budget gives the best match it found, flagged ``partial``
+            (``exact`` False), with the proven ``lower_bound``.
         """
         config = config or default_config()
         labels = config.label_options()
@@ -860,6 +867,11 @@ class ModelDB:
                 found.append(Recognition(model.id, model.name, relation, 0.0, mapping))
                 continue
             bound = _multiset_bound(model, mv, me, vsig, esig, vnames, enames, graph, config)
+            if problem is not None and _costs_positive(config.costs):
+                # VF2 found no label-preserving induced subgraph, and with every edit
+                # costing something that is what distance 0 means: the distance is at least
+                # the smallest cost (the search need not prove it again)
+                bound = max(bound, problem.step)
             if max_distance is not None and bound > max_distance + 1e-9:
                 continue
             rest.append((bound, model.id, model, problem))
@@ -873,33 +885,52 @@ class ModelDB:
 
     @staticmethod
     def _rank_similar(input_labels, config, rest, need, max_distance, time_budget, max_nodes):
-        """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 the
-        assignment bound; a stage-1 model at the top of the heap is searched. ``rest``
-        holds ``(bound, id, model, problem or None)``."""
+        """Best-first by lower bound: stage 0 holds the multiset bound, stage 1 a bound the
+        matcher proved (its assignment bound at the root, then what its searches ruled
+        out). The model at the top of the heap is searched only for a match at its bound
+        (below ``bound + step``): it is either found -- the exact distance, and no model
+        left can be closer -- or ruled out, and the model goes back with the higher bound.
+        So models that cannot enter the top are never searched deeper than the top's
+        distance. Among equal bounds, smaller models come first: their distances tend to
+        be smaller, and the top fills sooner. ``rest`` holds
+        ``(bound, id, model, problem or None)``; the budgets hold per model, over all its
+        searches."""
         import heapq
+        import time
         from ernest.matching import MatchProblem
-        heap = [(bound, 0, mid, model) if problem is None else
-                (max(bound, problem.lower_bound()), 1, mid, (model, problem))
+        heap = [(bound, 0, model.number_of_nodes(), mid, model) if problem is None else
+                (max(bound, problem.lower_bound()), 1, model.number_of_nodes(), mid,
+                 (model, problem))
                 for bound, mid, model, problem in rest]
         heapq.heapify(heap)
         similar: list[Recognition] = []
         options = config.options()
+        seconds: dict = {}  # search time spent per model
         while heap and need:
             limit = math.inf if max_distance is None else max_distance + 1e-6
             if len(similar) >= need:
                 limit = min(limit, similar[need - 1].distance)
-            bound, stage, mid, model = heapq.heappop(heap)
+            bound, stage, size, mid, model = heapq.heappop(heap)
             if limit != math.inf and bound >= limit - 1e-9:
                 break  # every model left has a bound at least this: none can enter
             if stage == 0:    # the cost tables, built once for the bound and the search
                 problem = MatchProblem(model.labels, input_labels, **options)
-                heapq.heappush(heap, (max(bound, problem.lower_bound()), 1, mid, (model, problem)))
+                heapq.heappush(heap, (max(bound, problem.lower_bound()), 1, size, mid,
+                                      (model, problem)))
                 continue
             model, problem = model
-            r = problem.match(time_budget=time_budget, max_nodes=max_nodes,
-                              upper_bound=None if limit == math.inf else limit)
-            if r is None:
-                continue  # proven: not below the current top
+            below = min(limit, bound + problem.step)
+            t0 = time.perf_counter()
+            r = problem.match(
+                time_budget=None if time_budget is None
+                else max(0.0, time_budget - seconds.get(mid, 0.0)),
+                max_nodes=None if max_nodes is None else max(0, max_nodes - problem.nodes),
+                upper_bound=below)
+            seconds[mid] = seconds.get(mid, 0.0) + time.perf_counter() - t0
+            if r is None:  # proven: no match below ``below``
+                if below < limit - 1e-9:
+                    heapq.heappush(heap, (below, 1, size, mid, (model, problem)))
+                continue
             similar.append(Recognition(model.id, model.name, "similar", r.distance,
                                        dict(r.mapping), r.partial,
                                        max(bound, r.lower_bound) if r.partial else r.distance))

@@ -1089,6 +1089,12 @@ class MatchProblem:
         self.labels = (weights, edge_weights, default_weight)
         self.problem = _Problem(model, input, self.costs, weights, edge_weights, default_weight)
         self._bound = None
+        self.nodes = 0  # search nodes spent by every ``match`` so far (a budget over calls)
+
+    @property
+    def step(self) -> float:
+        """The smallest positive cost: the increment of the search's iterative deepening."""
+        return self.problem.step
 
     @property
     def model(self) -> nx.Graph:
@@ -1113,6 +1119,7 @@ class MatchProblem:
         costs, p = self.costs, self.problem
         weights, edge_weights, default_weight = self.labels
         s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
+        self.nodes += s.nodes
         if s.best_assign is None:
             if not s.timed_out:
                 return None  # proven: nothing cheaper than upper_bound

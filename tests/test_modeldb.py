@@ -217,18 +217,24 @@ def _random_graph(rng, n):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_ranking_equals_brute_force(seed):
+@pytest.mark.parametrize("free_insertion", [False, True])
+def test_ranking_equals_brute_force(seed, free_insertion):
     """Bounds first, exact distances only where a model can still enter the top k: the
     ranking equals brute force (every partial injection) over small random databases;
-    with a node budget every reported interval still holds the true distance."""
+    with a node budget every reported interval still holds the true distance. Free edge
+    insertion: distance 0 no longer means an induced subgraph, so a failed VF2 test must
+    not raise a model's bound."""
+    import dataclasses
     import random
-    from ernest.matching import brute_force_subgraph_match
+    from ernest.matching import EditCosts, brute_force_subgraph_match
     rng = random.Random(seed)
     db = ModelDB(":memory:")
     for _ in range(8):
         db.add(_random_graph(rng, rng.randint(1, 4)))
     probe = _random_graph(rng, rng.randint(2, 5))
     config = default_config()
+    if free_insertion:
+        config = dataclasses.replace(config, costs=EditCosts(edge_insertion=0.0))
     truth = {m.id: brute_force_subgraph_match(m.graph, probe, **config.options())
              for m in db.models()}
     for top in (1, 3, 8):
@@ -250,6 +256,51 @@ def test_ranking_equals_brute_force(seed):
     assert all(r.distance <= 2 for r in limited)
     assert {r.id for r in limited if r.relation == "similar"} == \
         {i for i, d in truth.items() if d <= 2} - {r.id for r in limited if r.relation != "similar"}
+
+
+def _assembly_graph(bolts, seed):
+    from baufix_kb.andor import assembly_plan
+    from baufix_kb.generate import random_assembly
+    return plan_to_graph(parse_plan(assembly_plan(random_assembly(bolts, seed=seed))))
+
+
+def test_ranking_of_assemblies_equals_exhaustive_matching(db):
+    """Assemblies whose distances need several searches each (a model is searched at its
+    bound, then again at the raised bound): the distances equal those of matching every
+    model, where those searches are proven enough to decide the top k."""
+    models = [_assembly_graph(2 + k % 2, 500 + k) for k in range(12)]
+    for g in models:
+        db.add(g)
+    probe = _assembly_graph(5, 7)
+    every = [error_correcting_subgraph_match(m, probe, weights=MATCH_WEIGHTS, max_nodes=3000)
+             for m in models]
+    exact = sorted(r.distance for r in every if not r.partial)
+    unproven = min([r.lower_bound for r in every if r.partial], default=float("inf"))
+    for top in (1, 3, 5):
+        assert exact[top - 1] <= unproven  # the oracle decides this top
+        ranked = db.recognize(probe, top=top)
+        assert all(r.relation == "similar" and r.exact for r in ranked)
+        assert [r.distance for r in ranked] == exact[:top]
+
+
+def test_node_budget_is_per_model_over_all_its_searches(db, monkeypatch):
+    """A model searched more than once (at rising bounds) gets what is left of its node
+    budget each time, never the whole budget again."""
+    from ernest.matching import MatchProblem
+    for k in range(8):
+        db.add(_assembly_graph(2 + k % 2, 500 + k))
+    calls = []
+    match = MatchProblem.match
+
+    def recording(self, **kwargs):
+        calls.append((id(self), self.nodes, kwargs["max_nodes"]))
+        return match(self, **kwargs)
+
+    monkeypatch.setattr(MatchProblem, "match", recording)
+    db.recognize(_assembly_graph(5, 7), top=5, max_nodes=40)
+    assert len({c[0] for c in calls}) < len(calls)  # some model was searched again
+    for _, spent, allowed in calls:
+        assert allowed == max(0, 40 - spent)
 
 
 def test_cli_recognize_reports_budget(tmp_path, capsys):
