@@ -919,13 +919,15 @@ class ModelDB:
                                       (model, problem)))
                 continue
             model, problem = model
-            below = min(limit, bound + problem.step)
+            # (when every model left enters the top anyway, one search to the end)
+            below = limit if len(similar) + 1 + len(heap) <= need \
+                else min(limit, bound + problem.step)
             t0 = time.perf_counter()
             r = problem.match(
                 time_budget=None if time_budget is None
                 else max(0.0, time_budget - seconds.get(mid, 0.0)),
                 max_nodes=None if max_nodes is None else max(0, max_nodes - problem.nodes),
-                upper_bound=below)
+                upper_bound=None if below == math.inf else below, at_least=bound)
             seconds[mid] = seconds.get(mid, 0.0) + time.perf_counter() - t0
             if r is None:  # proven: no match below ``below``
                 if below < limit - 1e-9:

@@ -569,8 +569,9 @@ class _Search:
     """
 
     def __init__(self, p: _Problem, upper_bound, time_budget, max_alternatives, use_lsa,
-                 max_nodes=None):
+                 max_nodes=None, at_least=0.0):
         self.p = p
+        self.at_least = at_least
         self.max_nodes = max_nodes
         self.best = math.inf
         self.best_assign = None
@@ -707,7 +708,7 @@ class _Search:
         # best so far) is optimal, since the previous round excluded every cheaper one.
         # When the incumbent is within two cost steps of the bound, rounds below it would
         # only repeat the branch and bound's work: go straight to it.
-        cap = self.root_bound(st)
+        cap = max(self.root_bound(st), self._round(self.at_least))
         self.proven = cap
         if self.best < math.inf and self.best - cap <= 2 * self.p.step + _EPS:
             cap = math.inf
@@ -1113,12 +1114,21 @@ class MatchProblem:
 
     def match(self, time_budget: float | None = None, upper_bound: float | None = None,
               max_alternatives: int = 0, use_lsa: bool = True,
-              max_nodes: int | None = None) -> MatchResult | None:
+              max_nodes: int | None = None, at_least: float = 0.0) -> MatchResult | None:
         """The optimal error-correcting subgraph isomorphism (see
-        :func:`error_correcting_subgraph_match`)."""
+        :func:`error_correcting_subgraph_match`). ``at_least``: a lower bound of the
+        distance the caller has proven (an earlier search with ``upper_bound=at_least``
+        found nothing): the iterative deepening starts there instead of at the root bound.
+
+        >>> a = nx.DiGraph([(1, 2, {"r": "x"})]); b = nx.DiGraph([(1, 2, {"r": "y"})])
+        >>> p = MatchProblem(a, b)
+        >>> p.match(upper_bound=p.step) is None, p.match(at_least=p.step).distance
+        (True, 1.0)
+        """
         costs, p = self.costs, self.problem
         weights, edge_weights, default_weight = self.labels
-        s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes).run()
+        s = _Search(p, upper_bound, time_budget, max_alternatives, use_lsa, max_nodes,
+                    at_least).run()
         self.nodes += s.nodes
         if s.best_assign is None:
             if not s.timed_out:

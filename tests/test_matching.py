@@ -244,6 +244,33 @@ def test_lower_bound_is_admissible():
         assert 0 <= lb <= want + 1e-6
 
 
+def test_search_from_a_proven_bound_keeps_the_distance():
+    """``at_least`` (a bound the caller proved) only skips rounds: every proven bound up to
+    the distance gives the distance; with ``upper_bound`` just above a bound, the search
+    finds a match at that bound or proves there is none (db recognize's round by round)."""
+    from ernest.matching import MatchProblem
+    rng = random.Random(11)
+    for k in range(24):
+        model = random_graph(rng, rng.randint(1, 4))
+        inp = random_graph(rng, rng.randint(1, 5))
+        costs = COSTS[k % len(COSTS)]
+        want = brute_force_subgraph_match(model, inp, costs, weights={"pos": 0})
+        problem = MatchProblem(model, inp, costs, weights={"pos": 0})
+        b, rounds = problem.lower_bound(), 0
+        while True:
+            assert b <= want + 1e-9
+            assert problem.match(at_least=b).distance == pytest.approx(want)
+            cut = problem.match(at_least=b, max_nodes=1)  # reports what is proven, no more
+            assert b - 1e-9 <= cut.lower_bound <= want + 1e-9 <= cut.distance + 2e-9
+            r = problem.match(at_least=b, upper_bound=b + problem.step)
+            if r is not None:
+                assert r.distance == pytest.approx(want) and not r.partial
+                break
+            b += problem.step
+            rounds += 1
+        assert rounds <= want / problem.step + 1
+
+
 def test_doctests():
     import doctest
     import ernest.matchconfig
