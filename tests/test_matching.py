@@ -232,14 +232,19 @@ def test_labels_from_node_link_data_match_as_the_graph_does():
             GraphLabels.from_node_link(bad)
 
 
-def test_lower_bound_is_admissible():
-    from ernest.matching import subgraph_distance_lower_bound
-    rng = random.Random(5)
-    for k in range(20):
+def _small_cases(seed, count):
+    """``count`` random (model, input, costs, brute-force distance) of up to 4 and 5 vertices."""
+    rng = random.Random(seed)
+    for k in range(count):
         model = random_graph(rng, rng.randint(1, 4))
         inp = random_graph(rng, rng.randint(1, 5))
         costs = COSTS[k % len(COSTS)]
-        want = brute_force_subgraph_match(model, inp, costs, weights={"pos": 0})
+        yield model, inp, costs, brute_force_subgraph_match(model, inp, costs, weights={"pos": 0})
+
+
+def test_lower_bound_is_admissible():
+    from ernest.matching import subgraph_distance_lower_bound
+    for model, inp, costs, want in _small_cases(5, 20):
         lb = subgraph_distance_lower_bound(model, inp, costs, weights={"pos": 0})
         assert 0 <= lb <= want + 1e-6
 
@@ -249,12 +254,7 @@ def test_search_from_a_proven_bound_keeps_the_distance():
     the distance gives the distance; with ``upper_bound`` just above a bound, the search
     finds a match at that bound or proves there is none (db recognize's round by round)."""
     from ernest.matching import MatchProblem
-    rng = random.Random(11)
-    for k in range(24):
-        model = random_graph(rng, rng.randint(1, 4))
-        inp = random_graph(rng, rng.randint(1, 5))
-        costs = COSTS[k % len(COSTS)]
-        want = brute_force_subgraph_match(model, inp, costs, weights={"pos": 0})
+    for model, inp, costs, want in _small_cases(11, 24):
         problem = MatchProblem(model, inp, costs, weights={"pos": 0})
         b, rounds = problem.lower_bound(), 0
         while True:
