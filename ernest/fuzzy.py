@@ -251,9 +251,7 @@ def _output_curves(clf: FuzzyClassifier):
 @lru_cache(maxsize=1)
 def classifier_schema() -> dict:
     text = resources.files("ernest").joinpath("fuzzy_schema.json").read_text(encoding="utf-8")
-    schema = json.loads(text)
-    jsonschema.Draft202012Validator.check_schema(schema)
-    return schema
+    return json.loads(text)  # valid against its metaschema: tests/test_difficulty.py checks it
 
 
 def _schema_error(data, marks: Marks):

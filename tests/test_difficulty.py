@@ -170,3 +170,18 @@ def test_every_analysis_reports_the_difficulty_of_its_clusters():
         assert d == difficulty_record(data, c["regions"], classifier())
         assert d["rules"] and all(set(r) == {"rule", "alpha", "consequence"} for r in d["rules"])
         assert 0 <= d["D"] <= 1
+
+
+def test_shipped_schemas_are_valid_against_their_metaschemas():
+    """The schemas are loaded without checking them against the metaschema (27 ms per
+    process); this checks them all once."""
+    import json
+    from importlib import resources
+    import jsonschema
+    files = [resources.files("ernest").joinpath(n) for n in ("fuzzy_schema.json", "kb_schema.json")]
+    files += [f for f in resources.files("baufix_kb").joinpath("schemas").iterdir()
+              if f.name.endswith(".json")]
+    assert len(files) >= 6
+    for f in files:
+        schema = json.loads(f.read_text(encoding="utf-8"))
+        jsonschema.validators.validator_for(schema).check_schema(schema)

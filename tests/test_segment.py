@@ -846,3 +846,24 @@ def test_only_small_bolts_take_their_direction_from_the_object_they_enter(monkey
     every = {"small": directions(small), "large": directions(large)}
     assert default["small"] == every["small"] != off["small"]
     assert default["large"] == off["large"] != every["large"]
+
+
+def test_colour_table_is_the_nearest_prototype():
+    """The colour look-up table (nearest prototype by a matrix product) against the direct
+    weighted Lab distance to every prototype, on sampled colours."""
+    from baufix_kb.vision import segment as S
+    lut = S._build_lut()
+    assert lut.shape == (32768,)
+    levels = np.arange(32, dtype=np.float32) * 8 + 4
+    rng = np.random.default_rng(3)
+    idx = rng.choice(32768, 3000, replace=False)
+    bgr = np.stack([levels[idx >> 10], levels[(idx >> 5) & 31], levels[idx & 31]], axis=-1)
+    lab = cv2.cvtColor((bgr.reshape(-1, 1, 3) / 255.0).astype(np.float32),
+                       cv2.COLOR_BGR2Lab).reshape(-1, 3)
+    pl, classes = S.colour_prototypes()
+    d = (((lab[:, None, :] - pl[None, :, :]) * S.LAB_WEIGHTS) ** 2).sum(-1)
+    want = np.array(classes, np.uint8)[d.argmin(axis=1)]
+    want[np.sqrt(d.min(axis=1)) > S.FAR] = S.OTHER
+    want[bgr.max(axis=1) < 58] = S.DARK
+    assert (lut[idx] == want).all()
+    assert len(set(want.tolist())) >= 8  # the sample holds most classes

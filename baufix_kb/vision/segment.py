@@ -111,31 +111,43 @@ def normalize_illumination(image: np.ndarray) -> np.ndarray:
     return cv2.multiply(image, gains, dtype=cv2.CV_8U)
 
 
+#: weights of L, a, b in the distance of a colour to a prototype
+LAB_WEIGHTS = np.array([0.55, 1.0, 1.0], np.float32)
+
+
+def colour_prototypes() -> tuple[np.ndarray, list]:
+    """The prototypes of the pixel classes in Lab (each kit colour at 10 brightnesses, the
+    background at 6, shadow at 6) and the class of each."""
+    protos, classes = [], []
+    for i, name in enumerate(COLOUR_CLASSES):
+        for f in np.linspace(0.7, 1.15, 10):
+            protos.append(np.clip(np.array(P.PALETTE[name], np.float32) * f, 0, 255))
+            classes.append(4 + i)
+    for lo, hi, c in ((0.85, 1.2, BACKGROUND), (0.45, 0.78, SHADOW)):
+        for f in np.linspace(lo, hi, 6):
+            protos.append(_BG * f)
+            classes.append(c)
+    lab = cv2.cvtColor((np.array(protos, np.float32).reshape(-1, 1, 3) / 255.0),
+                       cv2.COLOR_BGR2Lab).reshape(-1, 3)
+    return lab, classes
+
+
 def _build_lut() -> np.ndarray:
     """Class of every colour quantised to 32 levels per channel (index b<<10 | g<<5 | r)."""
     levels = np.arange(32, dtype=np.float32) * 8 + 4
     b, g, r = np.meshgrid(levels, levels, levels, indexing="ij")
     bgr = np.stack([b, g, r], axis=-1).reshape(-1, 1, 3)
     lab = cv2.cvtColor((bgr / 255.0).astype(np.float32), cv2.COLOR_BGR2Lab).reshape(-1, 3)
-    protos, classes = [], []
-    for i, name in enumerate(COLOUR_CLASSES):
-        for f in np.linspace(0.7, 1.15, 10):
-            protos.append(np.clip(np.array(P.PALETTE[name], np.float32) * f, 0, 255))
-            classes.append(4 + i)
-    for f in np.linspace(0.85, 1.2, 6):
-        protos.append(_BG * f)
-        classes.append(BACKGROUND)
-    for f in np.linspace(0.45, 0.78, 6):
-        protos.append(_BG * f)
-        classes.append(SHADOW)
-    pl = cv2.cvtColor((np.array(protos, np.float32).reshape(-1, 1, 3) / 255.0),
-                      cv2.COLOR_BGR2Lab).reshape(-1, 3)
-    wts = np.array([0.55, 1.0, 1.0], np.float32)
-    d = (((lab[:, None, :] - pl[None, :, :]) * wts) ** 2).sum(axis=-1)
-    best = d.argmin(axis=1)
+    pl, classes = colour_prototypes()
+    wts = LAB_WEIGHTS
+    # nearest prototype by |a|^2 - 2 a.q + |q|^2 in float64: one matrix product instead of a
+    # 32768 x 112 x 3 array (0.25 -> 0.03 s, the first image of every process); the distance
+    # to the one chosen is then computed as before, for the FAR test
+    a, q = (lab * wts).astype(np.float64), (pl * wts).astype(np.float64)
+    best = ((q * q).sum(axis=1)[None, :] - 2.0 * (a @ q.T)).argmin(axis=1)
+    d = (((lab - pl[best]) * wts) ** 2).sum(axis=-1)
     lut = np.array(classes, np.uint8)[best]
-    far = np.sqrt(d[np.arange(len(best)), best]) > FAR
-    lut[far] = OTHER
+    lut[np.sqrt(d) > FAR] = OTHER
     v = bgr.reshape(-1, 3).max(axis=1)
     lut[v < 58] = DARK
     return lut
@@ -217,16 +229,21 @@ def rim_colours(norm: np.ndarray, cls: np.ndarray) -> np.ndarray:
     >>> CLASS_NAMES[int(rim_colours(img, cl)[1, 1])]
     'purple'
     """
-    img = cv2.medianBlur(norm, 3).astype(np.float32)
-    tot = img.sum(axis=2) + 1.0
-    chroma = img / tot[:, :, None]
+    img = cv2.medianBlur(norm, 3)
+    out = np.zeros(cls.shape, np.uint8)
+    # only the dark pixels bright enough to show a colour (a few per cent of the image)
+    where = (cls == DARK) & (img.max(axis=2) >= RIM_MIN_VALUE)
+    px = img[where].astype(np.float32)
+    if not len(px):
+        return out
+    chroma = px / (px.sum(axis=1) + 1.0)[:, None]
     protos = [np.array(P.PALETTE[c], np.float32) for c in COLOUR_CLASSES] + [_BG]
     protos = np.array([q / q.sum() for q in protos], np.float32)
-    d = ((chroma[:, :, None, :] - protos[None, None]) ** 2).sum(axis=-1)
-    best = d.argmin(axis=2)
-    ok = (cls == DARK) & (best < len(COLOUR_CLASSES)) & (img.max(axis=2) >= RIM_MIN_VALUE) \
-        & (np.sqrt(d.min(axis=2)) < RIM_CHROMA)
-    return np.where(ok, best + 4, 0).astype(np.uint8)
+    d = ((chroma[:, None, :] - protos[None]) ** 2).sum(axis=-1)
+    best = d.argmin(axis=1)
+    ok = (best < len(COLOUR_CLASSES)) & (np.sqrt(d.min(axis=1)) < RIM_CHROMA)
+    out[where] = np.where(ok, best + 4, 0).astype(np.uint8)
+    return out
 
 
 #: the opening that cleans a small part's face and outline: a cross, not a square (a ring at
