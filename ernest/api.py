@@ -24,7 +24,7 @@ from typing import Any
 from .analysis import AnalysisResult, Candidate, Context, Dataset, analyze
 from .control import STRATEGIES
 from .errors import UsageError
-from .export import instance_tree_dot, result_to_dict, search_tree_dot, write_dot
+from .export import instance_tree_dot, result_to_dict, search_tree_dot, svgs_together, write_dot
 from .instances import Instance, Primitive
 from .job import read_primitives
 from .kbload import load_kb, loads_kb
@@ -117,14 +117,16 @@ def job_report(kb: KnowledgeBase, input_path: str, out_dir: str | None,
     job = run_job(kb, label if label is not None else input_path, since=since, **options)
     summary = job_summary(job)
     report = kb.hooks.get("report")
-    if out_dir:
-        os.makedirs(out_dir, exist_ok=True)
-        files = write_job_outputs(job, out_dir)
-    else:
-        files = []
-    extra = dict(report.function(job, out_dir, **dict(report.args)) or {}) if report is not None else {}
+    # every SVG of the job (search trees, the report hook's) in one Graphviz process
+    with svgs_together() as svgs:
+        if out_dir:
+            os.makedirs(out_dir, exist_ok=True)
+            files = write_job_outputs(job, out_dir)
+        else:
+            files = []
+        extra = dict(report.function(job, out_dir, **dict(report.args)) or {}) if report is not None else {}
     text = extra.pop("_text", None)
-    files += extra.pop("files", [])
+    files = svgs.kept(files + extra.pop("files", []))
     summary.update(extra)
     if out_dir:
         summary["files"] = files + [os.path.join(out_dir, "result.json")]

@@ -106,3 +106,37 @@ def test_annotated_picture_names_regions_and_assemblies():
     assert np.any(np.all(out[200:] == ASSEMBLY_COLORS[0], axis=2))  # its legend line
     empty = draw_annotated(None, regions, {"clusters": []})
     assert not np.any(np.all(empty[:200] == ASSEMBLY_COLORS[0], axis=2))
+
+
+@needs_dot
+def test_svgs_drawn_together_are_those_drawn_one_by_one(tmp_path, monkeypatch):
+    """One Graphviz process for every SVG of a block gives the files each process of its own
+    gives, byte for byte (none is drawn on its own), also where the folder's name looks like
+    an option of ``dot``; a graph Graphviz refuses is reported and left out, and the others
+    are drawn one by one."""
+    from ernest import export
+    graphs = [search_tree_dot(ambiguous_result(t)).source for t in ("a b", "a b a")]
+    graphs.append("digraph g { a -> b }")  # the second and later graphs of a process are pages
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    for k, g in enumerate(graphs):
+        write_dot(g, str(alone / f"g{k}.dot"))
+    drawn_alone = []
+    draw = export._draw_svg
+    monkeypatch.setattr(export, "_draw_svg", lambda *a: drawn_alone.append(a[1]) or draw(*a))
+    monkeypatch.chdir(tmp_path)
+    for folder, broken in ((Path("-O"), False), (Path("b"), True)):   # "-O/g0.dot": relative
+        folder.mkdir()
+        with export.svgs_together() as batch:
+            listed = [f for k, g in enumerate(graphs) for f in write_dot(g, str(folder / f"g{k}.dot"))]
+            if broken:
+                listed += write_dot("digraph { a -> }", str(folder / "broken.dot"))
+            assert not (folder / "g0.svg").exists()          # drawn when the block ends
+        good = [str(folder / f"g{k}.{e}") for k in range(3) for e in ("dot", "svg")]
+        assert batch.failed == ({str(folder / "broken.svg")} if broken else set())
+        assert batch.kept(listed) == good + ([str(folder / "broken.dot")] if broken else [])
+        for k in range(3):
+            assert (folder / f"g{k}.svg").read_bytes() == (alone / f"g{k}.svg").read_bytes()
+        assert sorted(p.name for p in folder.iterdir()) == sorted(
+            Path(f).name for f in batch.kept(listed))
+        assert len(drawn_alone) == (4 if broken else 0)
