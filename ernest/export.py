@@ -268,10 +268,14 @@ def svgs_together():
     batch = SvgBatch()
     try:
         yield batch
-    finally:
+    except BaseException as exc:
         _PENDING.reset(token)
-        if pending:
-            batch.failed = _draw_svgs(pending)
+        if pending and isinstance(exc, Exception):  # not on Ctrl-C
+            _draw_svgs(pending)  # what was written before the error gets its pictures
+        raise
+    _PENDING.reset(token)
+    if pending:
+        batch.failed = _draw_svgs(pending)
 
 
 _PAGE_ID = re.compile(rb'id="page\d+,\d+_graph(\d+)"')

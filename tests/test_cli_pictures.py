@@ -140,3 +140,13 @@ def test_svgs_drawn_together_are_those_drawn_one_by_one(tmp_path, monkeypatch):
         assert sorted(p.name for p in folder.iterdir()) == sorted(
             Path(f).name for f in batch.kept(listed))
         assert len(drawn_alone) == (4 if broken else 0)
+
+
+@needs_dot
+def test_an_error_inside_the_block_still_draws_what_was_written(tmp_path):
+    from ernest.export import svgs_together
+    with pytest.raises(RuntimeError):
+        with svgs_together():
+            write_dot("digraph g { a -> b }", str(tmp_path / "g.dot"))
+            raise RuntimeError("the report hook failed")
+    assert (tmp_path / "g.svg").read_text().lstrip().startswith(("<?xml", "<svg"))

@@ -141,7 +141,7 @@ def _build_lut() -> np.ndarray:
     pl, classes = colour_prototypes()
     wts = LAB_WEIGHTS
     # nearest prototype by |a|^2 - 2 a.q + |q|^2 in float64: one matrix product instead of a
-    # 32768 x 112 x 3 array (0.25 -> 0.03 s, the first image of every process); the distance
+    # 32768 x 112 x 3 array (0.24 -> 0.05 s, the first image of every process); the distance
     # to the one chosen is then computed as before, for the FAR test
     a, q = (lab * wts).astype(np.float64), (pl * wts).astype(np.float64)
     best = ((q * q).sum(axis=1)[None, :] - 2.0 * (a @ q.T)).argmin(axis=1)
