@@ -91,6 +91,8 @@ _COLUMNS = {"meta": [("key", "TEXT"), ("value", "TEXT")],
             "summaries": [("id", "INTEGER"), ("checksum", "INTEGER"), ("summary", "TEXT")]}
 #: The tables of schema version 1 (opening such a database adds ``summaries``).
 _TABLES_V1 = {"meta", "models"}
+#: How long a write waits for another connection's lock (seconds).
+BUSY_SECONDS = 30
 #: Model ids are SQLite integers: 1 .. 2**63 - 1.
 MAX_ID = 2 ** 63 - 1
 
@@ -376,7 +378,14 @@ def _summary_read(text) -> dict | None:
     None if it is not one. (The checksum covers its text, so the structure is not checked
     value by value: a first recognition reads a thousand.)"""
     try:
-        s = json.loads(text)
+        return _summary_of(json.loads(text))
+    except (ValueError, RecursionError):
+        return None
+
+
+def _summary_of(s) -> dict | None:
+    """:func:`_summary_read` of a summary already parsed (or just made)."""
+    try:
         out = dict(s)
         for k in ("vertex_keys", "edge_keys", "vertex_nonscalar", "edge_nonscalar"):
             out[k] = set(s[k])
@@ -384,9 +393,17 @@ def _summary_read(text) -> dict | None:
             out[k] = [(dict(label), n) for label, n in s[k]]
         if not all(_is_count(s[k]) for k in ("vertices", "edges", "degree")):
             return None
-    except (KeyError, TypeError, ValueError, RecursionError, AttributeError):
+    except (KeyError, TypeError, ValueError, AttributeError):
         return None
     return out
+
+
+def _summary_row(mid: int, text: str, data) -> tuple:
+    """The ``summaries`` row of model ``mid`` (graph ``text``, parsed as ``data``) and the
+    summary itself."""
+    summary = graph_summary(data)
+    dumped = json.dumps(summary)
+    return (mid, _checksum(text, dumped), dumped), summary
 
 
 def _costs_positive(costs) -> bool:
@@ -576,7 +593,7 @@ class ModelDB:
                 raise InputError(f"cannot create the directory: {exc.strerror or exc}",
                                  file=self.path) from None
         try:
-            self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30)
+            self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=BUSY_SECONDS)
             self.conn.execute("PRAGMA foreign_keys = ON")
             self._check_tables()
             with self._transaction():
@@ -680,9 +697,8 @@ class ModelDB:
         mid = int(cur.lastrowid)
         data = json.loads(text)  # the summary of what a reader will parse
         if _plain_graph(data):
-            summary = json.dumps(graph_summary(data))
             conn.execute("INSERT OR REPLACE INTO summaries VALUES (?, ?, ?)",
-                         (mid, _checksum(text, summary), summary))
+                         _summary_row(mid, text, data)[0])
         return mid
 
     def add(self, graph: nx.DiGraph, name: str | None = None, source: str | None = None) -> int:
@@ -759,9 +775,9 @@ class ModelDB:
                 except (ValueError, RecursionError):
                     data = None
             if data is not None and _plain_graph(data):
-                summary = json.dumps(graph_summary(data))
-                fresh.append((mid, _checksum(text, summary), summary))
-                out.append(_Stored(mid, name, data, summary=_summary_read(summary)))
+                row, summary = _summary_row(mid, text, data)
+                fresh.append(row)
+                out.append(_Stored(mid, name, data, summary=_summary_of(summary)))
             else:
                 model = self._row_model(row[:5])
                 out.append(_Stored(model.id, model.name, graph=model.graph))
@@ -785,7 +801,7 @@ class ModelDB:
             if conn.in_transaction:
                 conn.execute("ROLLBACK")
         finally:
-            conn.execute("PRAGMA busy_timeout = 30000")
+            conn.execute(f"PRAGMA busy_timeout = {int(BUSY_SECONDS * 1000)}")
 
     def get(self, model_id: int) -> Model:
         self._check_id(model_id)
@@ -896,7 +912,6 @@ class ModelDB:
         ``(bound, id, model, problem or None)``; the budgets hold per model, over all its
         searches."""
         import heapq
-        import time
         from ernest.matching import MatchProblem
         heap = [(bound, 0, model.number_of_nodes(), mid, model) if problem is None else
                 (max(bound, problem.lower_bound()), 1, model.number_of_nodes(), mid,

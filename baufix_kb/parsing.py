@@ -276,16 +276,11 @@ def off_square(ctx, r: dict, line: geo.Line) -> float | None:
 def _part_angle(ctx, r: dict) -> float | None:
     """The direction (radians) of a part's axis, or of a cube's sides; None where it has
     none. Kept per region in the dataset's metadata (the search asks again and again)."""
-    cache = ctx.meta.get("part_angles") if isinstance(ctx.meta, dict) else None
-    if cache is None and isinstance(ctx.meta, dict):
-        cache = ctx.meta.setdefault("part_angles", {})
+    cache = ctx.meta.setdefault("part_angles", {}) if isinstance(ctx.meta, dict) else {}
     key = (str(r.get("id")), r["label"])
-    if cache is not None and key in cache:
-        return cache[key]
-    out = _angle_of(r)
-    if cache is not None:
-        cache[key] = out
-    return out
+    if key not in cache:
+        cache[key] = _angle_of(r)
+    return cache[key]
 
 
 def _angle_of(r: dict) -> float | None:

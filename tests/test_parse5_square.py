@@ -35,16 +35,19 @@ def reg(rid, label, color, cx, cy, w, h, axis=None, deg=0.0, **features):
             "features": {"width": min(w, h), "length": max(w, h), **features}}
 
 
-def scene(cube_deg, source=None):
-    """A bolt through a bar into a rhomb-nut; a loose cube turned ``cube_deg`` touching the
-    nut, its centre on the bolt's line."""
+def assembly_and(fourth) -> dict:
+    """A bolt through a bar into a rhomb-nut lying across it, and region 4 touching the nut."""
     bolt = reg(1, "BOLT", "red", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
     bar = reg(2, "BAR", "wood", 55, 100, 12, 60, axis=[[55, 70], [55, 130]], bar_holes=3,
               hole_positions=[[55, 80], [55, 100], [55, 120]])
     nut = reg(3, "RNUT", "orange", 66, 100, 10, 22)
-    cube = reg(4, "CUBE", "yellow", 85, 100, 26, 26, deg=cube_deg)
-    data = {"image": {"width": 640, "height": 480}, "regions": [bolt, bar, nut, cube],
+    return {"image": {"width": 640, "height": 480}, "regions": [bolt, bar, nut, fourth],
             "clusters": [[1, 2, 3, 4]], "adjacency": [[1, 2], [2, 3], [3, 4]]}
+
+
+def scene(cube_deg, source=None):
+    """:func:`assembly_and` a loose cube turned ``cube_deg``, its centre on the bolt's line."""
+    data = assembly_and(reg(4, "CUBE", "yellow", 85, 100, 26, 26, deg=cube_deg))
     if source:
         data["source"] = source
     return data
@@ -98,16 +101,11 @@ def test_rendered_clusters_without_parts_lying_there_by_chance(seed, preset, clu
 
 
 def rnut_scene(deg):
-    """A bolt through a bar into a rhomb-nut lying across it; a second rhomb-nut turned
-    ``deg`` from across touching the first, its centre on the bolt's line."""
-    bolt = reg(1, "BOLT", "red", 30, 100, 30, 14, axis=[[15, 100], [45, 100]], head=[15, 100])
-    bar = reg(2, "BAR", "wood", 55, 100, 12, 60, axis=[[55, 70], [55, 130]], bar_holes=3,
-              hole_positions=[[55, 80], [55, 100], [55, 120]])
-    nut = reg(3, "RNUT", "orange", 66, 100, 10, 22)
+    """:func:`assembly_and` a second rhomb-nut turned ``deg`` from across, its centre on the
+    bolt's line."""
     c, s = math.cos(math.radians(90 + deg)), math.sin(math.radians(90 + deg))
-    loose = reg(4, "RNUT", "orange", 80, 100, 10, 22, axis=[[80 - 11 * c, 100 - 11 * s], [80 + 11 * c, 100 + 11 * s]])
-    return {"image": {"width": 640, "height": 480}, "regions": [bolt, bar, nut, loose],
-            "clusters": [[1, 2, 3, 4]], "adjacency": [[1, 2], [2, 3], [3, 4]]}
+    return assembly_and(reg(4, "RNUT", "orange", 80, 100, 10, 22,
+                            axis=[[80 - 11 * c, 100 - 11 * s], [80 + 11 * c, 100 + 11 * s]]))
 
 
 def test_a_rhomb_nut_not_across_the_bolt_is_not_on_it(kb, monkeypatch):
