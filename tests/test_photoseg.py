@@ -295,3 +295,75 @@ def test_a_weighted_merge_is_the_weighted_mean_of_the_nets_logits(tmp_path):
     assert np.allclose(m[:nk], 0.75 * a[:nk] + 0.25 * b[:nk], atol=1e-4)
     assert np.allclose(m[nk:], a[nk:], atol=1e-5)          # the first model's domain head
     assert not np.allclose(m[:nk], 0.5 * (a[:nk] + b[:nk]), atol=1e-3)
+
+
+def _two_bars_touching():
+    """Two bars of one wood side by side (one class component) and a bolt on its own."""
+    truth = np.zeros((60, 80), np.uint8)
+    truth[10:20, 5:70] = 1
+    truth[20:30, 10:75] = 2
+    truth[40:52, 30:42] = 3
+    cp, kp = _probs(30, 40)
+    small = truth[::2, ::2]
+    for pid, label, colour in ((1, "BAR", "wood"), (2, "BAR", "wood"), (3, "BOLT", "red")):
+        sel = small == pid
+        cp[:, sel] = 0.1 / (len(CLASSES) - 1)
+        cp[CLASSES.index(label), sel] = 0.9
+        kp[:, sel] = 0.01
+        kp[COLOURS.index(colour), sel] = 1.0
+    return truth, cp, kp
+
+
+def test_instance_targets_as_the_head_output_split_touching_bars_into_their_parts():
+    truth, cp, kp = _two_bars_touching()
+    alone = regions_from_probabilities(cp, kp, truth.shape)["regions"]
+    assert sorted(r["label"] for r in alone) == ["BAR", "BOLT"]       # the bars are one region
+    heat, off, _ = photoseg.instance_targets(truth[::2, ::2])
+    centres = np.concatenate([heat[None], off * photoseg.OFFSET_SCALE])
+    regions = regions_from_probabilities(cp, kp, truth.shape, centres=centres)["regions"]
+    assert sorted(r["label"] for r in regions) == ["BAR", "BAR", "BOLT"]
+    bars = sorted(r["area"] for r in regions if r["label"] == "BAR")
+    assert all(abs(a - 650) <= 65 for a in bars), bars       # each bar 10 × 65 pixels
+
+
+def test_a_region_pointing_to_one_centre_stays_whole():
+    truth, cp, kp = _two_bars_touching()
+    merged = truth.copy()
+    merged[merged == 2] = 1                                   # what if it were one part
+    heat, off, _ = photoseg.instance_targets(merged[::2, ::2])
+    centres = np.concatenate([heat[None], off * photoseg.OFFSET_SCALE])
+    regions = regions_from_probabilities(cp, kp, truth.shape, centres=centres)["regions"]
+    assert sorted(r["label"] for r in regions) == ["BAR", "BOLT"]
+    off_only = regions_from_probabilities(cp, kp, truth.shape, centres=centres, centre_min=0)
+    assert len(off_only["regions"]) == 2
+
+
+def test_a_merge_keeps_the_instance_head_of_its_first_net_apart_from_the_mean(tmp_path):
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("onnx")
+    import cv2
+    T = _tools()
+    paths = []
+    for seed, instances in ((0, True), (1, False)):
+        torch.manual_seed(seed)
+        net = T.build_net(4, instances=instances).eval()
+        paths.append(str(tmp_path / f"m{seed}.onnx"))
+        T.export_onnx(net, paths[-1])
+    out = str(tmp_path / "merged.onnx")
+    T.merge_models(paths, out, domain="first", half=False)
+    img = np.random.default_rng(0).integers(0, 255, (64, 96, 3)).astype(np.uint8)
+
+    def run(path):
+        net = cv2.dnn.readNetFromONNX(path)
+        net.setInput(cv2.dnn.blobFromImage(img))
+        return net.forward()[0]
+    a, b, m = run(paths[0]), run(paths[1]), run(out)
+    nk, nb = len(CLASSES) + len(COLOURS), len(CLASSES) + len(COLOURS) + 2
+    assert a.shape[0] == nb + photoseg.INSTANCE_CHANNELS and m.shape == a.shape and b.shape[0] == nb
+    assert np.allclose(m[:nk], 0.5 * (a[:nk] + b[:nk]), atol=1e-4)
+    assert np.allclose(m[nk:], a[nk:], atol=1e-5)          # domain and instance head: the first's
+    seg = photoseg.PhotoSegmenter(out, parts_path=None)
+    cp, kp, flat, centres = seg.outputs(img)
+    assert centres.shape == (3,) + cp.shape[1:]
+    img = photoseg._scaled(img, photoseg.INPUT_SIZE)         # what outputs() gives the net
+    assert np.allclose(centres[1:], run(out)[nb + 1:] * photoseg.OFFSET_SCALE, atol=1e-4)

@@ -68,8 +68,9 @@ def scene_crops(seg, image, mask, parts) -> tuple[list, list]:
             crops.append(partcrops.region_crop(image, sel[y0:ys.max() + 1, x0:xs.max() + 1], x0, y0))
             kinds.append(PART_CLASSES.index(p["label"]))
     rec = _Recorder()
-    cp, kp, _ = seg.probabilities(image)
-    photoseg.regions_from_probabilities(cp, kp, image.shape[:2], image=image, part_classifier=rec)
+    cp, kp, _, centres = seg.outputs(image)
+    photoseg.regions_from_probabilities(cp, kp, image.shape[:2], image=image, part_classifier=rec,
+                                        centres=centres)
     for m, x0, y0 in rec.regions:
         under = mask[y0:y0 + m.shape[0], x0:x0 + m.shape[1]][m]
         ids, cnt = np.unique(under, return_counts=True)

@@ -37,7 +37,8 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from baufix_kb.vision.photoseg import (CLASSES, COLOURS, INPUT_SIZE, label_targets)  # noqa: E402
+from baufix_kb.vision.photoseg import (CLASSES, COLOURS, INPUT_SIZE, INSTANCE_CHANNELS,  # noqa: E402
+                                       instance_targets, label_targets)
 
 TRAIN_SEED = 10000
 TEST_SEED = 900000
@@ -244,11 +245,13 @@ def load_split(cache: str, split: str):
 
 
 # ------------------------------------------------------------------ network
-def build_net(width: int = 16, arch: str = "unet"):
+def build_net(width: int = 16, arch: str = "unet", instances: bool = False):
     """A small U-Net working at a quarter of the input resolution: a 5×5 stride-2 stem,
     three more downsamplings (to 1/16), dilated convolutions at the bottom, skip
     connections; a 1×1 head with len(CLASSES) + len(COLOURS) + 2 logits per pixel of the
-    half-resolution grid (the last two: photograph or flat drawing). Input: BGR 0…255 (N, 3, H, W), H and W multiples of 16."""
+    half-resolution grid (the last two: photograph or flat drawing); with ``instances``
+    :data:`INSTANCE_CHANNELS` more (centre heat map, offsets: :func:`instance_targets`).
+    Input: BGR 0…255 (N, 3, H, W), H and W multiples of 16."""
     import torch
     from torch import nn
 
@@ -273,7 +276,8 @@ def build_net(width: int = 16, arch: str = "unet"):
             self.d3 = nn.Sequential(cbr(7 * w, 3 * w), cbr(3 * w, 3 * w)) if deep else cbr(7 * w, 3 * w)
             self.d2 = nn.Sequential(cbr(5 * w, 2 * w), cbr(2 * w, 2 * w)) if deep else cbr(5 * w, 2 * w)
             self.d1 = nn.Sequential(cbr(3 * w, w), cbr(w, w)) if deep else cbr(3 * w, w)
-            self.head = nn.Conv2d(w, len(CLASSES) + len(COLOURS) + 2, 1)
+            self.head = nn.Conv2d(w, len(CLASSES) + len(COLOURS) + 2
+                                  + (INSTANCE_CHANNELS if instances else 0), 1)
             self.up = nn.Upsample(scale_factor=2, mode="nearest")
 
         def forward(self, x):
@@ -298,21 +302,31 @@ def export_onnx(net, out: str) -> None:
                       dynamic_axes={"image": {2: "h", 3: "w"}, "logits": {2: "h", 3: "w"}})
 
 
+def _out_channels(model) -> int:
+    """The channel count of an ONNX model's output (by shape inference)."""
+    import onnx
+    dims = onnx.shape_inference.infer_shapes(model).graph.output[0].type.tensor_type.shape.dim
+    return int(dims[1].dim_value)
+
+
 def merge_models(paths: list, out: str, domain: str | None = None, half: bool = True,
                  weights: list | None = None) -> None:
     """One ONNX model whose logits are the mean of the logits of the models at ``paths``
     (nets trained apart: an ensemble in one file, one forward pass through ``cv2.dnn``),
     weighted by ``weights`` if given (e.g. 3, 1: an ensemble of three and one more net);
-    with ``domain``, the domain logits (photograph / flat drawing, the last two) are those
-    of the model at that path instead (``"first"``: of the first model). With ``half`` the
-    weights are stored as float16 (half the file; probabilities change by < 1e-3)."""
+    with ``domain``, the domain logits (photograph / flat drawing) are those
+    of the model at that path instead (``"first"``: of the first model). The instance head
+    of the first model that has one (:func:`build_net`) follows the mean logits. With
+    ``half`` the weights are stored as float16 (half the file; probabilities change by < 1e-3)."""
     import onnx
     from onnx import helper
     first = domain == "first"
     if first:
         domain = None
     models = [onnx.load(p) for p in paths + ([domain] if domain else [])]
+    nb = len(CLASSES) + len(COLOURS) + 2
     nodes, inits, outs = [], [], []
+    instance = None
     for i, m in enumerate(models):
         g = m.graph
         src_in, src_out = g.input[0].name, g.output[0].name
@@ -333,7 +347,17 @@ def merge_models(paths: list, out: str, domain: str | None = None, half: bool = 
             k.input[:] = [ren.get(v, v) if v else v for v in n.input]
             k.output[:] = [ren[v] for v in n.output]
             nodes.append(k)
-        outs.append(ren[src_out])
+        o = ren[src_out]
+        if _out_channels(m) > nb:   # the instance head: kept apart from the mean
+            if not any(x.name == "ens_i0" for x in inits):
+                for name, v in (("ens_i0", [0]), ("ens_inb", [nb]), ("ens_iend", [1 << 30]), ("ens_iaxis", [1])):
+                    inits.append(onnx.numpy_helper.from_array(np.array(v, np.int64), name))
+            nodes.append(helper.make_node("Slice", [o, "ens_i0", "ens_inb", "ens_iaxis"], [f"m{i}_base"]))
+            if instance is None and i < len(paths):
+                instance = f"m{i}_instance"
+                nodes.append(helper.make_node("Slice", [o, "ens_inb", "ens_iend", "ens_iaxis"], [instance]))
+            o = f"m{i}_base"
+        outs.append(o)
     dom = outs.pop() if domain else (outs[0] if first else None)
     wts = np.asarray(weights if weights else [1.0] * len(outs), np.float64)
     if len(wts) != len(outs):
@@ -351,14 +375,17 @@ def merge_models(paths: list, out: str, domain: str | None = None, half: bool = 
     for j, o in enumerate(outs[1:]):
         nodes.append(helper.make_node("Add", [acc, o], [f"ens_sum{j}"]))
         acc = f"ens_sum{j}"
-    nodes.append(helper.make_node("Mul", [acc, "ens_scale"], ["ens_mean" if dom else "logits"]))
+    base = "ens_base" if instance else "logits"
+    nodes.append(helper.make_node("Mul", [acc, "ens_scale"], ["ens_mean" if dom else base]))
     if dom:
         nk = len(CLASSES) + len(COLOURS)
         for name, v in (("ens_k0", [0]), ("ens_k1", [nk]), ("ens_k2", [nk + 2]), ("ens_axis", [1])):
             inits.append(onnx.numpy_helper.from_array(np.array(v, np.int64), name))
         nodes.append(helper.make_node("Slice", ["ens_mean", "ens_k0", "ens_k1", "ens_axis"], ["ens_parts"]))
         nodes.append(helper.make_node("Slice", [dom, "ens_k1", "ens_k2", "ens_axis"], ["ens_domain"]))
-        nodes.append(helper.make_node("Concat", ["ens_parts", "ens_domain"], ["logits"], axis=1))
+        nodes.append(helper.make_node("Concat", ["ens_parts", "ens_domain"], [base], axis=1))
+    if instance:
+        nodes.append(helper.make_node("Concat", [base, instance], ["logits"], axis=1))
     g0 = models[0].graph
     graph = helper.make_graph(nodes, "photoseg_ensemble", [g0.input[0]], [g0.output[0]], inits)
     graph.input[0].name = "image"
@@ -395,6 +422,7 @@ ARCH = "unet"              # build_net's architecture (the packaged model's; "un
 
 RAMP = 0.3                 # probability of an illumination ramp in an augmented crop
 TABLE_JITTER = 0.5         # probability of a recoloured (and re-textured) table in a crop
+HEAT_WEIGHT = 100.0        # the centre heat map's squared error against the offsets' L1
 
 
 def recolour_table(rng, img: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -505,16 +533,29 @@ def targets_at_output(mask, parts):
     return label_targets(small, parts)
 
 
+def _instance_loss(out, heat, off, fg):
+    """The instance head's loss: mean squared error of the centre heat map over all pixels
+    (weighted :data:`HEAT_WEIGHT`, as in Panoptic-DeepLab) plus the L1 error of the offsets
+    over part pixels (a flat drawing's target: no centres, no part pixels)."""
+    import torch
+    lh = torch.mean((out[:, 0] - heat) ** 2)
+    w = fg.float()[:, None]
+    lo = (torch.abs(out[:, 1:3] - off) * w).sum() / torch.clamp(w.sum() * 2, min=1.0)
+    return HEAT_WEIGHT * lh + lo
+
+
 def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: int = 0,
           n_rare: int | None = None, n_stress: int | None = 0,
           threads: int = 1, batch: int = 8, bolt_boost: float = BOLT_BOOST,
           ramp: float = RAMP, flat_share: float = FLAT_SHARE,
           domain_weight: float = DOMAIN_WEIGHT, width: int = WIDTH,
-          table_jitter: float = TABLE_JITTER, lr0: float = 4e-3, arch: str = ARCH) -> dict:
+          table_jitter: float = TABLE_JITTER, lr0: float = 4e-3, arch: str = ARCH,
+          instance_weight: float = 0.0) -> dict:
     """Fit the network for ``steps`` steps of ``batch`` crops on the first ``n_images``
     training renders, the first ``n_rare`` rare-part scenes and the first ``n_stress`` stress
     scenes (by seed; None: all), export it to ONNX at ``out``; deterministic for the same
-    cache, arguments and thread count."""
+    cache, arguments and thread count. With ``instance_weight`` the net also has the instance
+    head (:func:`instance_targets`; its loss weighted by that, flat drawings left out)."""
     import torch
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
@@ -539,18 +580,18 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
     wts = 1.0 / np.sqrt(np.maximum(counts / counts.sum(), 1e-4))
     wts[CLASSES.index("BOLT")] *= bolt_boost
     wts = wts / wts.mean()
-    net = build_net(width, arch)
+    net = build_net(width, arch, instances=instance_weight > 0)
     opt = torch.optim.AdamW(net.parameters(), lr=lr0, weight_decay=1e-4)
     lossf = torch.nn.CrossEntropyLoss(weight=torch.tensor(wts, dtype=torch.float32), ignore_index=255)
     lossc = torch.nn.CrossEntropyLoss(ignore_index=255)
     lossd = torch.nn.CrossEntropyLoss()
     t0 = time.time()
-    hist = []
+    hist, ihist = [], []
     for step in range(1, steps + 1):
         frac = step / steps
         for g in opt.param_groups:
             g["lr"] = lr0 * min(1.0, step / 30) * 0.5 * (1 + np.cos(np.pi * frac)) + 2e-5
-        xs, ys, cs, ds = [], [], [], []
+        xs, ys, cs, ds, ins = [], [], [], [], []
         for k in range(batch):
             is_flat = bool(flat) and k < round(flat_share * batch)
             src = flat if is_flat else data
@@ -567,6 +608,12 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
             ys.append(cl)
             cs.append(co)
             ds.append(np.full(cl.shape, int(is_flat), np.int64))
+            if instance_weight > 0:
+                heat, off, fg = instance_targets(np.ascontiguousarray(m[::2, ::2]))
+                if is_flat:
+                    heat[:] = 0
+                    fg[:] = False
+                ins.append((heat, off, fg))
         x = torch.from_numpy(np.stack(xs)).permute(0, 3, 1, 2).float()
         y = torch.from_numpy(np.stack(ys).astype(np.int64))
         c = torch.from_numpy(np.stack(cs).astype(np.int64))
@@ -575,16 +622,23 @@ def train(cache: str, out: str, steps: int, n_images: int | None = None, seed: i
         logits = net(x)
         nk, nc = len(CLASSES), len(COLOURS)
         loss = lossf(logits[:, :nk], y) + 0.5 * lossc(logits[:, nk:nk + nc], c) \
-            + domain_weight * lossd(logits[:, nk + nc:], dom)
+            + domain_weight * lossd(logits[:, nk + nc:nk + nc + 2], dom)
+        if instance_weight > 0:
+            heat, off, fg = (torch.from_numpy(np.stack(v)) for v in zip(*ins))
+            li = _instance_loss(logits[:, nk + nc + 2:], heat, off, fg)
+            ihist.append(float(li))
+            loss = loss + instance_weight * li
         opt.zero_grad()
         loss.backward()
         opt.step()
         hist.append(float(loss))
         if step % 25 == 0:
-            print(f"step {step} loss {np.mean(hist[-25:]):.4f} {time.time() - t0:.0f}s", flush=True)
+            inst = f" instance {np.mean(ihist[-25:]):.4f}" if ihist else ""
+            print(f"step {step} loss {np.mean(hist[-25:]):.4f}{inst} {time.time() - t0:.0f}s", flush=True)
     net.eval()
     export_onnx(net, out)
-    info = {"steps": steps, "batch": batch, "width": width, "arch": arch, "threads": threads, "seconds": round(time.time() - t0, 1),
+    info = {"steps": steps, "batch": batch, "width": width, "arch": arch, "threads": threads,
+            "instance_weight": instance_weight, "seconds": round(time.time() - t0, 1),
             "images": len(data), "loss": round(float(np.mean(hist[-50:])), 4),
             "bytes": os.path.getsize(out)}
     print(json.dumps(info), flush=True)
@@ -663,8 +717,8 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12, parts: str |
         parts, pp, pt, p_flat = [], [], [], []
         for stem, image, mask, meta in data:
             t0, c0 = time.perf_counter(), time.process_time()
-            cp, kp, _ = seg.probabilities(image)
-            regions, pred = seg.regions(cp, kp, image, True)
+            cp, kp, _, centres = seg.outputs(image)
+            regions, pred = seg.regions(cp, kp, image, True, centres)
             times.append((image.shape[1], time.perf_counter() - t0, time.process_time() - c0))
             p_flat.append(seg.domain(image))    # what the switch decides by
             parts += part_scores(regions, mask, meta)
@@ -730,6 +784,8 @@ def main(argv=None):
     t.add_argument("--batch", type=int, default=8)
     t.add_argument("--lr", type=float, default=4e-3)
     t.add_argument("--arch", default=ARCH, choices=("unet", "unet2"))
+    t.add_argument("--instance-weight", type=float, default=0.0, help="train the instance "
+                   "head too, its loss weighted by this (0: no instance head)")
     mg = sub.add_parser("merge")
     mg.add_argument("models", nargs="+")
     mg.add_argument("--out", default=DEFAULT_MODEL)
@@ -757,7 +813,7 @@ def main(argv=None):
         train(a.cache, a.out, a.steps, a.images, a.seed, n_rare=a.rare_images, n_stress=a.stress_images, threads=a.threads, batch=a.batch,
               bolt_boost=a.bolt_boost, ramp=a.ramp, flat_share=a.flat_share,
               domain_weight=a.domain_weight, width=a.width, table_jitter=a.table_jitter,
-              lr0=a.lr, arch=a.arch)
+              lr0=a.lr, arch=a.arch, instance_weight=a.instance_weight)
     else:
         for path in (a.model, a.parts if a.parts not in (None, "none") else None):
             if path is not None and not os.path.isfile(path):

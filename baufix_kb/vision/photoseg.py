@@ -101,6 +101,16 @@ FLIP = False
 #: ``detect._options``) most often: 97.4 %, pixels alone 93.6 %, the plain product 89.3 %
 PART_WEIGHT = 0.5
 PART_TEMPERATURE = 2.0
+#: a model may carry an instance head after the domain logits (Panoptic-DeepLab's centre
+#: and offset targets, :func:`instance_targets`): a centre heat map and, per part pixel, the
+#: offset (dy, dx) to the centre of its part, in output-grid pixels divided by this
+OFFSET_SCALE = 16.0
+#: the centre heat map's Gaussian (output-grid pixels)
+CENTRE_SIGMA = 2.0
+INSTANCE_CHANNELS = 3
+#: the least centre heat of a peak that may take part of a region (:func:`_split_by_centres`);
+#: 0 turns the split off
+CENTRE_MIN = 0.3
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
@@ -136,6 +146,42 @@ def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
     return cls, col
 
 
+def instance_targets(mask: np.ndarray, sigma: float = CENTRE_SIGMA):
+    """Targets of the instance head from an instance mask: (centre heat map H×W, offsets
+    2×H×W, part pixels H×W bool). Every part's centre is the mean of its pixels in
+    ``mask`` (so the pieces of a part cut in two by another one point to one centre); the
+    heat map is the maximum over parts of a Gaussian of ``sigma`` around it, and a part
+    pixel's offsets are (centre - pixel) / :data:`OFFSET_SCALE`.
+
+    >>> m = np.zeros((5, 9), np.uint8); m[1:4, 0:3] = 1; m[1:4, 4:9] = 2
+    >>> heat, off, fg = instance_targets(m, sigma=1.0)
+    >>> [int(v) for v in np.argwhere(heat == 1).ravel()]
+    [2, 1, 2, 6]
+    >>> round(float(off[1, 2, 8] * OFFSET_SCALE), 1), int(fg.sum())
+    (-2.0, 24)
+    """
+    m = np.asarray(mask)
+    H, W = m.shape
+    heat = np.zeros((H, W), np.float32)
+    off = np.zeros((2, H, W), np.float32)
+    fg = m > 0
+    ys, xs = np.nonzero(fg)
+    if not len(ys):
+        return heat, off, fg
+    ids = m[ys, xs].astype(np.int64)
+    cnt = np.maximum(np.bincount(ids), 1)
+    cy = np.bincount(ids, weights=ys) / cnt
+    cx = np.bincount(ids, weights=xs) / cnt
+    off[0, ys, xs] = (cy[ids] - ys) / OFFSET_SCALE
+    off[1, ys, xs] = (cx[ids] - xs) / OFFSET_SCALE
+    yy = np.arange(H, dtype=np.float32)[:, None]
+    xx = np.arange(W, dtype=np.float32)[None, :]
+    for i in np.unique(ids):
+        g = np.exp(-((yy - cy[i]) ** 2 + (xx - cx[i]) ** 2) / (2.0 * sigma * sigma))
+        np.maximum(heat, g.astype(np.float32), out=heat)
+    return heat, off, fg
+
+
 class PhotoSegmenter:
     """The network (ONNX, OpenCV ``cv2.dnn``) and the regions built from its output.
 
@@ -159,21 +205,35 @@ class PhotoSegmenter:
         the network's output grid (half the size of the scaled input). With ``flip`` the
         network also sees the mirrored image (one batch of two) and the distributions are
         the mean of both (test-time augmentation: fewer isolated misreadings)."""
+        return self.outputs(image, flip)[:3]
+
+    def outputs(self, image: np.ndarray, flip: bool = FLIP):
+        """:meth:`probabilities` and the instance head's output, where the model has one
+        (else None): 3×h×w, the centre heat map and the offsets (dy, dx) to a pixel's centre
+        in grid pixels (:func:`instance_targets`)."""
         small = _scaled(image, INPUT_SIZE)
         batch = [small, np.ascontiguousarray(small[:, ::-1])] if flip else [small]
         self.net.setInput(cv2.dnn.blobFromImages(batch))
         outs = self.net.forward()
         nk, nc = len(CLASSES), len(COLOURS)
-        cps, kps, fls = [], [], []
+        nb = nk + nc + 2
+        cps, kps, fls, cts = [], [], [], []
         for i, out in enumerate(outs):
             if i == 1:
                 out = out[:, :, ::-1]
             cps.append(_softmax(out[:nk]))
             kps.append(_softmax(out[nk:nk + nc]))
-            fls.append(float(_softmax(out[nk + nc:])[1].mean()))
+            fls.append(float(_softmax(out[nk + nc:nb])[1].mean()))
+            if out.shape[0] >= nb + INSTANCE_CHANNELS:
+                c = out[nb:nb + INSTANCE_CHANNELS] * np.array([1.0, OFFSET_SCALE, OFFSET_SCALE],
+                                                              np.float32)[:, None, None]
+                if i == 1:
+                    c[2] = -c[2]
+                cts.append(c)
+        centres = None if not cts else cts[0] if len(cts) == 1 else (cts[0] + cts[1]) * 0.5
         if len(cps) == 1:
-            return cps[0], kps[0], fls[0]
-        return ((cps[0] + cps[1]) * 0.5, (kps[0] + kps[1]) * 0.5, 0.5 * (fls[0] + fls[1]))
+            return cps[0], kps[0], fls[0], centres
+        return ((cps[0] + cps[1]) * 0.5, (kps[0] + kps[1]) * 0.5, 0.5 * (fls[0] + fls[1]), centres)
 
     def domain(self, image: np.ndarray) -> float:
         """P(flat drawing) of ``image`` from the network's domain head on the image scaled
@@ -186,15 +246,15 @@ class PhotoSegmenter:
     def segment(self, image: np.ndarray, return_classes: bool = False):
         """The ``regions.json`` dict of a camera image (and, with ``return_classes``, the
         class index of every pixel by the label of its region, 0 outside regions)."""
-        cp, kp, _ = self.probabilities(image)
-        return self.regions(cp, kp, image, return_classes)
+        cp, kp, _, centres = self.outputs(image)
+        return self.regions(cp, kp, image, return_classes, centres)
 
     def regions(self, cp: np.ndarray, kp: np.ndarray, image: np.ndarray,
-                return_classes: bool = False):
-        """The ``regions.json`` dict of ``image`` from its :meth:`probabilities`, with this
+                return_classes: bool = False, centres: np.ndarray | None = None):
+        """The ``regions.json`` dict of ``image`` from its :meth:`outputs`, with this
         segmenter's crop classifier."""
         return regions_from_probabilities(cp, kp, image.shape[:2], return_classes, image=image,
-                                          part_classifier=self.parts)
+                                          part_classifier=self.parts, centres=centres)
 
 
 def _scaled(image: np.ndarray, size) -> np.ndarray:
@@ -469,6 +529,74 @@ def _merge_by_boundary(inst: np.ndarray, small_inst: np.ndarray, edge: np.ndarra
     return _joined(n, joined)[inst]
 
 
+def _centre_peaks(heat: np.ndarray, min_heat: float) -> np.ndarray:
+    """(row, column) of the local maxima (3×3) of the centre heat map of at least
+    ``min_heat``, as float32 P×2.
+
+    >>> h = np.zeros((5, 7), np.float32); h[1, 1] = 0.9; h[3, 5] = 0.5; h[3, 4] = 0.4
+    >>> _centre_peaks(h, 0.3).tolist()
+    [[1.0, 1.0], [3.0, 5.0]]
+    """
+    mx = cv2.dilate(heat, np.ones((3, 3), np.uint8))
+    ys, xs = np.nonzero((heat >= mx) & (heat >= min_heat))
+    return np.stack([ys, xs], 1).astype(np.float32)
+
+
+def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
+                      min_heat: float, min_share: float = 0.15) -> np.ndarray:
+    """Instances split where their pixels point to two or more part centres.
+
+    ``centres`` is the instance head's output on the grid (heat map, offsets dy and dx in
+    grid pixels). Every pixel of an instance votes for the centre nearest to where its
+    offset points (the peaks of the heat map, :func:`_centre_peaks`, as Panoptic-DeepLab
+    groups); centres that win at least ``min_keep`` pixels and ``min_share`` of the
+    instance each get a part of it -- the largest keeps the id -- and the other pixels go
+    to the nearest of them. Two bars of one wood side by side are one component of the
+    class map, but their pixels point to two centres.
+
+    >>> inst = np.zeros((8, 16), np.int32); inst[2:6, 1:15] = 1
+    >>> c = np.zeros((3, 8, 16), np.float32); c[0, 4, 4] = c[0, 4, 11] = 1
+    >>> c[2, :, :8] = 4 - np.arange(8); c[2, :, 8:] = 11 - np.arange(8, 16)
+    >>> _split_by_centres(inst, c, 8, 0.5)[3].tolist()
+    [0, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 0]
+    """
+    from scipy.ndimage import find_objects
+    peaks = _centre_peaks(np.ascontiguousarray(centres[0]), min_heat)
+    if len(peaks) < 2:
+        return inst
+    H, W = inst.shape
+    sy, sx = centres.shape[1] / H, centres.shape[2] / W
+    dy, dx = np.ascontiguousarray(centres[1]), np.ascontiguousarray(centres[2])
+    out = inst
+    nxt = int(inst.max()) + 1
+    for k, sl in enumerate(find_objects(inst)):
+        if sl is None:
+            continue
+        ys, xs = np.nonzero(inst[sl] == k + 1)
+        if len(ys) < 2 * min_keep:
+            continue
+        ys, xs = ys + sl[0].start, xs + sl[1].start
+        gy = ((ys + 0.5) * sy - 0.5).astype(np.float32)[None]
+        gx = ((xs + 0.5) * sx - 0.5).astype(np.float32)[None]
+        vy = gy[0] + cv2.remap(dy, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+        vx = gx[0] + cv2.remap(dx, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+        d2 = (vy[:, None] - peaks[None, :, 0]) ** 2 + (vx[:, None] - peaks[None, :, 1]) ** 2
+        near = d2.argmin(axis=1)
+        cnt = np.bincount(near, minlength=len(peaks))
+        major = np.nonzero(cnt >= max(min_keep, min_share * len(ys)))[0]
+        if len(major) < 2:
+            continue
+        near = major[d2[:, major].argmin(axis=1)]
+        cnt = np.bincount(near, minlength=len(peaks))
+        if out is inst:
+            out = inst.copy()
+        for pk in major[np.argsort(-cnt[major], kind="stable")][1:]:
+            sel = near == pk
+            out[ys[sel], xs[sel]] = nxt
+            nxt += 1
+    return out
+
+
 def _hue_dist(a, b):
     d = np.abs(np.asarray(a, float) - np.asarray(b, float)) % 180.0
     return np.minimum(d, 180.0 - d)
@@ -614,12 +742,16 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
                                boundary_colour: float | None = None,
                                image: np.ndarray | None = None,
                                hue_split: float | None = None,
-                               part_classifier=None):
+                               part_classifier=None,
+                               centres: np.ndarray | None = None,
+                               centre_min: float | None = None):
     """Regions (``regions.json`` dict) from class probabilities ``cp`` (K×h×w) and colour
     probabilities ``kp`` (C×h×w) for an image of ``shape`` (H, W). With ``image`` and a
     ``part_classifier`` (:class:`.partcrops.PartClassifier`) every region's kind
     distribution combines the pixel classifier's with the crop classifier's
-    (:data:`PART_WEIGHT`, :data:`PART_TEMPERATURE`).
+    (:data:`PART_WEIGHT`, :data:`PART_TEMPERATURE`). With the instance head's ``centres``
+    (:meth:`PhotoSegmenter.outputs`) a region whose pixels point to two or more centres is
+    split between them (:func:`_split_by_centres`).
 
     Examples
     --------
@@ -661,6 +793,10 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         small_inst = inst[grid]
     if merge_conf > 0:
         inst = _merge_unsure(inst, small_inst, cp, kp, merge_conf)
+        small_inst = inst[grid]
+    centre_min = float(CENTRE_MIN if centre_min is None else centre_min)
+    if centres is not None and centre_min > 0:
+        inst = _split_by_centres(inst, centres, min_keep, centre_min)
         small_inst = inst[grid]
     hue_parts = {}
     if hue_split > 0 and image is not None and image.shape[:2] == (H, W):
