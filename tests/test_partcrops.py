@@ -145,13 +145,13 @@ def test_training_crops_are_the_true_parts_and_the_regions():
     tp = _training_script()
 
     class Seg:  # pixel probabilities that find one region: the cube
-        def probabilities(self, image):
+        def outputs(self, image):
             cp = np.zeros((len(CLASSES), 30, 40), np.float32)
             cp[0] = 1
             cp[:, 10:20, 10:20] = 0
             cp[CLASSES.index("CUBE"), 10:20, 10:20] = 1
             kp = np.full((len(COLOURS), 30, 40), 0.1, np.float32)
-            return cp, kp, 0.0
+            return cp, kp, 0.0, None
     image = np.full((60, 80, 3), 100, np.uint8)
     mask = np.zeros((60, 80), np.uint8)
     mask[20:40, 20:40] = 1      # the cube, where the region is
