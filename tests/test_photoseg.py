@@ -320,7 +320,7 @@ def test_instance_targets_as_the_head_output_split_touching_bars_into_their_part
     assert sorted(r["label"] for r in alone) == ["BAR", "BOLT"]       # the bars are one region
     heat, off, _ = photoseg.instance_targets(truth[::2, ::2])
     centres = np.concatenate([heat[None], off * photoseg.OFFSET_SCALE])
-    regions = regions_from_probabilities(cp, kp, truth.shape, centres=centres)["regions"]
+    regions = regions_from_probabilities(cp, kp, truth.shape, centres=centres, centre_min=0.3)["regions"]
     assert sorted(r["label"] for r in regions) == ["BAR", "BAR", "BOLT"]
     bars = sorted(r["area"] for r in regions if r["label"] == "BAR")
     assert all(abs(a - 650) <= 65 for a in bars), bars       # each bar 10 × 65 pixels
@@ -332,7 +332,7 @@ def test_a_region_pointing_to_one_centre_stays_whole():
     merged[merged == 2] = 1                                   # what if it were one part
     heat, off, _ = photoseg.instance_targets(merged[::2, ::2])
     centres = np.concatenate([heat[None], off * photoseg.OFFSET_SCALE])
-    regions = regions_from_probabilities(cp, kp, truth.shape, centres=centres)["regions"]
+    regions = regions_from_probabilities(cp, kp, truth.shape, centres=centres, centre_min=0.3)["regions"]
     assert sorted(r["label"] for r in regions) == ["BAR", "BOLT"]
     off_only = regions_from_probabilities(cp, kp, truth.shape, centres=centres, centre_min=0)
     assert len(off_only["regions"]) == 2
@@ -367,3 +367,27 @@ def test_a_merge_keeps_the_instance_head_of_its_first_net_apart_from_the_mean(tm
     assert centres.shape == (3,) + cp.shape[1:]
     img = photoseg._scaled(img, photoseg.INPUT_SIZE)         # what outputs() gives the net
     assert np.allclose(centres[1:], run(out)[nb + 1:] * photoseg.OFFSET_SCALE, atol=1e-4)
+    img = photoseg._scaled(img, photoseg.DOMAIN_SIZE)         # the domain: its two logits only
+    d = run(paths[0])[nk:nb]
+    assert abs(seg.domain(img) - float((1 / (1 + np.exp(d[0] - d[1]))).mean())) < 1e-4
+
+
+def test_pieces_of_a_bar_behind_another_are_joined_but_crossing_bars_are_not():
+    cp, kp = _probs(30, 40)
+    bar, edge = CLASSES.index("BAR"), CLASSES.index("EDGE")
+    over = (slice(11, 13), slice(2, 38))                    # the bar in front, across
+    under = [(slice(1, 11), slice(18, 22)), (slice(13, 23), slice(18, 22))]   # the one behind
+    for sl in [over] + under:
+        _paint(cp, kp, sl, "BAR", "wood")
+    for rows in (slice(10, 11), slice(13, 14)):               # the net's boundary between them
+        _paint(cp, kp, (rows, slice(18, 22)), "EDGE", "wood")
+    centres = np.zeros((3, 30, 40), np.float32)
+    centres[0, 12, 20] = 1.0
+    yy, xx = np.mgrid[0:30, 0:40].astype(np.float32)
+    centres[1], centres[2] = 12 - yy, 20 - xx                 # every pixel points to (12, 20)
+    regions = regions_from_probabilities(cp, kp, (60, 80), centres=centres, centre_min=0.3)["regions"]
+    assert [r["label"] for r in regions] == ["BAR", "BAR"]
+    areas = sorted(r["area"] for r in regions)
+    assert areas[0] >= 0.7 * 2 * 36 * 4 and areas[1] >= 0.7 * 2 * 10 * 4 * 4, areas
+    alone = regions_from_probabilities(cp, kp, (60, 80))["regions"]
+    assert len(alone) == 3                                   # without the head: three pieces

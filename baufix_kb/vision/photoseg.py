@@ -109,8 +109,21 @@ OFFSET_SCALE = 16.0
 CENTRE_SIGMA = 2.0
 INSTANCE_CHANNELS = 3
 #: the least centre heat of a peak that may take part of a region (:func:`_split_by_centres`);
-#: 0 turns the split off
-CENTRE_MIN = 0.3
+#: 0 turns the split and the join (:func:`_join_by_centres`) off. Off: on the tuning renders
+#: at 0.3 it halved the regions holding two bars (with the split of bars alone) but labelled
+#: fewer parts (test split 81.6 -> 79.2 %) and recovered no more assemblies (docs/vision.md)
+CENTRE_MIN = 0.0
+#: two pieces of a bar or bolt region stay one when together they are less than this many
+#: times as wide as the wider piece (:func:`_end_to_end`)
+CENTRE_WIDTH = 1.5
+#: pieces of one part are joined when their votes point to one spot within this many grid
+#: pixels (:func:`_join_by_centres`); 0 turns it off
+CENTRE_JOIN = 2.5
+#: ... when they are at most this share of the image's smaller side apart (the width of a
+#: bolt head in front of a bar)
+JOIN_GAP = 0.04
+#: the classes whose regions may be split between centres
+CENTRE_KINDS = PART_CLASSES
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
@@ -241,7 +254,8 @@ class PhotoSegmenter:
         about half the full pass, and it separates better, see :data:`DOMAIN_SIZE`)."""
         self.net.setInput(cv2.dnn.blobFromImages([_scaled(image, DOMAIN_SIZE)]))
         out = self.net.forward()[0]
-        return float(_softmax(out[len(CLASSES) + len(COLOURS):])[1].mean())
+        nk = len(CLASSES) + len(COLOURS)
+        return float(_softmax(out[nk:nk + 2])[1].mean())     # not the instance head after it
 
     def segment(self, image: np.ndarray, return_classes: bool = False):
         """The ``regions.json`` dict of a camera image (and, with ``return_classes``, the
@@ -542,8 +556,153 @@ def _centre_peaks(heat: np.ndarray, min_heat: float) -> np.ndarray:
     return np.stack([ys, xs], 1).astype(np.float32)
 
 
+def _vote_peaks(vy: np.ndarray, vx: np.ndarray, min_votes: float, sigma: float = 1.5,
+                min_sep: float = 4.0) -> np.ndarray:
+    """Where the votes (grid coordinates) of one instance pile up: the local maxima of their
+    histogram (one bin per grid pixel) smoothed by a Gaussian of ``sigma``, with at least
+    ``min_votes`` smoothed votes, strongest first, none within ``min_sep`` of a stronger one.
+
+    >>> vy = np.r_[np.full(50, 3.0), np.full(40, 3.0)]; vx = np.r_[np.full(50, 2.0), np.full(40, 12.0)]
+    >>> _vote_peaks(vy, vx, 5).tolist()
+    [[3.0, 2.0], [3.0, 12.0]]
+    """
+    if not len(vy):
+        return np.zeros((0, 2), np.float32)
+    pad = int(np.ceil(3 * sigma)) + 1
+    y0, x0 = int(np.floor(vy.min())) - pad, int(np.floor(vx.min())) - pad
+    h, w = int(np.ceil(vy.max())) - y0 + pad + 1, int(np.ceil(vx.max())) - x0 + pad + 1
+    acc = np.zeros((h, w), np.float32)
+    np.add.at(acc, (np.rint(vy).astype(int) - y0, np.rint(vx).astype(int) - x0), 1.0)
+    acc = cv2.GaussianBlur(acc, (0, 0), sigma) * (2 * np.pi * sigma * sigma)
+    mx = cv2.dilate(acc, np.ones((3, 3), np.uint8))
+    ys, xs = np.nonzero((acc >= mx) & (acc >= min_votes))
+    order = np.argsort(-acc[ys, xs], kind="stable")
+    kept = []
+    for y, x in zip(ys[order], xs[order]):
+        if all((y - a) ** 2 + (x - b) ** 2 >= min_sep * min_sep for a, b in kept):
+            kept.append((y, x))
+    return (np.array(kept, np.float32).reshape(-1, 2) + np.array([y0, x0], np.float32))
+
+
+def _width(ys, xs) -> float:
+    """The shorter side of the least-area rectangle around the pixels (ys, xs)."""
+    if len(ys) < 3:
+        return 1.0
+    (_, _), (a, b), _ = cv2.minAreaRect(np.stack([xs, ys], 1).astype(np.float32))
+    return float(min(a, b)) + 1.0
+
+
+def _end_to_end(ys, xs, near, ratio: float) -> np.ndarray:
+    """``near`` (each pixel's centre) with the pieces of two centres joined when, together,
+    they are less than ``ratio`` times as wide as the wider of them (the least-area
+    rectangle's short side): a bar cut across, not two bars side by side or crossing.
+
+    >>> ys, xs = np.mgrid[0:4, 0:20]; ys, xs = ys.ravel(), xs.ravel()
+    >>> sorted(set(_end_to_end(ys, xs, (xs >= 10).astype(int), 1.5).tolist()))   # across
+    [0]
+    >>> sorted(set(_end_to_end(ys, xs, (ys >= 2).astype(int), 1.5).tolist()))    # side by side
+    [0, 1]
+    """
+    labels = sorted(set(near.tolist()))
+    root = {a: a for a in labels}
+
+    def find(a):
+        while root[a] != a:
+            a = root[a]
+        return a
+    for i, a in enumerate(labels):
+        for b in labels[i + 1:]:
+            ra, rb = find(a), find(b)
+            if ra == rb:
+                continue
+            sa, sb = near == a, near == b
+            both = sa | sb
+            if _width(ys[both], xs[both]) < ratio * max(_width(ys[sa], xs[sa]), _width(ys[sb], xs[sb])):
+                root[rb] = ra
+    lut = np.array([find(a) if a in root else a for a in range(max(labels) + 1)]) if labels \
+        else np.zeros(1, int)
+    return lut[near]
+
+
+def _instance_votes(inst, centres):
+    """Per instance id: (pixel rows, pixel columns, vote rows, vote columns), the votes in
+    grid coordinates (each pixel's position plus its offset, sampled bilinearly)."""
+    from scipy.ndimage import find_objects
+    H, W = inst.shape
+    sy, sx = centres.shape[1] / H, centres.shape[2] / W
+    dy, dx = np.ascontiguousarray(centres[1]), np.ascontiguousarray(centres[2])
+    out = {}
+    for k, sl in enumerate(find_objects(inst)):
+        if sl is None:
+            continue
+        ys, xs = np.nonzero(inst[sl] == k + 1)
+        ys, xs = ys + sl[0].start, xs + sl[1].start
+        gy = ((ys + 0.5) * sy - 0.5).astype(np.float32)[None]
+        gx = ((xs + 0.5) * sx - 0.5).astype(np.float32)[None]
+        vy = gy[0] + cv2.remap(dy, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+        vx = gx[0] + cv2.remap(dx, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+        out[k + 1] = (ys, xs, vy, vx)
+    return out
+
+
+def _join_by_centres(inst: np.ndarray, centres: np.ndarray, cls: np.ndarray, min_area: int,
+                     radius: float, gap: int = 8, support: float = 0.5) -> np.ndarray:
+    """Instances joined that are pieces of one part: most of each one's votes pile up
+    within ``radius`` grid pixels of one point (:func:`_vote_peaks`), the two points are
+    within ``radius`` of each other, and the instances are at most ``gap`` pixels apart (a
+    rhomb-nut's two faces, a bar on both sides of the bolt head in front of it). Two bar
+    pieces are joined only end to end (:func:`_end_to_end`): bars crossing at their middle
+    holes point to one centre too.
+
+    >>> inst = np.zeros((8, 24), np.int32); inst[2:6, 1:9] = 1; inst[2:6, 13:21] = 2
+    >>> c = np.zeros((3, 8, 24), np.float32); c[2] = 11 - np.arange(24)   # all to column 11
+    >>> cls = np.where(inst > 0, CLASSES.index("BAR"), 0).astype(np.uint8)
+    >>> np.unique(_join_by_centres(inst, c, cls, 4, 2.5)).tolist()
+    [0, 1]
+    """
+    votes = _instance_votes(inst, centres)
+    spot = {}
+    for i, (ys, xs, vy, vx) in votes.items():
+        if len(ys) < min_area:
+            continue
+        pk = _vote_peaks(vy, vx, 0.0)
+        if not len(pk):
+            continue
+        near = np.hypot(vy - pk[0, 0], vx - pk[0, 1]) <= radius
+        if near.mean() >= support:
+            spot[i] = (float(vy[near].mean()), float(vx[near].mean()))
+    if len(spot) < 2:
+        return inst
+    n = int(inst.max()) + 1
+    kernel = np.ones((2 * gap + 1, 2 * gap + 1), np.uint8)
+    pairs = []
+    ids = sorted(spot)
+    bar = CLASSES.index("BAR")
+    for a_i, a in enumerate(ids):
+        ya, xa = votes[a][:2]
+        y0, y1 = max(0, ya.min() - gap), ya.max() + gap + 1
+        x0, x1 = max(0, xa.min() - gap), xa.max() + gap + 1
+        for b in ids[a_i + 1:]:
+            if np.hypot(spot[a][0] - spot[b][0], spot[a][1] - spot[b][1]) > radius:
+                continue
+            win = inst[y0:y1, x0:x1]
+            grown = cv2.dilate((win == a).astype(np.uint8), kernel).astype(bool)
+            if not (grown & (win == b)).any():
+                continue
+            yb, xb = votes[b][:2]
+            if np.median(cls[ya, xa]) == bar and np.median(cls[yb, xb]) == bar:
+                ys, xs = np.r_[ya, yb], np.r_[xa, xb]
+                near = np.r_[np.zeros(len(ya), int), np.ones(len(yb), int)]
+                if len(set(_end_to_end(ys, xs, near, CENTRE_WIDTH).tolist())) > 1:
+                    continue
+            pairs.append((a, b))
+    return _joined(n, pairs)[inst] if pairs else inst
+
+
 def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
-                      min_heat: float, min_share: float = 0.15) -> np.ndarray:
+                      min_heat: float, min_share: float = 0.15,
+                      elongated: np.ndarray | None = None,
+                      only: np.ndarray | None = None) -> np.ndarray:
     """Instances split where their pixels point to two or more part centres.
 
     ``centres`` is the instance head's output on the grid (heat map, offsets dy and dx in
@@ -552,7 +711,9 @@ def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
     groups); centres that win at least ``min_keep`` pixels and ``min_share`` of the
     instance each get a part of it -- the largest keeps the id -- and the other pixels go
     to the nearest of them. Two bars of one wood side by side are one component of the
-    class map, but their pixels point to two centres.
+    class map, but their pixels point to two centres. For instances flagged ``elongated``
+    (bars and bolts: a long part's votes spread along it) two pieces stay one when they lie
+    end to end, :func:`_end_to_end`.
 
     >>> inst = np.zeros((8, 16), np.int32); inst[2:6, 1:15] = 1
     >>> c = np.zeros((3, 8, 16), np.float32); c[0, 4, 4] = c[0, 4, 11] = 1
@@ -572,6 +733,8 @@ def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
     for k, sl in enumerate(find_objects(inst)):
         if sl is None:
             continue
+        if only is not None and not (k + 1 < len(only) and only[k + 1]):
+            continue
         ys, xs = np.nonzero(inst[sl] == k + 1)
         if len(ys) < 2 * min_keep:
             continue
@@ -587,6 +750,11 @@ def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
         if len(major) < 2:
             continue
         near = major[d2[:, major].argmin(axis=1)]
+        if elongated is not None and k + 1 < len(elongated) and elongated[k + 1]:
+            near = _end_to_end(ys, xs, near, CENTRE_WIDTH)
+            major = np.unique(near)
+            if len(major) < 2:
+                continue
         cnt = np.bincount(near, minlength=len(peaks))
         if out is inst:
             out = inst.copy()
@@ -796,7 +964,16 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         small_inst = inst[grid]
     centre_min = float(CENTRE_MIN if centre_min is None else centre_min)
     if centres is not None and centre_min > 0:
-        inst = _split_by_centres(inst, centres, min_keep, centre_min)
+        long_kinds = np.zeros(max(len(info) + 1, int(inst.max()) + 1), bool)
+        split_kinds = np.zeros(len(long_kinds), bool)
+        for j, k in enumerate(info):          # ids 1 … of _instances; later ids: slivers
+            long_kinds[j + 1] = CLASSES[k] in ("BAR", "BOLT") and CENTRE_WIDTH > 0
+            split_kinds[j + 1] = CLASSES[k] in CENTRE_KINDS
+        inst = _split_by_centres(inst, centres, min_keep, centre_min, elongated=long_kinds,
+                                 only=split_kinds)
+        if CENTRE_JOIN > 0:
+            inst = _join_by_centres(inst, centres, cls, min_area, CENTRE_JOIN,
+                                    gap=max(8, int(round(JOIN_GAP * min(H, W)))))
         small_inst = inst[grid]
     hue_parts = {}
     if hue_split > 0 and image is not None and image.shape[:2] == (H, W):
