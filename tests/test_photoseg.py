@@ -271,26 +271,33 @@ def test_stress_scenes_hold_bolts_into_cubes_and_the_confused_loose_parts():
     assert np.array_equal(again[1], mask)
 
 
-def test_a_weighted_merge_is_the_weighted_mean_of_the_nets_logits(tmp_path):
+def _tiny_nets(tmp_path, instances):
+    """Two tiny nets (seeds 0 and 1), with an instance head where ``instances`` says,
+    exported to ONNX: their paths, the tools module and a forward pass through cv2.dnn."""
     torch = pytest.importorskip("torch")
     pytest.importorskip("onnx")
     import cv2
     T = _tools()
     paths = []
-    for seed in (0, 1):
+    for seed, head in enumerate(instances):
         torch.manual_seed(seed)
-        net = T.build_net(4).eval()
+        net = T.build_net(4, instances=head).eval()
         paths.append(str(tmp_path / f"m{seed}.onnx"))
         T.export_onnx(net, paths[-1])
-    out = str(tmp_path / "merged.onnx")
-    T.merge_models(paths, out, domain="first", half=False, weights=[3, 1])
-    img = np.random.default_rng(0).integers(0, 255, (64, 96, 3)).astype(np.uint8)
 
-    def run(path):
+    def run(path, img):
         net = cv2.dnn.readNetFromONNX(path)
         net.setInput(cv2.dnn.blobFromImage(img))
         return net.forward()[0]
-    a, b, m = run(paths[0]), run(paths[1]), run(out)
+    return paths, T, run
+
+
+def test_a_weighted_merge_is_the_weighted_mean_of_the_nets_logits(tmp_path):
+    paths, T, forward = _tiny_nets(tmp_path, (False, False))
+    out = str(tmp_path / "merged.onnx")
+    T.merge_models(paths, out, domain="first", half=False, weights=[3, 1])
+    img = np.random.default_rng(0).integers(0, 255, (64, 96, 3)).astype(np.uint8)
+    a, b, m = (forward(p, img) for p in (paths[0], paths[1], out))
     nk = len(CLASSES) + len(COLOURS)
     assert np.allclose(m[:nk], 0.75 * a[:nk] + 0.25 * b[:nk], atol=1e-4)
     assert np.allclose(m[nk:], a[nk:], atol=1e-5)          # the first model's domain head
@@ -339,25 +346,11 @@ def test_a_region_pointing_to_one_centre_stays_whole():
 
 
 def test_a_merge_keeps_the_instance_head_of_its_first_net_apart_from_the_mean(tmp_path):
-    torch = pytest.importorskip("torch")
-    pytest.importorskip("onnx")
-    import cv2
-    T = _tools()
-    paths = []
-    for seed, instances in ((0, True), (1, False)):
-        torch.manual_seed(seed)
-        net = T.build_net(4, instances=instances).eval()
-        paths.append(str(tmp_path / f"m{seed}.onnx"))
-        T.export_onnx(net, paths[-1])
+    paths, T, forward = _tiny_nets(tmp_path, (True, False))
     out = str(tmp_path / "merged.onnx")
     T.merge_models(paths, out, domain="first", half=False)
     img = np.random.default_rng(0).integers(0, 255, (64, 96, 3)).astype(np.uint8)
-
-    def run(path):
-        net = cv2.dnn.readNetFromONNX(path)
-        net.setInput(cv2.dnn.blobFromImage(img))
-        return net.forward()[0]
-    a, b, m = run(paths[0]), run(paths[1]), run(out)
+    a, b, m = (forward(p, img) for p in (paths[0], paths[1], out))
     nk, nb = len(CLASSES) + len(COLOURS), len(CLASSES) + len(COLOURS) + 2
     assert a.shape[0] == nb + photoseg.INSTANCE_CHANNELS and m.shape == a.shape and b.shape[0] == nb
     assert np.allclose(m[:nk], 0.5 * (a[:nk] + b[:nk]), atol=1e-4)
@@ -366,9 +359,9 @@ def test_a_merge_keeps_the_instance_head_of_its_first_net_apart_from_the_mean(tm
     cp, kp, flat, centres = seg.outputs(img)
     assert centres.shape == (3,) + cp.shape[1:]
     img = photoseg._scaled(img, photoseg.INPUT_SIZE)         # what outputs() gives the net
-    assert np.allclose(centres[1:], run(out)[nb + 1:] * photoseg.OFFSET_SCALE, atol=1e-4)
+    assert np.allclose(centres[1:], forward(out, img)[nb + 1:] * photoseg.OFFSET_SCALE, atol=1e-4)
     img = photoseg._scaled(img, photoseg.DOMAIN_SIZE)         # the domain: its two logits only
-    d = run(paths[0])[nk:nb]
+    d = forward(paths[0], img)[nk:nb]
     assert abs(seg.domain(img) - float((1 / (1 + np.exp(d[0] - d[1]))).mean())) < 1e-4
 
 
