@@ -604,24 +604,14 @@ def _end_to_end(ys, xs, near, ratio: float) -> np.ndarray:
     [0, 1]
     """
     labels = sorted(set(near.tolist()))
-    root = {a: a for a in labels}
-
-    def find(a):
-        while root[a] != a:
-            a = root[a]
-        return a
+    pairs = []
     for i, a in enumerate(labels):
         for b in labels[i + 1:]:
-            ra, rb = find(a), find(b)
-            if ra == rb:
-                continue
             sa, sb = near == a, near == b
             both = sa | sb
             if _width(ys[both], xs[both]) < ratio * max(_width(ys[sa], xs[sa]), _width(ys[sb], xs[sb])):
-                root[rb] = ra
-    lut = np.array([find(a) if a in root else a for a in range(max(labels) + 1)]) if labels \
-        else np.zeros(1, int)
-    return lut[near]
+                pairs.append((a, b))
+    return _joined(max(labels) + 1, pairs)[near] if pairs else near
 
 
 def _instance_votes(inst, centres):
@@ -721,28 +711,16 @@ def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
     >>> _split_by_centres(inst, c, 8, 0.5)[3].tolist()
     [0, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 0]
     """
-    from scipy.ndimage import find_objects
     peaks = _centre_peaks(np.ascontiguousarray(centres[0]), min_heat)
     if len(peaks) < 2:
         return inst
-    H, W = inst.shape
-    sy, sx = centres.shape[1] / H, centres.shape[2] / W
-    dy, dx = np.ascontiguousarray(centres[1]), np.ascontiguousarray(centres[2])
     out = inst
     nxt = int(inst.max()) + 1
-    for k, sl in enumerate(find_objects(inst)):
-        if sl is None:
+    for i, (ys, xs, vy, vx) in _instance_votes(inst, centres).items():
+        if only is not None and not (i < len(only) and only[i]):
             continue
-        if only is not None and not (k + 1 < len(only) and only[k + 1]):
-            continue
-        ys, xs = np.nonzero(inst[sl] == k + 1)
         if len(ys) < 2 * min_keep:
             continue
-        ys, xs = ys + sl[0].start, xs + sl[1].start
-        gy = ((ys + 0.5) * sy - 0.5).astype(np.float32)[None]
-        gx = ((xs + 0.5) * sx - 0.5).astype(np.float32)[None]
-        vy = gy[0] + cv2.remap(dy, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
-        vx = gx[0] + cv2.remap(dx, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
         d2 = (vy[:, None] - peaks[None, :, 0]) ** 2 + (vx[:, None] - peaks[None, :, 1]) ** 2
         near = d2.argmin(axis=1)
         cnt = np.bincount(near, minlength=len(peaks))
@@ -750,7 +728,7 @@ def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
         if len(major) < 2:
             continue
         near = major[d2[:, major].argmin(axis=1)]
-        if elongated is not None and k + 1 < len(elongated) and elongated[k + 1]:
+        if elongated is not None and i < len(elongated) and elongated[i]:
             near = _end_to_end(ys, xs, near, CENTRE_WIDTH)
             major = np.unique(near)
             if len(major) < 2:
@@ -918,8 +896,9 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     ``part_classifier`` (:class:`.partcrops.PartClassifier`) every region's kind
     distribution combines the pixel classifier's with the crop classifier's
     (:data:`PART_WEIGHT`, :data:`PART_TEMPERATURE`). With the instance head's ``centres``
-    (:meth:`PhotoSegmenter.outputs`) a region whose pixels point to two or more centres is
-    split between them (:func:`_split_by_centres`).
+    (:meth:`PhotoSegmenter.outputs`) and ``centre_min`` > 0 (default :data:`CENTRE_MIN`, off)
+    a region whose pixels point to two or more centres is split between them
+    (:func:`_split_by_centres`) and pieces whose votes meet are joined (:func:`_join_by_centres`).
 
     Examples
     --------
