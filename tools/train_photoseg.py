@@ -3,7 +3,7 @@
 Stages, each reproducible (seeded) and runnable on its own::
 
     python tools/train_photoseg.py render [--train 297] [--rare 59] [--stress 100] [--shard K/N] [--cache DIR]
-    python tools/train_photoseg.py train  [--steps N] [--seed S] [--cache DIR] [--out FILE]
+    python tools/train_photoseg.py train  [--steps N] [--seed S] [--instance-weight W] [--cache DIR] [--out FILE]
     python tools/train_photoseg.py merge  A.onnx B.onnx [--domain D.onnx] [--out FILE]
     python tools/train_photoseg.py eval   [--cache DIR] [--model FILE] [--parts FILE|none] [--photos ../shared/photos]
 
@@ -15,7 +15,8 @@ table (``TEST_SEED + 500 + i``); with ``--rare`` and ``--stress`` extra training
 rare parts (:func:`rare_scene`) and of the net's failure cases (:func:`stress_scene`);
 ``--shard K/N`` lets N processes share the work. ``train`` fits the small fully
 convolutional net of :func:`build_net` (PyTorch, CPU, one thread by default, seeded) and
-exports it to ONNX; ``merge`` makes one ensemble model of several. ``eval`` prints pixel
+exports it to ONNX (with ``--instance-weight`` also the instance head of Panoptic-DeepLab's
+centres and offsets); ``merge`` makes one ensemble model of several. ``eval`` prints pixel
 accuracy and parts labelled per class on the two held-out sets, on the reference photos
 (by their instance masks) and on flat renders, the domain head's extremes and the time.
 
