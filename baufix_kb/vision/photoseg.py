@@ -73,8 +73,10 @@ SLIVER_RATIO = 0.25
 MERGE_CONF = 0.0
 #: touching instances are one part read as two (a bolt head half "bolt", half "cube") when the
 #: network's ``EDGE`` probability along their common border is below this on average and
-#: their colour distributions agree (:func:`_merge_by_boundary`); 0 turns it off
-BOUNDARY_EDGE = 0.2
+#: their colour distributions agree (:func:`_merge_by_boundary`); 0 turns it off. 0.1 since
+#: the eighth round's model (tuning sets, parts labelled: eval test 80.4 -> 81.0 %, reference
+#: 77.5 -> 80.0 %, through the reader 268 -> 271 of 322; 0.2 was set with the third round's)
+BOUNDARY_EDGE = 0.1
 #: ... and the Bhattacharyya coefficient of their mean colour distributions is at least this
 BOUNDARY_COLOUR = 0.9
 #: the image's own hue splits a region that holds two parts of different colours (a blue
