@@ -124,8 +124,6 @@ CENTRE_JOIN = 2.5
 #: ... when they are at most this share of the image's smaller side apart (the width of a
 #: bolt head in front of a bar)
 JOIN_GAP = 0.04
-#: the classes whose regions may be split between centres
-CENTRE_KINDS = PART_CLASSES
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
@@ -558,32 +556,27 @@ def _centre_peaks(heat: np.ndarray, min_heat: float) -> np.ndarray:
     return np.stack([ys, xs], 1).astype(np.float32)
 
 
-def _vote_peaks(vy: np.ndarray, vx: np.ndarray, min_votes: float, sigma: float = 1.5,
-                min_sep: float = 4.0) -> np.ndarray:
-    """Where the votes (grid coordinates) of one instance pile up: the local maxima of their
-    histogram (one bin per grid pixel) smoothed by a Gaussian of ``sigma``, with at least
-    ``min_votes`` smoothed votes, strongest first, none within ``min_sep`` of a stronger one.
+def _vote_peak(vy: np.ndarray, vx: np.ndarray, sigma: float = 1.5):
+    """Where the votes (grid coordinates) of one instance pile up most: the maximum of their
+    histogram (one bin per grid pixel) smoothed by a Gaussian of ``sigma``, as (row, column).
 
     >>> vy = np.r_[np.full(50, 3.0), np.full(40, 3.0)]; vx = np.r_[np.full(50, 2.0), np.full(40, 12.0)]
-    >>> _vote_peaks(vy, vx, 5).tolist()
-    [[3.0, 2.0], [3.0, 12.0]]
+    >>> _vote_peak(vy, vx)
+    (3.0, 2.0)
     """
-    if not len(vy):
-        return np.zeros((0, 2), np.float32)
     pad = int(np.ceil(3 * sigma)) + 1
     y0, x0 = int(np.floor(vy.min())) - pad, int(np.floor(vx.min())) - pad
     h, w = int(np.ceil(vy.max())) - y0 + pad + 1, int(np.ceil(vx.max())) - x0 + pad + 1
     acc = np.zeros((h, w), np.float32)
     np.add.at(acc, (np.rint(vy).astype(int) - y0, np.rint(vx).astype(int) - x0), 1.0)
-    acc = cv2.GaussianBlur(acc, (0, 0), sigma) * (2 * np.pi * sigma * sigma)
-    mx = cv2.dilate(acc, np.ones((3, 3), np.uint8))
-    ys, xs = np.nonzero((acc >= mx) & (acc >= min_votes))
-    order = np.argsort(-acc[ys, xs], kind="stable")
-    kept = []
-    for y, x in zip(ys[order], xs[order]):
-        if all((y - a) ** 2 + (x - b) ** 2 >= min_sep * min_sep for a, b in kept):
-            kept.append((y, x))
-    return (np.array(kept, np.float32).reshape(-1, 2) + np.array([y0, x0], np.float32))
+    y, x = np.unravel_index(int(np.argmax(cv2.GaussianBlur(acc, (0, 0), sigma))), acc.shape)
+    return float(y + y0), float(x + x0)
+
+
+def _main_class(cls: np.ndarray, ys, xs) -> int:
+    """The part class most of the pixels (ys, xs) have in the class map ``cls``."""
+    counts = np.bincount(cls[ys, xs], minlength=len(CLASSES))
+    return int(np.argmax(counts[1:EDGE])) + 1
 
 
 def _width(ys, xs) -> float:
@@ -640,7 +633,7 @@ def _instance_votes(inst, centres):
 def _join_by_centres(inst: np.ndarray, centres: np.ndarray, cls: np.ndarray, min_area: int,
                      radius: float, gap: int = 8, support: float = 0.5) -> np.ndarray:
     """Instances joined that are pieces of one part: most of each one's votes pile up
-    within ``radius`` grid pixels of one point (:func:`_vote_peaks`), the two points are
+    within ``radius`` grid pixels of one point (:func:`_vote_peak`), the two points are
     within ``radius`` of each other, and the instances are at most ``gap`` pixels apart (a
     rhomb-nut's two faces, a bar on both sides of the bolt head in front of it). Two bar
     pieces are joined only end to end (:func:`_end_to_end`): bars crossing at their middle
@@ -657,10 +650,8 @@ def _join_by_centres(inst: np.ndarray, centres: np.ndarray, cls: np.ndarray, min
     for i, (ys, xs, vy, vx) in votes.items():
         if len(ys) < min_area:
             continue
-        pk = _vote_peaks(vy, vx, 0.0)
-        if not len(pk):
-            continue
-        near = np.hypot(vy - pk[0, 0], vx - pk[0, 1]) <= radius
+        py, px = _vote_peak(vy, vx)
+        near = np.hypot(vy - py, vx - px) <= radius
         if near.mean() >= support:
             spot[i] = (float(vy[near].mean()), float(vx[near].mean()))
     if len(spot) < 2:
@@ -682,7 +673,7 @@ def _join_by_centres(inst: np.ndarray, centres: np.ndarray, cls: np.ndarray, min
             if not (grown & (win == b)).any():
                 continue
             yb, xb = votes[b][:2]
-            if np.median(cls[ya, xa]) == bar and np.median(cls[yb, xb]) == bar:
+            if _main_class(cls, ya, xa) == bar and _main_class(cls, yb, xb) == bar:
                 ys, xs = np.r_[ya, yb], np.r_[xa, xb]
                 near = np.r_[np.zeros(len(ya), int), np.ones(len(yb), int)]
                 if len(set(_end_to_end(ys, xs, near, CENTRE_WIDTH).tolist())) > 1:
@@ -693,8 +684,7 @@ def _join_by_centres(inst: np.ndarray, centres: np.ndarray, cls: np.ndarray, min
 
 def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
                       min_heat: float, min_share: float = 0.15,
-                      elongated: np.ndarray | None = None,
-                      only: np.ndarray | None = None) -> np.ndarray:
+                      elongated: np.ndarray | None = None) -> np.ndarray:
     """Instances split where their pixels point to two or more part centres.
 
     ``centres`` is the instance head's output on the grid (heat map, offsets dy and dx in
@@ -719,8 +709,6 @@ def _split_by_centres(inst: np.ndarray, centres: np.ndarray, min_keep: int,
     out = inst
     nxt = int(inst.max()) + 1
     for i, (ys, xs, vy, vx) in _instance_votes(inst, centres).items():
-        if only is not None and not (i < len(only) and only[i]):
-            continue
         if len(ys) < 2 * min_keep:
             continue
         d2 = (vy[:, None] - peaks[None, :, 0]) ** 2 + (vx[:, None] - peaks[None, :, 1]) ** 2
@@ -946,12 +934,9 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     centre_min = float(CENTRE_MIN if centre_min is None else centre_min)
     if centres is not None and centre_min > 0:
         long_kinds = np.zeros(max(len(info) + 1, int(inst.max()) + 1), bool)
-        split_kinds = np.zeros(len(long_kinds), bool)
         for j, k in enumerate(info):          # ids 1 … of _instances; later ids: slivers
             long_kinds[j + 1] = CLASSES[k] in ("BAR", "BOLT") and CENTRE_WIDTH > 0
-            split_kinds[j + 1] = CLASSES[k] in CENTRE_KINDS
-        inst = _split_by_centres(inst, centres, min_keep, centre_min, elongated=long_kinds,
-                                 only=split_kinds)
+        inst = _split_by_centres(inst, centres, min_keep, centre_min, elongated=long_kinds)
         if CENTRE_JOIN > 0:
             inst = _join_by_centres(inst, centres, cls, min_area, CENTRE_JOIN,
                                     gap=max(8, int(round(JOIN_GAP * min(H, W)))))
