@@ -82,6 +82,11 @@ def test_cube_bar_and_small_parts_proportions():
         centres = np.array([[x, 0, z] for x in xs for z in (-3.0, 0.0, 3.0)])
         assert (winding_number(bar.mesh, centres) < 0.5).all()       # holes go through
         assert (winding_number(bar.mesh, [[x + 10, 0, 0] for x in xs[:-1]]) > 0.5).all()
+        # rounded long edges: the side's middle is solid, its top and bottom edges are not
+        edge = M.BAR_WIDTH / 2 - 0.3
+        wn = winding_number(bar.mesh, [[0, edge, 0], [0, edge, 3.8], [0, -edge, -3.8]])
+        assert np.round(wn).tolist() == [1, 0, 0]
+        assert bar.inside(np.array([[0, edge, 3.8]]))[0]      # the contact test stays the box
     rn = M.part_geometry("RNUT").mesh.vertices
     assert np.ptp(rn, axis=0) == pytest.approx([24, 14, 10], abs=1e-6)
     ring = M.part_geometry("RING").mesh.vertices

@@ -10,8 +10,8 @@ cube, and bolts in neighbouring holes meet only in the cavity).
 
 Sizes (mm) are those of ``/work/shared/photos/README.md`` and ``docs/baufix-parts.md``
 (section *3-D*): bolt shaft Ø7 with a helical thread, domed slotted head Ø18 or hex head
-20 across corners; cube 26 bevelled; bar section 16 × 8 with holes at a pitch of 20 and
-round ends; rhomb-nut diagonals 24 × 14, 10 thick; ring Ø18 × 4; felly an annulus sector
+20 across corners; cube 26 bevelled; bar section 16 × 8 with holes at a pitch of 20,
+round ends and long edges rounded (r 1.5; the inside test keeps the sharp box); rhomb-nut diagonals 24 × 14, 10 thick; ring Ø18 × 4; felly an annulus sector
 radii 38–48 over ±28°, 12 high; socket a sleeve Ø12 with a collar Ø16, 14 long. Holes are
 Ø7.5, a little wider than the shaft, so a bolt in a hole touches nothing.
 
@@ -59,6 +59,9 @@ CUBE_BEVEL = 2.0
 CUBE_CAVITY = 5.5             # half size of the central cavity the six holes open into
 BAR_WIDTH = 16.0
 BAR_THICKNESS = 8.0
+#: the radius of a bar's rounded edges (the kit's bars and the reference photographs have
+#: them; between two bars side by side they leave a dark groove)
+BAR_BEVEL = 1.5
 BAR_PITCH = 20.0
 RNUT_LONG = 24.0
 RNUT_SHORT = 14.0
@@ -242,9 +245,21 @@ def _box_dist(a, b):
     return dist
 
 
-def extrude(tris2d, z0: float, z1: float) -> tuple:
+def extrude(tris2d, z0: float, z1: float, bevel: float = 0.0, steps: int = 3) -> tuple:
     """Vertices and faces of a planar triangulated region (triangles (M, 3, 2), any
-    winding) extruded from ``z0`` to ``z1``: caps and a wall on every boundary edge."""
+    winding) extruded from ``z0`` to ``z1``: caps and a wall on every boundary edge.
+
+    With ``bevel`` > 0 the outer boundary's top and bottom edges are rounded with that
+    radius (a quarter circle of ``steps`` facets each; holes keep sharp rims): the caps
+    shrink by ``bevel`` and the wall bulges to the full outline at mid-height, so the
+    solid stays inside the straight extrusion and its silhouette along ``z`` is the same.
+
+    >>> sq = np.array([[[0, 0], [10, 0], [10, 10]], [[0, 0], [10, 10], [0, 10]]], float)
+    >>> v, f = extrude(sq, 0.0, 4.0, bevel=1.0)
+    >>> m = _outward(v, f); check_closed(m)
+    >>> [round(float(x), 3) for x in (np.ptp(v[:, 0]), v[:, 2].max(), volume(m))]
+    [10.0, 4.0, 380.976]
+    """
     v2, f = _weld(np.asarray(tris2d, float))
     p = v2[f]
     area = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - \
@@ -255,13 +270,84 @@ def extrude(tris2d, z0: float, z1: float) -> tuple:
     key = e[:, 0] * n + e[:, 1]
     rev = set((e[:, 1] * n + e[:, 0]).tolist())
     boundary = e[[int(k) not in rev for k in key]]
-    top = np.concatenate([v2, np.full((n, 1), z1)], axis=1)
-    bot = np.concatenate([v2, np.full((n, 1), z0)], axis=1)
-    verts = np.concatenate([bot, top])
     a, b = boundary[:, 0], boundary[:, 1]
-    faces = np.concatenate([f + n, f[:, ::-1],
-                            np.stack([b + n, a + n, a], 1), np.stack([b + n, a, b], 1)])
-    return verts, faces
+    if bevel <= 0:
+        top = np.concatenate([v2, np.full((n, 1), z1)], axis=1)
+        bot = np.concatenate([v2, np.full((n, 1), z0)], axis=1)
+        verts = np.concatenate([bot, top])
+        faces = np.concatenate([f + n, f[:, ::-1],
+                                np.stack([b + n, a + n, a], 1), np.stack([b + n, a, b], 1)])
+        return verts, faces
+    miter, cap = _bevel_offsets(v2, boundary, bevel)
+    t = np.linspace(0.0, np.pi / 2, steps + 1)
+    # the wall's profile from the top cap's rim down to the bottom cap's: (inset, z)
+    prof = [(bevel * (1 - np.sin(x)), z1 - bevel + bevel * np.cos(x)) for x in t] + \
+           [(bevel * (1 - np.sin(x)), z0 + bevel - bevel * np.cos(x)) for x in t[::-1]]
+    layers = [np.concatenate([v2 + (cap if k in (0, len(prof) - 1) else d * miter),
+                              np.full((n, 1), z)], axis=1) for k, (d, z) in enumerate(prof)]
+    verts = np.concatenate(layers)
+    L = len(layers)
+    faces = [f + 0 * n, f[:, ::-1] + (L - 1) * n]
+    for k in range(L - 1):
+        up, lo = k * n, (k + 1) * n
+        faces += [np.stack([b + up, a + up, a + lo], 1), np.stack([b + up, a + lo, b + lo], 1)]
+    faces = np.concatenate(faces)
+    used = np.unique(faces)                        # the layers' interior vertices are unused
+    remap = np.full(len(verts), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    verts, faces = verts[used], remap[faces]
+    ok = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    return verts, faces[ok]
+
+
+def _outer_loop(v2, boundary) -> list:
+    """The outer boundary loop (vertex indices, solid on the left: the loop of largest
+    signed area) of a planar triangulation's directed ``boundary`` edges."""
+    nxt = {int(i): int(j) for i, j in boundary}
+    loops, seen = [], set()
+    for s in nxt:
+        if s in seen:
+            continue
+        loop, k = [], s
+        while k not in seen:
+            seen.add(k)
+            loop.append(k)
+            k = nxt[k]
+        loops.append(loop)
+
+    def signed(loop):
+        q = v2[loop]
+        return float(np.sum(q[:, 0] * np.roll(q[:, 1], -1) - np.roll(q[:, 0], -1) * q[:, 1]))
+    return max(loops, key=signed)
+
+
+def _bevel_offsets(v2, boundary, bevel):
+    """Per 2-D vertex: the unit miter into the solid on the outer boundary loop (0
+    elsewhere), and the cap's displacement: the loop moves ``bevel`` inwards and vertices
+    within ``2 * bevel`` of it are pressed into the band between (their order across the
+    band kept, so no cap triangle folds over)."""
+    outer = _outer_loop(v2, boundary)
+    q = v2[outer]
+    d_out = np.roll(q, -1, axis=0) - q                  # edge k -> k+1
+    n_out = np.stack([-d_out[:, 1], d_out[:, 0]], 1)
+    n_out /= np.linalg.norm(n_out, axis=1, keepdims=True)
+    n_in = np.roll(n_out, 1, axis=0)                   # the edge ending at vertex k
+    miter = np.zeros_like(v2)
+    miter[outer] = (n_out + n_in) / np.maximum(1.0 + np.einsum("ij,ij->i", n_out, n_in), 1e-6)[:, None]
+    # every vertex's nearest point on the loop's segments
+    a, d = q[None, :, :], d_out[None, :, :]
+    t = np.clip(np.einsum("vsk,vsk->vs", v2[:, None, :] - a, d) / np.einsum("vsk,vsk->vs", d, d), 0, 1)
+    near = a + t[..., None] * d
+    dist = np.linalg.norm(v2[:, None, :] - near, axis=2)
+    j = dist.argmin(axis=1)
+    s = dist[np.arange(len(v2)), j]
+    nearest = near[np.arange(len(v2)), j]
+    cap = np.zeros_like(v2)
+    band = (s < 2 * bevel) & (s > 1e-9)
+    away = (v2[band] - nearest[band]) / s[band, None]
+    cap[band] = nearest[band] + away * (bevel + s[band, None] / 2) - v2[band]
+    cap[outer] = bevel * miter[outer]
+    return miter, cap
 
 
 # ------------------------------------------------------------------ inside tests
@@ -365,7 +451,7 @@ def _bar_tris(holes: int):
 def bar_geometry(holes: int = 5) -> PartGeometry:
     """A bar with ``holes`` holes (3, 5 or 7) through its 8 mm thickness."""
     tris, xs = _bar_tris(holes)
-    v, f = extrude(tris, -BAR_THICKNESS / 2, BAR_THICKNESS / 2)
+    v, f = extrude(tris, -BAR_THICKNESS / 2, BAR_THICKNESS / 2, bevel=BAR_BEVEL)
     mesh = _outward(v, f)
     half = holes * BAR_PITCH / 2
     e = half - BAR_WIDTH / 2
