@@ -11,8 +11,9 @@ cube, and bolts in neighbouring holes meet only in the cavity).
 Sizes (mm) are those of ``/work/shared/photos/README.md`` and ``docs/baufix-parts.md``
 (section *3-D*): bolt shaft Ø7 with a helical thread, domed slotted head Ø18 or hex head
 20 across corners; cube 26 bevelled; bar section 16 × 8 with holes at a pitch of 20,
-round ends and long edges rounded (r 1.5; the inside test keeps the sharp box); rhomb-nut diagonals 24 × 14, 10 thick; ring Ø18 × 4; felly an annulus sector
-radii 38–48 over ±28°, 12 high; socket a sleeve Ø12 with a collar Ø16, 14 long. Holes are
+round ends and rounded long edges (r 1.5; its inside test keeps the sharp box);
+rhomb-nut diagonals 24 × 14, 10 thick; ring Ø18 × 4; felly an annulus sector radii 38–48
+over ±28°, 12 high; socket a sleeve Ø12 with a collar Ø16, 14 long. Holes are
 Ø7.5, a little wider than the shaft, so a bolt in a hole touches nothing.
 
 Part frames: every part's mounting hole axis is its local ``z``. A bolt's axis runs from
