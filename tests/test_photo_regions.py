@@ -62,6 +62,22 @@ def test_fragments_stay_apart_where_the_net_sees_an_edge_or_the_colours_differ()
     assert sorted((x["label"], x["color"]) for x in r["regions"]) == [("BOLT", "red"), ("CUBE", "blue")]
 
 
+def test_a_region_below_the_least_area_is_left_out():
+    cp, kp = _probs(120, 160)                        # a 640x480 image: 4x4 pixels a cell
+    _paint(cp, kp, (slice(20, 60), slice(20, 60)), "CUBE", "red", p=0.9)
+    # an edge blob read as a bolt (_edge_slivers): 12x12 px, below the least region area
+    _paint(cp, kp, (slice(80, 83), slice(130, 133)), "EDGE", "green", p=0.6, second="BOLT")
+    colours = lambda r: sorted(x["color"] for x in r["regions"])
+    assert colours(regions_from_probabilities(cp, kp, (480, 640))) == ["red"]
+    assert photoseg.MIN_REGION_AREA == 150
+    old = photoseg.MIN_REGION_AREA
+    try:
+        photoseg.MIN_REGION_AREA = 0                  # only the instances' own floor
+        assert colours(regions_from_probabilities(cp, kp, (480, 640))) == ["green", "red"]
+    finally:
+        photoseg.MIN_REGION_AREA = old
+
+
 def test_photo_bolts_get_head_and_tip_from_their_neighbours_not_the_flat_view():
     # a bolt head seen side-on (taller than wide) left of a cube, an edge between them
     cp, kp = _probs(60, 80)

@@ -124,6 +124,12 @@ CENTRE_JOIN = 2.5
 #: ... when they are at most this share of the image's smaller side apart (the width of a
 #: bolt head in front of a bar)
 JOIN_GAP = 0.04
+#: the least area of a region (pixels of a 640×480 image, scaled by the image's area; the
+#: instances below it are still used while regions form). Smaller ones were spurious on the
+#: tuning renders: the 3 regions of 36 images it leaves out (60 to 150) were the main region
+#: of no part, and one of them made its assembly fail (3 -> 4 of 42 recovered; held out 5 -> 7
+#: of 50, the same parts labelled)
+MIN_REGION_AREA = 150
 
 
 def label_targets(mask: np.ndarray, parts: list, edges: bool = True):
@@ -915,6 +921,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
     min_area = max(12, int(round(60 * scale)))
     inst, info, n = _instances(cls)
     min_keep = max(min_area, int(round(250 * scale)))
+    min_region = max(min_area, int(round(MIN_REGION_AREA * scale)))
     inst = _absorb_fragments(inst, n, min_keep)
     first_sliver = n
     if sliver_ratio > 0:
@@ -962,7 +969,7 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
         crop_p = {rid: p for (rid, _, _), p in zip(asked, probs)}
     raw = []
     for rid, sl, mask in items:
-        e = _region(inst, small_inst, rid, sl, cp, kp, (sy, sx), min_area, temperature,
+        e = _region(inst, small_inst, rid, sl, cp, kp, (sy, sx), min_region, temperature,
                     crop_p.get(rid), mask)
         if e is not None:
             e["_inst"] = rid
