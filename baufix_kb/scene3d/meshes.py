@@ -288,7 +288,7 @@ def extrude(tris2d, z0: float, z1: float, bevel: float = 0.0, steps: int = 3) ->
                               np.full((n, 1), z)], axis=1) for k, (d, z) in enumerate(prof)]
     verts = np.concatenate(layers)
     L = len(layers)
-    faces = [f + 0 * n, f[:, ::-1] + (L - 1) * n]
+    faces = [f, f[:, ::-1] + (L - 1) * n]       # the top cap is layer 0, the bottom the last
     for k in range(L - 1):
         up, lo = k * n, (k + 1) * n
         faces += [np.stack([b + up, a + up, a + lo], 1), np.stack([b + up, a + lo, b + lo], 1)]
@@ -323,10 +323,11 @@ def _outer_loop(v2, boundary) -> list:
 
 
 def _bevel_offsets(v2, boundary, bevel):
-    """Per 2-D vertex: the unit miter into the solid on the outer boundary loop (0
-    elsewhere), and the cap's displacement: the loop moves ``bevel`` inwards and vertices
-    within ``2 * bevel`` of it are pressed into the band between (their order across the
-    band kept, so no cap triangle folds over)."""
+    """Per 2-D vertex: the miter into the solid on the outer boundary loop (0 elsewhere;
+    moving every loop vertex by ``d`` times it moves each edge by ``d``), and the cap's
+    displacement: the loop moves ``bevel`` inwards and vertices within ``2 * bevel`` of it
+    are pressed into the band between (their order across the band kept, so no cap
+    triangle folds over)."""
     outer = _outer_loop(v2, boundary)
     q = v2[outer]
     d_out = np.roll(q, -1, axis=0) - q                  # edge k -> k+1
