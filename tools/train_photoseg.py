@@ -718,8 +718,7 @@ def evaluate(cache: str, model: str, photos: str, n_flat: int = 12, parts: str |
         parts, pp, pt, p_flat = [], [], [], []
         for stem, image, mask, meta in data:
             t0, c0 = time.perf_counter(), time.process_time()
-            cp, kp, _, centres = seg.outputs(image)
-            regions, pred = seg.regions(cp, kp, image, True, centres)
+            regions, pred = seg.segment(image, True)
             times.append((image.shape[1], time.perf_counter() - t0, time.process_time() - c0))
             p_flat.append(seg.domain(image))    # what the switch decides by
             parts += part_scores(regions, mask, meta)

@@ -964,7 +964,8 @@ def regions_from_probabilities(cp: np.ndarray, kp: np.ndarray, shape, return_cla
              if sl is not None]
     crop_p = {}
     if part_classifier is not None and image is not None and image.shape[:2] == (H, W):
-        asked = [(rid, sl, m) for rid, sl, m in items if int(m.sum()) >= min_area]
+        # only instances large enough to be regions (:data:`MIN_REGION_AREA`)
+        asked = [(rid, sl, m) for rid, sl, m in items if int(m.sum()) >= min_region]
         probs = part_classifier(image, [(m, sl[1].start, sl[0].start) for _, sl, m in asked])
         crop_p = {rid: p for (rid, _, _), p in zip(asked, probs)}
     raw = []

@@ -40,6 +40,5 @@ def segment_image(image: np.ndarray, method: str = "auto") -> dict:
         if method == "photo" or os.path.exists(photoseg.MODEL_PATH):
             seg = photoseg.default_segmenter()
             if method == "photo" or seg.domain(image) <= photoseg.FLAT_THRESHOLD:
-                cp, kp, _, centres = seg.outputs(image)
-                return seg.regions(cp, kp, image, centres=centres)
+                return seg.segment(image)
     return segment_colour(image)
