@@ -347,7 +347,8 @@ def expectations(data: dict, best: ClusterResult, kb: KnowledgeBase | None = Non
 @dataclass
 class Scene:
     """The payload of the reader hook: regions.json data, the image if there is one, and the
-    camera's 3×4 projection matrix ``P_mm`` (world mm → pixels) if a camera file was given."""
+    camera's 3×4 projection matrix ``P_mm`` (world mm → pixels) if a camera file was given or
+    one was estimated (:mod:`baufix_kb.camest`)."""
 
     data: dict
     image: np.ndarray | None = None
@@ -372,18 +373,36 @@ def is_input(path: str) -> bool:
     return not os.path.basename(path).lower().endswith(SIDE_FILES)
 
 
+#: ``--camera none``: no camera, not even an estimated one (the geometry stays in the image)
+NO_CAMERA = "none"
+
+
 def read_scene(path: str, camera: str | None = None, memory: str | None = None) -> Scene:
     """Reader hook: an image (segmented) or a regions.json file; ``camera`` a camera file
     (``--camera``: JSON with ``P_mm``, :mod:`baufix_kb.viewcam`), checked before the input is
-    read. The regions get the geometry of oblique views (:func:`baufix_kb.photogeom.complete`:
+    read. Without one, a photograph (the photo segmenter's regions) gets an estimated camera
+    (:mod:`baufix_kb.camest`); ``camera="none"`` (:data:`NO_CAMERA`) turns that off. The
+    camera used is recorded in ``data["camera"]`` (``source``: ``file`` or ``estimated``).
+    The regions get the geometry of oblique views (:func:`baufix_kb.photogeom.complete`:
     bolt head and tip, cube holes, bar holes) wherever the reader did not give it. ``memory``
     (``--memory``) a visual memory file, checked here (:mod:`baufix_kb.temporal.memory`)."""
     from . import photogeom, viewcam
-    P = viewcam.read_camera(camera) if camera is not None else None
+    P = viewcam.read_camera(camera) if camera not in (None, NO_CAMERA) else None
     if memory is not None:
         from .temporal.memory import VisualMemory
         VisualMemory(memory).close()
     data, image = read_input(path)
+    if P is not None:
+        data["camera"] = {"source": "file", "P_mm": P.tolist()}
+    elif camera is None and data.get("source") == photogeom.PHOTO_SOURCE:
+        from .camest import estimate_camera
+        cam = estimate_camera(data)
+        if cam is not None:
+            P = cam.P_mm()
+            data["camera"] = {"source": "estimated", "elevation_deg": cam.elevation_deg,
+                              "distance_mm": round(cam.distance_mm, 1),
+                              "focal_px": round(cam.focal_px(), 3),
+                              "P_mm": [[round(float(v), 6) for v in row] for row in P]}
     photogeom.complete(data, P)
     return Scene(data, image, path, P, memory)
 
@@ -599,8 +618,11 @@ def summarize(data: dict, detections: list[dict], kb: KnowledgeBase | None = Non
         if errors:
             entry["errors"] = errors
         clusters.append(entry)
-    return {"image": data.get("image"), "clusters": clusters,
-            "assemblies": sum(len(c["assemblies"]) for c in clusters)}
+    out = {"image": data.get("image"), "clusters": clusters,
+           "assemblies": sum(len(c["assemblies"]) for c in clusters)}
+    if data.get("camera"):
+        out["camera"] = data["camera"]
+    return out
 
 
 def public(summary: dict) -> dict:

@@ -81,6 +81,12 @@ FELLY_MIN_MM2 = 250.0
 #: set: such regions 8 cubes and 4 fellies, 1 bolt); 0 turns it off
 BOLT_MAX_MM2 = 600.0
 BOLT_MAX_CONF = 0.65
+#: with a camera, a region narrower than this (mm, the short side of its least-area
+#: rectangle on the table at 10 mm) is a sliver of a shaded edge, not a part: the narrowest
+#: part seen from any side is a ring edge-on (4 mm). Rings are exempt (measured on the tuning
+#: and camera-fit renders, 84 images: under 3 mm 4 regions, all pieces of a part's edge, and
+#: a whole ring at 3.3 mm); :func:`mark_sliver`; 0 turns it off
+SLIVER_MM = 3.0
 #: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
 PHOTO_SOURCE = "photo segmenter"
 
@@ -386,6 +392,30 @@ def relabel_by_size(region, P) -> str | None:
     return None
 
 
+def mark_sliver(region, P) -> bool:
+    """With a camera, a region too narrow for any part (:data:`SLIVER_MM`; not a ring) is
+    made ``SHADOW``, which the analysis leaves out; its reading is kept in
+    ``features.sliver_of``. Returns whether it was.
+
+    >>> P = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 1]]          # 2 px per mm, from above
+    >>> r = {"label": "BOLT", "confidence": 0.3, "alternatives": [["BAR", 0.5]],
+    ...      "center": [10, 10], "features": {"width": 4.0}}   # 2 mm wide
+    >>> mark_sliver(r, P), r["label"], r["alternatives"], r["features"]["sliver_of"]
+    (True, 'SHADOW', [], 'BOLT')
+    >>> mark_sliver({"label": "BOLT", "center": [10, 10], "features": {"width": 14.0}}, P)
+    False
+    """
+    f = _feats(region)
+    width = f.get("width")
+    if SLIVER_MM <= 0 or width is None or region.get("label") in ("RING", "SHADOW"):
+        return False
+    if float(width) / max(viewcam.px_per_mm(P, geo.center(region), 10.0), 1e-9) >= SLIVER_MM:
+        return False
+    f["sliver_of"] = region["label"]
+    region["label"], region["alternatives"] = "SHADOW", []
+    return True
+
+
 def _distinct(cands, min_deg: float = AXIS_DISTINCT_DEG) -> list:
     """Candidates whose directions differ by at least ``min_deg`` from every earlier one."""
     out = []
@@ -534,7 +564,8 @@ def complete(data: dict, P=None, refine: bool | None = None) -> dict:
     if P is not None and not measured:
         for r in regions:
             if photo or "color_confidence" in _feats(r):
-                relabel_by_size(r, P)
+                if not mark_sliver(r, P):
+                    relabel_by_size(r, P)
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}

@@ -21,7 +21,8 @@ Series:
   (:func:`baufix_kb.photogeom.complete` with the truth's camera) -- a perfect classifier;
 - *real*: what ``ernest analyze IMAGE --kb baufix --camera CAM`` reads: the image through
   :func:`baufix_kb.detect.read_scene` (ernest's segmenter, whatever it is, then
-  :func:`baufix_kb.photogeom.complete` with the truth's camera; ``--no-camera`` without).
+  :func:`baufix_kb.photogeom.complete` with the truth's camera; ``--camera estimated``: the
+  camera the reader estimates without a file, ``--camera none``: none).
 
 Measures: *parts labelled* -- a visible part (at least ``--min-visible`` pixels) counts when
 the region covering most of its pixels has its label (instance mask; flat: the truth's
@@ -187,14 +188,16 @@ def corrected_input(group, truth, mask, geometry="truth", use_camera=True):
     return data
 
 
-def real_input(group, image, truth, use_camera: bool):
-    """What ``ernest analyze IMAGE [--camera CAM]`` reads (the reader hook)."""
-    from baufix_kb.detect import read_scene
+def real_input(group, image, truth, camera: str = "truth"):
+    """What ``ernest analyze IMAGE [--camera CAM]`` reads (the reader hook): ``camera`` is
+    ``truth`` (the truth's camera as ``--camera``), ``estimated`` (no ``--camera``: the
+    reader estimates one) or ``none`` (``--camera none``)."""
+    from baufix_kb.detect import NO_CAMERA, read_scene
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "image.png")
         cv2.imwrite(path, image)
-        cam = None
-        if use_camera and group != "flat" and (truth.get("camera") or {}).get("P_mm"):
+        cam = NO_CAMERA if camera == "none" else None
+        if camera == "truth" and group != "flat" and (truth.get("camera") or {}).get("P_mm"):
             cam = os.path.join(tmp, "camera.json")
             with open(cam, "w", encoding="utf-8") as fh:
                 json.dump({"P_mm": truth["camera"]["P_mm"]}, fh)
@@ -225,10 +228,10 @@ def run(kb, groups, series, args):
                 t0 = time.perf_counter()
                 try:
                     if s == "real":
-                        data = real_input(group, image, truth, not args.no_camera)
+                        data = real_input(group, image, truth, args.camera)
                     else:
                         data = corrected_input(group, truth, mask, "truth" if s == "corrected" else "labels",
-                                               not args.no_camera)
+                                               args.camera == "truth")
                 except Exception as exc:  # a reader failure is a failure of the image, not of the run
                     failures.append({"group": group, "series": s, "image": name,
                                      "error": f"reader: {exc}"})
@@ -308,7 +311,9 @@ def main(argv=None) -> int:
     ap.add_argument("--photos", default=PHOTOS, help="the six reference photographs")
     ap.add_argument("--flat-difficulty", default="medium")
     ap.add_argument("--min-visible", type=int, default=30, help="pixels a part must show to count")
-    ap.add_argument("--no-camera", action="store_true", help="real input without the camera file")
+    ap.add_argument("--camera", choices=("truth", "estimated", "none"), default="truth",
+                    help="real input: the truth's camera file (default), the reader's estimate "
+                         "(no --camera), or none (--camera none)")
     ap.add_argument("--out", default=None, help="directory for photos.json")
     ap.add_argument("--model", default=None, help="photo segmentation model (ONNX) instead of "
                     "the packaged one")
@@ -346,7 +351,7 @@ def main(argv=None) -> int:
         with open(os.path.join(args.out, "photos.json"), "w", encoding="utf-8") as fh:
             json.dump({"rows": rows, "failures": failures, "args": {
                 "scenes": args.scenes, "size": list(args.size), "samples": args.samples,
-                "seed0": args.seed0, "tables": args.tables, "camera": not args.no_camera}}, fh, indent=1)
+                "seed0": args.seed0, "tables": args.tables, "camera": args.camera}}, fh, indent=1)
     return 0
 
 
