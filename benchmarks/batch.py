@@ -15,7 +15,9 @@ Each configuration is one ``ernest analyze`` process (``--json``), timed from ou
   machine wall time grows, CPU time does not;
 - peak memory per worker: the resident set peak (``ru_maxrss``) each worker reports;
 - the result folders of the three runs are compared byte for byte (timings.json and the
-  table aside).
+  table aside);
+- the commands run with byte-code caching (``PYTHONDONTWRITEBYTECODE`` unset), as an
+  installed package does; the first command writes the caches.
 
 The machine may be shared: the load average before and after each run is printed.
 
@@ -65,6 +67,10 @@ def _cpu() -> float:
 
 def run(inputs: str, out: str, options: list) -> tuple[float, dict, str, float]:
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    # byte-code caching as an installed package has it (pip compiles on install); a machine
+    # that sets PYTHONDONTWRITEBYTECODE would compile ernest's sources anew in every process
+    # (0.19 s of each start-up here)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     load = os.getloadavg()[0]
     cpu = _cpu()
     t0 = time.perf_counter()
