@@ -87,6 +87,22 @@ BOLT_MAX_CONF = 0.65
 #: and camera-fit renders, 84 images: under 3 mm 4 regions, all pieces of a part's edge, and
 #: a whole ring at 3.3 mm); :func:`mark_sliver`; 0 turns it off
 SLIVER_MM = 3.0
+#: with a camera, BAR regions that are pieces of one bar are joined (:func:`join_bar_pieces`):
+#: a piece lies within this many times the largest piece's width of its axis ...
+JOIN_STRIP = 1.0
+#: ... all pieces together no longer than this on the table (mm; the longest bar is 140) ...
+JOIN_MAX_MM = 150.0
+#: ... and what lies between them at most this long (mm), with at least this share of it
+#: covered by a region of these labels (what can lie in front of a bar; not a cube: two bars
+#: may end at a cube's faces, in line); 0 turns it off
+JOIN_GAP_MM = 30.0
+JOIN_COVERED = 0.7
+#: ... and a piece that lies beside the others along the bar for more than this many times
+#: the bar's width is a piece split lengthwise only if the two together are at most
+#: JOIN_WIDEN times as wide as the bar (else a bar beside it: bars stacked on a bolt)
+JOIN_OVERLAP = 0.3
+JOIN_WIDEN = 1.2
+JOIN_OCCLUDERS = ("BOLT", "RNUT", "RING", "BAR", "FELLY", "SOCKET")
 #: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
 PHOTO_SOURCE = "photo segmenter"
 
@@ -416,6 +432,164 @@ def mark_sliver(region, P) -> bool:
     return True
 
 
+def _strip(pts, c, e):
+    """Coordinates of points along (``t``) and across (``n``) the line through ``c`` along
+    the unit vector ``e``."""
+    d = np.asarray(pts, float) - c
+    return d @ e, d @ np.array([-e[1], e[0]])
+
+
+def _covered(points, regions) -> float:
+    """The fraction of ``points`` inside one of the regions' polygons."""
+    import cv2
+    polys = [np.asarray(q.get("polygon") or [], np.float32).reshape(-1, 1, 2) for q in regions]
+    polys = [p for p in polys if len(p) >= 3]
+    if not len(points):
+        return 1.0
+    inside = sum(any(cv2.pointPolygonTest(p, (float(x), float(y)), False) >= 0 for p in polys)
+                 for x, y in points)
+    return inside / len(points)
+
+
+def bar_pieces(data: dict, P) -> list[list]:
+    """Groups of BAR regions that are pieces of one bar a part in front of it cuts
+    (:func:`join_bar_pieces`), each group largest piece first."""
+    regions = data.get("regions") or []
+    bars = [r for r in regions if r.get("label") == "BAR" and r.get("polygon") and r.get("axis")]
+    bars.sort(key=lambda r: -float(r.get("area") or 0))
+    pixels = {str(r["id"]): _pixels(r) for r in bars}
+    group_of = {str(r["id"]): [r] for r in bars}
+    for big in bars:
+        if group_of[str(big["id"])][0] is not big:
+            continue                      # already a piece of a larger bar
+        a0, a1 = (np.asarray(q, float) for q in big["axis"])
+        e = (a1 - a0) / max(float(np.linalg.norm(a1 - a0)), 1e-9)
+        c = (a0 + a1) / 2
+        width = max(float(_feats(big).get("width") or 0), 1.0)
+        half = JOIN_STRIP * width / 2
+        if pixels[str(big["id"])] is None:
+            continue
+        group = group_of[str(big["id"])]
+        for piece in bars:
+            pid = str(piece["id"])
+            if piece is big or len(group_of[pid]) > 1 or group_of[pid][0] is not piece \
+                    or piece.get("cluster") != big.get("cluster") or pixels[pid] is None:
+                continue
+            t, n = _strip(pixels[pid], c, e)
+            if float(np.quantile(np.abs(n), 0.95)) > half + 1.0:
+                continue                  # not within the bar's strip: another bar
+            members = group + [piece]
+            ts = np.concatenate([_strip(pixels[str(m["id"])], c, e)[0] for m in members])
+            lo, hi = float(ts.min()), float(ts.max())
+            A = viewcam.backproject(P, c + lo * e, BAR_AXIS_Z_MM)
+            B = viewcam.backproject(P, c + hi * e, BAR_AXIS_Z_MM)
+            if float(np.linalg.norm(B - A)) > JOIN_MAX_MM:
+                continue                  # longer than the longest bar
+            # the stretch between the piece and the group: covered by what lies in front
+            own = np.concatenate([_strip(pixels[str(m["id"])], c, e)[0] for m in group])
+            if t.min() > own.max():
+                g0, g1 = float(own.max()), float(t.min())
+            elif t.max() < own.min():
+                g0, g1 = float(t.max()), float(own.min())
+            else:   # side by side along the bar: a piece split lengthwise, or a bar beside it
+                t0 = max(float(t.min()), float(own.min()))
+                t1 = min(float(t.max()), float(own.max()))
+                if t1 - t0 > JOIN_OVERLAP * width:
+                    gt, gn = (np.concatenate(v) for v in zip(*(
+                        _strip(pixels[str(m["id"])], c, e) for m in group)))
+                    ns = np.concatenate([gn[(gt >= t0) & (gt <= t1)], n[(t >= t0) & (t <= t1)]])
+                    if float(np.quantile(ns, 0.98) - np.quantile(ns, 0.02)) > JOIN_WIDEN * width:
+                        continue          # together wider than a bar: two bars
+                g0 = g1 = 0.0
+            if g1 > g0:
+                G0 = viewcam.backproject(P, c + g0 * e, BAR_AXIS_Z_MM)
+                G1 = viewcam.backproject(P, c + g1 * e, BAR_AXIS_Z_MM)
+                if float(np.linalg.norm(G1 - G0)) > JOIN_GAP_MM:
+                    continue
+                k = max(2, int(g1 - g0))
+                pts = [c + (g0 + (g1 - g0) * (i + 0.5) / k) * e for i in range(k)]
+                others = [q for q in regions if q.get("label") in JOIN_OCCLUDERS]
+                if _covered(pts, others) < JOIN_COVERED:
+                    continue              # table between them: two bars
+            group.append(piece)
+            group_of[pid] = group
+    seen, out = set(), []
+    for r in bars:
+        g = group_of[str(r["id"])]
+        if len(g) > 1 and id(g) not in seen:
+            seen.add(id(g))
+            out.append(g)
+    return out
+
+
+def join_bar_pieces(data: dict, P) -> list[list]:
+    """With a camera, BAR regions that are pieces of one bar, cut by a bolt head, a nut or a
+    cube in front of it, become one region (the largest keeps its id; ``features.joined``
+    names the pieces). Pieces lie within the largest piece's strip (:data:`JOIN_STRIP` times
+    its width), together no longer than the longest bar (:data:`JOIN_MAX_MM`), and what lies
+    between a piece and the rest is at most :data:`JOIN_GAP_MM` on the table and covered by
+    another region (:data:`JOIN_COVERED` of it). Returns the groups joined.
+
+    >>> P = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 1]]          # 2 px per mm, from above
+    >>> def bar(i, x0, x1):
+    ...     return {"id": i, "label": "BAR", "cluster": 0, "area": (x1 - x0) * 30,
+    ...             "center": [(x0 + x1) / 2, 50], "axis": [[x0, 50], [x1, 50]],
+    ...             "polygon": [[x0, 35], [x1, 35], [x1, 65], [x0, 65]],
+    ...             "features": {"width": 30}, "adjacent": [3]}
+    >>> head = {"id": 3, "label": "BOLT", "cluster": 0, "area": 900, "center": [110, 50],
+    ...         "polygon": [[95, 30], [125, 30], [125, 70], [95, 70]], "adjacent": [1, 2]}
+    >>> data = {"regions": [bar(1, 0, 100), bar(2, 120, 180), head],
+    ...         "clusters": [[1, 2, 3]], "adjacency": [[1, 3], [2, 3]]}
+    >>> [[r["id"] for r in g] for g in join_bar_pieces(data, P)]
+    [[1, 2]]
+    >>> [r["id"] for r in data["regions"]], data["regions"][0]["axis"], data["clusters"]
+    ([1, 3], [[0.5, 50.0], [180.5, 50.0]], [[1, 3]])
+    """
+    groups = bar_pieces(data, P)
+    if not groups:
+        return []
+    gone = {}
+    for g in groups:
+        keep, rest = g[0], g[1:]
+        pts = np.concatenate([_pixels(m) for m in g])
+        a0, a1 = (np.asarray(q, float) for q in keep["axis"])
+        e = (a1 - a0) / max(float(np.linalg.norm(a1 - a0)), 1e-9)
+        c = (a0 + a1) / 2
+        t, _ = _strip(pts, c, e)
+        # the polygon stays the largest piece's: what lies in front keeps its own pixels
+        keep["axis"] = [[round(float(v), 2) for v in c + t.min() * e],
+                        [round(float(v), 2) for v in c + t.max() * e]]
+        keep["center"] = [round(float(v), 2) for v in c + (t.min() + t.max()) / 2 * e]
+        keep["area"] = int(sum(int(m.get("area") or 0) for m in g))
+        keep["confidence"] = max(float(m.get("confidence") or 0) for m in g)
+        f = _feats(keep)
+        f["joined"] = [m["id"] for m in g]
+        f["length"] = round(float(t.max() - t.min()), 3)
+        for m in rest:
+            gone[str(m["id"])] = keep["id"]
+        keep["adjacent"] = sorted({q for m in g for q in (m.get("adjacent") or ())
+                                   if str(q) not in gone and str(q) != str(keep["id"])}, key=str)
+    data["regions"] = [r for r in data["regions"] if str(r["id"]) not in gone]
+    for r in data["regions"]:
+        if r.get("adjacent"):
+            adj = []
+            for q in r["adjacent"]:
+                q = gone.get(str(q), q)
+                if str(q) != str(r["id"]) and q not in adj:
+                    adj.append(q)
+            r["adjacent"] = adj
+    if data.get("adjacency"):
+        pairs = []
+        for a, b in data["adjacency"]:
+            a, b = gone.get(str(a), a), gone.get(str(b), b)
+            if str(a) != str(b) and [a, b] not in pairs and [b, a] not in pairs:
+                pairs.append([a, b])
+        data["adjacency"] = pairs
+    if data.get("clusters"):
+        data["clusters"] = [[q for q in cl if str(q) not in gone] for cl in data["clusters"]]
+    return groups
+
+
 def _distinct(cands, min_deg: float = AXIS_DISTINCT_DEG) -> list:
     """Candidates whose directions differ by at least ``min_deg`` from every earlier one."""
     out = []
@@ -566,6 +740,9 @@ def complete(data: dict, P=None, refine: bool | None = None) -> dict:
             if photo or "color_confidence" in _feats(r):
                 if not mark_sliver(r, P):
                     relabel_by_size(r, P)
+        if photo and JOIN_GAP_MM > 0:
+            join_bar_pieces(data, P)
+            regions = data.get("regions") or []
     by_id = {str(r["id"]): r for r in regions}
     for r in regions:
         labels = {r["label"], *(a for a, _ in (r.get("alternatives") or []))}

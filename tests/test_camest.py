@@ -125,3 +125,47 @@ def test_doctests():
     for mod in (camest, photogeom, viewcam):
         res = doctest.testmod(mod)
         assert res.failed == 0 and res.attempted > 0, mod.__name__
+
+
+# --------------------------------------------------------------------- pieces of one bar
+P_TOP = [[2.0, 0, 0, 0], [0, 2.0, 0, 0], [0, 0, 0, 1.0]]        # 2 px per mm, from above
+
+
+def _bar(i, x0, x1, y=50.0, w=32.0):
+    return {"id": i, "label": "BAR", "color": "wood", "cluster": 0, "confidence": 0.9,
+            "area": int((x1 - x0) * w), "center": [(x0 + x1) / 2, y],
+            "axis": [[x0, y], [x1, y]],
+            "polygon": [[x0, y - w / 2], [x1, y - w / 2], [x1, y + w / 2], [x0, y + w / 2]],
+            "features": {"width": w}, "adjacent": [9]}
+
+
+def _head(x0, x1, label="BOLT"):
+    return {"id": 9, "label": label, "cluster": 0, "area": 1200, "center": [(x0 + x1) / 2, 50.0],
+            "polygon": [[x0, 25], [x1, 25], [x1, 75], [x0, 75]], "adjacent": [1, 2]}
+
+
+def _scene(*regions):
+    return {"source": photogeom.PHOTO_SOURCE, "regions": list(regions),
+            "clusters": [[r["id"] for r in regions]]}
+
+
+def test_a_bar_cut_by_a_bolt_head_in_front_is_one_bar():
+    data = _scene(_bar(1, 0, 110), _bar(2, 130, 250), _head(105, 135))   # 55 + 60 mm, 10 mm apart
+    groups = photogeom.join_bar_pieces(data, P_TOP)
+    assert [[r["id"] for r in g] for g in groups] == [[2, 1]]
+    (bar,) = [r for r in data["regions"] if r["label"] == "BAR"]
+    assert bar["features"]["joined"] == [2, 1] and bar["area"] == 110 * 32 + 120 * 32
+    assert photogeom.bar_holes_mm(bar, P_TOP)[0] == 7            # 125 mm: seven holes
+    assert data["regions"][-1]["adjacent"] == [2]                # the head touches the one bar
+
+
+@pytest.mark.parametrize("regions, why", [
+    ((_bar(1, 0, 110), _bar(2, 130, 250)), "table between them"),
+    ((_bar(1, 0, 110), _bar(2, 130, 250), _head(105, 135, "CUBE")), "two bars may end at a cube"),
+    ((_bar(1, 0, 170), _bar(2, 190, 320), _head(165, 195)), "longer than the longest bar"),
+    ((_bar(1, 0, 200), _bar(2, 20, 180, y=80.0)), "a bar beside it"),
+])
+def test_pieces_that_are_not_one_bar(regions, why):
+    data = _scene(*regions)
+    assert photogeom.join_bar_pieces(data, P_TOP) == [], why
+    assert len(data["regions"]) == len(regions)
