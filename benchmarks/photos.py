@@ -231,7 +231,7 @@ def run(kb, groups, series, args):
                         data = real_input(group, image, truth, args.camera)
                     else:
                         data = corrected_input(group, truth, mask, "truth" if s == "corrected" else "labels",
-                                               args.camera == "truth")
+                                               args.camera != "none")
                 except Exception as exc:  # a reader failure is a failure of the image, not of the run
                     failures.append({"group": group, "series": s, "image": name,
                                      "error": f"reader: {exc}"})
@@ -313,7 +313,8 @@ def main(argv=None) -> int:
     ap.add_argument("--min-visible", type=int, default=30, help="pixels a part must show to count")
     ap.add_argument("--camera", choices=("truth", "estimated", "none"), default="truth",
                     help="real input: the truth's camera file (default), the reader's estimate "
-                         "(no --camera), or none (--camera none)")
+                         "(no --camera), or none (--camera none); the labels series has the "
+                         "truth's camera unless none")
     ap.add_argument("--out", default=None, help="directory for photos.json")
     ap.add_argument("--model", default=None, help="photo segmentation model (ONNX) instead of "
                     "the packaged one")
