@@ -175,7 +175,9 @@ def hidden_parts(truth, mask, assembly, min_visible: int) -> list[str]:
             and int(np.count_nonzero(mask == int(p["id"]))) < min_visible]
 
 
-def corrected_input(group, truth, mask, geometry="truth", use_camera=True):
+def corrected_input(group, truth, mask, geometry="truth", camera="truth"):
+    """The truth's regions; for the labels series with the detector's geometry under the
+    truth's camera, the camera estimated from these regions, or none (``camera``)."""
     if group == "flat":
         from baufix_kb.vision import truth_to_regions
         return truth_to_regions(truth)
@@ -183,7 +185,11 @@ def corrected_input(group, truth, mask, geometry="truth", use_camera=True):
     from baufix_kb.vision.phototruth import photo_truth_regions
     data = photo_truth_regions(truth, mask, geometry=geometry)
     if geometry == "labels":
-        P = (truth.get("camera") or {}).get("P_mm") if use_camera else None
+        P = (truth.get("camera") or {}).get("P_mm") if camera == "truth" else None
+        if camera == "estimated":
+            from baufix_kb.camest import estimate_camera
+            cam = estimate_camera(data)
+            P = cam.P_mm() if cam is not None else None
         photogeom.complete(data, np.asarray(P, float) if P is not None else None)
     return data
 
@@ -231,7 +237,7 @@ def run(kb, groups, series, args):
                         data = real_input(group, image, truth, args.camera)
                     else:
                         data = corrected_input(group, truth, mask, "truth" if s == "corrected" else "labels",
-                                               args.camera != "none")
+                                               args.camera)
                 except Exception as exc:  # a reader failure is a failure of the image, not of the run
                     failures.append({"group": group, "series": s, "image": name,
                                      "error": f"reader: {exc}"})
@@ -313,8 +319,8 @@ def main(argv=None) -> int:
     ap.add_argument("--min-visible", type=int, default=30, help="pixels a part must show to count")
     ap.add_argument("--camera", choices=("truth", "estimated", "none"), default="truth",
                     help="real input: the truth's camera file (default), the reader's estimate "
-                         "(no --camera), or none (--camera none); the labels series has the "
-                         "truth's camera unless none")
+                         "(no --camera), or none (--camera none); the labels series likewise "
+                         "(estimated from the true labels' regions)")
     ap.add_argument("--out", default=None, help="directory for photos.json")
     ap.add_argument("--model", default=None, help="photo segmentation model (ONNX) instead of "
                     "the packaged one")
