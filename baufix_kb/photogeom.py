@@ -103,6 +103,12 @@ JOIN_COVERED = 0.7
 JOIN_OVERLAP = 0.3
 JOIN_WIDEN = 1.2
 JOIN_OCCLUDERS = ("BOLT", "RNUT", "RING", "BAR", "FELLY", "SOCKET")
+#: an orange region is a bolt rather than a rhomb-nut when b0 + b1·(p(BOLT) − p(RNUT)) +
+#: b2·ln(elongation) > 0 (:func:`bolt_or_nut`): a logistic regression on the photo
+#: segmenter's orange regions read BOLT or RNUT with the other as an alternative, on the
+#: camera-fit renders (seeds 9 600 000+ and 9 700 000+, 58 regions); argmax alone would be
+#: b = (0, 1, 0)
+ORANGE_RULE = (-0.338, 1.87, 0.608)
 #: the ``source`` of regions made by the photo segmenter (:mod:`.vision.photoseg`)
 PHOTO_SOURCE = "photo segmenter"
 
@@ -406,6 +412,35 @@ def relabel_by_size(region, P) -> str | None:
         _relabel(region, alts[0])
         return alts[0]
     return None
+
+
+def bolt_or_nut(region) -> str | None:
+    """An orange region read as BOLT or RHOMB-NUT, the other its alternative: the two
+    readings decided by :data:`ORANGE_RULE` (the network's two probabilities and the
+    region's elongation; a bolt head with its neck is longer than a rhomb-nut seen from any
+    side); returns the new label or None (``region`` changed in place).
+
+    >>> r = {"label": "RNUT", "color": "orange", "confidence": 0.45,
+    ...      "alternatives": [["BOLT", 0.40]], "features": {"elongation": 2.6}}
+    >>> bolt_or_nut(r), r["label"], r["alternatives"][0]
+    ('BOLT', 'BOLT', ['RNUT', 0.45])
+    >>> bolt_or_nut(dict(r, label="BOLT", confidence=0.5, alternatives=[["RNUT", 0.45]],
+    ...                  features={"elongation": 1.2}))
+    'RNUT'
+    """
+    if region.get("color") != "orange" or region.get("label") not in ("BOLT", "RNUT"):
+        return None
+    probs = {str(a): float(p) for a, p in (region.get("alternatives") or [])}
+    probs[region["label"]] = float(region.get("confidence") or 0)
+    if "BOLT" not in probs or "RNUT" not in probs:
+        return None
+    b0, b1, b2 = ORANGE_RULE
+    elong = max(float(_feats(region).get("elongation") or 1.0), 1e-3)
+    want = "BOLT" if b0 + b1 * (probs["BOLT"] - probs["RNUT"]) + b2 * math.log(elong) > 0 else "RNUT"
+    if want == region["label"]:
+        return None
+    _relabel(region, want)
+    return want
 
 
 def mark_sliver(region, P) -> bool:
@@ -735,6 +770,9 @@ def complete(data: dict, P=None, refine: bool | None = None) -> dict:
     # a camera image without a camera file (the photo segmenter's regions; they alone give
     # ``color_confidence``, kept when ``ernest segment`` names the image as the source)
     photo = data.get("source") == PHOTO_SOURCE
+    if photo and not measured and ORANGE_RULE != (0.0, 1.0, 0.0):
+        for r in regions:
+            bolt_or_nut(r)
     if P is not None and not measured:
         for r in regions:
             if photo or "color_confidence" in _feats(r):

@@ -240,3 +240,21 @@ def test_a_small_tapering_bolt_region_next_to_a_bar_is_no_loose_bolt():
     f = data["regions"][0]["features"]
     assert f["tip"][1] > f["head"][1] + 2 and abs(f["tip"][0] - f["head"][0]) < 1   # towards the bar
     assert f["free_shaft"] is False
+
+
+def test_an_elongated_orange_region_is_a_bolt_not_a_rhomb_nut():
+    """photogeom.bolt_or_nut: the network's two readings of an orange region and its
+    elongation decide (a bolt head with its neck is longer than a rhomb-nut)."""
+    def region(elongation):
+        return {"id": 1, "label": "RNUT", "color": "orange", "confidence": 0.45,
+                "alternatives": [["BOLT", 0.40]], "center": [50.0, 50.0], "area": 300,
+                "axis": [[40.0, 50.0], [60.0, 50.0]],
+                "polygon": [[40, 45], [60, 45], [60, 55], [40, 55]],
+                "features": {"elongation": elongation}, "adjacent": []}
+    for elongation, want in ((2.6, "BOLT"), (1.2, "RNUT")):
+        data = {"source": photogeom.PHOTO_SOURCE, "regions": [region(elongation)]}
+        photogeom.complete(data)
+        assert data["regions"][0]["label"] == want, elongation
+    data = {"source": "photo truth", "regions": [region(2.6)]}   # corrected input: kept
+    photogeom.complete(data)
+    assert data["regions"][0]["label"] == "RNUT"
