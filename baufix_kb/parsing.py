@@ -533,6 +533,15 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
             if _adjacent(ctx, q, pid):
                 reach.add(pid)
                 todo.append(pid)
+    if not reach and BRIDGE and ctx.meta.get("view") == "top":
+        reach = _reached_across(ctx, bolt, last, chain, on_line, line)
+        todo = list(reach)
+        while todo:
+            q = todo.pop()
+            for pid in on_line - reach:
+                if _adjacent(ctx, q, pid):
+                    reach.add(pid)
+                    todo.append(pid)
     found = sorted((a, pid) for a, pid in found if pid in reach)
     if not found:
         return []
@@ -541,6 +550,41 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     # another comes after it
     return [found[0][1]] + [pid for a, pid in found[1:] if pid in touching
                             and a <= nearest + 0.5 * geo.size(region(ctx, pid))]
+
+
+#: in a top view, an object on the line that nothing of the chain touches may be reached
+#: across a part lying on top of the line between them (:func:`_reached_across`)
+BRIDGE = True
+
+
+def _reached_across(ctx, bolt, last, chain, on_line, line) -> set:
+    """Objects on the line that touch a region lying across the line between them and the
+    last object (or the bolt): a part on top of the assembly that hides where they meet
+    (a loose bolt lying over a felly and a socket). The crossing region is no part of the
+    chain and not on the line itself. Asked only when no object on the line is reached
+    otherwise, and only in top views (in oblique views parts in front hide contacts in
+    many more ways, and on the photo tuning renders it cost an assembly)."""
+    import cv2
+    src = [last] if last == bolt else [last, bolt]
+    start = geo.reference_point(region(ctx, last), line)[0] if last != bolt else None
+    out = set()
+    for q in ctx.order:
+        if q in on_line or q == bolt or q in chain or q not in ctx.meta.get("adjacent", {}):
+            continue
+        if not any(_adjacent(ctx, s, q) for s in src):
+            continue
+        poly = np.asarray(region(ctx, q).get("polygon") or [], np.float32).reshape(-1, 1, 2)
+        if len(poly) < 3:
+            continue
+        for pid in on_line:
+            if pid in out or not _adjacent(ctx, q, pid):
+                continue
+            a = np.asarray(start if start is not None else line.origin, float)
+            b = np.asarray(geo.reference_point(region(ctx, pid), line)[0], float)
+            pts = [a + (b - a) * k / 8 for k in range(1, 8)]
+            if any(cv2.pointPolygonTest(poly, (float(x), float(y)), False) >= 0 for x, y in pts):
+                out.add(pid)
+    return out
 
 
 def _roots_containing(state, pids, concept):

@@ -285,3 +285,21 @@ def test_a_line_crossing_a_bar_passes_its_nearest_hole():
     assert hole == 0 and beyond.off(point) > geo.tolerance(bar, bolt, beyond.along(point))
     other = {"label": "RNUT", "area": 100, "features": {}}
     assert geo.tolerance(other, bolt, 20.0) < 10.0              # the others keep theirs
+
+
+def test_a_part_lying_across_the_bolt_line_does_not_cut_the_chain(kb, monkeypatch):
+    """flat-hard-500058 of `ernest evaluate --seed 500000`: a loose green bolt lies over the
+    assembly (orange bolt, felly, socket, green cube) where the felly meets the socket, so
+    the socket touches nothing of the chain; it is reached across the loose bolt."""
+    from baufix_kb import evaluation as ev, parsing
+    (spec,) = [s for s in ev.generated_specs(59, seed=500000) if s.name == "flat-hard-500058"]
+    scene = ev.make_scene(spec)
+    data = ev.corrected_input(scene)
+    want = plan_to_graph(parse_plan(scene.truth["assemblies"][0]["plan"]))
+
+    def found():
+        s = summarize(data, detect(kb, data))
+        return any(same_assembly(a["_graph"], want) for c in s["clusters"] for a in c["assemblies"])
+    assert found()
+    monkeypatch.setattr(parsing, "BRIDGE", False)
+    assert not found()
