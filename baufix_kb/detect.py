@@ -675,6 +675,10 @@ def write_report(job, out_dir: str | None) -> dict:
     result = public(summary)
     files = write_outputs(summary, scene.data, scene.image, out_dir) if out_dir else []
     lines = []
+    cam = result.get("camera") or {}
+    if cam.get("source") == "estimated":
+        lines.append(f"camera: estimated from the parts' sizes, {cam['distance_mm']:.0f} mm away at "
+                     f"{cam['elevation_deg']:.0f}° (assumed); give one with --camera FILE")
     if not result["clusters"]:
         lines.append(f"{job.input}: no clusters of labeled regions, so no assemblies")
     for c in result["clusters"]:

@@ -67,13 +67,13 @@ def test_no_part_of_a_known_size_gives_no_camera():
     assert camest.estimate_camera(data) is None
 
 
-def _write(tmp_path, data):
-    p = tmp_path / "regions.json"
+def _write(tmp_path, data, name="regions.json"):
+    p = tmp_path / name
     p.write_text(json.dumps(data))
     return str(p)
 
 
-def test_the_reader_estimates_a_camera_for_a_photograph_only(tmp_path):
+def test_the_reader_estimates_a_camera_for_a_photograph_only(tmp_path, capsys):
     data = _regions_seen_by(camest.camera_at(350.0, 640, 480), ["CUBE", "BOLT"])
     for r in data["regions"]:
         side = float(np.sqrt(r["area"]))
@@ -90,8 +90,15 @@ def test_the_reader_estimates_a_camera_for_a_photograph_only(tmp_path):
     scene = read_scene(path, camera=NO_CAMERA)          # --camera none
     assert scene.camera is None and "camera" not in scene.data
     flat = dict(data, source=None)                      # a flat drawing's regions: a top view
-    scene = read_scene(_write(tmp_path, flat))
+    scene = read_scene(_write(tmp_path, flat, "flat.json"))
     assert scene.camera is None and "camera" not in scene.data
+    # the command says what it assumed, and result.json records it
+    from ernest.cli import main
+    capsys.readouterr()
+    assert main(["analyze", path, "--kb", "baufix", "-o", str(tmp_path / "out")]) in (0, 1)
+    assert "camera: estimated from the parts' sizes, 350 mm away" in capsys.readouterr().out
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert result["camera"]["source"] == "estimated" and len(result["camera"]["P_mm"]) == 3
 
 
 @pytest.mark.skipif(not os.path.exists(photoseg.MODEL_PATH), reason="no model file")
