@@ -28,9 +28,10 @@ so the azimuth is free.
 
 Examples
 --------
+>>> from baufix_kb.viewcam import px_per_mm
 >>> regions = [{"label": "CUBE", "center": [320.0, 240.0], "area": AREA_MM2["CUBE"] * 4.0}]
 >>> cam = estimate_camera({"image": {"width": 640, "height": 480}, "regions": regions})
->>> round(cam.elevation_deg), round(viewcam.px_per_mm(cam.P_mm(), [320.0, 240.0], 10.0), 2)
+>>> round(cam.elevation_deg), round(px_per_mm(cam.P_mm(), [320.0, 240.0], 10.0), 2)
 (60, 2.0)
 >>> estimate_camera({"image": {"width": 640, "height": 480}, "regions": []}) is None
 True
@@ -41,7 +42,6 @@ import math
 
 import numpy as np
 
-from . import viewcam  # noqa: F401 -- the doctest's px_per_mm
 from .photo.camera import Camera
 from .photogeom import area_mm2
 

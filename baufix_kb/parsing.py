@@ -525,23 +525,9 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     # beyond the next object, which hides the bolt's neck)
     on_line = {pid for _, pid in found}
     touching = {pid for pid in on_line if _adjacent(ctx, last, pid) or _adjacent(ctx, bolt, pid)}
-    reach = set(touching)
-    todo = list(reach)
-    while todo:
-        q = todo.pop()
-        for pid in on_line - reach:
-            if _adjacent(ctx, q, pid):
-                reach.add(pid)
-                todo.append(pid)
+    reach = _spread(ctx, touching, on_line)
     if not reach and BRIDGE and ctx.meta.get("view") == "top":
-        reach = _reached_across(ctx, bolt, last, chain, on_line, line)
-        todo = list(reach)
-        while todo:
-            q = todo.pop()
-            for pid in on_line - reach:
-                if _adjacent(ctx, q, pid):
-                    reach.add(pid)
-                    todo.append(pid)
+        reach = _spread(ctx, _reached_across(ctx, bolt, last, chain, on_line, line), on_line)
     found = sorted((a, pid) for a, pid in found if pid in reach)
     if not found:
         return []
@@ -550,6 +536,20 @@ def _in_front(ctx, state, bolt, line, last, chain, kinds_ok=None):
     # another comes after it
     return [found[0][1]] + [pid for a, pid in found[1:] if pid in touching
                             and a <= nearest + 0.5 * geo.size(region(ctx, pid))]
+
+
+def _spread(ctx, start, on_line) -> set:
+    """``start`` and every object on the line reached from it through touching objects on
+    the line."""
+    reach = set(start)
+    todo = list(reach)
+    while todo:
+        q = todo.pop()
+        for pid in on_line - reach:
+            if _adjacent(ctx, q, pid):
+                reach.add(pid)
+                todo.append(pid)
+    return reach
 
 
 #: in a top view, an object on the line that nothing of the chain touches may be reached

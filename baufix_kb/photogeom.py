@@ -474,11 +474,15 @@ def _strip(pts, c, e):
     return d @ e, d @ np.array([-e[1], e[0]])
 
 
-def _covered(points, regions) -> float:
-    """The fraction of ``points`` inside one of the regions' polygons."""
-    import cv2
+def _polygons(regions) -> list[np.ndarray]:
+    """The regions' polygons as OpenCV contours (those with at least three points)."""
     polys = [np.asarray(q.get("polygon") or [], np.float32).reshape(-1, 1, 2) for q in regions]
-    polys = [p for p in polys if len(p) >= 3]
+    return [p for p in polys if len(p) >= 3]
+
+
+def _covered(points, polys) -> float:
+    """The fraction of ``points`` inside one of the polygons (:func:`_polygons`)."""
+    import cv2
     if not len(points):
         return 1.0
     inside = sum(any(cv2.pointPolygonTest(p, (float(x), float(y)), False) >= 0 for p in polys)
@@ -494,6 +498,7 @@ def bar_pieces(data: dict, P) -> list[list]:
     bars.sort(key=lambda r: -float(r.get("area") or 0))
     pixels = {str(r["id"]): _pixels(r) for r in bars}
     group_of = {str(r["id"]): [r] for r in bars}
+    in_front = _polygons([q for q in regions if q.get("label") in JOIN_OCCLUDERS])
     for big in bars:
         if group_of[str(big["id"])][0] is not big:
             continue                      # already a piece of a larger bar
@@ -543,8 +548,7 @@ def bar_pieces(data: dict, P) -> list[list]:
                     continue
                 k = max(2, int(g1 - g0))
                 pts = [c + (g0 + (g1 - g0) * (i + 0.5) / k) * e for i in range(k)]
-                others = [q for q in regions if q.get("label") in JOIN_OCCLUDERS]
-                if _covered(pts, others) < JOIN_COVERED:
+                if _covered(pts, in_front) < JOIN_COVERED:
                     continue              # table between them: two bars
             group.append(piece)
             group_of[pid] = group
